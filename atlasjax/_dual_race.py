@@ -24,6 +24,7 @@ import numpy as np
 from ._kinematics import constraint_rows, forward_kinematics, inverse_jacobian, jacobian
 from ._layout import Layout
 from ._metrics import safe_norm
+from ._schedule import Schedule
 
 
 def race_offset_angle(layout: Layout):
@@ -137,41 +138,10 @@ class RaceTracking(eqx.Module):
     peak_direction_error_deg: jax.Array
 
 
-def schedule_speeds(times, speeds, ts, interpolation="step"):
-    """Evaluate a wheel-speed table at `ts` ("step": piecewise constant, right-continuous;
-    "linear": linear interpolation)."""
-    times = jnp.asarray(times)
-    speeds = jnp.asarray(speeds)
-    if interpolation == "step":
-        k = jnp.clip(jnp.searchsorted(times, ts, side="right") - 1, 0, times.shape[0] - 1)
-        return speeds[k]
-    if interpolation == "linear":
-        return jax.vmap(lambda col: jnp.interp(ts, times, col), in_axes=1, out_axes=1)(speeds)
-    raise ValueError(f"`interpolation` must be 'step' or 'linear', got {interpolation!r}.")
-
-
-def schedule_angles(times, speeds, ts, interpolation="step", phi0=None):
-    """Exact integral φ(t) = φ₀ + ∫₀ᵗ ω dt of a step or linear wheel-speed table (eq. 2.55)."""
-    times = jnp.asarray(times)
-    speeds = jnp.asarray(speeds)
-    dt = jnp.diff(times)
-    if interpolation == "step":
-        seg = speeds[:-1] * dt[:, None]
-    else:
-        seg = 0.5 * (speeds[:-1] + speeds[1:]) * dt[:, None]
-    cum = jnp.concatenate([jnp.zeros((1, speeds.shape[1]), speeds.dtype), jnp.cumsum(seg, 0)])
-    k = jnp.clip(jnp.searchsorted(times, ts, side="right") - 1, 0, times.shape[0] - 2)
-    tau = ts - times[k]
-    w0 = speeds[k]
-    if interpolation == "step":
-        part = w0 * tau[:, None]
-    else:
-        slope = (speeds[k + 1] - w0) / dt[k][:, None]
-        part = w0 * tau[:, None] + 0.5 * slope * tau[:, None] ** 2
-    phi = cum[k] + part
-    if phi0 is not None:
-        phi = phi + jnp.asarray(phi0)
-    return phi
+def _table(times, speeds, interpolation):
+    return Schedule(
+        jnp.asarray(times, dtype=float), jnp.asarray(speeds, dtype=float), interpolation
+    )
 
 
 def race_tracking(
@@ -187,8 +157,11 @@ def race_tracking(
         times, speeds = TABLE_2_1[:, 0], TABLE_2_1[:, 1:]
     times = jnp.asarray(times, dtype=float)
     ts = jnp.arange(float(times[0]), float(times[-1]) + 0.5 * dt, dt)
-    w = schedule_speeds(times, speeds, ts, interpolation)
-    phi = schedule_angles(times, speeds, ts, interpolation, phi0)
+    sched = _table(times, speeds, interpolation)
+    w = jax.vmap(sched)(ts)
+    phi = jax.vmap(sched.integral)(ts)
+    if phi0 is not None:
+        phi = phi + jnp.asarray(phi0)
     idx = jax.vmap(lambda p: race_indices(layout, p))(phi)
     Om_id = jax.vmap(lambda wk: forward_kinematics(layout, wk))(w)
     Om = jax.vmap(lambda wk, ik: forward_kinematics(layout, wk, race_rows(layout, ik)))(w, idx)

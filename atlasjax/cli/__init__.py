@@ -1,7 +1,8 @@
 """The `atlasjax` command line: a thin I/O layer over the pure physics core.
 
-Each subcommand lives in its own module exposing `register(subparsers)`, which adds a parser
-whose `func` default runs the command and returns an exit code.
+Each subcommand lives in its own module `atlasjax/cli/_cmd_<name>.py` exposing
+`register(subparsers)`, which adds a parser whose `func` default runs the command and returns
+an exit code. Modules are discovered by name, listed in the order of `ORDER`.
 """
 
 from __future__ import annotations
@@ -12,10 +13,21 @@ import sys
 
 from ._layout_io import ConfigError
 
-#: (module, command) pairs, in the order `atlasjax --help` lists them.
-SUBCOMMANDS = [
-    ("atlasjax.cli._cmd_kinematics", "kinematics"),
-]
+#: Preferred order of subcommands in `atlasjax --help`; others follow alphabetically.
+ORDER = ["optimize", "kinematics", "simulate", "montecarlo", "reproduce"]
+
+
+def _subcommand_modules():
+    import pkgutil
+    from pathlib import Path
+
+    names = [
+        m.name[len("_cmd_") :]
+        for m in pkgutil.iter_modules([str(Path(__file__).parent)])
+        if m.name.startswith("_cmd_")
+    ]
+    names.sort(key=lambda n: (ORDER.index(n) if n in ORDER else len(ORDER), n))
+    return [f"atlasjax.cli._cmd_{n}" for n in names]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
         "omnidirectional wheels (Atlas class). Every subcommand runs with no arguments.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for mod, _ in SUBCOMMANDS:
+    for mod in _subcommand_modules():
         importlib.import_module(mod).register(sub)
     return parser
 

@@ -1,0 +1,487 @@
+"""The structure-exploiting simulator (fast path).
+
+The thesis model separates into a rigid-body part (sphere rotation, wheel angles, platform;
+eqs. 2.21, 3.38-3.40, 3.43-3.44) that does not depend on the vibration, and a linear
+time-invariant vibration part driven by the wheel-shape excitation (eqs. 3.41-3.42). The
+simulator exploits that:
+
+- macro steps of length H = `substeps`·dt advance the rigid part: exactly for prescribed
+  wheel speeds (the schedule is integrated in closed form), with a diffrax `Tsit5` step for
+  wheel torques;
+- inside each macro step, `substeps` fine steps advance the vibration state with the exact
+  first-order-hold discretisation (`_vibration.discretise`) of the LTI system, the wheel
+  angles interpolated by cubic Hermite from the macro step;
+- running peaks and smooth-peak accumulators are carried, never 10⁵-step histories; the
+  history is saved once per macro step only when asked.
+
+A tight-tolerance monolithic diffrax solve of the same equations (`_reference.py`) and an
+independent scipy implementation (tests/reference_scipy.py) cross-check this path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from ._custom_types import Array
+from ._dynamics import (
+    com_torque,
+    minimum_normal_forces,
+    static_normal_forces,
+    torque_drive_acceleration,
+    traction_forces,
+    traction_from_torques,
+)
+from ._kinematics import constraint_rows, forward_kinematics
+from ._metrics import safe_norm
+from ._params import PlatformParams
+from ._quaternion import quat_derivative, quat_step
+from ._schedule import Schedule
+from ._vibration import (
+    build_linear_model,
+    discretise,
+    equilibrium_state,
+    outputs,
+    state_space,
+)
+from ._wheel_shape import excitation, gap_depth, mecanum_depth, radius_profile
+
+DRIVE_MODES = ("speed", "torque")
+
+STATUS_OK = 0
+STATUS_NONFINITE = 1
+STATUS_UNSTABLE = 2
+SIM_STATUS_MESSAGES = {
+    STATUS_OK: "ok",
+    STATUS_NONFINITE: "non-finite state: the solve failed (check parameters and time step)",
+    STATUS_UNSTABLE: "the linear vibration model is unstable (negative stiffness, e.g. the "
+    "printed closure sign with a large K')",
+}
+
+
+class Drive(eqx.Module):
+    """Inputs of a simulation.
+
+    - `mode` (static): "speed" (prescribed wheel speeds ω(t), the thesis' vibration studies)
+      or "torque" (wheel torques T(t), §3.2.1 "perfect world").
+    - `wheel`: `Schedule` of wheel speeds [rad/s] or torques [N m], width = wheels.
+    - `platform_force`: `Schedule` of the platform force P [N], width 3.
+    - `wheel_angles0` [rad], `q0` (unit quaternion), `Omega0` [rad/s] (torque mode only).
+    """
+
+    wheel: Schedule
+    platform_force: Schedule
+    wheel_angles0: Array
+    q0: Array
+    Omega0: Array
+    mode: str = eqx.field(static=True, default="speed")
+
+    def __check_init__(self):
+        if self.mode not in DRIVE_MODES:
+            raise ValueError(f"`mode` must be one of {DRIVE_MODES}, got {self.mode!r}.")
+        if self.platform_force.width != 3:
+            raise ValueError(
+                f"`platform_force` schedule must have 3 columns, got {self.platform_force.width}."
+            )
+        if jnp.shape(self.q0) != (4,) or jnp.shape(self.Omega0) != (3,):
+            raise ValueError("`q0` must have shape (4,) and `Omega0` shape (3,).")
+
+
+def constant_speed_drive(wheel_speeds, *, platform_force=(0.0, 0.0, 0.0), wheel_angles0=None):
+    """Constant wheel speeds [rad/s] from rest at θ = 0 (the thesis' vibration cases)."""
+    w = jnp.asarray(wheel_speeds, dtype=float)
+    n = w.shape[0]
+    return Drive(
+        wheel=Schedule.constant(w),
+        platform_force=Schedule.constant(platform_force),
+        wheel_angles0=jnp.zeros(n) if wheel_angles0 is None else jnp.asarray(wheel_angles0),
+        q0=jnp.array([1.0, 0, 0, 0]),
+        Omega0=jnp.zeros(3),
+        mode="speed",
+    )
+
+
+def constant_torque_drive(torques, *, platform_force=(0.0, 0.0, 0.0)):
+    """Constant wheel torques [N m] and platform force [N] from rest (the §3.2.1 steps)."""
+    T = jnp.asarray(torques, dtype=float)
+    return Drive(
+        wheel=Schedule.constant(T),
+        platform_force=Schedule.constant(platform_force),
+        wheel_angles0=jnp.zeros(T.shape[0]),
+        q0=jnp.array([1.0, 0, 0, 0]),
+        Omega0=jnp.zeros(3),
+        mode="torque",
+    )
+
+
+class Peaks(eqx.Module):
+    """Running statistics carried through the scan (per simulation)."""
+
+    peak_displacement: Array  # max_t |ΔR| [m]
+    peak_elastic: Array  # max_t |ΔR − ΔR_rigid| [m]
+    sum_p: Array  # Σ (|ΔR|/s)^p
+    sum_p_elastic: Array
+    min_margin: Array  # (wheels,) min_t (μ N − |λ|/sin α) [N]
+    required_normal: Array  # (wheels,) max_t (N_min − ΔN) [N]
+    max_abs_dN: Array  # (wheels,) max_t |ΔN| [N]
+    count: Array
+
+
+class Trajectory(eqx.Module):
+    """History saved once per macro step (all arrays have a leading time axis)."""
+
+    ts: Array
+    q: Array
+    Omega: Array
+    wheel_angles: Array
+    wheel_speeds: Array
+    platform_position: Array
+    platform_velocity: Array
+    displacement: Array
+    elastic_displacement: Array
+    normal_forces: Array
+    traction: Array
+    slip_margin: Array
+
+
+class SimulationResult(eqx.Module):
+    """What `simulate` returns. Units: SI. `status` 0 = ok (see `SIM_STATUS_MESSAGES`)."""
+
+    trajectory: Trajectory | None
+    peak_displacement_m: Array
+    peak_elastic_displacement_m: Array
+    smooth_peak_displacement_m: Array
+    smooth_peak_elastic_m: Array
+    min_slip_margin_n: Array
+    required_normal_forces_n: Array
+    static_normal_forces_n: Array
+    required_preload_n: Array
+    max_dynamic_normal_force_n: Array
+    final_q: Array
+    final_Omega: Array
+    final_wheel_angles: Array
+    final_state: Array
+    num_steps: int = eqx.field(static=True)
+    num_macro_steps: int = eqx.field(static=True)
+    status: Array = None
+
+
+def excitation_scale(params: PlatformParams):
+    """Scale s [m] for the smooth peak: √n · max Δrᵢ (an upper bound of the rigid excitation)."""
+    sh = params.shape
+    R = params.layout.sphere_radius
+    if sh.kind == "mecanum":
+        dr = mecanum_depth(sh.roller_radius, R)
+    else:
+        dr = gap_depth(sh.num_rollers, sh.roundness, sh.base_radius, R)
+    return jnp.sqrt(float(params.num_wheels)) * jnp.max(dr) + 1e-12
+
+
+def _rigid_fields(params, drive, t, y):
+    """Rigid-body vector field f(t, y, args) for torque drive; y = (q, Ω, θ)."""
+    q, Om, th = y
+    lay = params.layout
+    a_l = drive.platform_force(t) / params.total_mass
+    Om_dot = torque_drive_acceleration(params, q, Om, drive.wheel(t), a_l)
+    w = (lay.sphere_radius / lay.wheel_radii) * (constraint_rows(lay) @ Om)
+    return quat_derivative(q, Om), Om_dot, w
+
+
+def rigid_vector_field(t, y, args):
+    """diffrax-shaped f(t, y, args) of the torque-driven rigid part; args = (params, drive)."""
+    params, drive = args
+    return _rigid_fields(params, drive, t, y)
+
+
+class _Macro(eqx.Module):
+    t: Array
+    q: Array
+    Om: Array
+    th: Array
+    w: Array
+    lam: Array
+    a: Array
+    Rl: Array
+    Vl: Array
+
+
+def _macro_eval_speed(params, drive, t, q):
+    lay = params.layout
+    w = drive.wheel(t)
+    th = drive.wheel_angles0 + drive.wheel.integral(t)
+    Om = forward_kinematics(lay, w)
+    Om_dot = forward_kinematics(lay, drive.wheel.rate(t))
+    a = drive.platform_force(t) / params.total_mass
+    lam = traction_forces(params, q, Om, Om_dot, a)
+    return w, th, Om, lam, a
+
+
+def simulate(
+    params: PlatformParams,
+    drive: Drive,
+    t1: float,
+    *,
+    dt: float = 2.5e-4,
+    substeps: int = 40,
+    save_history: bool = True,
+    smooth_p: float = 16.0,
+    unroll: int = 1,
+    X0=None,
+) -> SimulationResult:
+    """Simulate the platform from t = 0 to `t1` [s] (fast path, see module docstring).
+
+    **Arguments:**
+
+    - `params`: `PlatformParams`; `drive`: `Drive`.
+    - `t1`, `dt` [s], `substeps`: Python numbers (they fix the scan lengths: changing them
+      recompiles). The vibration step is `dt`; the rigid part steps every `substeps`·dt.
+    - `save_history`: keep a `Trajectory` sampled every macro step (off for batches).
+    - `smooth_p`: exponent of the smooth peak (a time-averaged p-norm, ≤ the true peak).
+    - `X0`: initial reduced vibration state (default: rest in static equilibrium).
+
+    **Returns:** `SimulationResult`. Never raises on value problems: a non-finite state sets
+    `status`, so one bad member does not kill a vmapped batch.
+    """
+    if not (isinstance(t1, (int, float)) and isinstance(dt, (int, float))):
+        raise ValueError("`t1` and `dt` must be Python numbers (they fix the number of steps).")
+    if not (math.isfinite(t1) and math.isfinite(dt)) or t1 <= 0 or dt <= 0:
+        raise ValueError(f"time span must be non-empty and forward: got t1={t1}, dt={dt}.")
+    substeps = int(substeps)
+    if substeps < 1:
+        raise ValueError(f"`substeps` must be >= 1, got {substeps}.")
+    n = params.num_wheels
+    if drive.wheel.width != n:
+        raise ValueError(
+            f"`drive.wheel` schedule has {drive.wheel.width} columns, the layout has {n} wheels."
+        )
+    if jnp.shape(drive.wheel_angles0) != (n,):
+        raise ValueError(f"`wheel_angles0` must have shape ({n},).")
+    H = dt * substeps
+    n_macro = max(1, int(math.ceil(t1 / H - 1e-9)))
+    lay = params.layout
+    R = lay.sphere_radius
+    model = build_linear_model(params)
+    nz = model.num_dof
+    if nz:
+        disc = discretise(state_space(model), dt)
+    N0 = static_normal_forces(params)
+    scale = excitation_scale(params)
+    A_rows = constraint_rows(lay)
+    term = diffrax.ODETerm(rigid_vector_field)
+    solver = diffrax.Tsit5()
+    args = (params, drive)
+
+    # ---- initial macro state
+    q0 = drive.q0 / safe_norm(drive.q0)
+    if drive.mode == "speed":
+        w0, th0, Om0, lam0, a0 = _macro_eval_speed(params, drive, 0.0, q0)
+    else:
+        Om0 = drive.Omega0
+        th0 = drive.wheel_angles0
+        w0 = (R / lay.wheel_radii) * (A_rows @ Om0)
+        a0 = drive.platform_force(0.0) / params.total_mass
+        lam0 = traction_from_torques(params, q0, Om0, drive.wheel(0.0), a0)
+    m0 = _Macro(jnp.asarray(0.0), q0, Om0, th0, w0, lam0, a0, jnp.zeros(3), jnp.zeros(3))
+    e0 = excitation(params.shape, th0, R)
+    X_init = (
+        (equilibrium_state(model, e0) if X0 is None else jnp.asarray(X0)) if nz else (jnp.zeros(0))
+    )
+    zeros_n = jnp.zeros(n)
+    stats0 = Peaks(
+        jnp.asarray(0.0),
+        jnp.asarray(0.0),
+        jnp.asarray(0.0),
+        jnp.asarray(0.0),
+        jnp.full((n,), jnp.inf),
+        jnp.full((n,), -jnp.inf),
+        zeros_n,
+        jnp.asarray(0.0),
+    )
+
+    def excite(th, thd):
+        e = excitation(params.shape, th, R)
+        _, de, _ = radius_profile(params.shape, th, R)
+        return e, de * thd
+
+    def fine_outputs(X, e, ed):
+        if nz:
+            return outputs(model, X, e, ed)
+        dR = model.H @ (model.P @ e)
+        return dR, dR - model.rigid_map @ e, jnp.zeros(n)
+
+    def update_stats(st, dR, el, dN, lam):
+        """Fold a block of fine-step outputs (leading axis: fine steps) into the stats."""
+        r2 = jnp.sum(dR * dR, -1)
+        e2 = jnp.sum(el * el, -1)
+        Nmin = minimum_normal_forces(params, lam)
+        margin = params.friction * (N0 + dN - Nmin)
+        return Peaks(
+            jnp.maximum(st.peak_displacement, _safe_sqrt(jnp.max(r2))),
+            jnp.maximum(st.peak_elastic, _safe_sqrt(jnp.max(e2))),
+            st.sum_p + jnp.sum((r2 / scale**2) ** (0.5 * smooth_p)),
+            st.sum_p_elastic + jnp.sum((e2 / scale**2) ** (0.5 * smooth_p)),
+            jnp.minimum(st.min_margin, jnp.min(margin, 0)),
+            jnp.maximum(st.required_normal, jnp.max(Nmin - dN, 0)),
+            jnp.maximum(st.max_abs_dN, jnp.max(jnp.abs(dN), 0)),
+            st.count + r2.shape[0],
+        )
+
+    def macro_step(carry, k):
+        m, X, stats = carry
+        t_next = (k + 1.0) * H
+        # -- rigid part
+        if drive.mode == "speed":
+            Om_mid = forward_kinematics(lay, drive.wheel(m.t + 0.5 * H))
+            q1 = quat_step(m.q, Om_mid, H)
+            w1, th1, Om1, lam1, a1 = _macro_eval_speed(params, drive, t_next, q1)
+        else:
+            y0 = (m.q, m.Om, m.th)
+            st0 = solver.init(term, m.t, t_next, y0, args)
+            y1, _, _, _, _ = solver.step(term, m.t, t_next, y0, args, st0, made_jump=False)
+            q1 = y1[0] / safe_norm(y1[0])
+            Om1, th1 = y1[1], y1[2]
+            w1 = (R / lay.wheel_radii) * (A_rows @ Om1)
+            a1 = drive.platform_force(t_next) / params.total_mass
+            lam1 = traction_from_torques(params, q1, Om1, drive.wheel(t_next), a1)
+        Vl1 = drive.platform_force.integral(t_next) / params.total_mass
+        Rl1 = m.Rl + 0.5 * (m.Vl + Vl1) * H
+        m1 = _Macro(t_next, q1, Om1, th1, w1, lam1, a1, Rl1, Vl1)
+
+        # -- vibration fine steps, vectorised over the macro step except for the LTI
+        #    recurrence: cubic Hermite θ(s), linear a(s) and λ(s).
+        s = jnp.arange(1, substeps + 1, dtype=m.th.dtype)[:, None] / substeps
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        th = h00 * m.th + h10 * H * m.w + h01 * th1 + h11 * H * w1
+        dh00, dh10 = (6 * s**2 - 6 * s) / H, 3 * s**2 - 4 * s + 1
+        dh01, dh11 = (-6 * s**2 + 6 * s) / H, 3 * s**2 - 2 * s
+        thd = dh00 * m.th + dh10 * m.w + dh01 * th1 + dh11 * w1
+        a = (1 - s) * m.a + s * a1
+        lam = (1 - s) * m.lam + s * lam1
+        e, ed = jax.vmap(excite)(th, thd)
+        if nz:
+            e_start = excitation(params.shape, m.th, R)
+            u = jnp.concatenate([e, a], 1)
+            u_prev = jnp.concatenate([jnp.concatenate([e_start, m.a])[None], u[:-1]], 0)
+            G = u_prev @ disc.W0.T + u @ disc.W1.T
+
+            def lti(Xc, g):
+                Xn = disc.Phi @ Xc + g
+                return Xn, Xn
+
+            X1, Xs = jax.lax.scan(lti, X, G, unroll=unroll)
+        else:
+            X1, Xs = X, jnp.zeros((substeps, 0))
+        dR, el, dN = jax.vmap(fine_outputs)(Xs, e, ed)
+        stats1 = update_stats(stats, dR, el, dN, lam)
+        if save_history:
+            Ntot = N0 + dN[-1]
+            margin = params.friction * (Ntot - minimum_normal_forces(params, lam1))
+            rec = (t_next, q1, Om1, th1, w1, Rl1, Vl1, dR[-1], el[-1], Ntot, lam1, margin)
+        else:
+            rec = None
+        return (m1, X1, stats1), rec
+
+    (mf, Xf, stats), hist = jax.lax.scan(
+        jax.checkpoint(macro_step), (m0, X_init, stats0), jnp.arange(n_macro, dtype=float)
+    )
+    traj = None
+    if save_history:
+        e_init, ed_init = excite(th0, w0)
+        dR0, el0, dN0 = fine_outputs(X_init, e_init, ed_init)
+        margin0 = (
+            params.friction * (N0 + dN0) - minimum_normal_forces(params, lam0) * params.friction
+        )
+        first = (
+            jnp.asarray(0.0),
+            q0,
+            Om0,
+            th0,
+            w0,
+            jnp.zeros(3),
+            jnp.zeros(3),
+            dR0,
+            el0,
+            N0 + dN0,
+            lam0,
+            margin0,
+        )
+        cat = [jnp.concatenate([jnp.asarray(f)[None], h], 0) for f, h in zip(first, hist)]
+        traj = Trajectory(*cat)
+    count = stats.count
+    smooth = scale * (stats.sum_p / count) ** (1.0 / smooth_p)
+    smooth_el = scale * (stats.sum_p_elastic / count) ** (1.0 / smooth_p)
+    req = stats.required_normal
+    req_preload = required_preload(params, req)
+    finite = (
+        jnp.all(jnp.isfinite(Xf))
+        & jnp.isfinite(stats.peak_displacement)
+        & jnp.all(jnp.isfinite(mf.Om))
+    )
+    unstable = _unstable(model) if nz else jnp.asarray(False)
+    status = jnp.where(~finite, STATUS_NONFINITE, jnp.where(unstable, STATUS_UNSTABLE, STATUS_OK))
+    return SimulationResult(
+        trajectory=traj,
+        peak_displacement_m=stats.peak_displacement,
+        peak_elastic_displacement_m=stats.peak_elastic,
+        smooth_peak_displacement_m=smooth,
+        smooth_peak_elastic_m=smooth_el,
+        min_slip_margin_n=jnp.min(stats.min_margin),
+        required_normal_forces_n=req,
+        static_normal_forces_n=N0,
+        required_preload_n=req_preload,
+        max_dynamic_normal_force_n=stats.max_abs_dN,
+        final_q=mf.q,
+        final_Omega=mf.Om,
+        final_wheel_angles=mf.th,
+        final_state=Xf,
+        num_steps=n_macro * substeps,
+        num_macro_steps=n_macro,
+        status=status.astype(jnp.int32),
+    )
+
+
+def _safe_sqrt(x):
+    pos = x > 0
+    return jnp.where(pos, jnp.sqrt(jnp.where(pos, x, 1.0)), 0.0)
+
+
+def _unstable(model):
+    # Negative stiffness eigenvalue of the reduced model (printed closure sign, large K').
+    L = jnp.linalg.cholesky(model.M)
+    Li = jnp.linalg.inv(L)
+    lam = jnp.linalg.eigvalsh(jax.lax.stop_gradient(Li @ model.S @ Li.T))
+    return jnp.min(lam) < -1e-9 * jnp.max(jnp.abs(lam))
+
+
+def required_preload(params: PlatformParams, required_normal):
+    """Smallest preload magnitude P [N] along the closure axis ĉ (pushing the sphere onto the
+    wheels, force −P ĉ... i.e. along the direction that compresses every contact) such that the
+    static normal forces N⁰(P) = N_g + P n_c reach `required_normal`: max over wheels with
+    n_c,ᵢ > 0 of (requiredᵢ − N_g,ᵢ) / n_c,ᵢ, floored at 0 (eqs. 3.45-3.46 intent)."""
+    Rh = params.layout.contact_dirs
+    d = params.preload
+    dn = safe_norm(d)
+    # preload direction: the configured preload, else the direction that loads all contacts
+    # equally (Σ R̂ᵢ), i.e. pressing the sphere onto the wheels.
+    default = jnp.sum(Rh, 0)
+    u = jnp.where(dn > 0, d / jnp.where(dn > 0, dn, 1.0), default / safe_norm(default))
+    Ng = static_normal_forces(eqx.tree_at(lambda p: p.preload, params, jnp.zeros(3)))
+    if Rh.shape[0] == 3:
+        nc = jnp.linalg.solve(Rh.T, u)
+    else:
+        nc = Rh @ jnp.linalg.solve(Rh.T @ Rh, u)
+    pos = nc > 1e-12
+    need = jnp.where(pos, (required_normal - Ng) / jnp.where(pos, nc, 1.0), -jnp.inf)
+    return jnp.maximum(jnp.max(need), 0.0)
+
+
+def status_message(code) -> str:
+    return SIM_STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
+
+
+__all__ = ["simulate", "Drive", "SimulationResult", "Trajectory", "com_torque"]
