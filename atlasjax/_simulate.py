@@ -413,8 +413,8 @@ def simulate(
         cat = [jnp.concatenate([jnp.asarray(f)[None], h], 0) for f, h in zip(first, hist)]
         traj = Trajectory(*cat)
     count = stats.count
-    smooth = scale * (stats.sum_p / count) ** (1.0 / smooth_p)
-    smooth_el = scale * (stats.sum_p_elastic / count) ** (1.0 / smooth_p)
+    smooth = scale * _safe_root(stats.sum_p / count, smooth_p)
+    smooth_el = scale * _safe_root(stats.sum_p_elastic / count, smooth_p)
     req = stats.required_normal
     req_preload = required_preload(params, req)
     finite = (
@@ -443,6 +443,12 @@ def simulate(
         num_macro_steps=n_macro,
         status=status.astype(jnp.int32),
     )
+
+
+def _safe_root(x, p):
+    """x^(1/p) with a finite (zero) gradient at x = 0 (double-where)."""
+    pos = x > 0
+    return jnp.where(pos, jnp.where(pos, x, 1.0) ** (1.0 / p), 0.0)
 
 
 def _safe_sqrt(x):
