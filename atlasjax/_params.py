@@ -20,6 +20,7 @@ from ._wheel_shape import WheelShape
 
 VIBRATION_MODELS = ("thesis", "coupled")
 CLOSURE_SIGNS = ("physical", "printed")
+EXCITATION_FORMS = ("kinematic", "eq_3_3")
 
 
 class PlatformParams(eqx.Module):
@@ -44,7 +45,11 @@ class PlatformParams(eqx.Module):
     - `sign_sharpness` [rad/s]: width of the smooth sign functions (NOTES item 10).
     - static: `rigid_contact`, `rigid_mount` (exact constraints, NOTES item 6),
       `closure_sign` ("physical" default, or "printed", NOTES item 5),
-      `vibration_model` ("thesis" per-contact §3.1.2, or "coupled" 3-D).
+      `vibration_model` ("thesis" per-contact §3.1.2, or "coupled" 3-D),
+      `excitation_form` ("kinematic" default: the contact spring acts on s − Δ − e, exact for
+      the kinked printed profile; or "eq_3_3": the printed eq. 3.41 forcing −M_s r̈_w with r̈_w
+      from eq. 3.3, which drops the impulses at the roller-gap edges, NOTES item 4; thesis
+      per-contact model only).
     """
 
     layout: Layout
@@ -72,11 +77,18 @@ class PlatformParams(eqx.Module):
     rigid_mount: bool = eqx.field(static=True, default=False)
     closure_sign: str = eqx.field(static=True, default="physical")
     vibration_model: str = eqx.field(static=True, default="thesis")
+    excitation_form: str = eqx.field(static=True, default="kinematic")
 
     def __check_init__(self):
         n = self.layout.num_wheels
         check_choice("closure_sign", self.closure_sign, CLOSURE_SIGNS)
         check_choice("vibration_model", self.vibration_model, VIBRATION_MODELS)
+        check_choice("excitation_form", self.excitation_form, EXCITATION_FORMS)
+        if self.excitation_form == "eq_3_3" and self.vibration_model != "thesis":
+            raise ValueError(
+                "`excitation_form` 'eq_3_3' exists for the thesis per-contact model "
+                "only (vibration_model='thesis')."
+            )
         if self.shape.num_wheels != n:
             raise ValueError(f"`shape` describes {self.shape.num_wheels} wheels, layout has {n}.")
         for name in ("sphere_mass", "platform_mass", "closure_axis_stiffness", "sign_sharpness"):
@@ -157,6 +169,7 @@ def make_params(
     rigid_mount=False,
     closure_sign="physical",
     vibration_model="thesis",
+    excitation_form="kinematic",
 ) -> PlatformParams:
     """Build `PlatformParams`, broadcasting scalars over wheels.
 
@@ -200,6 +213,7 @@ def make_params(
         rigid_mount=bool(rigid_mount),
         closure_sign=closure_sign,
         vibration_model=vibration_model,
+        excitation_form=excitation_form,
     )
 
 

@@ -53,9 +53,12 @@ def _field(t, y, args):
         w = (lay.sphere_radius / lay.wheel_radii) * (constraint_rows(lay) @ Om)
         dOm = torque_drive_acceleration(params, q, Om, drive.wheel(t), a)
     e = excitation(params.shape, th, lay.sphere_radius)
-    _, de, _ = radius_profile(params.shape, th, lay.sphere_radius)
+    _, de, d2e = radius_profile(params.shape, th, lay.sphere_radius)
     if X.shape[0]:
         dX = ss.A @ X + ss.B_e @ e + ss.B_v @ (de * w) + ss.B_a @ a
+        if params.excitation_form == "eq_3_3":
+            # eq. 3.3 (θ̈ neglected here: constant or slowly varying speeds)
+            dX = dX + ss.B_r @ (w**2 * d2e)
     else:
         dX = X
     return quat_derivative(q, Om_use), dOm, w, Vl, a, dX

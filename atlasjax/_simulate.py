@@ -266,8 +266,9 @@ def simulate(
     R = lay.sphere_radius
     model = build_linear_model(params)
     nz = model.num_dof
+    rdd_input = params.excitation_form == "eq_3_3"
     if nz:
-        disc = discretise(state_space(model), dt)
+        disc = discretise(state_space(model), dt, with_rddot=rdd_input)
     N0 = static_normal_forces(params)
     scale = excitation_scale(params)
     A_rows = constraint_rows(lay)
@@ -361,12 +362,24 @@ def simulate(
         dh01, dh11 = (-6 * s**2 + 6 * s) / H, 3 * s**2 - 2 * s
         thd = dh00 * m.th + dh10 * m.w + dh01 * th1 + dh11 * w1
         a = (1 - s) * m.a + s * a1
+        if rdd_input:
+            d2h00, d2h10 = (12 * s - 6) / H**2, (6 * s - 4) / H
+            d2h01, d2h11 = (-12 * s + 6) / H**2, (6 * s - 2) / H
+            thdd = d2h00 * m.th + d2h10 * m.w + d2h01 * th1 + d2h11 * w1
+            rdd = jax.vmap(lambda t_, td, tdd: _rddot(params.shape, t_, td, tdd, R))(th, thd, thdd)
+            thdd0 = (-6.0 / H**2) * m.th + (-4.0 / H) * m.w + (6.0 / H**2) * th1 + (-2.0 / H) * w1
+            rdd_start = _rddot(params.shape, m.th, m.w, thdd0, R)
         lam = (1 - s) * m.lam + s * lam1
         e, ed = jax.vmap(excite)(th, thd)
         if nz:
             e_start = excitation(params.shape, m.th, R)
-            u = jnp.concatenate([e, a], 1)
-            u_prev = jnp.concatenate([jnp.concatenate([e_start, m.a])[None], u[:-1]], 0)
+            if rdd_input:
+                u = jnp.concatenate([e, a, rdd], 1)
+                u0 = jnp.concatenate([e_start, m.a, rdd_start])
+            else:
+                u = jnp.concatenate([e, a], 1)
+                u0 = jnp.concatenate([e_start, m.a])
+            u_prev = jnp.concatenate([u0[None], u[:-1]], 0)
             G = u_prev @ disc.W0.T + u @ disc.W1.T
 
             def lti(Xc, g):
@@ -443,6 +456,12 @@ def simulate(
         num_macro_steps=n_macro,
         status=status.astype(jnp.int32),
     )
+
+
+def _rddot(shape, th, thd, thdd, R):
+    """Smooth part of r̈_w = θ̇² r_w″ + θ̈ r_w′ (eq. 3.3)."""
+    _, d1, d2 = radius_profile(shape, th, R)
+    return thd**2 * d2 + thdd * d1
 
 
 def _safe_root(x, p):

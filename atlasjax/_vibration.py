@@ -52,6 +52,7 @@ class LinearModel(eqx.Module):
     E_e: Array
     E_v: Array
     E_a: Array
+    E_r: Array  # forcing by r̈_w (eq. 3.3), nonzero only for excitation_form="eq_3_3"
     T: Array
     P: Array
     Q: Array
@@ -111,27 +112,25 @@ def build_linear_model(params: PlatformParams) -> LinearModel:
     Be = Gs.T * K[None, :]
     Bv = Gs.T * C[None, :]
     Nfull = Mfull.shape[0]
+    if params.excitation_form == "eq_3_3":
+        return _printed_forcing_model(params, Mfull, D, S, Be, Bv, Ba, H, Gs, Gm, rigid_map, n)
     T, P = _constraint_maps(params, nrm, N_pos, Nfull)
+    common = dict(
+        T=T,
+        P=P,
+        H=H,
+        Gs=Gs,
+        Gm=Gm,
+        rigid_map=rigid_map,
+        contact_K=K,
+        contact_C=C,
+        rigid_contact=params.rigid_contact,
+    )
     if T.shape[1] == 0:
         z = jnp.zeros((0, 0))
         ze = jnp.zeros((0, n))
         return LinearModel(
-            z,
-            z,
-            z,
-            ze,
-            ze,
-            jnp.zeros((0, 3)),
-            T,
-            P,
-            ze,
-            H,
-            Gs,
-            Gm,
-            rigid_map,
-            K,
-            C,
-            params.rigid_contact,
+            M=z, D=z, S=z, E_e=ze, E_v=ze, E_a=jnp.zeros((0, 3)), E_r=ze, Q=ze, **common
         )
     Mr = T.T @ Mfull @ T
     Dr = T.T @ D @ T
@@ -139,9 +138,54 @@ def build_linear_model(params: PlatformParams) -> LinearModel:
     Q = jnp.linalg.solve(Mr, T.T @ Mfull @ P)
     E_e = T.T @ (Be - S @ P) + Sr @ Q
     E_v = T.T @ (Bv - D @ P) + Dr @ Q
-    E_a = T.T @ Ba
     return LinearModel(
-        Mr, Dr, Sr, E_e, E_v, E_a, T, P, Q, H, Gs, Gm, rigid_map, K, C, params.rigid_contact
+        M=Mr, D=Dr, S=Sr, E_e=E_e, E_v=E_v, E_a=T.T @ Ba, E_r=jnp.zeros_like(E_e), Q=Q, **common
+    )
+
+
+def _printed_forcing_model(params, Mfull, D, S, Be, Bv, Ba, H, Gs, Gm, rigid_map, n):
+    """Eq. 3.41 as printed: coordinates x' = x − E e (the thesis' Δ + δ instead of s) forced by
+    −M_s r̈_w with r̈_w from eq. 3.3 (smooth part only: the impulses at the gap edges are
+    dropped, NOTES item 4). Constraints are homogeneous in x' (δ = s' − Δ)."""
+    E = jnp.concatenate([jnp.eye(n), jnp.zeros((n, n))], 0)
+    Nfull = Mfull.shape[0]
+    rc, rm = params.rigid_contact, params.rigid_mount
+    eye_n = jnp.eye(n)
+    if rc and rm:
+        T = jnp.zeros((Nfull, 0))
+    elif rc:
+        T = jnp.concatenate([eye_n, eye_n], 0)
+    elif rm:
+        T = jnp.concatenate([eye_n, jnp.zeros((n, n))], 0)
+    else:
+        T = jnp.eye(Nfull)
+    common = dict(
+        T=T,
+        P=E,
+        H=H,
+        Gs=Gs,
+        Gm=Gm,
+        rigid_map=rigid_map,
+        contact_K=params.contact_stiffness,
+        contact_C=params.contact_damping,
+        rigid_contact=rc,
+    )
+    if T.shape[1] == 0:
+        z = jnp.zeros((0, 0))
+        ze = jnp.zeros((0, n))
+        return LinearModel(
+            M=z, D=z, S=z, E_e=ze, E_v=ze, E_a=jnp.zeros((0, 3)), E_r=ze, Q=ze, **common
+        )
+    return LinearModel(
+        M=T.T @ Mfull @ T,
+        D=T.T @ D @ T,
+        S=T.T @ S @ T,
+        E_e=T.T @ (Be - S @ E),
+        E_v=T.T @ (Bv - D @ E),
+        E_a=T.T @ Ba,
+        E_r=-T.T @ Mfull @ E,
+        Q=jnp.zeros((T.shape[1], n)),
+        **common,
     )
 
 
@@ -184,6 +228,7 @@ class StateSpace(eqx.Module):
     B_e: Array
     B_v: Array
     B_a: Array
+    B_r: Array
 
 
 def state_space(model: LinearModel) -> StateSpace:
@@ -195,11 +240,11 @@ def state_space(model: LinearModel) -> StateSpace:
     def lift(E):
         return jnp.concatenate([jnp.zeros_like(E), jnp.linalg.solve(model.M, E)], 0)
 
-    return StateSpace(A, lift(model.E_e), lift(model.E_v), lift(model.E_a))
+    return StateSpace(A, lift(model.E_e), lift(model.E_v), lift(model.E_a), lift(model.E_r))
 
 
 class Discretisation(eqx.Module):
-    """Exact step X₁ = Φ X₀ + W₀ u₀ + W₁ u₁ for inputs u = [e, a] linear over the step."""
+    """Exact step X₁ = Φ X₀ + W₀ u₀ + W₁ u₁ for inputs u = [e, a, r̈] linear over the step."""
 
     Phi: Float[Array, "state state"]
     W0: Array
@@ -207,7 +252,7 @@ class Discretisation(eqx.Module):
     dt: Float[Array, ""]
 
 
-def discretise(ss: StateSpace, dt) -> Discretisation:
+def discretise(ss: StateSpace, dt, *, with_rddot: bool = False) -> Discretisation:
     """First-order-hold discretisation by one matrix exponential (Van Loan's block trick):
     exp(h [[A, I, 0], [0, 0, I], [0, 0, 0]]) holds Φ, Γ₁ = ∫₀ʰ e^{Aσ}dσ and
     Γ₂ = ∫₀ʰ e^{A(h−τ)} τ dτ, exact for e linear and ė = const over the step."""
@@ -219,8 +264,9 @@ def discretise(ss: StateSpace, dt) -> Discretisation:
     E = jax.scipy.linalg.expm(big)
     # With the identity blocks scaled by h, E[:N, N:2N] = Γ₁ and E[:N, 2N:] = Γ₂ directly.
     Phi, G1, G2 = E[:N, :N], E[:N, N : 2 * N], E[:N, 2 * N :]
-    B = jnp.concatenate([ss.B_e, ss.B_a], 1)
-    Bv = jnp.concatenate([ss.B_v, jnp.zeros_like(ss.B_a)], 1)
+    extra = [ss.B_r] if with_rddot else []
+    B = jnp.concatenate([ss.B_e, ss.B_a] + extra, 1)
+    Bv = jnp.concatenate([ss.B_v, jnp.zeros_like(ss.B_a)] + [jnp.zeros_like(x) for x in extra], 1)
     W0 = G1 @ B - G2 @ B / h - G1 @ Bv / h
     W1 = G2 @ B / h + G1 @ Bv / h
     return Discretisation(Phi, W0, W1, h)

@@ -484,3 +484,35 @@ def test_state_space_is_stable_for_default_parameters():
     ):
         A = np.asarray(state_space(build_linear_model(p)).A)
         assert np.max(np.linalg.eigvals(A).real) < 0
+
+
+# ------------------------------------------------------------------ printed forcing (eq. 3.3)
+def test_printed_eq_3_3_forcing_reproduces_notes_prototype():
+    """NOTES' prototype peak (0.7172 mm, C = 8500) is the printed eq. 3.41 forcing −M_s r̈_w with
+    r̈_w from eq. 3.3, which drops the impulses at the gap edges; the kinematic (default) form
+    keeps them and gives 0.7140 mm with a 3× larger elastic part."""
+    p33 = aj.thesis_orthogonal_params(contact_damping=8500.0, excitation_form="eq_3_3")
+    pk = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    d = aj.constant_speed_drive(W_NOTES)
+    r33 = _sim(p33, d, 10.0, dt=2.5e-4, substeps=40, save_history=False)
+    rk = _sim(pk, d, 10.0, dt=2.5e-4, substeps=40, save_history=False)
+    assert float(r33.peak_displacement_m) == pytest.approx(0.7172e-3, abs=5e-8)
+    assert float(rk.peak_displacement_m) == pytest.approx(0.71398e-3, abs=5e-8)
+    assert float(rk.peak_elastic_displacement_m) > 2.5 * float(r33.peak_elastic_displacement_m)
+
+
+def test_printed_and_kinematic_forcing_agree_for_smooth_profile():
+    """For the kink-free Mecanum profile (eq. 4.6) r̈_w has no impulses, so both forms agree."""
+    lay = aj.presets.orthogonal(sphere_radius=1.22, wheel_radius=0.0758)
+    shape = aj.WheelShape.mecanum(16.0, 9e-3, 0.0758)
+    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
+    peaks = []
+    for form in ("kinematic", "eq_3_3"):
+        p = aj.make_params(lay, shape, contact_damping=8500.0, excitation_form=form)
+        peaks.append(_sim(p, d, 1.0, dt=2.5e-4, substeps=40, save_history=False))
+    # Two discretisations of one ODE (FOH on e vs FOH on r̈_w): they differ by O((ω dt)²),
+    # measured 1.1e-5 relative here.
+    assert float(peaks[0].peak_displacement_m) == pytest.approx(
+        float(peaks[1].peak_displacement_m), rel=5e-5)
+    assert float(peaks[0].peak_elastic_displacement_m) == pytest.approx(
+        float(peaks[1].peak_elastic_displacement_m), rel=1e-3)

@@ -1,0 +1,598 @@
+"""Monte Carlo over manufacturing tolerances and model uncertainty: the pure core.
+
+A Monte Carlo study is declared as data:
+
+- an `UncertaintyModel`: the nominal `PlatformParams` and a tuple of `ParameterSpread`s, each
+  addressing one parameter by its path name (`contact_stiffness`, `roundness`,
+  `placement_latitude_deg`, ...; see `PARAMETER_PATHS`) with a distribution (normal, uniform
+  or truncated normal) and a tolerance, resolved to the parameter's unit;
+- a `Scenario`: the nominal wheel-speed set ω and the simulation settings.
+
+Sample i draws its standard variates from `jax.random.fold_in(key, i)` (then one
+sub-stream per parameter, keyed by a hash of its path name), so a sample never depends on the
+chunk it was computed in, on the device count, or on which other parameters are declared.
+
+Each sample yields the metrics of `metric_names(scenario)`:
+
+- kinematics (thesis ch. 2, §4.2): the slip indicator S for the commanded (nominal) wheel
+  speeds (eq. 2.36; identically 0 for three wheels, where the square system never slips),
+  the transmission effectiveness ξ (eq. 4.8) and σ_min, the smallest singular value of the
+  Jacobian J (eqs. 2.19/2.31);
+- statics: the smallest static normal force (eq. 3.37 at rest; 0 without gravity or preload);
+- simulation (`simulate`, ch. 3): peak sphere-centre displacement, its elastic part, the
+  required preload (eqs. 3.45-3.46), the minimum kinetic-slip margin;
+- a status (`STATUS_MESSAGES`): simulation failures, a singular layout, or non-finite values.
+
+Everything here is jit/vmap/grad-safe; execution (chunking, sharding, checkpoints, files) is
+in `_montecarlo_run.py`.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._custom_types import Array
+from ._dynamics import static_normal_forces
+from ._kinematics import forward_kinematics, jacobian, no_slip_condition, slip_indicator
+from ._layout import contact_frame, layout_angles
+from ._metrics import transmission_effectiveness
+from ._params import PlatformParams
+from ._simulate import constant_speed_drive, simulate
+
+DISTRIBUTIONS = ("normal", "uniform", "truncated_normal")
+
+STATUS_OK = 0
+STATUS_SIM_NONFINITE = 1
+STATUS_SIM_UNSTABLE = 2
+STATUS_SINGULAR = 3
+STATUS_NONFINITE = 4
+STATUS_MESSAGES = {
+    STATUS_OK: "ok",
+    STATUS_SIM_NONFINITE: "simulation: non-finite state",
+    STATUS_SIM_UNSTABLE: "simulation: unstable vibration model (negative stiffness)",
+    STATUS_SINGULAR: "kinematics: singular layout (the no-slip condition fails)",
+    STATUS_NONFINITE: "non-finite parameter or metric",
+}
+
+KINEMATIC_METRICS = (
+    "slip_indicator",
+    "transmission_effectiveness",
+    "sigma_min",
+    "min_static_normal_force_n",
+)
+SIMULATION_METRICS = (
+    "peak_displacement_m",
+    "peak_elastic_displacement_m",
+    "required_preload_n",
+    "min_slip_margin_n",
+)
+
+# Plain array fields of `PlatformParams` (and its layout / wheel shape) that a spread may
+# address, with their unit (for reports). Aliases map friendly names onto them.
+_PARAM_FIELDS = {
+    "sphere_mass": "kg",
+    "platform_mass": "kg",
+    "wheel_masses": "kg",
+    "wheel_inertias": "kg m^2",
+    "com_offset": "m",
+    "contact_stiffness": "N/m",
+    "contact_damping": "N s/m",
+    "mount_stiffness": "N/m",
+    "mount_damping": "N s/m",
+    "closure_stiffness": "N/m",
+    "closure_axis_stiffness": "N/m",
+    "friction": "1",
+    "rolling_arm": "m",
+    "spin_lever": "m",
+    "gravity": "m/s^2",
+    "preload": "N",
+}
+_LAYOUT_FIELDS = {
+    "sphere_radius": "m",
+    "wheel_radii": "m",
+    "roller_angles": "rad",
+    "race_offsets": "m",
+    "roller_radii": "m",
+}
+_SHAPE_FIELDS = {"roundness": "1", "base_radius": "m", "roller_radius": "m", "num_rollers": "1"}
+_SPECIAL = {
+    "sphere_inertia_scale": "1",  # multiplies the sphere inertia tensor, nominal 1
+    "placement_azimuth_deg": "deg",  # wheel placement errors, via `contact_frame`
+    "placement_latitude_deg": "deg",
+    "placement_tilt_deg": "deg",
+}
+ALIASES = {
+    "eta": "roundness",
+    "shape.roundness": "roundness",
+    "mu": "friction",
+    "layout.sphere_radius": "sphere_radius",
+    "layout.wheel_radii": "wheel_radii",
+}
+for _f in _LAYOUT_FIELDS:
+    ALIASES.setdefault(f"layout.{_f}", _f)
+for _f in _SHAPE_FIELDS:
+    ALIASES.setdefault(f"shape.{_f}", _f)
+
+#: Every path a `ParameterSpread` may address, with its unit.
+PARAMETER_PATHS = {**_PARAM_FIELDS, **_LAYOUT_FIELDS, **_SHAPE_FIELDS, **_SPECIAL}
+_PLACEMENT = ("placement_azimuth_deg", "placement_latitude_deg", "placement_tilt_deg")
+
+
+def canonical_path(path: str) -> str:
+    """The canonical name of a parameter path (resolving `ALIASES`).
+
+    **Raises:** `ValueError` naming the path when it is unknown.
+    """
+    p = ALIASES.get(path, path)
+    if p not in PARAMETER_PATHS:
+        raise ValueError(
+            f"unknown parameter path {path!r}; known: {', '.join(sorted(PARAMETER_PATHS))} "
+            f"(aliases: {', '.join(sorted(ALIASES))})."
+        )
+    return p
+
+
+def nominal_value(params: PlatformParams, path: str) -> Array:
+    """Nominal value of a parameter path as a flat float array (degrees for placement);
+    traceable (use `np.asarray` on the result for host-side work)."""
+    p = canonical_path(path)
+    if p in _PARAM_FIELDS:
+        v = getattr(params, p)
+    elif p in _LAYOUT_FIELDS:
+        v = getattr(params.layout, p)
+    elif p in _SHAPE_FIELDS:
+        v = getattr(params.shape, p)
+    elif p == "sphere_inertia_scale":
+        v = 1.0
+    else:
+        az, lat, tilt = layout_angles(params.layout)
+        v = {"placement_azimuth_deg": az, "placement_latitude_deg": lat}.get(p, tilt)
+        v = jnp.degrees(v)
+    return jnp.ravel(jnp.asarray(v, dtype=float))
+
+
+class ParameterSpread(eqx.Module):
+    """One uncertain parameter: `value = nominal + scale · u`, u a standard variate.
+
+    **Fields:**
+
+    - `path` (static): canonical parameter path (see `PARAMETER_PATHS`).
+    - `distribution` (static): "normal" (u ~ N(0, 1), `scale` = 1σ), "uniform"
+      (u ~ U(−1, 1), `scale` = half-width) or "truncated_normal" (u ~ N(0, 1) truncated to
+      ±`truncate`, `scale` = 1σ of the untruncated normal).
+    - `shared` (static): one draw shared by every coordinate (e.g. one batch of wheels),
+      instead of independent draws per coordinate (per wheel, per axis).
+    - `scale`: absolute scale per coordinate, in the parameter's unit (relative tolerances
+      are resolved against the nominal by `make_spread`).
+    - `truncate`: truncation bound of the truncated normal, in σ.
+    """
+
+    path: str = eqx.field(static=True)
+    distribution: str = eqx.field(static=True)
+    shared: bool = eqx.field(static=True)
+    scale: Array
+    truncate: Array
+
+    @property
+    def size(self) -> int:
+        """Number of parameter coordinates (wheels, axes, or 1)."""
+        return int(self.scale.shape[0])
+
+    @property
+    def num_draws(self) -> int:
+        """Number of independent standard variates drawn per sample."""
+        return 1 if self.shared else self.size
+
+    @property
+    def stream(self) -> int:
+        """Sub-stream id of this parameter: a stable hash of its path name."""
+        return zlib.crc32(self.path.encode()) & 0x7FFFFFFF
+
+    def transform(self, v) -> Array:
+        """Standard variates u from v ~ U(−1, 1) (num_draws,), by the inverse CDF:
+        normal √2 erf⁻¹(v); uniform v; truncated normal √2 erf⁻¹(v erf(c/√2)) ∈ (−c, c)."""
+        if self.distribution == "uniform":
+            return v
+        if self.distribution == "normal":
+            return math.sqrt(2.0) * jax.scipy.special.erfinv(v)
+        c = self.truncate.astype(v.dtype)
+        return math.sqrt(2.0) * jax.scipy.special.erfinv(v * jax.scipy.special.erf(c / math.sqrt(2)))
+
+    def deviation(self, u) -> Array:
+        """Deviation from the nominal (size,), in the parameter's unit."""
+        return jnp.broadcast_to(u, (self.size,)) * self.scale
+
+    def variate_std(self) -> Array:
+        """Standard deviation of u: 1 (normal), 1/√3 (uniform), truncated-normal std."""
+        if self.distribution == "normal":
+            return jnp.ones((), self.scale.dtype)
+        if self.distribution == "uniform":
+            return jnp.asarray(1.0 / math.sqrt(3.0), self.scale.dtype)
+        return truncated_normal_std(self.truncate)
+
+
+def truncated_normal_std(c):
+    """Std of N(0, 1) truncated to [−c, c]: sqrt(1 − 2 c φ(c) / (2 Φ(c) − 1))."""
+    c = jnp.asarray(c, dtype=float)
+    phi = jnp.exp(-0.5 * c * c) / math.sqrt(2 * math.pi)
+    mass = jax.scipy.special.erf(c / math.sqrt(2.0))
+    return jnp.sqrt(1.0 - 2.0 * c * phi / mass)
+
+
+def make_spread(
+    params: PlatformParams,
+    path: str,
+    *,
+    distribution: str = "normal",
+    absolute=None,
+    relative_pct=None,
+    truncate: float = 3.0,
+    shared: bool = False,
+) -> ParameterSpread:
+    """Declare the spread of one parameter around its nominal value in `params`.
+
+    **Arguments:**
+
+    - `path`: parameter path (`PARAMETER_PATHS`, `ALIASES`).
+    - `distribution`: "normal", "uniform" or "truncated_normal".
+    - `absolute`: tolerance in the parameter's unit (scalar or one per coordinate), or
+    - `relative_pct`: tolerance in percent of the nominal value (exactly one of the two).
+      The tolerance is 1σ for the normal laws and the half-width for the uniform law.
+    - `truncate`: truncated normal bounds at ±`truncate` σ.
+    - `shared`: one draw for all coordinates of the parameter.
+
+    **Returns:** a `ParameterSpread`.
+
+    **Raises:** `ValueError` naming the path for an unknown path or distribution, a missing or
+    doubled tolerance, a negative or non-finite tolerance, a relative tolerance on a zero
+    nominal, or a tolerance of the wrong length.
+    """
+    p = canonical_path(path)
+    if distribution not in DISTRIBUTIONS:
+        raise ValueError(
+            f"`{path}`: distribution must be one of {DISTRIBUTIONS}, got {distribution!r}."
+        )
+    if (absolute is None) == (relative_pct is None):
+        raise ValueError(f"`{path}`: give exactly one of `absolute` and `relative_pct`.")
+    nom = np.asarray(nominal_value(params, p))
+    tol = np.atleast_1d(np.asarray(absolute if relative_pct is None else relative_pct, float))
+    if tol.size not in (1, nom.size):
+        raise ValueError(
+            f"`{path}`: tolerance has {tol.size} values, the parameter has {nom.size}."
+        )
+    if not np.all(np.isfinite(tol)) or np.any(tol < 0):
+        raise ValueError(f"`{path}`: tolerance must be finite and non-negative, got {tol}.")
+    tol = np.broadcast_to(tol, nom.shape)
+    if relative_pct is not None:
+        if np.any((nom == 0) & (tol > 0)):
+            raise ValueError(
+                f"`{path}`: a relative tolerance of a parameter whose nominal value is 0 "
+                "means no spread; give an absolute tolerance in the parameter's unit."
+            )
+        scale = tol / 100.0 * np.abs(nom)
+    else:
+        scale = tol
+    if not (math.isfinite(truncate) and truncate > 0):
+        raise ValueError(f"`{path}`: `truncate` must be positive, got {truncate}.")
+    return ParameterSpread(
+        path=p,
+        distribution=distribution,
+        shared=bool(shared),
+        scale=jnp.asarray(scale, dtype=float),
+        truncate=jnp.asarray(float(truncate)),
+    )
+
+
+class UncertaintyModel(eqx.Module):
+    """The nominal platform and the declared parameter spreads (paths must be distinct)."""
+
+    nominal: PlatformParams
+    spreads: tuple[ParameterSpread, ...]
+
+    def __check_init__(self):
+        paths = [s.path for s in self.spreads]
+        dup = sorted({p for p in paths if paths.count(p) > 1})
+        if dup:
+            raise ValueError(f"parameter path(s) declared twice: {', '.join(dup)}.")
+
+    @property
+    def num_draws(self) -> int:
+        return sum(s.num_draws for s in self.spreads)
+
+    def draw_names(self) -> list[str]:
+        """Names of the standard variates, e.g. `contact_stiffness[0]`."""
+        return _names(self.spreads, draws=True)
+
+    def parameter_names(self) -> list[str]:
+        """Names of the parameter coordinates reported per sample."""
+        return _names(self.spreads, draws=False)
+
+    def nominal_values(self) -> Array:
+        """Nominal values of all parameter coordinates (degrees for placement)."""
+        vals = [nominal_value(self.nominal, s.path) for s in self.spreads]
+        return jnp.concatenate(vals) if vals else jnp.zeros(0)
+
+    def draw(self, key, index) -> Array:
+        """All standard variates u (num_draws,) of sample `index`.
+
+        Parameter j of sample i draws from `fold_in(fold_in(key, i), stream_j)`; all the
+        parameters' uniforms come from one vmapped threefry call (compiling one call per
+        parameter is slow on XLA:CPU) and are mapped to each law by `transform`.
+        """
+        if not self.spreads:
+            return jnp.zeros(0)
+        ki = jax.random.fold_in(key, index)
+        streams = jnp.array([s.stream for s in self.spreads], dtype=jnp.uint32)
+        width = max(s.num_draws for s in self.spreads)
+        dtype = self.spreads[0].scale.dtype
+        lo = float(np.nextafter(-1.0, 0.0))
+
+        def uniforms(stream):
+            return jax.random.uniform(
+                jax.random.fold_in(ki, stream), (width,), dtype, minval=lo, maxval=1.0
+            )
+
+        v = jax.vmap(uniforms)(streams)
+        return jnp.concatenate(
+            [s.transform(v[j, : s.num_draws]) for j, s in enumerate(self.spreads)]
+        )
+
+    def split(self, u) -> list[Array]:
+        out, k = [], 0
+        for s in self.spreads:
+            out.append(u[k : k + s.num_draws])
+            k += s.num_draws
+        return out
+
+    def deviations(self, u) -> list[Array]:
+        return [s.deviation(ui) for s, ui in zip(self.spreads, self.split(u))]
+
+    def values(self, u) -> Array:
+        """Parameter coordinate values nominal + deviation (parameter_names order)."""
+        devs = self.deviations(u)
+        if not devs:
+            return jnp.zeros(0)
+        return self.nominal_values() + jnp.concatenate(devs)
+
+    def variate_std(self) -> Array:
+        """Std of each standard variate (num_draws,)."""
+        parts = [jnp.broadcast_to(s.variate_std(), (s.num_draws,)) for s in self.spreads]
+        return jnp.concatenate(parts) if parts else jnp.zeros(0)
+
+    def apply(self, u) -> PlatformParams:
+        """The perturbed `PlatformParams` for standard variates u (exactly the nominal at 0)."""
+        return apply_deviations(self.nominal, self.spreads, self.deviations(u))
+
+
+def _names(spreads, draws: bool) -> list[str]:
+    names = []
+    for s in spreads:
+        m = s.num_draws if draws else s.size
+        if m == 1 and (s.size == 1 or draws):
+            names.append(s.path)
+        else:
+            names.extend(f"{s.path}[{j}]" for j in range(m))
+    return names
+
+
+def apply_deviations(params: PlatformParams, spreads, deviations) -> PlatformParams:
+    """Add each spread's deviation to the nominal parameters.
+
+    Placement errors [deg] move the wheels through `contact_frame` (the map behind
+    `Layout.from_angles`): R̂ and v̂ become nominal + (frame(angles + δ) − frame(angles)), which
+    is exact for δ = 0 and differentiable in δ.
+    """
+    p = params
+    place = {}
+    for s, d in zip(spreads, deviations):
+        path = s.path
+        if path in _PLACEMENT:
+            place[path] = jnp.radians(d)
+        elif path == "sphere_inertia_scale":
+            p = eqx.tree_at(lambda q: q.sphere_inertia, p, p.sphere_inertia * (1.0 + d[0]))
+        elif path in _PARAM_FIELDS:
+            old = getattr(p, path)
+            p = eqx.tree_at(lambda q: getattr(q, path), p, old + d.reshape(old.shape))
+        elif path in _LAYOUT_FIELDS:
+            old = getattr(p.layout, path)
+            p = eqx.tree_at(lambda q: getattr(q.layout, path), p, old + d.reshape(old.shape))
+        else:
+            old = getattr(p.shape, path)
+            p = eqx.tree_at(lambda q: getattr(q.shape, path), p, old + d.reshape(old.shape))
+    if place:
+        lay = p.layout
+        az, lat, tilt = layout_angles(lay)
+        zero = jnp.zeros_like(az)
+        az1 = az + place.get("placement_azimuth_deg", zero)
+        lat1 = lat + place.get("placement_latitude_deg", zero)
+        tilt1 = tilt + place.get("placement_tilt_deg", zero)
+        R0, v0 = contact_frame(az, lat, tilt)
+        R1, v1 = contact_frame(az1, lat1, tilt1)
+        p = eqx.tree_at(
+            lambda q: (q.layout.contact_dirs, q.layout.actuation_dirs),
+            p,
+            (lay.contact_dirs + (R1 - R0), lay.actuation_dirs + (v1 - v0)),
+        )
+    return p
+
+
+class Scenario(eqx.Module):
+    """What each sample evaluates: the nominal (commanded) wheel speeds ω [rad/s], and the
+    simulation settings (static: `simulate`, `t1`, `dt`, `substeps`; see `simulate`)."""
+
+    wheel_speeds: Array
+    simulate: bool = eqx.field(static=True, default=True)
+    t1: float = eqx.field(static=True, default=1.0)
+    dt: float = eqx.field(static=True, default=1e-3)
+    substeps: int = eqx.field(static=True, default=10)
+
+
+def metric_names(scenario: Scenario) -> tuple[str, ...]:
+    """Names of the per-sample metrics, in the order of `evaluate`'s output."""
+    return KINEMATIC_METRICS + (SIMULATION_METRICS if scenario.simulate else ())
+
+
+def sigma_min(layout) -> Array:
+    """Smallest singular value of J, sqrt(λ_min(J Jᵀ)) (differentiable, unlike the SVD in
+    `no_slip_condition`, whose gradient is stopped)."""
+    J = jacobian(layout)
+    lam = jnp.linalg.eigvalsh(J @ J.T)[0]
+    pos = lam > 0
+    return jnp.where(pos, jnp.sqrt(jnp.where(pos, lam, 1.0)), 0.0)
+
+
+def evaluate(params: PlatformParams, scenario: Scenario):
+    """Metrics of one platform.
+
+    **Returns:** `(metrics (len(metric_names),), status int32, sim_status int32,
+    kinematic_status int32)`.
+    """
+    lay = params.layout
+    w = scenario.wheel_speeds
+    Om = forward_kinematics(lay, w)
+    n = params.num_wheels
+    slip = slip_indicator(lay, w, Om) if n > 3 else jnp.zeros((), w.dtype)
+    xi = transmission_effectiveness(lay, w, Om)
+    cond = no_slip_condition(lay)
+    N0 = static_normal_forces(params)
+    vals = [slip, xi, sigma_min(lay), jnp.min(N0)]
+    sim_status = jnp.zeros((), jnp.int32)
+    if scenario.simulate:
+        res = simulate(
+            params,
+            constant_speed_drive(w),
+            scenario.t1,
+            dt=scenario.dt,
+            substeps=scenario.substeps,
+            save_history=False,
+        )
+        vals += [
+            res.peak_displacement_m,
+            res.peak_elastic_displacement_m,
+            res.required_preload_n,
+            res.min_slip_margin_n,
+        ]
+        sim_status = res.status.astype(jnp.int32)
+    metrics = jnp.stack([jnp.asarray(v, dtype=w.dtype) for v in vals])
+    leaves = [x for x in jax.tree_util.tree_leaves(params) if jnp.issubdtype(x.dtype, jnp.floating)]
+    finite = jnp.all(jnp.isfinite(metrics))
+    for x in leaves:
+        finite = finite & jnp.all(jnp.isfinite(x))
+    status = jnp.where(finite, STATUS_OK, STATUS_NONFINITE)
+    status = jnp.where(cond.no_slip, status, STATUS_SINGULAR)
+    status = jnp.where(sim_status == 2, STATUS_SIM_UNSTABLE, status)
+    status = jnp.where(sim_status == 1, STATUS_SIM_NONFINITE, status)
+    return metrics, status.astype(jnp.int32), sim_status, cond.status.astype(jnp.int32)
+
+
+class SampleResult(eqx.Module):
+    """Per-sample outputs (leading batch axis under vmap)."""
+
+    index: Array
+    variates: Array  # u (num_draws,)
+    values: Array  # parameter coordinates (parameter_names)
+    metrics: Array  # (metric_names,)
+    status: Array
+    sim_status: Array
+    kinematic_status: Array
+
+
+def evaluate_sample(model: UncertaintyModel, scenario: Scenario, key, index) -> SampleResult:
+    """Draw sample `index` from `fold_in(key, index)` and evaluate it."""
+    u = model.draw(key, index)
+    metrics, status, sim_status, kin_status = evaluate(model.apply(u), scenario)
+    return SampleResult(index, u, model.values(u), metrics, status, sim_status, kin_status)
+
+
+def evaluate_batch(model: UncertaintyModel, scenario: Scenario, key, indices) -> SampleResult:
+    """`evaluate_sample` vmapped over `indices` (one chunk)."""
+    return jax.vmap(evaluate_sample, in_axes=(None, None, None, 0))(model, scenario, key, indices)
+
+
+def nominal_sensitivities(model: UncertaintyModel, scenario: Scenario):
+    """Metrics at the nominal and their first-order sensitivities.
+
+    The Jacobian G = ∂metric/∂u at u = 0 is computed in forward mode (`jax.jacfwd`: one
+    tangent per standard variate; equivalent to `jax.grad` of each metric, and cheaper here
+    because there are fewer variates × metrics in a pass than reverse mode's checkpointing
+    needs). `G · std(u)` is each variate's contribution to the metric's standard deviation:
+    for a metric linear in the parameters, std(metric) = ‖G · std(u)‖₂ exactly.
+
+    **Returns:** `(nominal_metrics (K,), status, contributions (K, num_draws))`.
+    """
+    u0 = jnp.zeros(model.num_draws)
+
+    def f(u):
+        m, st, _, _ = evaluate(model.apply(u), scenario)
+        return m, st
+
+    (m0, st0) = f(u0)
+    G = jax.jacfwd(lambda u: f(u)[0])(u0)
+    return m0, st0, G * model.variate_std()[None, :]
+
+
+def status_message(code) -> str:
+    """Human-readable message for a Monte Carlo sample status."""
+    return STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
+
+
+def rank(x: np.ndarray) -> np.ndarray:
+    """Ranks along axis 0 with ties averaged (for Spearman's ρ)."""
+    x = np.asarray(x, dtype=float)
+    order = np.argsort(x, axis=0, kind="mergesort")
+    r = np.empty_like(x)
+    ar = np.arange(x.shape[0], dtype=float)
+    if x.ndim == 1:
+        r[order] = ar
+        xs = x[order]
+        # average ties
+        _, start, counts = np.unique(xs, return_index=True, return_counts=True)
+        for s, c in zip(start, counts):
+            if c > 1:
+                r[order[s : s + c]] = s + 0.5 * (c - 1)
+        return r
+    return np.stack([rank(x[:, j]) for j in range(x.shape[1])], axis=1)
+
+
+def spearman(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Spearman rank correlation between every column of x (n, p) and of y (n, k).
+
+    **Returns:** (p, k); NaN where a column is constant (e.g. zero tolerance) or n < 3.
+    """
+    x = np.asarray(x, float).reshape(len(x), -1)
+    y = np.asarray(y, float).reshape(len(y), -1)
+    out = np.full((x.shape[1], y.shape[1]), np.nan)
+    if x.shape[0] < 3:
+        return out
+    rx, ry = rank(x), rank(y)
+    rx -= rx.mean(0)
+    ry -= ry.mean(0)
+    sx = np.sqrt((rx**2).sum(0))
+    sy = np.sqrt((ry**2).sum(0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = (rx.T @ ry) / np.outer(sx, sy)
+    ok = np.outer(sx > 0, sy > 0)
+    out[ok] = c[ok]
+    # rank-transform of a continuous variable with zero spread gives sx = 0: stays NaN
+    return out
+
+
+__all__ = [
+    "ParameterSpread",
+    "UncertaintyModel",
+    "Scenario",
+    "SampleResult",
+    "make_spread",
+    "evaluate",
+    "evaluate_sample",
+    "evaluate_batch",
+    "nominal_sensitivities",
+    "metric_names",
+    "spearman",
+]

@@ -1,0 +1,445 @@
+"""Design space of a layout optimisation: an unconstrained vector ↔ `PlatformParams`.
+
+Every design variable *kind* is one per-wheel quantity of the platform:
+
+| kind | physical quantity | transform (unconstrained u → value) | default bounds |
+|---|---|---|---|
+| `azimuth` | contact azimuth λᵢ [rad] (`Layout.from_angles`) | identity | none |
+| `elevation` | elevation θᵢ = −latitude [rad] (Atlas θ) | sigmoid onto [lo, hi] | [5°, 85°] |
+| `tilt` | actuation tilt τᵢ [rad] (0 = local east, eq. 2.45) | identity | none |
+| `roller_angle` | roller angle αᵢ [rad] (eq. 2.113) | sigmoid onto [lo, hi] | [10°, 170°] |
+| `wheel_radius` | wheel radius rᵢ = r_b [m] | sigmoid in log space | [r₀/2, 2r₀] |
+| `contact_stiffness` | Kᵢ [N/m] (eq. 3.41) | sigmoid in log space | [K₀/10, 10K₀] |
+| `contact_damping` | Cᵢ [N s/m] (eq. 3.41) | sigmoid in log space | [C₀/10, 10C₀] |
+| `mount_stiffness` | kᵢ [N/m] (eq. 3.42) | sigmoid in log space | [k₀/10, 10k₀] |
+| `mount_damping` | cᵢ [N s/m] (eq. 3.42) | sigmoid in log space | [c₀/10, 10c₀] |
+| `roundness` | roundness ratio ηᵢ (eq. 3.10) | sigmoid onto [lo, hi] | [0.05, 0.95] |
+
+Bounds are therefore enforced **by the parameterisation**: every value the optimiser can
+reach lies strictly inside its bounds, and the optimum on a bound is approached
+asymptotically. A bound of `None` selects the unbounded transform (identity for angles,
+`exp` for the log-space quantities: positivity is still guaranteed).
+
+Any subset of (kind, wheel) entries is free; the rest stay at the start values exactly.
+Symmetry is imposed by *ties*: the wheels of one group share one unconstrained variable.
+For unbounded transforms the start offsets inside a group are kept (so three azimuths tied
+at 0°, 120°, 240° rotate rigidly, and tied log-stiffnesses keep their ratios); for bounded
+transforms the tied wheels share one value, so they must start at the same value.
+
+The design vector is a flat float64 array, one entry per free group, so it vmaps for
+multi-start runs; `DesignSpace.to_params` is differentiable and jit/vmap-safe.
+
+Consistency rules when geometry changes (documented assumptions):
+- a changed wheel radius also changes the wheel-shape base radius r_b and scales the wheel
+  inertia with r² (the solid-disc law I = ½ m r² used by `make_params`);
+- a changed contact point or tilt rebuilds R̂ᵢ and v̂ᵢ with `contact_frame` (eq. 2.45).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._layout import contact_frame, layout_angles
+from .._params import PlatformParams
+
+#: Design-variable kinds in the order they appear in the design vector.
+KINDS = (
+    "azimuth",
+    "elevation",
+    "tilt",
+    "roller_angle",
+    "wheel_radius",
+    "contact_stiffness",
+    "contact_damping",
+    "mount_stiffness",
+    "mount_damping",
+    "roundness",
+)
+ANGLE_KINDS = ("azimuth", "elevation", "tilt", "roller_angle")
+LOG_KINDS = (
+    "wheel_radius",
+    "contact_stiffness",
+    "contact_damping",
+    "mount_stiffness",
+    "mount_damping",
+)
+UNITS = {
+    "azimuth": "rad",
+    "elevation": "rad",
+    "tilt": "rad",
+    "roller_angle": "rad",
+    "wheel_radius": "m",
+    "contact_stiffness": "N/m",
+    "contact_damping": "N s/m",
+    "mount_stiffness": "N/m",
+    "mount_damping": "N s/m",
+    "roundness": "-",
+}
+#: Default bounds: absolute pairs, or ("relative", lo_factor, hi_factor) of the start value.
+DEFAULT_BOUNDS = {
+    "azimuth": None,
+    "elevation": (math.radians(5.0), math.radians(85.0)),
+    "tilt": None,
+    "roller_angle": (math.radians(10.0), math.radians(170.0)),
+    "wheel_radius": ("relative", 0.5, 2.0),
+    "contact_stiffness": ("relative", 0.1, 10.0),
+    "contact_damping": ("relative", 0.1, 10.0),
+    "mount_stiffness": ("relative", 0.1, 10.0),
+    "mount_damping": ("relative", 0.1, 10.0),
+    "roundness": (0.05, 0.95),
+}
+#: Physical domain of each kind (open interval); bounds must lie inside it.
+DOMAIN = {
+    "azimuth": (-math.inf, math.inf),
+    "elevation": (-math.pi / 2, math.pi / 2),
+    "tilt": (-math.inf, math.inf),
+    "roller_angle": (0.0, math.pi),
+    "wheel_radius": (0.0, math.inf),
+    "contact_stiffness": (0.0, math.inf),
+    "contact_damping": (0.0, math.inf),
+    "mount_stiffness": (0.0, math.inf),
+    "mount_damping": (0.0, math.inf),
+    "roundness": (0.0, 1.0),
+}
+
+
+def unknown_kind_error(name, where="design variable") -> ValueError:
+    return ValueError(f"unknown {where} {name!r}; known design variables: {', '.join(KINDS)}.")
+
+
+def _fmt(kind, v) -> str:
+    if kind in ANGLE_KINDS:
+        return f"{math.degrees(v):.6g} deg"
+    return f"{v:.6g} {UNITS[kind]}".rstrip(" -")
+
+
+def _logit(p):
+    return np.log(p) - np.log1p(-p)
+
+
+class _Kind:
+    """Static description of one kind: bounds per wheel and the transform."""
+
+    def __init__(self, kind: str, start: np.ndarray, bounds):
+        self.kind = kind
+        self.log = kind in LOG_KINDS
+        n = start.shape[0]
+        if bounds is not None and bounds[0] == "relative":
+            lo, hi = bounds[1] * start, bounds[2] * start
+        elif bounds is not None:
+            if len(bounds) != 2:
+                raise ValueError(
+                    f"bounds for `{kind}` must be a (lower, upper) pair, got {bounds!r}."
+                )
+            lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (n,)).copy()
+            hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (n,)).copy()
+        else:
+            lo = hi = None
+        self.lo, self.hi = lo, hi
+        self.bounded = lo is not None
+
+    def forward(self, u, i):
+        """Physical value of wheel(s) `i` (numpy index array) from unconstrained u (jnp)."""
+        if self.bounded:
+            lo, hi = self.lo[i], self.hi[i]
+            if self.log:
+                llo, lhi = np.log(lo), np.log(hi)
+                return jnp.exp(llo + (lhi - llo) * jax.nn.sigmoid(u))
+            return lo + (hi - lo) * jax.nn.sigmoid(u)
+        return jnp.exp(u) if self.log else u
+
+    def inverse(self, v, i):
+        """Unconstrained u (numpy) of physical values v at wheels i (strictly inside bounds)."""
+        v = np.asarray(v, dtype=float)
+        if self.bounded:
+            lo, hi = self.lo[i], self.hi[i]
+            if self.log:
+                return _logit((np.log(v) - np.log(lo)) / (np.log(hi) - np.log(lo)))
+            return _logit((v - lo) / (hi - lo))
+        return np.log(v) if self.log else v
+
+
+def _wheel_list(kind, spec, n, what) -> list[int]:
+    if spec is True or (isinstance(spec, str) and spec in ("all", "tied")):
+        return list(range(n))
+    if spec is False or spec is None:
+        return []
+    if isinstance(spec, str):
+        raise ValueError(
+            f"`{what}[{kind!r}]` must be 'all', true/false or a list of wheel indices, "
+            f"got {spec!r}."
+        )
+    idx = [int(i) for i in spec]
+    bad = [i for i in idx if i < 0 or i >= n]
+    if bad:
+        raise ValueError(f"`{what}[{kind!r}]`: wheel indices {bad} out of range for {n} wheels.")
+    if len(set(idx)) != len(idx):
+        raise ValueError(f"`{what}[{kind!r}]`: repeated wheel indices {idx}.")
+    return sorted(idx)
+
+
+class DesignSpace:
+    """Map between an unconstrained design vector and `PlatformParams` (see module docstring).
+
+    **Arguments:**
+
+    - `base`: the start `PlatformParams`; frozen quantities keep its values exactly.
+    - `free`: mapping kind → `"all"` | `True` | list of wheel indices. A kind given as
+      `"tied"` is free on all wheels and tied into one group (three wheels at 120° sharing one
+      elevation: `free={"elevation": "tied"}`).
+    - `ties`: mapping kind → `"all"` or a list of groups (lists of wheel indices); wheels of
+      a group share one variable. Wheels not in any group are independent.
+    - `bounds`: mapping kind → `(lo, hi)` (SI units, scalars or per wheel), `None`
+      (unbounded transform) or `("relative", f_lo, f_hi)`; missing kinds use
+      `DEFAULT_BOUNDS`.
+
+    **Raises:** `ValueError` naming the culprit for an unknown kind, wheel indices out of
+    range, bounds outside the physical domain or with lower ≥ upper, a free start value
+    outside its bounds, tied bounded wheels starting at different values, a log-space kind
+    starting at 0, a free `roundness` on Mecanum wheels, and a problem with nothing free.
+    """
+
+    def __init__(
+        self,
+        base: PlatformParams,
+        free: Mapping[str, object],
+        ties: Mapping[str, object] | None = None,
+        bounds: Mapping[str, object] | None = None,
+    ):
+        ties = dict(ties or {})
+        bounds = dict(bounds or {})
+        free = dict(free)
+        for where, table in (("free", free), ("ties", ties), ("bounds", bounds)):
+            for name in table:
+                if name not in KINDS:
+                    raise unknown_kind_error(name, f"design variable in `{where}`")
+        for kind, spec in free.items():
+            if isinstance(spec, str) and spec == "tied":
+                ties.setdefault(kind, "all")
+        self.base = base
+        n = base.num_wheels
+        self.num_wheels = n
+        self.start = start_values(base)
+        self.kinds: dict[str, _Kind] = {}
+        self.slots: dict[str, np.ndarray] = {}
+        self.offsets: dict[str, np.ndarray] = {}
+        names, x0, owners = [], [], []
+        for kind in KINDS:
+            start = self.start[kind]
+            b = bounds.get(kind, DEFAULT_BOUNDS[kind])
+            spec = _Kind(kind, start, b)
+            self.kinds[kind] = spec
+            wheels = _wheel_list(kind, free.get(kind, False), n, "free")
+            slot = np.full(n, -1, dtype=np.int64)
+            offset = np.zeros(n)
+            self.slots[kind] = slot
+            self.offsets[kind] = offset
+            if kind in ties and kind not in free:
+                raise ValueError(
+                    f"`ties[{kind!r}]` ties wheels of a frozen design variable; make "
+                    f"`{kind}` free (free = {{{kind!r}: 'all'}}) or drop the tie."
+                )
+            if not wheels:
+                continue
+            self._check_bounds(kind, spec, wheels)
+            if kind == "roundness" and base.shape.kind == "mecanum":
+                raise ValueError(
+                    "`roundness` cannot be a design variable of Mecanum wheels (η = 1 by "
+                    "construction, eq. 4.6); vary `wheel_radius` or the roller angle instead."
+                )
+            if spec.log and np.any(start[wheels] <= 0):
+                i = wheels[int(np.argmin(start[wheels]))]
+                raise ValueError(
+                    f"`{kind}[{i}]` starts at {start[i]:g}: a log-space design variable needs "
+                    "a positive start value."
+                )
+            groups = self._groups(kind, ties.get(kind), wheels)
+            u_start = spec.inverse(start[wheels], np.asarray(wheels))
+            u_of = dict(zip(wheels, u_start))
+            for g in groups:
+                k = len(x0)
+                first = g[0]
+                if spec.bounded:
+                    vals = start[g]
+                    if np.ptp(vals) > 1e-9 * max(1.0, float(np.max(np.abs(vals)))):
+                        raise ValueError(
+                            f"tied wheels {g} of `{kind}` start at different values "
+                            f"({', '.join(_fmt(kind, v) for v in vals)}); tied bounded "
+                            "variables share one value: start them equal or drop the tie."
+                        )
+                for i in g:
+                    slot[i] = k
+                    offset[i] = 0.0 if spec.bounded else u_of[i] - u_of[first]
+                x0.append(u_of[first])
+                names.append(f"{kind}[{','.join(str(i) for i in g)}]")
+                owners.append((kind, tuple(g)))
+        if not x0:
+            raise ValueError(
+                "nothing to optimise: every design variable is frozen (give at least one of "
+                f"{', '.join(KINDS)} in `free`)."
+            )
+        self.names: tuple[str, ...] = tuple(names)
+        self.owners: tuple[tuple[str, tuple[int, ...]], ...] = tuple(owners)
+        self._x0 = np.asarray(x0, dtype=float)
+        self.free_kinds = tuple(k for k in KINDS if np.any(self.slots[k] >= 0))
+
+    # ---------------------------------------------------------------- construction helpers
+    def _check_bounds(self, kind, spec: _Kind, wheels):
+        if not spec.bounded:
+            return
+        dlo, dhi = DOMAIN[kind]
+        for i in wheels:
+            lo, hi = float(spec.lo[i]), float(spec.hi[i])
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                raise ValueError(f"bounds for `{kind}[{i}]` must be finite, got [{lo}, {hi}].")
+            if lo >= hi:
+                raise ValueError(
+                    f"contradictory bounds for `{kind}[{i}]`: lower {_fmt(kind, lo)} >= "
+                    f"upper {_fmt(kind, hi)}."
+                )
+            if lo < dlo or hi > dhi or (lo == dlo and kind in LOG_KINDS):
+                raise ValueError(
+                    f"bounds [{_fmt(kind, lo)}, {_fmt(kind, hi)}] for `{kind}[{i}]` leave the "
+                    f"physical range ({_fmt(kind, dlo)}, {_fmt(kind, dhi)})."
+                )
+            v = float(self.start[kind][i])
+            if not (lo < v < hi):
+                raise ValueError(
+                    f"start value of `{kind}[{i}]` = {_fmt(kind, v)} is not strictly inside its "
+                    f"bounds [{_fmt(kind, lo)}, {_fmt(kind, hi)}]."
+                )
+
+    def _groups(self, kind, tie, wheels) -> list[list[int]]:
+        if tie is None:
+            return [[i] for i in wheels]
+        if isinstance(tie, str):
+            if tie != "all":
+                raise ValueError(
+                    f"`ties[{kind!r}]` must be 'all' or a list of groups, got {tie!r}."
+                )
+            return [list(wheels)]
+        groups = [_wheel_list(kind, g, self.num_wheels, "ties") for g in tie]
+        seen = [i for g in groups for i in g]
+        if len(set(seen)) != len(seen):
+            raise ValueError(f"`ties[{kind!r}]`: a wheel appears in two groups: {tie!r}.")
+        frozen = sorted(set(seen) - set(wheels))
+        if frozen:
+            raise ValueError(f"`ties[{kind!r}]` ties frozen wheels {frozen}; make them free.")
+        rest = [[i] for i in wheels if i not in seen]
+        return sorted([g for g in groups if g] + rest, key=lambda g: g[0])
+
+    # ---------------------------------------------------------------- public interface
+    @property
+    def size(self) -> int:
+        return int(self._x0.shape[0])
+
+    def initial_vector(self) -> jax.Array:
+        """The design vector of the start parameters (flat float64)."""
+        return jnp.asarray(self._x0)
+
+    def values(self, x) -> dict[str, jax.Array]:
+        """Physical value of every kind on every wheel, shape (wheels,) each (SI units)."""
+        x = jnp.asarray(x)
+        out = {}
+        for kind in KINDS:
+            slot = self.slots[kind]
+            base = jnp.asarray(self.start[kind])
+            if not np.any(slot >= 0):
+                out[kind] = base
+                continue
+            i = np.nonzero(slot >= 0)[0]
+            u = x[slot[i]] + jnp.asarray(self.offsets[kind][i])
+            out[kind] = base.at[i].set(self.kinds[kind].forward(u, i))
+        return out
+
+    def to_params(self, x) -> PlatformParams:
+        """`PlatformParams` of a design vector (differentiable, jit/vmap-safe)."""
+        v = self.values(x)
+        p = self.base
+        lay = p.layout
+        free = set(self.free_kinds)
+        if free & {"azimuth", "elevation", "tilt"}:
+            Rh, vh = contact_frame(v["azimuth"], -v["elevation"], v["tilt"])
+            lay = eqx.tree_at(lambda l: (l.contact_dirs, l.actuation_dirs), lay, (Rh, vh))
+        if "roller_angle" in free:
+            lay = eqx.tree_at(lambda l: l.roller_angles, lay, v["roller_angle"])
+        shape = p.shape
+        wheel_inertias = p.wheel_inertias
+        if "wheel_radius" in free:
+            r = v["wheel_radius"]
+            lay = eqx.tree_at(lambda l: l.wheel_radii, lay, r)
+            shape = eqx.tree_at(lambda s: s.base_radius, shape, r)
+            wheel_inertias = p.wheel_inertias * (r / jnp.asarray(self.start["wheel_radius"])) ** 2
+        if "roundness" in free:
+            shape = eqx.tree_at(lambda s: s.roundness, shape, v["roundness"])
+        fields = ("contact_stiffness", "contact_damping", "mount_stiffness", "mount_damping")
+        new = [v[f] if f in free else getattr(p, f) for f in fields]
+        return eqx.tree_at(
+            lambda q: (
+                q.layout,
+                q.shape,
+                q.wheel_inertias,
+                q.contact_stiffness,
+                q.contact_damping,
+                q.mount_stiffness,
+                q.mount_damping,
+            ),
+            p,
+            (lay, shape, wheel_inertias, *new),
+        )
+
+    def describe(self, x) -> dict[str, float]:
+        """Free design variables by name → physical value (SI units, angles in rad)."""
+        v = {k: np.asarray(a) for k, a in self.values(x).items()}
+        return {name: float(v[kind][g[0]]) for name, (kind, g) in zip(self.names, self.owners)}
+
+    def format(self, x, limit: int | None = None) -> str:
+        """Human-readable `name = value` list of the free variables (degrees for angles)."""
+        items = [
+            f"{name} = {_fmt(kind, val)}"
+            for (name, val), (kind, _) in zip(self.describe(x).items(), self.owners)
+        ]
+        if limit is not None and len(items) > limit:
+            items = items[:limit] + [f"... ({len(items) - limit} more)"]
+        return ", ".join(items)
+
+    def random_starts(self, key, num_starts: int, scale: float = 0.5) -> jax.Array:
+        """`num_starts` design vectors: the start itself, then Gaussian perturbations of
+        standard deviation `scale` in the unconstrained coordinates (deterministic in `key`).
+        """
+        x0 = self.initial_vector()
+        if num_starts < 1:
+            raise ValueError(f"`num_starts` must be >= 1, got {num_starts}.")
+        noise = scale * jax.random.normal(key, (num_starts - 1, self.size), dtype=x0.dtype)
+        return jnp.concatenate([x0[None], x0[None] + noise], 0)
+
+    def depends(self, kinds: Sequence[str]) -> bool:
+        """True when any of `kinds` is free on some wheel."""
+        return any(k in self.free_kinds for k in kinds)
+
+
+def start_values(params: PlatformParams) -> dict[str, np.ndarray]:
+    """Physical values of every design-variable kind in `params`, (wheels,) each."""
+    lay = params.layout
+    az, lat, tilt = (np.asarray(a, dtype=float) for a in layout_angles(lay))
+    return {
+        "azimuth": az,
+        "elevation": -lat,
+        "tilt": tilt,
+        "roller_angle": np.asarray(lay.roller_angles, dtype=float),
+        "wheel_radius": np.asarray(lay.wheel_radii, dtype=float),
+        "contact_stiffness": np.asarray(params.contact_stiffness, dtype=float),
+        "contact_damping": np.asarray(params.contact_damping, dtype=float),
+        "mount_stiffness": np.asarray(params.mount_stiffness, dtype=float),
+        "mount_damping": np.asarray(params.mount_damping, dtype=float),
+        "roundness": np.asarray(params.shape.roundness, dtype=float),
+    }
+
+
+__all__ = ["DesignSpace", "KINDS", "DEFAULT_BOUNDS", "start_values"]

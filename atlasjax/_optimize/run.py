@@ -1,0 +1,611 @@
+"""The optimiser loop: optax Adam (with a schedule) or L-BFGS, multi-start under `vmap`,
+convergence criteria, a progress bar, checkpoints and exact resume.
+
+Determinism: the loop is a pure function of the step index. Step k evaluates the loss and
+its gradient at xₖ for every start (one jitted, vmapped `value_and_grad`), records them,
+checks convergence on the host, and applies one optax update (a second jitted function).
+The learning-rate schedule reads the step count inside the optax state, and nothing else
+carries hidden state, so a run stopped after k steps (`max_steps`, an interrupt) and resumed
+from its checkpoint replays the remaining steps with the same compiled functions on the same
+inputs: it ends bit-for-bit where the uninterrupted run ends (on the same machine and
+XLA build; to float tolerance across builds).
+
+A checkpoint (`checkpoint.npz` + `checkpoint.json` in the output folder, each written
+atomically) holds the design vectors, the optimizer state flattened with
+`jax.tree_util`, the step index, the history, the convergence bookkeeping, the term scales,
+the PRNG key data and a fingerprint of the problem and configuration; a resume with a
+different problem or configuration is refused. A non-finite objective or gradient stops the
+run with `NonFiniteObjectiveError`, naming the offending terms and the design variables,
+and leaves the last good checkpoint untouched.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from .constraints import Constraints, check_feasible, penalty
+from .design import DesignSpace
+from .objectives import Objective
+
+METHODS = ("adam", "lbfgs")
+SCHEDULES = ("cosine", "exponential", "constant")
+CHECKPOINT_NPZ = "checkpoint.npz"
+CHECKPOINT_JSON = "checkpoint.json"
+
+
+class NonFiniteObjectiveError(FloatingPointError):
+    """The objective or its gradient became NaN/inf; the message names terms and variables."""
+
+
+@dataclasses.dataclass(frozen=True)
+class OptimizeConfig:
+    """Settings of the optimiser loop.
+
+    - `method`: "adam" (default) or "lbfgs" (`optax.lbfgs` with its zoom line search).
+    - `steps`: maximum number of steps; `learning_rate` (Adam peak rate, in unconstrained
+      units); `schedule`: "cosine" (decay to `final_lr_fraction` of the peak over `steps`,
+      default), "exponential" or "constant"; `warmup_steps` linear warm-up.
+    - `num_starts`: starts optimised together under `vmap`; start 0 is the given design,
+      the others are Gaussian perturbations of std `start_scale` in the unconstrained
+      coordinates drawn from `seed`.
+    - Convergence (per start; a converged start stops moving): gradient norm below `gtol`,
+      or relative objective change below `ftol` for `patience` consecutive steps.
+    - `checkpoint_every`: steps between checkpoints (0 = only at the end).
+    """
+
+    method: str = "adam"
+    steps: int = 200
+    learning_rate: float = 0.05
+    schedule: str = "cosine"
+    final_lr_fraction: float = 0.01
+    warmup_steps: int = 0
+    num_starts: int = 1
+    start_scale: float = 0.5
+    seed: int = 0
+    gtol: float = 1e-8
+    ftol: float = 0.0
+    patience: int = 5
+    checkpoint_every: int = 25
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"`method` must be one of {METHODS}, got {self.method!r}.")
+        if self.schedule not in SCHEDULES:
+            raise ValueError(f"`schedule` must be one of {SCHEDULES}, got {self.schedule!r}.")
+        if int(self.steps) < 1:
+            raise ValueError(f"`steps` must be >= 1, got {self.steps}.")
+        if not (self.learning_rate > 0 and math.isfinite(self.learning_rate)):
+            raise ValueError(f"`learning_rate` must be > 0, got {self.learning_rate}.")
+        if int(self.num_starts) < 1:
+            raise ValueError(f"`num_starts` must be >= 1, got {self.num_starts}.")
+        for name in ("gtol", "ftol", "start_scale", "final_lr_fraction"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"`{name}` must be >= 0, got {getattr(self, name)}.")
+        if self.patience < 1 or self.checkpoint_every < 0 or self.warmup_steps < 0:
+            raise ValueError("`patience` must be >= 1, `checkpoint_every`/`warmup_steps` >= 0.")
+
+    def schedule_fn(self):
+        """The Adam learning-rate schedule (an optax schedule of the step count)."""
+        lr = self.learning_rate
+        decay_steps = max(1, self.steps - self.warmup_steps)
+        if self.schedule == "cosine":
+            sched = optax.cosine_decay_schedule(lr, decay_steps, alpha=self.final_lr_fraction)
+        elif self.schedule == "exponential":
+            sched = optax.exponential_decay(lr, decay_steps, max(self.final_lr_fraction, 1e-12))
+        else:
+            sched = optax.constant_schedule(lr)
+        if self.warmup_steps:
+            sched = optax.join_schedules(
+                [optax.linear_schedule(0.0, lr, self.warmup_steps), sched], [self.warmup_steps]
+            )
+        return sched
+
+    def optimizer(self) -> optax.GradientTransformation:
+        if self.method == "lbfgs":
+            return optax.lbfgs()
+        return optax.adam(self.schedule_fn())
+
+
+class Problem:
+    """A design space, an objective and constraints: the loss the optimiser minimises.
+
+    `loss(x, coeffs)` = Σₖ coeffsₖ valueₖ + coeffs[−1] · penalty, with the term
+    coefficients wₖ senseₖ / scaleₖ passed as an *array argument*, so one compiled function
+    serves calibration, per-term gradients, finite differences and the optimisation.
+    Feasibility is checked up front (`check_feasible`).
+    """
+
+    def __init__(self, space: DesignSpace, objective: Objective, constraints: Constraints | None):
+        self.space = space
+        self.objective = objective
+        self.constraints = constraints if constraints is not None else Constraints()
+        check_feasible(space, self.constraints)
+        # structural errors of the terms (wrong wheel count, n = 3 slip, ...) at trace time:
+        jax.eval_shape(lambda x: objective.evaluate(space.to_params(x)), space.initial_vector())
+        self.term_names = objective.names
+        self._vg = jax.jit(jax.vmap(jax.value_and_grad(self.loss, has_aux=True), in_axes=(0, None)))
+        self._scales = None
+
+    def loss(self, x, coeffs):
+        params = self.space.to_params(x)
+        vals, diag = self.objective.evaluate(params)
+        pen, worst = penalty(params, self.constraints)
+        terms = jnp.stack([vals[k] for k in self.term_names])
+        total = jnp.sum(coeffs[:-1] * terms) + coeffs[-1] * pen
+        return total, {"terms": terms, "penalty": pen, "diagnostics": diag, "violations": worst}
+
+    def value_and_grad(self, X, coeffs):
+        """Batched (starts, size) loss, aux and gradient (jitted, compiled once per batch)."""
+        return self._vg(jnp.atleast_2d(X), jnp.asarray(coeffs))
+
+    def unit_coefficients(self, term=None, penalty_on=True):
+        """Coefficients selecting one raw term (value, not sense-signed), or all with 1."""
+        c = np.zeros(len(self.term_names) + 1)
+        if term is None:
+            c[:-1] = 1.0
+        else:
+            c[self.term_names.index(term)] = 1.0
+        c[-1] = 1.0 if (penalty_on and term is None) else 0.0
+        return jnp.asarray(c)
+
+    def coefficients(self, scales):
+        c = [
+            self.objective.weights[k] * self.objective.sense(k) / scales[i]
+            for i, k in enumerate(self.term_names)
+        ]
+        return jnp.asarray(c + [1.0])
+
+    def scales_from(self, terms0):
+        t = np.abs(np.asarray(terms0, dtype=float))
+        if not self.objective.normalise:
+            return np.ones_like(t)
+        return np.where(t > 1e-12, t, 1.0)
+
+    def fingerprint(self, config: OptimizeConfig) -> str:
+        cfg = dataclasses.asdict(config)
+        blob = json.dumps(
+            {
+                "names": self.space.names,
+                "x0": np.asarray(self.space.initial_vector()).round(15).tolist(),
+                "weights": self.objective.weights,
+                "options": {k: dict(v) for k, v in self.objective.options.items()},
+                "constraints": dataclasses.asdict(self.constraints),
+                "config": cfg,
+            },
+            sort_keys=True,
+            default=str,
+        )
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+@dataclasses.dataclass
+class OptimizeResult:
+    """What `optimize` returns.
+
+    `x` (best design vector over all starts and steps), `params`, `value` (its loss),
+    `best_start`; `x_starts`/`values_starts` (the best per start); `terms_before` and
+    `terms_after` ({term: raw value} at the start design and at `x`), `diagnostics_before`/
+    `_after` (true peak, ...), `penalty_before`/`_after`, `violations_before`/`_after`;
+    `history` (arrays: `step`, `value` (steps, starts), `grad_norm`, `terms` (steps, starts,
+    terms), `penalty`, `lr`); `num_steps`, `converged` (per start), `reason`, `scales`,
+    `term_names`, `variable_names`, `wall_time_s`, `first_call_s` (compile + first eval).
+    """
+
+    x: np.ndarray
+    params: object
+    value: float
+    best_start: int
+    x_starts: np.ndarray
+    values_starts: np.ndarray
+    terms_before: dict
+    terms_after: dict
+    diagnostics_before: dict
+    diagnostics_after: dict
+    penalty_before: float
+    penalty_after: float
+    violations_before: dict
+    violations_after: dict
+    history: dict
+    num_steps: int
+    converged: np.ndarray
+    reason: str
+    scales: np.ndarray
+    term_names: tuple
+    variable_names: tuple
+    wall_time_s: float
+    first_call_s: float
+
+
+def _np_tree(tree):
+    return jax.tree_util.tree_map(np.asarray, tree)
+
+
+def _aux_at(aux, i, names):
+    terms = {k: float(aux["terms"][i, j]) for j, k in enumerate(names)}
+    diag = {k: float(v[i]) for k, v in aux["diagnostics"].items()}
+    viol = {k: float(v[i]) for k, v in aux["violations"].items()}
+    return terms, diag, float(aux["penalty"][i]), viol
+
+
+def _atomic_write(path: Path, write):
+    tmp = path.with_name(path.name + ".tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def optimize(
+    problem: Problem,
+    config: OptimizeConfig | None = None,
+    *,
+    out_dir=None,
+    resume: bool = False,
+    max_steps: int | None = None,
+    progress: bool = False,
+    x0=None,
+) -> OptimizeResult:
+    """Minimise `problem`'s loss from its start design (plus random starts).
+
+    **Arguments:**
+
+    - `problem`: a `Problem`; `config`: an `OptimizeConfig` (default settings if `None`).
+    - `out_dir`: folder for checkpoints (none written when `None`).
+    - `resume`: continue from `out_dir`'s checkpoint (same problem and configuration).
+    - `max_steps`: stop after this global step index even if `config.steps` is larger
+      (a programmatic interruption; a checkpoint is written so `resume` continues).
+    - `progress`: show a tqdm progress bar with the objective terms of the best start.
+    - `x0`: optional (starts, size) start vectors replacing the built-in multi-start.
+
+    **Returns:** `OptimizeResult`.
+
+    **Raises:** `NonFiniteObjectiveError` on a NaN/inf objective or gradient; `ValueError`
+    for a missing or mismatched checkpoint.
+    """
+    config = config or OptimizeConfig()
+    t_start = time.perf_counter()
+    space = problem.space
+    names = problem.term_names
+    S = int(config.num_starts)
+    key = jax.random.key(config.seed)
+    if x0 is None:
+        X0 = space.random_starts(jax.random.fold_in(key, 1), S, config.start_scale)
+    else:
+        X0 = jnp.asarray(x0, dtype=float).reshape(S, space.size)
+    opt = config.optimizer()
+    sched = config.schedule_fn() if config.method == "adam" else None
+    out = Path(out_dir) if out_dir is not None else None
+    fp = problem.fingerprint(config)
+    total_steps = int(config.steps)
+    stop_at = total_steps if max_steps is None else min(total_steps, int(max_steps))
+
+    # ---- calibration: raw terms at every start (one call of the compiled function)
+    t0 = time.perf_counter()
+    (_, aux0), _ = _call(problem, X0, problem.unit_coefficients())
+    first_call = time.perf_counter() - t0
+    aux0 = _np_tree(aux0)
+    before = _aux_at(aux0, 0, names)
+    _check_finite_start(problem, X0, aux0)
+    scales = problem.scales_from(aux0["terms"][0])
+    coeffs = problem.coefficients(scales)
+
+    state = opt.init(X0[0])
+    state = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (S,) + jnp.shape(a)), state)
+    X = X0
+    step = 0
+    hist = {"step": [], "value": [], "grad_norm": [], "terms": [], "penalty": [], "lr": []}
+    active = np.ones(S, bool)
+    stall = np.zeros(S, np.int64)
+    prev = np.full(S, np.nan)
+    best_x = np.asarray(X0).copy()
+    best_f = np.full(S, np.inf)
+    reason = "max_steps"
+    ckpt_step = None
+
+    if resume:
+        if out is None:
+            raise ValueError("`resume` needs `out_dir` (where the checkpoint is).")
+        ck = load_checkpoint(out)
+        if ck["meta"]["fingerprint"] != fp:
+            raise ValueError(
+                f"checkpoint in {out} was written for a different problem or configuration "
+                f"(fingerprint {ck['meta']['fingerprint']} != {fp}); start a fresh run."
+            )
+        leaves, treedef = jax.tree_util.tree_flatten(state)
+        saved = ck["opt_leaves"]
+        if len(saved) != len(leaves):
+            raise ValueError(f"checkpoint in {out}: optimizer state does not match.")
+        state = jax.tree_util.tree_unflatten(
+            treedef, [jnp.asarray(s, dtype=jnp.asarray(l).dtype) for s, l in zip(saved, leaves)]
+        )
+        X = jnp.asarray(ck["x"])
+        step = int(ck["meta"]["step"])
+        active = ck["active"].astype(bool)
+        stall = ck["stall"].astype(np.int64)
+        prev = ck["prev"]
+        best_x, best_f = ck["best_x"], ck["best_f"]
+        scales = ck["scales"]
+        coeffs = problem.coefficients(scales)
+        hist = {k: list(ck["history"][k]) for k in hist}
+        ckpt_step = step
+        reason = ck["meta"].get("reason", "max_steps")
+
+    update = _update_fn(opt, config.method, problem, coeffs)
+
+    def save(step_now, reason_now):
+        if out is None:
+            return
+        out.mkdir(parents=True, exist_ok=True)
+        leaves = [np.asarray(v) for v in jax.tree_util.tree_leaves(state)]
+        arrays = {
+            "x": np.asarray(X),
+            "active": active,
+            "stall": stall,
+            "prev": prev,
+            "best_x": best_x,
+            "best_f": best_f,
+            "scales": np.asarray(scales),
+            "rng": np.asarray(jax.random.key_data(key)),
+        }
+        arrays.update({f"opt_{i}": a for i, a in enumerate(leaves)})
+        arrays.update({f"hist_{k}": np.asarray(v) for k, v in hist.items()})
+        meta = {
+            "step": int(step_now),
+            "fingerprint": fp,
+            "num_opt_leaves": len(leaves),
+            "reason": reason_now,
+            "variable_names": list(space.names),
+            "term_names": list(names),
+            "config": dataclasses.asdict(config),
+        }
+        _atomic_write(out / CHECKPOINT_NPZ, lambda p: _savez(p, arrays))
+        _atomic_write(out / CHECKPOINT_JSON, lambda p: p.write_text(json.dumps(meta, indent=1)))
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total_steps, initial=step, desc="optimize", leave=True, dynamic_ncols=True)
+    try:
+        while step < stop_at and active.any():
+            (f, aux), g = _call(problem, X, coeffs)
+            f_np, g_np = np.asarray(f), np.asarray(g)
+            if not (np.all(np.isfinite(f_np[active])) and np.all(np.isfinite(g_np[active]))):
+                raise NonFiniteObjectiveError(
+                    _nonfinite_message(
+                        problem, X, f_np, g_np, _np_tree(aux), active, step, out, ckpt_step
+                    )
+                )
+            aux = _np_tree(aux)
+            gn = np.linalg.norm(g_np, axis=1)
+            hist["step"].append(step)
+            hist["value"].append(f_np)
+            hist["grad_norm"].append(gn)
+            hist["terms"].append(aux["terms"])
+            hist["penalty"].append(aux["penalty"])
+            hist["lr"].append(float(sched(step)) if sched is not None else float("nan"))
+            better = active & (f_np < best_f)
+            best_f = np.where(better, f_np, best_f)
+            best_x = np.where(better[:, None], np.asarray(X), best_x)
+            # convergence (host side, per start)
+            rel = np.abs(f_np - prev) / np.maximum(np.abs(f_np), 1e-300)
+            stall = np.where(rel < config.ftol, stall + 1, 0)
+            conv = (gn < config.gtol) | (stall >= config.patience)
+            prev = f_np
+            now_active = active & ~conv
+            if bar is not None:
+                i = int(np.argmin(np.where(np.isfinite(best_f), best_f, np.inf)))
+                post = {"f": f"{f_np[i]:.5g}"}
+                post.update({k: f"{aux['terms'][i, j]:.4g}" for j, k in enumerate(names)})
+                post["pen"] = f"{aux['penalty'][i]:.2g}"
+                bar.set_postfix(post, refresh=False)
+                bar.update(1)
+            X, state = update(X, state, g, f, jnp.asarray(now_active))
+            active = now_active
+            step += 1
+            if config.checkpoint_every and step % config.checkpoint_every == 0:
+                save(step, "checkpoint")
+                ckpt_step = step
+        if not active.any():
+            reason = "converged"
+        elif step >= total_steps:
+            reason = "max_steps"
+        else:
+            reason = "interrupted"
+    except KeyboardInterrupt:
+        save(step, "interrupted")
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+
+    # ---- final evaluation at the last iterates: the best over all evaluated points
+    (f, aux), g = _call(problem, X, coeffs)
+    f_np = np.asarray(f)
+    aux = _np_tree(aux)
+    if np.all(np.isfinite(f_np)):
+        better = f_np < best_f
+        best_f = np.where(better, f_np, best_f)
+        best_x = np.where(better[:, None], np.asarray(X), best_x)
+    save(step, reason)
+    ib = int(np.argmin(best_f))
+    (_, aux_b), _ = _call(problem, jnp.asarray(best_x), coeffs)
+    after = _aux_at(_np_tree(aux_b), ib, names)
+    history = {k: np.asarray(v) for k, v in hist.items()}
+    return OptimizeResult(
+        x=np.asarray(best_x[ib]),
+        params=space.to_params(jnp.asarray(best_x[ib])),
+        value=float(best_f[ib]),
+        best_start=ib,
+        x_starts=np.asarray(best_x),
+        values_starts=np.asarray(best_f),
+        terms_before=before[0],
+        terms_after=after[0],
+        diagnostics_before=before[1],
+        diagnostics_after=after[1],
+        penalty_before=before[2],
+        penalty_after=after[2],
+        violations_before=before[3],
+        violations_after=after[3],
+        history=history,
+        num_steps=step,
+        converged=~np.asarray(active),
+        reason=reason,
+        scales=np.asarray(scales),
+        term_names=tuple(names),
+        variable_names=tuple(space.names),
+        wall_time_s=time.perf_counter() - t_start,
+        first_call_s=first_call,
+    )
+
+
+def _call(problem, X, coeffs):
+    return problem.value_and_grad(X, coeffs)
+
+
+def _update_fn(opt, method, problem, coeffs):
+    """Jitted, vmapped optax update; converged starts (`active` False) stay put."""
+
+    def one(x, st, g, f, act):
+        if method == "lbfgs":
+            value_fn = lambda y: problem.loss(y, coeffs)[0]
+            upd, new = opt.update(g, st, x, value=f, grad=g, value_fn=value_fn)
+        else:
+            upd, new = opt.update(g, st, x)
+        x_new = optax.apply_updates(x, upd)
+        x_new = jnp.where(act, x_new, x)
+        new = jax.tree_util.tree_map(lambda a, b: jnp.where(act, a, b), new, st)
+        return x_new, new
+
+    return jax.jit(jax.vmap(one))
+
+
+def _savez(path: Path, arrays):
+    with open(path, "wb") as fh:
+        np.savez(fh, **arrays)
+
+
+def load_checkpoint(out_dir) -> dict:
+    """Read `checkpoint.npz`/`checkpoint.json` from `out_dir` (see module docstring)."""
+    out = Path(out_dir)
+    pj, pn = out / CHECKPOINT_JSON, out / CHECKPOINT_NPZ
+    if not (pj.is_file() and pn.is_file()):
+        raise ValueError(f"no checkpoint to resume from in {out} (expected {pn.name}, {pj.name}).")
+    meta = json.loads(pj.read_text())
+    with np.load(pn) as z:
+        arrays = {k: z[k] for k in z.files}
+    k = int(meta["num_opt_leaves"])
+    return {
+        "meta": meta,
+        "x": arrays["x"],
+        "active": arrays["active"],
+        "stall": arrays["stall"],
+        "prev": arrays["prev"],
+        "best_x": arrays["best_x"],
+        "best_f": arrays["best_f"],
+        "scales": arrays["scales"],
+        "rng": arrays["rng"],
+        "opt_leaves": [arrays[f"opt_{i}"] for i in range(k)],
+        "history": {
+            h: list(arrays[f"hist_{h}"])
+            for h in ("step", "value", "grad_norm", "terms", "penalty", "lr")
+        },
+    }
+
+
+def _check_finite_start(problem, X0, aux0):
+    t = aux0["terms"]
+    if np.all(np.isfinite(t)) and np.all(np.isfinite(aux0["penalty"])):
+        return
+    bad = [k for j, k in enumerate(problem.term_names) if not np.all(np.isfinite(t[:, j]))]
+    raise NonFiniteObjectiveError(
+        f"objective not finite at the start design: term(s) {', '.join(bad) or 'penalty'} "
+        f"non-finite; design variables: {problem.space.format(X0[0])}."
+    )
+
+
+def _nonfinite_message(problem, X, f, g, aux, active, step, out, ckpt_step) -> str:
+    names = problem.term_names
+    idx = [
+        i
+        for i in range(f.shape[0])
+        if active[i] and not (np.isfinite(f[i]) and np.all(np.isfinite(g[i])))
+    ]
+    i = idx[0]
+    t = aux["terms"][i]
+    bad_terms = [k for j, k in enumerate(names) if not np.isfinite(t[j])]
+    if not np.isfinite(aux["penalty"][i]):
+        bad_terms.append("penalty (constraints)")
+    bad_grad = [problem.space.names[j] for j in range(g.shape[1]) if not np.isfinite(g[i, j])]
+    if not bad_terms and bad_grad:
+        # value finite, gradient not: find the term(s) whose gradient is non-finite
+        for k in names:
+            (_, _), gk = problem.value_and_grad(X[i : i + 1], problem.unit_coefficients(k))
+            if not np.all(np.isfinite(np.asarray(gk))):
+                bad_terms.append(f"{k} (gradient)")
+    values = ", ".join(f"{k} = {t[j]:.6g}" for j, k in enumerate(names))
+    where = (
+        f"last good checkpoint kept: {out / CHECKPOINT_NPZ} (step {ckpt_step})"
+        if (out is not None and ckpt_step is not None)
+        else "no checkpoint had been written"
+    )
+    return (
+        f"non-finite objective at step {step} (start {i}): term(s) "
+        f"{', '.join(bad_terms) or 'unknown'}; term values: {values}; design variables: "
+        f"{problem.space.format(np.asarray(X[i]))}"
+        + (f"; non-finite gradient w.r.t. {', '.join(bad_grad)}" if bad_grad else "")
+        + f". Stopped; {where}."
+    )
+
+
+def write_history_csv(result: OptimizeResult, path) -> None:
+    """One row per (step, start): step, start, objective, grad_norm, lr, penalty, terms."""
+    h = result.history
+    cols = ["step", "start", "objective", "grad_norm", "lr", "penalty", *result.term_names]
+    lines = [",".join(cols)]
+    for k in range(len(h["step"])):
+        for s in range(h["value"].shape[1]):
+            row = [
+                str(int(h["step"][k])),
+                str(s),
+                repr(float(h["value"][k, s])),
+                repr(float(h["grad_norm"][k, s])),
+                repr(float(h["lr"][k])),
+                repr(float(h["penalty"][k, s])),
+            ] + [repr(float(v)) for v in h["terms"][k, s]]
+            lines.append(",".join(row))
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def make_problem(
+    base,
+    *,
+    free,
+    objective: Objective,
+    ties=None,
+    bounds=None,
+    constraints: Constraints | None = None,
+) -> Problem:
+    """Convenience: `Problem(DesignSpace(base, free, ties, bounds), objective, constraints)`."""
+    return Problem(DesignSpace(base, free, ties, bounds), objective, constraints)
+
+
+__all__ = [
+    "NonFiniteObjectiveError",
+    "OptimizeConfig",
+    "OptimizeResult",
+    "Problem",
+    "load_checkpoint",
+    "make_problem",
+    "optimize",
+    "write_history_csv",
+]

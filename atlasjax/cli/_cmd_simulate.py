@@ -1,0 +1,375 @@
+"""`atlasjax simulate`: run one simulation (thesis chapter 3) and write its time series,
+plots and a JSON summary.
+
+Without arguments it runs the thesis' orthogonal verification case (§3.2.1) with
+K = 188 208 N/m and C = 8 500 N·s/m at constant wheel speeds ω = (0.1, 1.2, 0.3) rad/s
+for 10 s (thesis Fig. 3.12, the NOTES prototype case). `--preset` picks another built-in
+case, `--config` a TOML file in the schema of docs/config.md (merged onto the preset).
+
+Progress: `aj.simulate` is a single compiled `lax.scan`, so there is no honest per-step
+progress to report from the host. The progress bar (tqdm, on stderr, only on a terminal)
+advances over the phases instead: build the model, compile (which dominates short runs),
+simulate, write outputs. The summary reports the compile and run times separately.
+
+Exit codes: 0 ok; 2 bad input (`ConfigError`, message names the table and key); 3 the
+simulation failed (status ≠ 0: the message goes to stderr, all outputs but the plots of a
+non-finite trajectory are still written; after a non-finite solve the peak and margin
+entries of the summary are null).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+from tqdm import tqdm
+
+from .._kinematics import no_slip_condition
+from .._kinematics import status_message as kinematic_status_message
+from .._presets import orthogonal
+from .._simulate import STATUS_NONFINITE, simulate
+from .._simulate import status_message as simulation_status_message
+from .._vibration import modal_analysis
+from ._config import SIM_PRESETS, dumps_toml, load_simulation_config
+from ._layout_io import ConfigError
+from ._output import dump_json, ensure_dir
+
+EXIT_SIMULATION_FAILED = 3
+_RESULT_KEYS = (
+    "peak_displacement_m",
+    "peak_elastic_displacement_m",
+    "smooth_peak_displacement_m",
+    "smooth_peak_elastic_m",
+    "min_slip_margin_n",
+    "required_normal_forces_n",
+    "required_preload_n",
+    "max_dynamic_normal_force_n",
+)
+
+#: Thesis figures of the orthogonal rigid case by roundness η (Figs. 3.6-3.9).
+RIGID_ETA_FIGURES = {0.3: "Fig. 3.6", 0.4: "Fig. 3.7", 0.4485: "Fig. 3.8", 0.6: "Fig. 3.9"}
+#: Thesis figures of the orthogonal non-rigid case (K = 188 208 N/m) by contact damping.
+DAMPING_FIGURES = {0.0: "Fig. 3.11", 8500.0: "Fig. 3.12", 20000.0: "Fig. 3.13"}
+
+
+def register(sub):
+    p = sub.add_parser(
+        "simulate",
+        help="simulate the platform dynamics and roller-induced vibration (thesis ch. 3)",
+        description="Simulate a sphere driven by omnidirectional wheels: rigid-body motion "
+        "and roller-induced vibration (thesis ch. 3). Without arguments: the orthogonal "
+        "verification case, K = 188208 N/m, C = 8500 N s/m, w = (0.1, 1.2, 0.3) rad/s, "
+        "10 s (cf. thesis Fig. 3.12). Writes timeseries.csv/.npz, summary.json, "
+        "config_used.toml and PNG plots to --out.",
+    )
+    p.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE.toml",
+        help="simulation config (schema: docs/config.md; examples: examples/simulate_*.toml)",
+    )
+    p.add_argument(
+        "--preset",
+        default=None,
+        metavar="NAME",
+        help=f"built-in case / base of --config: {' | '.join(SIM_PRESETS)} (default orthogonal)",
+    )
+    p.add_argument(
+        "--out", default="out/simulate", metavar="DIR", help="output folder (out/simulate)"
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument(
+        "--t-end",
+        type=float,
+        default=None,
+        metavar="S",
+        help="simulated time [s], overrides [run] t_end_s",
+    )
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.set_defaults(func=run)
+
+
+# --------------------------------------------------------------------------------------
+
+
+def _same(a, b) -> bool:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == np.broadcast_shapes(a.shape, b.shape) and bool(
+        np.allclose(a, b, rtol=1e-9, atol=1e-12)
+    )
+
+
+def _lookup(table: dict, value):
+    return next((ref for key, ref in table.items() if _same(value, key)), None)
+
+
+def thesis_figures(params, drive) -> dict:
+    """Thesis figures a simulation reproduces: {"omega"|"quaternion"|"platform"|
+    "displacement": "Fig. 3.x"}; empty unless the case is one of §3.2.1's."""
+    lay, sh = params.layout, params.shape
+    ref = orthogonal(sphere_radius=1.22, wheel_radius=0.0758)
+    thesis_platform = (
+        lay.num_wheels == 3
+        and _same(lay.contact_dirs, ref.contact_dirs)
+        and _same(lay.actuation_dirs, ref.actuation_dirs)
+        and _same(lay.sphere_radius, 1.22)
+        and _same(lay.wheel_radii, 0.0758)
+        and _same(lay.roller_angles, math.pi / 2)
+        and sh.kind == "standard"
+        and sh.profile == "thesis"
+        and _same(sh.num_rollers, 14.0)
+        and _same(sh.base_radius, 0.0758)
+        and _same(sh.roundness, sh.roundness[0])
+        and _same(params.sphere_mass, 5.0)
+        and _same(params.platform_mass, 5.0)
+        and _same(params.wheel_masses, 0.25)
+        and _same(params.closure_stiffness, 0.0)
+        and _same(params.closure_axis_stiffness, 0.0)
+        and _same(params.com_offset, 0.0)
+        and params.vibration_model == "thesis"
+        and drive.wheel.times.shape[0] == 1
+        and drive.platform_force.times.shape[0] == 1
+        and _same(drive.wheel_angles0, 0.0)
+    )
+    if not thesis_platform:
+        return {}
+    eta = float(sh.roundness[0])
+    u = drive.wheel.values[0]
+    P = drive.platform_force.values[0]
+    rigid = params.rigid_contact and params.rigid_mount
+    if drive.mode == "torque":
+        if rigid and eta == 0.0 and _same(u, [0.1, 0.2, 0.3]) and _same(P, [0.1, 0.2, 0.3]):
+            return {"omega": "Fig. 3.3", "quaternion": "Fig. 3.4", "platform": "Fig. 3.5"}
+        return {}
+    if not (_same(u, [0.1, 1.2, 0.3]) and _same(P, 0.0)):
+        return {}
+    if rigid:
+        fig = _lookup(RIGID_ETA_FIGURES, eta)
+    elif (
+        not params.rigid_contact
+        and _same(params.contact_stiffness, 188208.0)
+        and _same(eta, 0.4485)
+        and _same(params.contact_damping, params.contact_damping[0])
+    ):
+        fig = _lookup(DAMPING_FIGURES, float(params.contact_damping[0]))
+    else:
+        fig = None
+    return {"displacement": fig} if fig else {}
+
+
+def timeseries_columns(traj, num_wheels: int) -> dict:
+    """The saved history as named 1-D columns (unit suffixes), in CSV order."""
+    cols = {"t_s": np.asarray(traj.ts)}
+
+    def vec(prefix, arr, comps, unit):
+        a = np.asarray(arr)
+        for i, c in enumerate(comps):
+            cols[f"{prefix}_{c}{unit}"] = a[:, i]
+
+    def per_wheel(prefix, arr, unit):
+        a = np.asarray(arr)
+        for i in range(num_wheels):
+            cols[f"{prefix}_{i + 1}{unit}"] = a[:, i]
+
+    vec("Omega", traj.Omega, "xyz", "_rad_s")
+    vec("q", traj.q, "wxyz", "")
+    vec("R_l", traj.platform_position, "xyz", "_m")
+    vec("V_l", traj.platform_velocity, "xyz", "_m_s")
+    vec("dR", traj.displacement, "xyz", "_m")
+    cols["dR_norm_m"] = np.linalg.norm(np.asarray(traj.displacement), axis=1)
+    vec("dR_elastic", traj.elastic_displacement, "xyz", "_m")
+    cols["dR_elastic_norm_m"] = np.linalg.norm(np.asarray(traj.elastic_displacement), axis=1)
+    per_wheel("theta", traj.wheel_angles, "_rad")
+    per_wheel("omega", traj.wheel_speeds, "_rad_s")
+    per_wheel("N", traj.normal_forces, "_n")
+    per_wheel("traction", traj.traction, "_n")
+    per_wheel("slip_margin", traj.slip_margin, "_n")
+    return cols
+
+
+def write_timeseries(out: Path, cols: dict) -> tuple[Path, Path]:
+    names = list(cols)
+    data = np.column_stack([cols[k] for k in names])
+    csv = out / "timeseries.csv"
+    np.savetxt(csv, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    npz = out / "timeseries.npz"
+    np.savez(npz, **cols)
+    return csv, npz
+
+
+def _simulate_compiled(cfg):
+    """Lower and compile `aj.simulate` (plus `modal_analysis` and `no_slip_condition`) for
+    this case; return (compiled, compile seconds)."""
+    rs = cfg.run
+
+    def sim(p, d):
+        res = simulate(
+            p,
+            d,
+            rs.t_end_s,
+            dt=rs.dt_s,
+            substeps=rs.substeps,
+            save_history=True,
+            smooth_p=rs.smooth_p,
+        )
+        # compiled together: eager dispatch of these small analyses costs more than the
+        # simulation itself on a short run.
+        return res, modal_analysis(p), no_slip_condition(p.layout)
+
+    leaves, treedef = jax.tree_util.tree_flatten((cfg.params, cfg.drive))
+    avals = tuple(
+        (np.shape(x), str(getattr(x, "dtype", type(x))), getattr(x, "weak_type", None))
+        for x in leaves
+    )
+    key = (rs, treedef, avals)
+    t0 = time.perf_counter()
+    if key not in _COMPILED:
+        if len(_COMPILED) >= _MAX_COMPILED:
+            _COMPILED.pop(next(iter(_COMPILED)))  # oldest first
+        try:
+            _COMPILED[key] = jax.jit(sim).lower(cfg.params, cfg.drive).compile()
+        except ValueError as e:
+            raise ConfigError(f"invalid simulation setup: {e}") from e
+    return _COMPILED[key], time.perf_counter() - t0
+
+
+#: Compiled simulations by (run settings, pytree structure incl. static fields, leaf shapes,
+#: dtypes and weak types): a second run of the same structure in one process (tests, other commands
+#: calling `run`) skips the compile. Values do not matter; they are arguments.
+_COMPILED: dict = {}
+_MAX_COMPILED = 16
+
+
+def run(args) -> int:
+    t_start = time.perf_counter()
+    phases = ["build model", "compile", "simulate", "write outputs"]
+    with tqdm(total=len(phases), desc="simulate", unit="phase", disable=None) as bar:
+        bar.set_postfix_str(phases[0])
+        cfg = load_simulation_config(args.config, preset=args.preset, t_end=args.t_end)
+        params, drive, rs = cfg.params, cfg.drive, cfg.run
+        bar.update(1)
+
+        bar.set_postfix_str(phases[1])
+        compiled, compile_s = _simulate_compiled(cfg)
+        bar.update(1)
+
+        bar.set_postfix_str(phases[2])
+        t0 = time.perf_counter()
+        res, modes, kin = jax.block_until_ready(compiled(params, drive))
+        run_s = time.perf_counter() - t0
+        bar.update(1)
+
+        bar.set_postfix_str(phases[3])
+        out = ensure_dir(args.out)
+        status = int(res.status)
+        traj = res.trajectory
+        cols = timeseries_columns(traj, params.num_wheels)
+        csv, npz = write_timeseries(out, cols)
+        (out / "config_used.toml").write_text(dumps_toml(cfg.echo()))
+        refs = thesis_figures(params, drive)
+        finite = all(np.all(np.isfinite(v)) for v in cols.values())
+        figures, plots_note = {}, None
+        if args.no_plots:
+            plots_note = "skipped (--no-plots)"
+        elif not finite:
+            plots_note = "skipped: the trajectory is not finite"
+        else:
+            from ._plots import write_simulation_plots
+
+            figures = write_simulation_plots(out, traj, figure_refs=refs, label=cfg.title)
+        H = rs.dt_s * rs.substeps
+        summary = {
+            "command": "simulate",
+            "title": cfg.title,
+            "preset": cfg.preset,
+            "config_file": cfg.source,
+            "status": status,
+            "status_message": simulation_status_message(status),
+            "peak_displacement_m": res.peak_displacement_m,
+            "peak_elastic_displacement_m": res.peak_elastic_displacement_m,
+            "smooth_peak_displacement_m": res.smooth_peak_displacement_m,
+            "smooth_peak_elastic_m": res.smooth_peak_elastic_m,
+            "min_slip_margin_n": res.min_slip_margin_n,
+            "required_normal_forces_n": res.required_normal_forces_n,
+            "required_preload_n": res.required_preload_n,
+            "static_normal_forces_n": res.static_normal_forces_n,
+            "max_dynamic_normal_force_n": res.max_dynamic_normal_force_n,
+            "natural_frequencies_hz": modes.frequencies_hz,
+            "unstable_modes": int(np.sum(np.asarray(modes.unstable))),
+            "no_slip_condition": bool(kin.no_slip),
+            "kinematic_status_message": kinematic_status_message(kin.status),
+            "final_Omega_rad_s": res.final_Omega,
+            "final_q": res.final_q,
+            "final_wheel_angles_rad": res.final_wheel_angles,
+            "final_platform_position_m": traj.platform_position[-1],
+            "num_steps": res.num_steps,
+            "num_macro_steps": res.num_macro_steps,
+            "num_samples": int(cols["t_s"].shape[0]),
+            "sample_interval_s": H,
+            "t_end_s": rs.t_end_s,
+            "t_simulated_s": float(cols["t_s"][-1]),
+            "wall_time_s": run_s,
+            "compile_time_s": compile_s,
+            "thesis_figures": refs,
+            "figures": figures,
+            "plots": plots_note or "written",
+            "outputs": {
+                "timeseries_csv": str(csv),
+                "timeseries_npz": str(npz),
+                "summary_json": str(out / "summary.json"),
+                "config_used_toml": str(out / "config_used.toml"),
+                "plots": [str(out / f) for f in figures],
+            },
+            "config": cfg.echo(),
+        }
+        if status == STATUS_NONFINITE:
+            # the running peaks of a non-finite solve are not meaningful (a NaN state can
+            # leave them at 0): report them as null rather than as numbers
+            for k in _RESULT_KEYS:
+                summary[k] = None
+        summary["total_time_s"] = time.perf_counter() - t_start
+        dump_json(summary, out / "summary.json")
+        bar.update(1)
+
+    if args.json:
+        print(dump_json(summary))
+    else:
+        _print_summary(summary, out)
+    if status != 0:
+        print(
+            f"atlasjax simulate: simulation failed (status {status}): {summary['status_message']}",
+            file=sys.stderr,
+        )
+        return EXIT_SIMULATION_FAILED
+    return 0
+
+
+def _print_summary(s: dict, out: Path) -> None:
+    def mm(x):
+        x = float(x)
+        return f"{x * 1e3:.6g} mm" if math.isfinite(x) else "nan"
+
+    f = np.asarray(s["natural_frequencies_hz"], dtype=float)
+    print(f"case: {s['title']}")
+    print(f"status: {s['status']} ({s['status_message']})")
+    print(
+        f"simulated {s['t_simulated_s']:g} s in {s['num_steps']} steps "
+        f"(compile {s['compile_time_s']:.2f} s, run {s['wall_time_s']:.3f} s)"
+    )
+    print(f"peak displacement |dR|:         {mm(s['peak_displacement_m'])}")
+    print(f"peak elastic displacement:      {mm(s['peak_elastic_displacement_m'])}")
+    print(f"smooth peak displacement:       {mm(s['smooth_peak_displacement_m'])}")
+    print(f"min kinetic-slip margin:        {float(s['min_slip_margin_n']):.6g} N")
+    print(f"required preload:               {float(s['required_preload_n']):.6g} N")
+    print(
+        "natural frequencies [Hz]:       "
+        + (", ".join(f"{v:.4g}" for v in f) if f.size else "none (rigid)")
+    )
+    if s["thesis_figures"]:
+        refs = ", ".join(f"{k}: {v}" for k, v in s["thesis_figures"].items())
+        print(f"thesis figures:                 {refs}")
+    print(f"outputs in {out}/ (plots: {s['plots']})")
