@@ -471,8 +471,10 @@ def _safe_root(x, p):
 
 
 def _safe_sqrt(x):
+    """sqrt with a zero gradient at 0 that still propagates NaN (a failed member must not
+    report a plausible peak of 0)."""
     pos = x > 0
-    return jnp.where(pos, jnp.sqrt(jnp.where(pos, x, 1.0)), 0.0)
+    return jnp.where(pos, jnp.sqrt(jnp.where(pos, x, 1.0)), jnp.where(jnp.isnan(x), x, 0.0))
 
 
 def _unstable(model):

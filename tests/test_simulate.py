@@ -502,10 +502,15 @@ def test_printed_eq_3_3_forcing_reproduces_notes_prototype():
 
 
 def test_printed_and_kinematic_forcing_agree_for_smooth_profile():
-    """For the kink-free Mecanum profile (eq. 4.6) r̈_w has no impulses, so both forms agree."""
+    """For the kink-free Mecanum profile (eq. 4.6) r̈_w has no impulses, so both forms agree.
+
+    Both start at rest in static equilibrium; the start angle θ₀ = π/(2N) has ė(0) = 0 so that
+    "at rest" means the same state in both coordinate systems (s vs Δ + δ).
+    """
     lay = aj.presets.orthogonal(sphere_radius=1.22, wheel_radius=0.0758)
     shape = aj.WheelShape.mecanum(16.0, 9e-3, 0.0758)
-    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
+    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4,
+                                wheel_angles0=jnp.full((3,), math.pi / 32))
     peaks = []
     for form in ("kinematic", "eq_3_3"):
         p = aj.make_params(lay, shape, contact_damping=8500.0, excitation_form=form)
