@@ -95,11 +95,11 @@ def schedule_integral(s: Schedule, t):
     cum = jnp.concatenate([jnp.zeros((1, vals.shape[1]), vals.dtype), jnp.cumsum(seg, 0)])
     k = _segment(times, t)
     tau = t - times[k]
+    tau_in = jnp.minimum(tau, dt[k])  # beyond the last time the last value holds
     w0 = vals[k]
     if s.interpolation == "step":
-        part = w0 * tau
+        part = w0 * tau_in + vals[k + 1] * (tau - tau_in)
     else:
-        tau_in = jnp.minimum(tau, dt[k])
         slope = (vals[k + 1] - w0) / dt[k]
         part = w0 * tau_in + 0.5 * slope * tau_in**2 + vals[k + 1] * (tau - tau_in)
     return cum[k] + part
