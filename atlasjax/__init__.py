@@ -92,3 +92,19 @@ from ._wheel_shape import peak_excitation as peak_excitation
 from ._wheel_shape import radius_profile as radius_profile
 
 __version__ = "0.1.0"
+
+from ._optimize.constraints import (
+    Constraints as Constraints,
+    check_feasible as check_feasible,
+    min_separation_angle as min_separation_angle,
+)
+from ._optimize.design import DesignSpace as DesignSpace
+from ._optimize.objectives import DutyCycle as DutyCycle, Objective as Objective
+from ._optimize.run import (
+    NonFiniteObjectiveError as NonFiniteObjectiveError,
+    OptimizeConfig as OptimizeConfig,
+    OptimizeResult as OptimizeResult,
+    Problem as LayoutProblem,
+    load_checkpoint as load_checkpoint,
+    optimize as optimize,
+)

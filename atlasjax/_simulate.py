@@ -29,7 +29,6 @@ import jax.numpy as jnp
 
 from ._custom_types import Array
 from ._dynamics import (
-    com_torque,
     minimum_normal_forces,
     static_normal_forces,
     torque_drive_acceleration,
@@ -510,5 +509,3 @@ def required_preload(params: PlatformParams, required_normal):
 def status_message(code) -> str:
     return SIM_STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
 
-
-__all__ = ["simulate", "Drive", "SimulationResult", "Trajectory", "com_torque"]

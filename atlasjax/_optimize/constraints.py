@@ -39,6 +39,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -97,8 +98,8 @@ def bounding_radii(layout):
 
 
 def _gravity(params: PlatformParams):
-    g = np.asarray(params.gravity, dtype=float)
-    return params.gravity if np.any(g != 0) else jnp.asarray(STANDARD_GRAVITY)
+    g = params.gravity
+    return jnp.where(jnp.any(g != 0), g, jnp.asarray(STANDARD_GRAVITY, dtype=g.dtype))
 
 
 def violations(params: PlatformParams, constraints: Constraints, gravity=None) -> dict:
@@ -128,6 +129,9 @@ def violations(params: PlatformParams, constraints: Constraints, gravity=None) -
         s = no_slip_condition(lay).sigma_min_lower
         out["sigma_min"] = jnp.atleast_1d(1.0 - s / constraints.sigma_min)
     return out
+
+
+_violations_jit = jax.jit(violations, static_argnums=(1,))
 
 
 def _static_normal(params, F):
@@ -182,7 +186,7 @@ def check_feasible(space: DesignSpace, constraints: Constraints) -> None:
     el_lo = np.where(el_free, el.lo if el.bounded else -np.pi / 2, el_start)
 
     if constraints.min_normal_fraction is not None and np.all(el_hi <= 0):
-        g = np.asarray(_gravity(p))
+        g = np.asarray(jax.jit(_gravity)(p))
         if g[2] < 0:
             problems.append(
                 "rest: the sphere must rest on its wheels (gravity along -z) but no contact can "
@@ -250,7 +254,7 @@ def check_feasible(space: DesignSpace, constraints: Constraints) -> None:
         "rest": ("azimuth", "elevation"),
         "sigma_min": ("azimuth", "elevation", "tilt", "roller_angle"),
     }
-    v0 = violations(p, constraints)
+    v0 = _violations_jit(p, constraints)  # one compiled call, not dozens of eager ops
     for name, g in v0.items():
         worst = float(np.max(np.asarray(g)))
         if worst > 1e-12 and not space.depends(deps[name]):

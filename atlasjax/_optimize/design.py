@@ -109,8 +109,10 @@ DOMAIN = {
 }
 
 
-def unknown_kind_error(name, where="design variable") -> ValueError:
-    return ValueError(f"unknown {where} {name!r}; known design variables: {', '.join(KINDS)}.")
+def unknown_kind_error(name, where="") -> ValueError:
+    return ValueError(
+        f"unknown design variable {name!r}{where}; known design variables: {', '.join(KINDS)}."
+    )
 
 
 def _fmt(kind, v) -> str:
@@ -218,7 +220,7 @@ class DesignSpace:
         for where, table in (("free", free), ("ties", ties), ("bounds", bounds)):
             for name in table:
                 if name not in KINDS:
-                    raise unknown_kind_error(name, f"design variable in `{where}`")
+                    raise unknown_kind_error(name, f" in `{where}`")
         for kind, spec in free.items():
             if isinstance(spec, str) and spec == "tied":
                 ties.setdefault(kind, "all")
@@ -247,7 +249,6 @@ class DesignSpace:
                 )
             if not wheels:
                 continue
-            self._check_bounds(kind, spec, wheels)
             if kind == "roundness" and base.shape.kind == "mecanum":
                 raise ValueError(
                     "`roundness` cannot be a design variable of Mecanum wheels (η = 1 by "
@@ -259,6 +260,7 @@ class DesignSpace:
                     f"`{kind}[{i}]` starts at {start[i]:g}: a log-space design variable needs "
                     "a positive start value."
                 )
+            self._check_bounds(kind, spec, wheels)
             groups = self._groups(kind, ties.get(kind), wheels)
             u_start = spec.inverse(start[wheels], np.asarray(wheels))
             u_of = dict(zip(wheels, u_start))
@@ -424,10 +426,13 @@ class DesignSpace:
         return any(k in self.free_kinds for k in kinds)
 
 
+_layout_angles = jax.jit(layout_angles)  # one compiled call instead of eager ops
+
+
 def start_values(params: PlatformParams) -> dict[str, np.ndarray]:
     """Physical values of every design-variable kind in `params`, (wheels,) each."""
     lay = params.layout
-    az, lat, tilt = (np.asarray(a, dtype=float) for a in layout_angles(lay))
+    az, lat, tilt = (np.asarray(a, dtype=float) for a in _layout_angles(lay))
     return {
         "azimuth": az,
         "elevation": -lat,

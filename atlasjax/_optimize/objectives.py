@@ -309,7 +309,8 @@ def race_error_term(params: PlatformParams, duty: DutyCycle, *, temperature=None
         rows = race_rows(lay, idx)
         Om = jax.vmap(lambda wk: forward_kinematics(lay, wk, rows))(w)
         d2 = jnp.sum((Om - duty.omegas) ** 2, -1)
-        return d2 / jnp.sum(duty.omegas**2, -1)
+        n2 = jnp.sum(duty.omegas**2, -1)
+        return jnp.where(n2 > 0, d2 / jnp.where(n2 > 0, n2, 1.0), 0.0)  # Ω = 0: no error
 
     e2 = jax.vmap(err)(combos)  # (combos, m)
     wts = jnp.ones((combos.shape[0], 1)) * duty.weights[None, :]

@@ -159,12 +159,28 @@ class Problem:
         c[-1] = 1.0 if (penalty_on and term is None) else 0.0
         return jnp.asarray(c)
 
-    def coefficients(self, scales):
-        c = [
-            self.objective.weights[k] * self.objective.sense(k) / scales[i]
-            for i, k in enumerate(self.term_names)
-        ]
+    def coefficients(self, scales, weights=None):
+        """wₖ senseₖ / scaleₖ per term, then 1 for the penalty; `weights` overrides the
+        objective's weights (a sweep over weights reuses the compiled loss)."""
+        w = self.weights(weights)
+        c = [w[k] * self.objective.sense(k) / scales[i] for i, k in enumerate(self.term_names)]
         return jnp.asarray(c + [1.0])
+
+    def weights(self, override=None) -> dict:
+        w = dict(self.objective.weights)
+        if override:
+            for k, v in override.items():
+                if k not in w:
+                    raise ValueError(
+                        f"weight given for {k!r}, which is not a term of this objective "
+                        f"({', '.join(self.term_names)})."
+                    )
+                if not (math.isfinite(float(v)) and float(v) >= 0):
+                    raise ValueError(f"weight of objective term {k!r} must be >= 0, got {v!r}.")
+                w[k] = float(v)
+            if not any(v > 0 for v in w.values()):
+                raise ValueError("the objective has no term with a positive weight.")
+        return w
 
     def scales_from(self, terms0):
         t = np.abs(np.asarray(terms0, dtype=float))
@@ -172,13 +188,26 @@ class Problem:
             return np.ones_like(t)
         return np.where(t > 1e-12, t, 1.0)
 
-    def fingerprint(self, config: OptimizeConfig) -> str:
+    def fingerprint(self, config: OptimizeConfig, weights=None) -> str:
+        """Hash of everything that determines the run: design space (base parameters,
+        free variables, bounds), objective (weights, options, duty cycle, custom term
+        names), constraints and optimiser configuration."""
         cfg = dataclasses.asdict(config)
+        kinds = self.space.kinds
+        bounds = {
+            k: None if not kinds[k].bounded else [kinds[k].lo.tolist(), kinds[k].hi.tolist()]
+            for k in kinds
+        }
         blob = json.dumps(
             {
+                "base": _hash_tree(self.space.base),
+                "duty": _hash_tree(self.objective.duty),
+                "bounds": bounds,
+                "custom": sorted(self.objective.custom),
+                "normalise": self.objective.normalise,
                 "names": self.space.names,
                 "x0": np.asarray(self.space.initial_vector()).round(15).tolist(),
-                "weights": self.objective.weights,
+                "weights": self.weights(weights),
                 "options": {k: dict(v) for k, v in self.objective.options.items()},
                 "constraints": dataclasses.asdict(self.constraints),
                 "config": cfg,
@@ -227,6 +256,17 @@ class OptimizeResult:
     first_call_s: float
 
 
+def _hash_tree(tree) -> str:
+    """Content hash of a pytree: its structure (static fields included) and leaf bytes."""
+    leaves, treedef = jax.tree_util.tree_flatten(tree)
+    h = hashlib.sha256(str(treedef).encode())
+    for leaf in leaves:
+        a = np.asarray(leaf)
+        h.update(str((a.dtype, a.shape)).encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()[:16]
+
+
 def _np_tree(tree):
     return jax.tree_util.tree_map(np.asarray, tree)
 
@@ -253,6 +293,8 @@ def optimize(
     max_steps: int | None = None,
     progress: bool = False,
     x0=None,
+    weights=None,
+    mask=None,
 ) -> OptimizeResult:
     """Minimise `problem`'s loss from its start design (plus random starts).
 
@@ -265,6 +307,11 @@ def optimize(
       (a programmatic interruption; a checkpoint is written so `resume` continues).
     - `progress`: show a tqdm progress bar with the objective terms of the best start.
     - `x0`: optional (starts, size) start vectors replacing the built-in multi-start.
+    - `weights`: optional {term: weight} overriding the objective's weights for this run
+      (same compiled loss: a weight sweep compiles once).
+    - `mask`: optional boolean (size,) or list of variable names: the design-vector entries
+      the optimiser may move; the others keep their start values (staged optimisation on
+      one compiled loss).
 
     **Returns:** `OptimizeResult`.
 
@@ -284,9 +331,34 @@ def optimize(
     opt = config.optimizer()
     sched = config.schedule_fn() if config.method == "adam" else None
     out = Path(out_dir) if out_dir is not None else None
-    fp = problem.fingerprint(config)
+    if mask is None:
+        mask_np = np.ones(space.size, bool)
+    elif len(mask) and isinstance(next(iter(mask)), str):
+        unknown = sorted(set(mask) - set(space.names))
+        if unknown:
+            raise ValueError(
+                f"`mask` names unknown design variables {unknown}; known: {', '.join(space.names)}."
+            )
+        mask_np = np.array([n in set(mask) for n in space.names])
+    else:
+        mask_np = np.asarray(mask, dtype=bool).reshape(space.size)
+    if not mask_np.any():
+        raise ValueError("nothing to optimise: `mask` freezes every design variable.")
+    gmask = jnp.asarray(mask_np.astype(float))
+    fp = problem.fingerprint(config, weights) + ("" if mask is None else _hash_tree(mask_np))
     total_steps = int(config.steps)
     stop_at = total_steps if max_steps is None else min(total_steps, int(max_steps))
+
+    ck = None
+    if resume:  # before any compilation: a missing or foreign checkpoint fails fast
+        if out is None:
+            raise ValueError("`resume` needs `out_dir` (where the checkpoint is).")
+        ck = load_checkpoint(out)
+        if ck["meta"]["fingerprint"] != fp:
+            raise ValueError(
+                f"checkpoint in {out} was written for a different problem or configuration "
+                f"(fingerprint {ck['meta']['fingerprint']} != {fp}); start a fresh run."
+            )
 
     # ---- calibration: raw terms at every start (one call of the compiled function)
     t0 = time.perf_counter()
@@ -296,9 +368,10 @@ def optimize(
     before = _aux_at(aux0, 0, names)
     _check_finite_start(problem, X0, aux0)
     scales = problem.scales_from(aux0["terms"][0])
-    coeffs = problem.coefficients(scales)
+    coeffs = problem.coefficients(scales, weights)
 
-    state = opt.init(X0[0])
+    with _optax_promotion():
+        state = opt.init(X0[0])
     state = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (S,) + jnp.shape(a)), state)
     X = X0
     step = 0
@@ -311,15 +384,7 @@ def optimize(
     reason = "max_steps"
     ckpt_step = None
 
-    if resume:
-        if out is None:
-            raise ValueError("`resume` needs `out_dir` (where the checkpoint is).")
-        ck = load_checkpoint(out)
-        if ck["meta"]["fingerprint"] != fp:
-            raise ValueError(
-                f"checkpoint in {out} was written for a different problem or configuration "
-                f"(fingerprint {ck['meta']['fingerprint']} != {fp}); start a fresh run."
-            )
+    if ck is not None:
         leaves, treedef = jax.tree_util.tree_flatten(state)
         saved = ck["opt_leaves"]
         if len(saved) != len(leaves):
@@ -334,12 +399,12 @@ def optimize(
         prev = ck["prev"]
         best_x, best_f = ck["best_x"], ck["best_f"]
         scales = ck["scales"]
-        coeffs = problem.coefficients(scales)
+        coeffs = problem.coefficients(scales, weights)
         hist = {k: list(ck["history"][k]) for k in hist}
         ckpt_step = step
         reason = ck["meta"].get("reason", "max_steps")
 
-    update = _update_fn(opt, config.method, problem, coeffs)
+    update = _update_fn(problem, config)
 
     def save(step_now, reason_now):
         if out is None:
@@ -357,7 +422,7 @@ def optimize(
             "rng": np.asarray(jax.random.key_data(key)),
         }
         arrays.update({f"opt_{i}": a for i, a in enumerate(leaves)})
-        arrays.update({f"hist_{k}": np.asarray(v) for k, v in hist.items()})
+        arrays.update({f"hist_{k}": np.asarray(v[:step_now]) for k, v in hist.items()})
         meta = {
             "step": int(step_now),
             "fingerprint": fp,
@@ -378,6 +443,7 @@ def optimize(
     try:
         while step < stop_at and active.any():
             (f, aux), g = _call(problem, X, coeffs)
+            g = g * gmask
             f_np, g_np = np.asarray(f), np.asarray(g)
             if not (np.all(np.isfinite(f_np[active])) and np.all(np.isfinite(g_np[active]))):
                 raise NonFiniteObjectiveError(
@@ -387,31 +453,34 @@ def optimize(
                 )
             aux = _np_tree(aux)
             gn = np.linalg.norm(g_np, axis=1)
-            hist["step"].append(step)
-            hist["value"].append(f_np)
-            hist["grad_norm"].append(gn)
-            hist["terms"].append(aux["terms"])
-            hist["penalty"].append(aux["penalty"])
-            hist["lr"].append(float(sched(step)) if sched is not None else float("nan"))
+            with _optax_promotion():
+                lr = float(sched(step)) if sched is not None else float("nan")
             better = active & (f_np < best_f)
-            best_f = np.where(better, f_np, best_f)
-            best_x = np.where(better[:, None], np.asarray(X), best_x)
+            best_f_new = np.where(better, f_np, best_f)
+            best_x_new = np.where(better[:, None], np.asarray(X), best_x)
             # convergence (host side, per start)
             rel = np.abs(f_np - prev) / np.maximum(np.abs(f_np), 1e-300)
-            stall = np.where(rel < config.ftol, stall + 1, 0)
-            conv = (gn < config.gtol) | (stall >= config.patience)
-            prev = f_np
+            stall_new = np.where(rel < config.ftol, stall + 1, 0)
+            conv = (gn < config.gtol) | (stall_new >= config.patience)
             now_active = active & ~conv
+            X_new, state_new = update(X, state, g, f, jnp.asarray(now_active), coeffs)
+            jax.block_until_ready(X_new)
+            # commit the step as a whole (an interrupt leaves a consistent state to save)
+            for k, v in zip(
+                ("step", "value", "grad_norm", "terms", "penalty", "lr"),
+                (step, f_np, gn, aux["terms"], aux["penalty"], lr),
+            ):
+                hist[k].append(v)
+            X, state, active, stall, prev = X_new, state_new, now_active, stall_new, f_np
+            best_f, best_x = best_f_new, best_x_new
+            step += 1
             if bar is not None:
-                i = int(np.argmin(np.where(np.isfinite(best_f), best_f, np.inf)))
+                i = int(np.argmin(best_f))
                 post = {"f": f"{f_np[i]:.5g}"}
                 post.update({k: f"{aux['terms'][i, j]:.4g}" for j, k in enumerate(names)})
                 post["pen"] = f"{aux['penalty'][i]:.2g}"
                 bar.set_postfix(post, refresh=False)
                 bar.update(1)
-            X, state = update(X, state, g, f, jnp.asarray(now_active))
-            active = now_active
-            step += 1
             if config.checkpoint_every and step % config.checkpoint_every == 0:
                 save(step, "checkpoint")
                 ckpt_step = step
@@ -468,25 +537,49 @@ def optimize(
     )
 
 
+def _optax_promotion():
+    """optax mixes int32 step counts with floats (bias correction, schedules), which the
+    strict dtype-promotion mode (our tests) rejects; trace optax under standard promotion."""
+    return jax.numpy_dtype_promotion("standard")
+
+
 def _call(problem, X, coeffs):
     return problem.value_and_grad(X, coeffs)
 
 
-def _update_fn(opt, method, problem, coeffs):
-    """Jitted, vmapped optax update; converged starts (`active` False) stay put."""
+def _update_fn(problem, config: OptimizeConfig):
+    """Jitted, vmapped optax update `(X, state, G, F, active, coeffs) -> (X, state)`;
+    converged starts (`active` False) stay put. Cached on the problem per optimiser
+    settings, so repeated and resumed runs reuse the compiled update."""
+    key = (
+        config.method,
+        config.steps,
+        config.learning_rate,
+        config.schedule,
+        config.final_lr_fraction,
+        config.warmup_steps,
+    )
+    cache = problem.__dict__.setdefault("_update_cache", {})
+    if key in cache:
+        return cache[key]
+    opt = config.optimizer()
+    method = config.method
 
-    def one(x, st, g, f, act):
-        if method == "lbfgs":
-            value_fn = lambda y: problem.loss(y, coeffs)[0]
-            upd, new = opt.update(g, st, x, value=f, grad=g, value_fn=value_fn)
-        else:
-            upd, new = opt.update(g, st, x)
+    def one(x, st, g, f, act, coeffs):
+        with _optax_promotion():
+            if method == "lbfgs":
+                value_fn = lambda y: problem.loss(y, coeffs)[0]
+                upd, new = opt.update(g, st, x, value=f, grad=g, value_fn=value_fn)
+            else:
+                upd, new = opt.update(g, st, x)
         x_new = optax.apply_updates(x, upd)
         x_new = jnp.where(act, x_new, x)
         new = jax.tree_util.tree_map(lambda a, b: jnp.where(act, a, b), new, st)
         return x_new, new
 
-    return jax.jit(jax.vmap(one))
+    fn = jax.jit(jax.vmap(one, in_axes=(0, 0, 0, 0, 0, None)))
+    cache[key] = fn
+    return fn
 
 
 def _savez(path: Path, arrays):
