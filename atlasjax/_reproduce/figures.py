@@ -37,34 +37,59 @@ C_STD, C_MEC, C_THESIS = "tab:blue", "tab:orange", "tab:red"
 XYZ = (("x", "tab:blue"), ("y", "tab:orange"), ("z", "tab:green"))
 
 
-def _fig(nrows=1, ncols=1, *, width=7.0, height=3.0, **kw):
+def _fig(nrows=1, ncols=1, *, width=7.0, height=2.3, **kw):
     fig = Figure(figsize=(width, height))
     axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
     return fig, axes
 
 
-def _save(fig, out: Path, name: str, caption: str, dpi: int, note: str | None = None):
-    """Place the caption (and the assumption note) under the axes and write the PNG."""
+def _save(
+    fig, out: Path, name: str, caption: str, dpi: int, note: str | None = None, legend_cols: int = 4
+):
+    """Collect the legend entries of every axes into one legend above the axes, put the
+    caption (and the assumption note) below them, grow the figure so the axes keep the
+    height they were created with, and write the PNG."""
     width, height = fig.get_size_inches()
+    handles, labels = [], []
+    for ax in fig.axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab and not lab.startswith("_") and lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+    rows = 0
+    if handles:
+        ncol = min(len(handles), legend_cols)
+        rows = math.ceil(len(handles) / ncol)
+        fig.legend(
+            handles,
+            labels,
+            loc="upper center",
+            ncol=ncol,
+            frameon=False,
+            bbox_to_anchor=(0.5, 1.0),
+            fontsize=7.5,
+            handlelength=2.2,
+        )
     chars = int(width * 15.5)
     lines = textwrap.wrap(caption, chars)
     if note:
         lines += textwrap.wrap("Assumed: " + note, chars)
-    text_h = 0.14 * len(lines) + 0.1
-    bottom = (0.5 + text_h) / height
+    titled = any(ax.get_title() for ax in fig.axes)
+    top_in = 0.06 + 0.19 * rows + (0.28 if titled else 0.08)
+    bottom_in = 0.55 + 0.14 * len(lines) + 0.1
+    total = height + top_in + bottom_in
+    fig.set_size_inches(width, total)
     fig.subplots_adjust(
-        left=0.09, right=0.98, top=1 - 0.32 / height, bottom=bottom, wspace=0.3, hspace=0.45
+        left=0.09,
+        right=0.98,
+        top=1 - top_in / total,
+        bottom=bottom_in / total,
+        wspace=0.3,
+        hspace=0.45,
     )
-    fig.text(
-        0.01,
-        0.012,
-        "\n".join(lines),
-        ha="left",
-        va="bottom",
-        fontsize=7.5,
-        family="sans-serif",
-        wrap=False,
-    )
+    fig.text(0.01, 0.1 / total, "\n".join(lines), ha="left", va="bottom", fontsize=7.5)
     fig.savefig(out / name, dpi=dpi)
     return name, caption + (f" Assumed: {note}" if note else "")
 
@@ -84,7 +109,7 @@ def _xyz(ax, t, v, scale=1e3, mag=True):
 def _fig_2_7(r, out, dpi):
     a = r["arrays"]
     n = r["numbers"]
-    fig, ax = _fig(2, 1, height=4.2, sharex=True)
+    fig, ax = _fig(2, 1, height=3.5, sharex=True)
     for interp, ls in (("step", "-"), ("linear", "--")):
         d = a[interp]
         ax[0, 0].plot(d["t"], d["magnitude_pct"], ls, lw=0.9, label=f"ours, Table 2.1 as {interp}")
@@ -111,7 +136,7 @@ def _fig_2_7(r, out, dpi):
 
 def _singularity(r, out, dpi):
     a = r["arrays"]
-    fig, ax = _fig(1, 3, width=10.0, height=3.4)
+    fig, ax = _fig(1, 3, width=10.0, height=2.7)
     th = a["theta_deg"]
     ax[0, 0].plot(th, a["closed_2_48"], color="k", label="eq. 2.48")
     ax[0, 0].plot(
@@ -123,7 +148,7 @@ def _singularity(r, out, dpi):
         label="|det[A]|, aj.no_slip_condition",
     )
     ax[0, 0].set_xlabel("elevation θ [deg]")
-    ax[0, 0].set_ylabel("|det[Ω̂ᵢᵀ]| [-]")
+    ax[0, 0].set_ylabel(r"$|\det[\hat\Omega_i^{\mathrm{T}}]|$ [-]")
     ax[0, 0].set_title("(a) Atlas, standard wheels")
     al = a["alpha_deg"]
     ax[0, 1].plot(al, a["closed_2_127"], color="k", label="eq. 2.127: cot³α − 1")
@@ -131,7 +156,7 @@ def _singularity(r, out, dpi):
     ax[0, 1].axvline(45.0, color=C_THESIS, ls=":", label="α = 45° (singular)")
     ax[0, 1].set_ylim(-2.0, 3.0)
     ax[0, 1].set_xlabel("roller angle α [deg]")
-    ax[0, 1].set_ylabel("det[Ω̂ᵢ + cot α v̂ᵢ] [-]")
+    ax[0, 1].set_ylabel(r"$\det[\hat\Omega_i + \cot\alpha\,\hat v_i]$ [-]")
     ax[0, 1].set_title("(b) orthogonal layout")
     logd = np.log10(np.maximum(np.abs(a["det_2_132"]), 1e-16))
     m = ax[0, 2].pcolormesh(
@@ -149,7 +174,7 @@ def _singularity(r, out, dpi):
     ax[0, 2].clabel(cs, fmt="%g", fontsize=6)
     cb = fig.colorbar(m, ax=ax[0, 2])
     cb.set_label("log₁₀ |det| [-]")
-    ax[0, 2].plot([], [], color="w", label="eq. 2.132 contours")
+    ax[0, 2].plot([], [], color="0.5", lw=0.7, label="eq. 2.132 (white contours)")
     ax[0, 2].set_xlabel("elevation θ [deg]")
     ax[0, 2].set_ylabel("roller angle α [deg]")
     ax[0, 2].set_title("(c) Atlas, roller angle α")
@@ -170,14 +195,14 @@ def _singularity(r, out, dpi):
 
 def _six_wheel(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
-    fig, ax = _fig(1, 1, width=6.0, height=3.0)
+    fig, ax = _fig(1, 1, width=6.0, height=2.3)
     i = np.arange(1, 7)
     ax[0, 0].bar(i - 0.18, a["slip_ratios"], 0.36, color=C_STD, label="ours, eq. 2.35")
     ax[0, 0].bar(i + 0.18, a["slip_ratios_cf"], 0.36, color="0.6", label="eq. 2.108")
     ax[0, 0].axhline(0.0, color="k", lw=0.6)
     ax[0, 0].set_xlabel("wheel i [-]")
-    ax[0, 0].set_ylabel("slip ratio Sᵢ [-]")
-    ax[0, 0].legend(title=f"S = {n['slip_factor']:.4f} (thesis 0.52)")
+    ax[0, 0].set_ylabel(r"slip ratio $S_i$ [-]")
+    ax[0, 0].set_title(f"S = {n['slip_factor']:.4f} (thesis 0.52)")
     cap = (
         "Six-wheel orthogonal layout (eqs. 2.106-2.110, Fig. 2.11 geometry): slip ratios for "
         "ω = (1, 1, 1, 1.5, 1.5, 1.5) rad/s with the least-squares Jacobian (eq. 2.107); "
@@ -188,18 +213,15 @@ def _six_wheel(r, out, dpi):
 
 def _triple(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
-    fig = Figure(figsize=(5.0, 4.2))
+    fig = Figure(figsize=(5.5, 3.6))
     ax = fig.add_subplot(projection="3d")
+    ax.set_box_aspect(None, zoom=0.85)
     for i in range(3):
         R, O = a["contact_dirs"][i], a["induced_dirs"][i]
-        ax.quiver(0, 0, 0, *R, color=C_STD, lw=1.5, label="R̂ᵢ (eq. 2.99)" if i == 0 else None)
-        ax.quiver(
-            *R,
-            *(0.5 * O),
-            color=C_MEC,
-            lw=1.5,
-            label="Ω̂ᵢ at contact (eq. 2.100)" if i == 0 else None,
-        )
+        lab_r = r"$\hat R_i$ (eq. 2.99)" if i == 0 else None
+        lab_o = r"$\hat\Omega_i$ at the contact (eq. 2.100)" if i == 0 else None
+        ax.quiver(0, 0, 0, *R, color=C_STD, lw=1.5, arrow_length_ratio=0.1, label=lab_r)
+        ax.quiver(*R, *(0.5 * O), color=C_MEC, lw=1.5, arrow_length_ratio=0.2, label=lab_o)
         ax.text(*(1.08 * R), f"{i + 1}", fontsize=8)
     ax.set_xlim(-0.2, 1.2)
     ax.set_ylim(-0.2, 1.2)
@@ -221,7 +243,7 @@ def _perfect_world(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
     t = a["t"]
     res = []
-    fig, ax = _fig(width=6.0, height=3.0)
+    fig, ax = _fig(width=6.0, height=2.3)
     for i, (lab, col) in enumerate(XYZ):
         ax[0, 0].plot(t, a["Omega"][:, i], color=col, label=f"Ω_{lab}, ours")
         ax[0, 0].plot(
@@ -248,7 +270,7 @@ def _perfect_world(r, out, dpi):
             note,
         )
     )
-    fig, ax = _fig(width=6.0, height=3.0)
+    fig, ax = _fig(width=6.0, height=2.3)
     for i, lab in enumerate(("q₀", "q₁", "q₂", "q₃")):
         ax[0, 0].plot(t, a["q"][:, i], label=f"{lab}, ours")
     ax[0, 0].plot(t, a["q_cf"][:, 0], ":", color="k", lw=0.8, label="q₀, constant-axis form")
@@ -267,7 +289,7 @@ def _perfect_world(r, out, dpi):
             note,
         )
     )
-    fig, ax = _fig(width=6.0, height=3.0)
+    fig, ax = _fig(width=6.0, height=2.3)
     acc = n["platform_acceleration_closed_form_m_s2"]
     for i, (lab, col) in enumerate(XYZ):
         ax[0, 0].plot(t, a["Rl"][:, i], color=col, label=f"R_l,{lab}, ours")
@@ -298,7 +320,7 @@ def _rigid_displacement(r, out, dpi):
     note = "wheel speeds ω = (0.1, 1.2, 0.3) rad/s (not stated for Figs. 3.6-3.9); printed profile."
     for fignum, eta in zip((6, 7, 8, 9), a["etas"]):
         tr = a["runs"][eta]
-        fig, ax = _fig(1, 2, width=8.0, height=3.0)
+        fig, ax = _fig(1, 2, width=8.0, height=2.3)
         _xyz(ax[0, 0], tr.ts, tr.displacement)
         zoom = tr.ts <= 1.5
         _xyz(ax[0, 1], tr.ts[zoom], tr.displacement[zoom])
@@ -320,7 +342,7 @@ def _rigid_displacement(r, out, dpi):
 
 def _peak_vs_eta(r, out, dpi):
     a = r["arrays"]
-    fig, ax = _fig(width=6.0, height=3.2)
+    fig, ax = _fig(width=6.0, height=2.5)
     ax[0, 0].plot(a["eta"], _mm(a["peak"]), "o-", color=C_STD, label="max |ΔR|, ours")
     ax[0, 0].plot(a["eta"], _mm(a["depth"]), "--", color="k", label="Δr (eq. 3.6)")
     ax[0, 0].plot(a["eta"], _mm(a["depth"]) * math.sqrt(3), ":", color="k", label="√3 Δr")
@@ -340,7 +362,7 @@ def _non_rigid(r, out, dpi):
     res = []
     note = "mount k = 2·10⁵ N/m, c = 50 N s/m, K′ = 0 (NOTES item 9)."
     for fignum, C, tr, i in zip((11, 12, 13), a["C"], a["runs"], range(3)):
-        fig, ax = _fig(1, 2, width=8.0, height=3.0)
+        fig, ax = _fig(1, 2, width=8.0, height=2.3)
         _xyz(ax[0, 0], tr.ts, tr.displacement)
         ax[0, 0].axhline(a["rigid"] * 1e3, color=C_THESIS, ls=":", lw=0.8, label="rigid peak")
         _xyz(ax[0, 1], tr.ts, tr.elastic_displacement, scale=1e6)
@@ -363,7 +385,7 @@ def _non_rigid(r, out, dpi):
 
 def _issue7(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
-    fig, ax = _fig(1, 2, width=8.0, height=3.2)
+    fig, ax = _fig(1, 2, width=8.0, height=2.5)
     el = a["el"]
     ax[0, 0].plot(el, _mm(a["thesis"]), "o-", color=C_STD, label="vector sum ('thesis')")
     ax[0, 0].plot(el, _mm(a["coupled"]), "s-", color=C_MEC, label="exact ('coupled')")
@@ -391,7 +413,7 @@ def _issue7(r, out, dpi):
     ax[0, 1].axvline(
         n["orthonormal_elevation_deg"], color=C_THESIS, ls=":", label="θ = 35.26° (orthonormal)"
     )
-    ax[0, 1].set_ylim(0.4, 2.5)
+    ax[0, 1].set_ylim(0.4, max(2.5, 1.1 * float(np.max(a["coupled"] / a["thesis"]))))
     ax[0, 1].set_xlabel("elevation θ [deg]")
     ax[0, 1].set_ylabel("peak ratio [-]")
     ax[0, 1].legend(loc="upper center")
@@ -420,7 +442,7 @@ def _excitation(r, out, dpi):
         (6, 2, 1.0, "d²e/dt² at 1 rad/s [m/s²]", "Acceleration", "acceleration"),
     )
     for fignum, k, scale, ylabel, word, key in specs:
-        fig, ax = _fig(width=6.5, height=3.0)
+        fig, ax = _fig(width=6.5, height=2.3)
         ax[0, 0].plot(
             t, a["std"][k] * scale, color=C_STD, label="standard (14 rollers, η = 0.4485)"
         )
@@ -441,7 +463,7 @@ def _excitation(r, out, dpi):
 
 def _transmission(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
-    fig, ax = _fig(1, 2, width=8.0, height=3.2)
+    fig, ax = _fig(1, 2, width=8.0, height=2.5)
     for j, (name, lab) in enumerate((("iota", "ι = |Ω|/|ω| [-]"), ("xi", "ξ = (R/r) ι [-]"))):
         s, m = a[name]
         ax[0, j].plot(a["norm"], s, "x", ms=3, color=C_STD, label="regular (α = 90°)")
@@ -462,7 +484,7 @@ def _natural_frequency(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
     K = a["K"] / 1e3
     res = []
-    fig, ax = _fig(1, 2, width=8.0, height=3.2)
+    fig, ax = _fig(1, 2, width=8.0, height=2.5)
     for k, (lo, hi) in a["f48"].items():
         ax[0, 0].plot(K, lo, label=f"k = {k:.0e} N/m")
         ax[0, 1].plot(K, hi, label=f"k = {k:.0e} N/m")
@@ -484,7 +506,7 @@ def _natural_frequency(r, out, dpi):
             note,
         )
     )
-    fig, ax = _fig(1, 2, width=8.0, height=3.2)
+    fig, ax = _fig(1, 2, width=8.0, height=2.5)
     for Kp, (lo, hi) in a["f49"]["printed"].items():
         (ln,) = ax[0, 0].plot(K, hi, label=f"K′ = {Kp:.0e} N/m, printed")
         ax[0, 0].plot(K, a["f49"]["physical"][Kp][1], "--", color=ln.get_color(), lw=0.9)
@@ -535,7 +557,7 @@ def _peak_vs_K(r, out, dpi):
         ("fig_4_11", 11, "(2, 2, 2)", (0.06, 0.12)),
     ):
         pk = a[fig_id]
-        fig, ax = _fig(1, 2, width=8.5, height=3.3)
+        fig, ax = _fig(1, 2, width=8.5, height=2.6)
         x = ax[0, 0]
         x.loglog(K[1:], _mm(pk[0, 1:, 0]), "o-", color=C_STD, label="standard, total")
         x.loglog(K[1:], _mm(pk[1, 1:, 0]), "s-", color=C_MEC, label="Mecanum, total")
@@ -560,6 +582,14 @@ def _peak_vs_K(r, out, dpi):
             label="κ, elastic part",
         )
         y.axhline(pk[1, 0, 0] / pk[0, 0, 0], color="k", ls=":", lw=0.9, label="κ at K = 0")
+        y.semilogx(
+            K[1:],
+            a[f"{fig_id}_kappa_c8500"],
+            "s-.",
+            color="0.5",
+            ms=4,
+            label="κ, total, C = 8500 N s/m",
+        )
         y.set_xlabel("contact stiffness K [N/m]")
         y.set_ylabel("κ (eq. 4.10) [-]")
         y.legend(fontsize=6.5)
@@ -574,7 +604,7 @@ def _peak_vs_K(r, out, dpi):
 
 def _kappa_sweep(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
-    fig, ax = _fig(width=6.5, height=3.2)
+    fig, ax = _fig(width=6.5, height=2.5)
     ax[0, 0].axhspan(0.04, 0.12, color="0.88", label="thesis 0.04 < κ < 0.12 (eq. 4.12)")
     Ks = np.unique(a["K_total"])
     for K in Ks:
@@ -584,9 +614,9 @@ def _kappa_sweep(r, out, dpi):
     ax[0, 0].plot(
         a["norm_elastic"], a["kappa_elastic"], "x", ms=4, color="0.4", label="elastic part, K > 0"
     )
+    ax[0, 0].set_yscale("log")
     ax[0, 0].set_xlabel("|ω| [rad/s]")
     ax[0, 0].set_ylabel("κ (eq. 4.10) [-]")
-    ax[0, 0].legend(fontsize=6.5, ncol=2)
     cap = (
         f"Eq. 4.12 (no thesis figure): κ for {n['num_speed_sets']} random speed sets "
         "0 < ωᵢ < 12 rad/s (eq. 4.11), Atlas layout 40°."
@@ -595,7 +625,7 @@ def _kappa_sweep(r, out, dpi):
         "Mecanum roller radius 9 mm (NOTES item 8); speeds drawn with seed 412, "
         f"{n['duration_s']:g} s."
     )
-    return [_save(fig, out, "eq4_12_kappa_sweep.png", cap, dpi, note)]
+    return [_save(fig, out, "eq4_12_kappa_sweep.png", cap, dpi, note, legend_cols=3)]
 
 
 def _mount_closure(r, out, dpi):
@@ -604,7 +634,7 @@ def _mount_closure(r, out, dpi):
     note = (
         "K′ physical sign (NOTES item 5); k and K′ ranges chosen (figures missing, NOTES item 8)."
     )
-    fig, ax = _fig(1, 2, width=8.0, height=3.2)
+    fig, ax = _fig(1, 2, width=8.0, height=2.5)
     p = a["fig_4_12"]
     x = ax[0, 0]
     for j, (lab, col) in enumerate((("standard", C_STD), ("Mecanum", C_MEC))):
@@ -637,7 +667,7 @@ def _mount_closure(r, out, dpi):
         ("fig_4_15", 15, "K = 170000 N/m, ω = (0.1, 1.2, 0.9) rad/s"),
     ):
         p = a[fig_id]
-        fig, ax = _fig(width=6.0, height=3.0)
+        fig, ax = _fig(width=6.0, height=2.3)
         x = ax[0, 0]
         for j, (lab, col) in enumerate((("standard", C_STD), ("Mecanum", C_MEC))):
             x.plot(a["Kp"], _mm(p[j, :, 0]), "o-", color=col, label=f"{lab}, total")
@@ -678,7 +708,7 @@ def _potential(r, out, dpi):
         (18, 2, "max |ë| at 1 rad/s [m/s²]", "acceleration", None),
     )
     for num, k, ylabel, word, cross in specs:
-        fig, ax = _fig(1, 2, width=8.0, height=3.2, sharey=True)
+        fig, ax = _fig(1, 2, width=8.0, height=2.5, sharey=True)
         ax[0, 0].loglog(a["eta"], a["std"][k], color=C_STD, label="standard, 14 rollers")
         ax[0, 0].axhline(
             a["mec"][k].min(), color=C_MEC, ls=":", label=f"best Mecanum (N = {a['N'].max():.0f})"

@@ -54,6 +54,7 @@ NOTES_PROTOTYPE_ELASTIC = (0.018e-3, 0.009e-3, 0.005e-3)
 NOTES_PROTOTYPE_TOTAL_C8500 = 0.7172e-3
 # tests/reference_scipy.py `simulate_exact` (independent numpy/scipy implementation), same case
 SCIPY_REFERENCE_ELASTIC_C8500 = 0.0763e-3
+SCIPY_REFERENCE_TOTAL_C8500 = 0.7140e-3
 
 
 # ---------------------------------------------------------------- settings and runner
@@ -79,6 +80,7 @@ class Settings:
     omega_step: float  # Fig. 4.7 grid step [rad/s]
     elevations_deg: tuple
     potential_points: int
+    printed_forcing: bool  # also run the printed eq. 3.3 forcing (two more compilations)
     batch: int | None  # vmap chunk size; None = one jitted simulation per member
 
 
@@ -90,8 +92,8 @@ def settings(quick: bool) -> Settings:
             rigid_dt_s=1e-3,
             rigid_substeps=2,
             nonrigid_dt_s=1e-3,
-            nonrigid_substeps=1,
-            sweep_t_s=5.0,
+            nonrigid_substeps=10,
+            sweep_t_s=10.0,
             sweep_dt_s=1e-3,
             sweep_substeps=10,
             eta_grid=tuple(np.linspace(0.0, 1.0, 11)),
@@ -103,6 +105,7 @@ def settings(quick: bool) -> Settings:
             omega_step=0.5,
             elevations_deg=(10.0, 20.0, 30.0, ORTHONORMAL_ELEVATION, 40.0, 50.0, 60.0, 70.0, 80.0),
             potential_points=60,
+            printed_forcing=False,
             batch=None,
         )
     K = tuple(sorted(set(np.round(np.logspace(4.0, 6.3, 11), -2)) | {K_CH3}))
@@ -125,6 +128,7 @@ def settings(quick: bool) -> Settings:
         omega_step=0.125,
         elevations_deg=tuple(sorted(set(np.arange(10.0, 80.1, 5.0)) | {ORTHONORMAL_ELEVATION})),
         potential_points=200,
+        printed_forcing=True,
         batch=8,
     )
 
@@ -151,8 +155,13 @@ class SimRunner:
     def __init__(self, batch: int | None = None):
         self.batch = batch
         self._fns: dict = {}
+        self._configs: set = set()
         self.num_simulations = 0
-        self.num_compiled = 0
+
+    @property
+    def num_compiled(self) -> int:
+        """Distinct compiled simulation configurations (static fields, durations, steps)."""
+        return len(self._configs)
 
     def _fn(self, t1, dt, substeps, hist, batched):
         key = (float(t1), float(dt), int(substeps), bool(hist), batched)
@@ -164,8 +173,11 @@ class SimRunner:
                 )
 
             self._fns[key] = jax.jit(jax.vmap(one) if batched else one)
-            self.num_compiled += 1
-        return self._fns[key]
+        return key, self._fns[key]
+
+    def _call(self, key, f, p, d):
+        self._configs.add((key, jax.tree_util.tree_structure((p, d))))
+        return jax.tree_util.tree_map(np.asarray, f(p, d))
 
     def run(self, params, drives, t1, *, dt=1e-3, substeps=10, save_history=False):
         """Simulate every `params[i]` with `drives[i]` (or one shared drive) for `t1` s.
@@ -177,23 +189,21 @@ class SimRunner:
             drives = [drives] * len(params)
         drives = [_strong(d) for d in drives]
         self.num_simulations += len(params)
+        batched = self.batch is not None and len(params) > 1
+        key, f = self._fn(t1, dt, substeps, save_history, batched)
+        if not batched:
+            return [self._call(key, f, p, d) for p, d in zip(params, drives)]
         out: list = [None] * len(params)
-        if self.batch is None or len(params) == 1:
-            f = self._fn(t1, dt, substeps, save_history, False)
-            for i, (p, d) in enumerate(zip(params, drives)):
-                out[i] = jax.tree_util.tree_map(np.asarray, f(p, d))
-            return out
         groups: dict = {}
         for i, (p, d) in enumerate(zip(params, drives)):
-            key = (jax.tree_util.tree_structure(p), jax.tree_util.tree_structure(d))
-            groups.setdefault(key, []).append(i)
-        f = self._fn(t1, dt, substeps, save_history, True)
+            groups.setdefault(jax.tree_util.tree_structure((p, d)), []).append(i)
         for idx in groups.values():
             for start in range(0, len(idx), self.batch):
                 chunk = idx[start : start + self.batch]
                 pad = chunk + [chunk[-1]] * (self.batch - len(chunk))
-                res = f(_stack([params[i] for i in pad]), _stack([drives[i] for i in pad]))
-                res = jax.tree_util.tree_map(np.asarray, res)
+                P = _stack([params[i] for i in pad])
+                D = _stack([drives[i] for i in pad])
+                res = self._call(key, f, P, D)
                 for j, i in enumerate(chunk):
                     out[i] = jax.tree_util.tree_map(lambda x, j=j: x[j], res)
         return out
@@ -211,6 +221,21 @@ class Context:
     def create(cls, quick: bool) -> Context:
         s = settings(quick)
         return cls(s, SimRunner(s.batch))
+
+
+def _config(st: Settings, name: str):
+    """(t1, dt, substeps, save_history) of the four kinds of simulation the items run."""
+    return {
+        "torque": (st.t_ch3_s, 1e-3, 10, True),
+        "rigid": (st.t_ch3_s, st.rigid_dt_s, st.rigid_substeps, True),
+        "nonrigid": (st.t_ch3_s, st.nonrigid_dt_s, st.nonrigid_substeps, True),
+        "sweep": (st.sweep_t_s, st.sweep_dt_s, st.sweep_substeps, True),
+    }[name]
+
+
+def _run(ctx: Context, name: str, params, drives):
+    t1, dt, substeps, hist = _config(ctx.settings, name)
+    return ctx.runner.run(params, drives, t1, dt=dt, substeps=substeps, save_history=hist)
 
 
 # ---------------------------------------------------------------- item registry
@@ -244,6 +269,22 @@ def _f(x) -> float:
 
 def _fl(x) -> list:
     return [float(v) for v in np.asarray(x, dtype=float).ravel()]
+
+
+@jax.jit
+def _modes_hz(params):
+    """Natural frequencies and stability flags (`aj.modal_analysis`), jitted: one compile
+    per static configuration instead of one per eager primitive."""
+    m = aj.modal_analysis(params)
+    return m.frequencies_hz, m.unstable
+
+
+def _span(values, digits=3) -> str:
+    """'a-b' for a range of values, or '≈ a' when they agree to the shown digits."""
+    lo, hi = min(values), max(values)
+    if round(lo, digits) == round(hi, digits):
+        return f"≈ {lo:.{digits}f}"
+    return f"{lo:.{digits}f}-{hi:.{digits}f}"
 
 
 def _check(id, description, ours, thesis, agree, tolerance=None):
@@ -322,10 +363,18 @@ def fig_2_7_dual_race(ctx: Context) -> dict:
     lay = aj.presets.atlas_demonstrator()
     tol_pct, tol_deg = 0.3, 0.3
     out, arrays = {}, {}
+    table = np.asarray(aj.TABLE_2_1)
+
+    def track(layout, speeds, interp):
+        # Table 2.1 times stay concrete (they fix the sample grid), the rest is staged: one
+        # XLA compilation instead of one per eager primitive.
+        with jax.ensure_compile_time_eval():
+            r = aj.race_tracking(layout, table[:, 0], speeds, interpolation=interp)
+        return r.ts, r.magnitude_error_pct, r.direction_error_deg
+
+    track = jax.jit(track, static_argnums=2)
     for interp in ("step", "linear"):
-        r = aj.race_tracking(lay, interpolation=interp)
-        mag, ang = np.asarray(r.magnitude_error_pct), np.asarray(r.direction_error_deg)
-        ts = np.asarray(r.ts)
+        ts, mag, ang = (np.asarray(x) for x in track(lay, jnp.asarray(table[:, 1:]), interp))
         out[interp] = (float(mag.max()), float(ang.max()), ts[mag.argmax()], ts[ang.argmax()])
         arrays[interp] = {"t": ts, "magnitude_pct": mag, "direction_deg": ang}
     ts = arrays["step"]["t"]
@@ -557,16 +606,25 @@ def singularity_maps(ctx: Context) -> dict:
 def six_wheel_slip(ctx: Context) -> dict:
     lay = aj.presets.orthogonal6()
     w = np.array([1.0, 1.0, 1.0, 1.5, 1.5, 1.5])
-    S = _f(aj.slip_indicator(lay, jnp.asarray(w)))
-    Si = np.asarray(aj.slip_ratios(lay, jnp.asarray(w)))
+
+    @jax.jit
+    def six(lay, w):
+        ms, _ = aj.master_slave_speeds(lay, w[:3])
+        return (
+            aj.slip_indicator(lay, w),
+            aj.slip_ratios(lay, w),
+            aj.jacobian(lay),
+            ms,
+            aj.slip_indicator(lay, ms),
+        )
+
+    S, Si, J, ms, S_ms = (np.asarray(x) for x in six(lay, jnp.asarray(w)))
+    S, S_ms = float(S), float(S_ms)
     Si_cf = np.array([0.5 * (1.0 - w[((i + 2) % 6)] / w[i - 1]) for i in range(1, 7)])
     r_over_R = float(np.asarray(lay.wheel_radii)[0] / np.asarray(lay.sphere_radius))
     J_cf = r_over_R * np.array(
         [[0, 0, -0.5, 0, 0, -0.5], [-0.5, 0, 0, -0.5, 0, 0], [0, -0.5, 0, 0, -0.5, 0]]
     )
-    J = np.asarray(aj.jacobian(lay))
-    ms, _ = aj.master_slave_speeds(lay, jnp.asarray(w[:3]))
-    S_ms = _f(aj.slip_indicator(lay, ms))
     tol = 0.005
     numbers = {
         "slip_factor": S,
@@ -645,17 +703,28 @@ def triple_race_collinear(ctx: Context) -> dict:
     s = math.sqrt(0.5)
     Rh_cf = np.array([[1.0, 0, 0], [s, s, 0], [0, 1.0, 0]])
     Om_cf = np.array([[0.0, 1, 0], [0, 0, 1], [1, 0, 0]])
-    cond = aj.triple_race_condition(lay)
+
+    @jax.jit
+    def conditions(lay, ortho, atlas, speeds):
+        outer = jnp.array([1, 1, 1], dtype=jnp.int32)
+        motion = jax.vmap(
+            lambda L, w: aj.triple_race_motion(L, w, outer).slip_indicator, in_axes=(None, 0)
+        )
+        return (
+            aj.triple_race_condition(lay),
+            aj.triple_race_condition(ortho),
+            aj.triple_race_condition(atlas),
+            motion(lay, speeds),
+            motion(ortho, speeds),
+        )
+
     ortho = aj.presets.orthogonal(race_type="triple", race_offsets=0.02, roller_radii=0.005)
     atlas = aj.presets.atlas(
         math.radians(40.0), race_type="triple", race_offsets=0.02, roller_radii=0.005
     )
-    c_o, c_a = aj.triple_race_condition(ortho), aj.triple_race_condition(atlas)
     ratio = float(np.asarray(lay.sphere_radius) / np.asarray(lay.wheel_radii)[1])
-    outer = jnp.array([1, 1, 1], dtype=jnp.int32)
-    m_ok = aj.triple_race_motion(lay, jnp.array([0.0, ratio, 0.0]), outer)
-    m_gen = aj.triple_race_motion(lay, jnp.array([1.0, 1.0, 1.0]), outer)
-    m_ort = aj.triple_race_motion(ortho, jnp.array([1.0, 1.0, 1.0]), outer)
+    speeds = jnp.array([[0.0, ratio, 0.0], [1.0, 1.0, 1.0]])
+    cond, c_o, c_a, s_col, s_ort = conditions(lay, ortho, atlas, speeds)
     numbers = {
         "contact_dirs_max_abs_error": float(np.max(np.abs(np.asarray(lay.contact_dirs) - Rh_cf))),
         "induced_dirs_max_abs_error": float(np.max(np.abs(np.asarray(lay.induced_dirs) - Om_cf))),
@@ -664,9 +733,9 @@ def triple_race_collinear(ctx: Context) -> dict:
         "collinear_no_slip": bool(cond.no_slip),
         "orthogonal_no_slip": bool(c_o.no_slip),
         "atlas_no_slip": bool(c_a.no_slip),
-        "slip_factor_consistent_speeds": _f(m_ok.slip_indicator),
-        "slip_factor_generic_speeds": _f(m_gen.slip_indicator),
-        "orthogonal_slip_factor_generic_speeds": _f(m_ort.slip_indicator),
+        "slip_factor_consistent_speeds": _f(s_col[0]),
+        "slip_factor_generic_speeds": _f(s_col[1]),
+        "orthogonal_slip_factor_generic_speeds": _f(s_ort[1]),
     }
     checks = [
         _check(
@@ -759,7 +828,7 @@ def fig_3_3_3_5_perfect_world(ctx: Context) -> dict:
     P = np.array([0.1, 0.2, 0.3])
     p = _orth(0.0, rigid_contact=True, rigid_mount=True)
     drive = aj.constant_torque_drive(tuple(T), platform_force=tuple(P))
-    (res,) = ctx.runner.run([p], drive, st.t_ch3_s, dt=1e-3, substeps=10, save_history=True)
+    (res,) = _run(ctx, "torque", [p], drive)
     tr = res.trajectory
     t, Om, q, Rl = tr.ts, tr.Omega, tr.q, tr.platform_position
     lay = p.layout
@@ -859,16 +928,12 @@ def fig_3_3_3_5_perfect_world(ctx: Context) -> dict:
 
 def _rigid_orthogonal(ctx: Context, etas) -> dict:
     """Rigid (contact and mount) orthogonal runs at ω = (0.1, 1.2, 0.3), cached by η."""
-    st = ctx.settings
     cache = ctx.cache.setdefault("rigid_orthogonal", {})
     todo = [float(e) for e in etas if float(e) not in cache]
     if todo:
         ps = [_orth(e, rigid_contact=True, rigid_mount=True) for e in todo]
         drive = aj.constant_speed_drive(W_311)
-        res = ctx.runner.run(
-            ps, drive, st.t_ch3_s, dt=st.rigid_dt_s, substeps=st.rigid_substeps, save_history=True
-        )
-        cache.update(zip(todo, res))
+        cache.update(zip(todo, _run(ctx, "rigid", ps, drive)))
     return {float(e): cache[float(e)] for e in etas}
 
 
@@ -1010,8 +1075,9 @@ def fig_3_10_peak_vs_eta(ctx: Context) -> dict:
     )
 
 
-def _hf_rms(x, dt, f_cut=100.0):
-    """RMS of the part of x (T, 3) above `f_cut` Hz."""
+def _hf_rms(x, dt, f_cut=15.0):
+    """RMS of the part of x (T, 3) above `f_cut` Hz (the secondary vibration: the 22 Hz and
+    200 Hz modes, well above the ≤ 6 Hz wheel-shape excitation)."""
     X = np.fft.rfft(x - x.mean(0), axis=0)
     f = np.fft.rfftfreq(x.shape[0], dt)
     X[f < f_cut] = 0.0
@@ -1032,7 +1098,7 @@ def _hf_rms(x, dt, f_cut=100.0):
         "total_over_rigid": (NL, "1", "total peak / rigid peak"),
         "elastic_over_rigid": (NL, "1", "elastic peak / rigid peak"),
         "orders_of_magnitude_elastic": (NL, "1", "log10(rigid peak / elastic peak)"),
-        "high_frequency_rms_m": (NL, "m", "RMS of the elastic part above 100 Hz per C"),
+        "high_frequency_rms_m": (NL, "m", "RMS of the elastic part above 15 Hz per C"),
         "rigid_mount_elastic_peak_m": (NL, "m", "elastic peak with a rigid mount (Δ ≡ 0) per C"),
         "rigid_mount_total_peak_m": (NL, "m", "total peak with a rigid mount per C"),
         "mode_frequencies_hz": (NL, "Hz", "distinct natural frequencies (compliant mount)"),
@@ -1040,9 +1106,27 @@ def _hf_rms(x, dt, f_cut=100.0):
         "velocity_jump_m_per_s": (NL, "m/s", "slope jump ωᵢ Δr n/η at a gap edge, per wheel"),
         "estimate_rigid_mount_elastic_m": (NL, "m", "M_s Δv₂ / C for C > 0 (overdamped contact)"),
         "estimate_compliant_elastic_m": (N, "m", "Δv₂ / (2π f_low), undamped upper estimate"),
+        "eq_3_3_total_peak_m": (
+            NL + "|null",
+            "m",
+            "total peak with the printed eq. 3.3 forcing per C (null in quick mode)",
+        ),
+        "eq_3_3_elastic_peak_m": (
+            NL + "|null",
+            "m",
+            "elastic peak, printed eq. 3.3 forcing, per C (null in quick mode)",
+        ),
+        "eq_3_3_rigid_mount_elastic_peak_m": (
+            NL + "|null",
+            "m",
+            "elastic peak, printed eq. 3.3 forcing, rigid mount, per C (null in quick mode)",
+        ),
         "notes_prototype_elastic_peak_m": (NL, "m", "NOTES prototype elastic peaks per C"),
         "notes_prototype_total_peak_c8500_m": (N, "m", "NOTES prototype total peak, C = 8500"),
         "scipy_reference_elastic_peak_c8500_m": (N, "m", "independent scipy solution, C = 8500"),
+        "scipy_reference_total_peak_c8500_m": (N, "m", "same, total displacement"),
+        "gap_passing_frequency_hz": (N, "Hz", "roller gaps per second of the fastest wheel"),
+        "in_gap_frequency_hz": (N, "Hz", "frequency of the in-gap sine (eq. 3.11), fastest wheel"),
         "duration_s": (N, "s", "simulated time"),
         "time_step_s": (N, "s", "vibration time step"),
     },
@@ -1052,11 +1136,22 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
     Cs = (0.0, 8500.0, 20000.0)
     drive = aj.constant_speed_drive(W_311)
     ps = [_orth(ETA_ATLAS, contact_damping=C) for C in Cs]
-    res = ctx.runner.run(
-        ps, drive, st.t_ch3_s, dt=st.nonrigid_dt_s, substeps=st.nonrigid_substeps, save_history=True
-    )
+    res = _run(ctx, "nonrigid", ps, drive)
     pm = [_orth(ETA_ATLAS, contact_damping=C, rigid_mount=True) for C in Cs]
-    res_m = ctx.runner.run(pm, drive, st.t_ch3_s, dt=st.sweep_dt_s, substeps=st.sweep_substeps)
+    res_m = _run(ctx, "sweep", pm, drive)
+    # the thesis' printed forcing −M_s r̈_w with r̈_w from eq. 3.3 (no gap-edge impulses);
+    # full report only (two more compiled configurations)
+    tot_p = el_p = el_pm = None
+    if st.printed_forcing:
+        pp = [_orth(ETA_ATLAS, contact_damping=C, excitation_form="eq_3_3") for C in Cs]
+        ppm = [
+            _orth(ETA_ATLAS, contact_damping=C, rigid_mount=True, excitation_form="eq_3_3")
+            for C in Cs
+        ]
+        res_p, res_pm = _run(ctx, "sweep", pp, drive), _run(ctx, "sweep", ppm, drive)
+        tot_p = np.array([float(r.peak_displacement_m) for r in res_p])
+        el_p = np.array([float(r.peak_elastic_displacement_m) for r in res_p])
+        el_pm = np.array([float(r.peak_elastic_displacement_m) for r in res_pm])
     rigid = float(_rigid_orthogonal(ctx, (ETA_ATLAS,))[ETA_ATLAS].peak_displacement_m)
     tot = np.array([float(r.peak_displacement_m) for r in res])
     el = np.array([float(r.peak_elastic_displacement_m) for r in res])
@@ -1064,8 +1159,8 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
     tot_m = np.array([float(r.peak_displacement_m) for r in res_m])
     h = st.nonrigid_dt_s * st.nonrigid_substeps
     hf = np.array([_hf_rms(r.trajectory.elastic_displacement, h) for r in res])
-    f_modes = np.unique(np.round(np.asarray(aj.modal_analysis(ps[1]).frequencies_hz), 6))
-    f_rm = float(np.asarray(aj.modal_analysis(pm[1]).frequencies_hz)[0])
+    f_modes = np.unique(np.round(np.asarray(_modes_hz(_strong(ps[1]))[0]), 6))
+    f_rm = float(np.asarray(_modes_hz(_strong(pm[1]))[0])[0])
     v_unit = float(np.asarray(aj.peak_excitation(ps[1].shape, R_CH3).velocity)[0])
     dv = v_unit * np.array(W_311)
     est_rm = [M_S * dv.max() / C for C in Cs[1:]]
@@ -1086,13 +1181,21 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
         "velocity_jump_m_per_s": _fl(dv),
         "estimate_rigid_mount_elastic_m": _fl(est_rm),
         "estimate_compliant_elastic_m": est_c,
+        "eq_3_3_total_peak_m": None if tot_p is None else _fl(tot_p),
+        "eq_3_3_elastic_peak_m": None if el_p is None else _fl(el_p),
+        "eq_3_3_rigid_mount_elastic_peak_m": None if el_pm is None else _fl(el_pm),
         "notes_prototype_elastic_peak_m": list(NOTES_PROTOTYPE_ELASTIC),
         "notes_prototype_total_peak_c8500_m": NOTES_PROTOTYPE_TOTAL_C8500,
         "scipy_reference_elastic_peak_c8500_m": SCIPY_REFERENCE_ELASTIC_C8500,
+        "scipy_reference_total_peak_c8500_m": SCIPY_REFERENCE_TOTAL_C8500,
+        "gap_passing_frequency_hz": N_STD * max(W_311) / (2 * math.pi),
+        "in_gap_frequency_hz": N_STD / ETA_ATLAS * max(W_311) / (2 * math.pi),
         "duration_s": float(st.t_ch3_s),
         "time_step_s": float(st.nonrigid_dt_s),
     }
     damped_change = (tot[1:] - tot[0]) / tot[0]
+    have_p = tot_p is not None
+    notes_dev = float(np.max(np.abs(el_pm - np.array(NOTES_PROTOTYPE_ELASTIC)))) if have_p else None
     checks = [
         _check(
             "orders_total",
@@ -1125,6 +1228,22 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
             "decreasing with C",
             bool(hf[1] < 0.5 * hf[0] and hf[2] < 0.5 * hf[0]),
         ),
+        _check(
+            "notes_total_printed_forcing",
+            "printed eq. 3.3 forcing reproduces the NOTES prototype total (C = 8500)",
+            float(tot_p[1]) if have_p else None,
+            NOTES_PROTOTYPE_TOTAL_C8500,
+            bool(abs(tot_p[1] / NOTES_PROTOTYPE_TOTAL_C8500 - 1) < 1e-4) if have_p else "n/a",
+            1e-4,
+        ),
+        _check(
+            "notes_elastic_printed_forcing",
+            "printed forcing, rigid mount: NOTES prototype elastic peaks (2-digit rounding)",
+            _fl(el_pm) if have_p else None,
+            list(NOTES_PROTOTYPE_ELASTIC),
+            bool(notes_dev <= 0.5e-6) if have_p else "n/a",
+            0.5e-6,
+        ),
     ]
     return _result(
         checks,
@@ -1137,8 +1256,11 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
         reason=(
             "“Orders of magnitude lower” holds for neither quantity here. The total sphere-centre "
             f"displacement (Δ + δ + r_w) follows the wheel shape: {tot[1] * 1e3:.3f} mm at "
-            f"C = 8500 against {rigid * 1e3:.3f} mm rigid, because the excitation (≤ 3 Hz gap "
-            f"passes) is far below the {f_modes[0]:.0f} Hz and {f_modes[-1]:.0f} Hz modes "
+            f"C = 8500 against {rigid * 1e3:.3f} mm rigid (NOTES prototype 0.7172 mm, exact "
+            "scipy solution 0.7140 mm), because the excitation (gap passes ≤ "
+            f"{numbers['gap_passing_frequency_hz']:.1f} Hz, in-gap sine ≤ "
+            f"{numbers['in_gap_frequency_hz']:.1f} Hz) is far below the {f_modes[0]:.0f} Hz and "
+            f"{f_modes[-1]:.0f} Hz modes "
             "(NOTES item 7). The elastic part (Δ + δ) is smaller but only by about one order: "
             f"{el[1] * 1e3:.4f} mm at C = 8500 (NOTES prototype 0.009 mm; an independent scipy "
             "solution of the same equations gives 0.0763 mm). The printed profile's slope jumps "
@@ -1147,19 +1269,31 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
             f"{f_modes[0]:.0f} Hz / {f_modes[-1]:.0f} Hz modes (estimate Δv/(2π f) = "
             f"{est_c * 1e3:.3f} mm). With a rigid mount the contact is an overdamped "
             f"sphere-on-spring (ζ ≫ 1) and the elastic part drops to {el_m[1] * 1e3:.4f} mm "
-            f"(estimate M_s Δv/C = {est_rm[0] * 1e3:.4f} mm), the order of the NOTES figure, "
-            "which suggests the prototype ignored the gap-edge impulses or the mount. "
-            "Damping lowers the total by "
-            f"{-damped_change[0] * 100:.1f} % (C = 0 → 8500) and leaves it flat from 8500 to "
-            f"20000 ({damped_change[1] * 100:+.1f} % vs C = 0), and removes the high-frequency "
-            "content, as the thesis says."
+            f"(estimate M_s Δv/C = {est_rm[0] * 1e3:.4f} mm), the order of the NOTES figure. "
+            + (
+                "The NOTES prototype figures are those of the thesis' printed forcing (−M_s r̈_w "
+                "with r̈_w from eq. 3.3, which drops the gap-edge impulses; excitation_form="
+                f"'eq_3_3'): total {tot_p[1] * 1e3:.4f} mm at C = 8500 (NOTES 0.7172 mm) and, "
+                "with the mount held rigid, elastic "
+                f"{', '.join(f'{x * 1e3:.4f}' for x in el_pm)} mm for C = 0/8500/20000 (NOTES "
+                "0.018/0.009/0.005 mm); with the printed forcing and the compliant mount the "
+                f"elastic part is {el_p[1] * 1e3:.4f} mm at C = 8500. "
+                if have_p
+                else "The full report also runs the printed eq. 3.3 forcing, which reproduces "
+                "the NOTES prototype figures. "
+            )
+            + f"Damping lowers the total by {-damped_change[0] * 100:.1f} % (C = 0 → 8500), then "
+            f"changes it by {(tot[2] / tot[1] - 1) * 100:+.1f} % (8500 → 20000), and removes "
+            f"{(1 - hf[1] / hf[0]) * 100:.0f} % of the content above 15 Hz (the 22 Hz mode), as "
+            "the thesis says."
         ),
         assumptions=[
             "Orthogonal §3.2.1 platform, η = 0.4485, K = 188208 N/m, ω = (0.1, 1.2, 0.3) rad/s "
             f"(Fig. 3.11), {st.t_ch3_s:g} s from rest.",
             "Mount k = 2·10⁵ N/m, c = 50 N s/m, K' = 0 (not in the thesis; NOTES prototype, "
             "NOTES item 9); per-contact model of §3.1.2; physical closure sign.",
-            f"Vibration time step {st.nonrigid_dt_s:g} s; rigid-mount runs at {st.sweep_dt_s:g} s.",
+            f"Vibration time step {st.nonrigid_dt_s:g} s; rigid-mount and printed-forcing "
+            f"(excitation_form='eq_3_3') runs at {st.sweep_dt_s:g} s.",
         ],
         arrays={"C": Cs, "runs": [r.trajectory for r in res], "rigid": rigid},
         headline=f"total {tot[1] * 1e3:.3f} mm, elastic {el[1] * 1e3:.4f} mm (C = 8500)",
@@ -1170,9 +1304,9 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
 # ================================================================ chapter 4
 def _profile(shape_fn, theta):
     """(e, e', e'') of a one-wheel shape over the angles `theta` (one pseudo-wheel each)."""
-    shape = shape_fn(len(theta))
-    r, dr, d2r = aj.radius_profile(shape, jnp.asarray(theta), R_CH3)
-    return np.asarray(r) - R_B, np.asarray(dr), np.asarray(d2r)
+    f = jax.jit(lambda th: aj.radius_profile(shape_fn(th.shape[0]), th, R_CH3))
+    r, dr, d2r = (np.asarray(x) for x in f(jnp.asarray(theta)))
+    return r - R_B, dr, d2r
 
 
 def _std_shape(n, eta=ETA_ATLAS):
@@ -1400,8 +1534,11 @@ def fig_4_8_4_9_natural_frequency(ctx: Context) -> dict:
     Kps = (0.0, 1e3, 1e4, 5e4, 1e5)
     nf = aj.natural_frequencies_eq_4_9
 
+    f = jax.jit(nf, static_argnames=("closure_sign",))
+
     def roots(K, k, Kp, sign):
-        lo, hi = nf(jnp.asarray(K), jnp.asarray(k), jnp.asarray(Kp), M_S, M_W, closure_sign=sign)
+        b = np.broadcast_arrays(np.asarray(K, float), np.asarray(k, float), np.asarray(Kp, float))
+        lo, hi = f(*(jnp.asarray(x) for x in b), M_S, M_W, closure_sign=sign)
         return np.asarray(lo), np.asarray(hi)
 
     f48 = {k: roots(Kg, k, 0.0, "printed") for k in ks}
@@ -1423,13 +1560,12 @@ def fig_4_8_4_9_natural_frequency(ctx: Context) -> dict:
     for sign in ("printed", "physical"):
         for Kp in (0.0, 1e4):
             p = _orth(ETA_ATLAS, closure_stiffness=Kp, closure_sign=sign)
-            modes = aj.modal_analysis(p)
-            f_modal = np.asarray(modes.frequencies_hz)
+            f_modal = np.asarray(_modes_hz(_strong(p))[0])
             lo, hi = roots(K_CH3, 2e5, Kp, sign)
             errs.append(abs(f_modal[0] - float(lo)) / float(lo))
             errs.append(abs(f_modal[-1] - float(hi)) / float(hi))
     p0 = _orth(ETA_ATLAS, closure_stiffness=1e3, closure_sign="printed", mount_stiffness=0.0)
-    unstable = bool(np.any(np.asarray(aj.modal_analysis(p0).unstable)))
+    unstable = bool(np.any(np.asarray(_modes_hz(_strong(p0))[1])))
     lo0, hi0 = roots(K_CH3, 2e5, 0.0, "printed")
     numbers = {
         "thesis_case_frequencies_hz": [float(lo0), float(hi0)],
@@ -1497,8 +1633,8 @@ def fig_4_8_4_9_natural_frequency(ctx: Context) -> dict:
     )
 
 
-def _atlas(kind, K, *, k=None, Kp=None, rr=R_R_MEC):
-    kw = {}
+def _atlas(kind, K, *, k=None, Kp=None, C=None, rr=R_R_MEC):
+    kw = {} if C is None else {"contact_damping": float(C)}
     if K == 0.0:
         kw["rigid_contact"] = True  # "K = 0" is the rigid sphere (NOTES item 6)
     else:
@@ -1511,15 +1647,13 @@ def _atlas(kind, K, *, k=None, Kp=None, rr=R_R_MEC):
 
 
 def _atlas_peaks(ctx: Context, cases):
-    """Peaks (total, elastic) for `cases` = [(kind, K, k, K', ω)], cached."""
-    st = ctx.settings
+    """Peaks (total, elastic) for `cases` = [(kind, K, k, K', C, ω)] (None = default), cached."""
     cache = ctx.cache.setdefault("atlas", {})
     todo = [c for c in dict.fromkeys(cases) if c not in cache]
     if todo:
-        ps = [_atlas(kind, K, k=k, Kp=Kp) for kind, K, k, Kp, _ in todo]
+        ps = [_atlas(kind, K, k=k, Kp=Kp, C=C) for kind, K, k, Kp, C, _ in todo]
         ds = [aj.constant_speed_drive(w) for *_, w in todo]
-        res = ctx.runner.run(ps, ds, st.sweep_t_s, dt=st.sweep_dt_s, substeps=st.sweep_substeps)
-        for c, r in zip(todo, res):
+        for c, r in zip(todo, _run(ctx, "sweep", ps, ds)):
             cache[c] = (float(r.peak_displacement_m), float(r.peak_elastic_displacement_m))
     return [cache[c] for c in cases]
 
@@ -1552,6 +1686,10 @@ def _roller_radius_for(kappa, target):
         "fig_4_11_mecanum_elastic_m": (NL, "m", "as Fig. 4.10, ω = (2, 2, 2) rad/s"),
         "fig_4_11_kappa_total": (NL, "1", "as Fig. 4.10, ω = (2, 2, 2) rad/s"),
         "fig_4_11_kappa_elastic": (NL, "1", "as Fig. 4.10, ω = (2, 2, 2) rad/s"),
+        "lowest_mode_hz": (NL, "Hz", "lowest natural frequency per K (standard wheels)"),
+        "c8500_lock_frequency_hz": (N, "Hz", "K/(2π C) for K = 188208 N/m, C = 8500 N s/m"),
+        "fig_4_10_kappa_total_c8500": (NL, "1", "κ (total) per K > 0 with C = 8500 N s/m"),
+        "fig_4_11_kappa_total_c8500": (NL, "1", "κ (total) per K > 0 with C = 8500 N s/m"),
         "fig_4_10_standard_elastic_over_rigid": (NL, "1", "elastic peak (K > 0) / rigid peak"),
         "fig_4_10_standard_total_over_rigid": (NL, "1", "total peak (K > 0) / rigid peak"),
         "mecanum_roller_radius_m": (N, "m", "roller radius used"),
@@ -1568,7 +1706,7 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
     arrays = {"K": np.array(Ks)}
     checks = []
     for fig, w, rng in (("fig_4_10", W_410, KAPPA_410), ("fig_4_11", W_411, KAPPA_411)):
-        cases = [(kind, K, None, None, w) for kind in ("standard", "mecanum") for K in Ks]
+        cases = [(kind, K, None, None, None, w) for kind in ("standard", "mecanum") for K in Ks]
         pk = np.array(_atlas_peaks(ctx, cases)).reshape(2, len(Ks), 2)
         kap_t = pk[1, :, 0] / pk[0, :, 0]
         kap_e = pk[1, 1:, 1] / pk[0, 1:, 1]
@@ -1581,7 +1719,13 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
         med = float(np.median(kap_t))
         numbers[f"{fig}_median_kappa_total"] = med
         numbers[f"{fig}_roller_radius_mid_range_m"] = _roller_radius_for(med, 0.5 * sum(rng))
+        damped = [
+            (kind, K, None, None, 8500.0, w) for kind in ("standard", "mecanum") for K in Ks[1:]
+        ]
+        pd = np.array(_atlas_peaks(ctx, damped)).reshape(2, len(Ks) - 1, 2)
+        numbers[f"{fig}_kappa_total_c8500"] = _fl(pd[1, :, 0] / pd[0, :, 0])
         arrays[fig] = pk
+        arrays[f"{fig}_kappa_c8500"] = pd[1, :, 0] / pd[0, :, 0]
         lo, hi = rng
         checks.append(
             _check(
@@ -1610,6 +1754,9 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
                 bool(kap_t.max() < 1),
             )
         )
+    modes = [_f(_modes_hz(_strong(_atlas("standard", K)))[0][0]) for K in Ks]
+    numbers["lowest_mode_hz"] = modes
+    numbers["c8500_lock_frequency_hz"] = K_CH3 / 8500.0 / (2 * math.pi)
     pk = arrays["fig_4_10"]
     el_r, tot_r = pk[0, 1:, 1] / pk[0, 0, 0], pk[0, 1:, 0] / pk[0, 0, 0]
     numbers["fig_4_10_standard_elastic_over_rigid"] = _fl(el_r)
@@ -1656,7 +1803,14 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
             f"{numbers['fig_4_11_roller_radius_mid_range_m'] * 1e3:.2f} mm for Fig. 4.11 (a "
             "sensitivity, not a calibration). The “significant reduction” with K holds for the "
             "elastic part only; the total sphere-centre displacement follows the wheel shape at "
-            "these speeds (NOTES item 7)."
+            "these speeds (NOTES item 7). Without contact damping (C is not given for chapter 4) "
+            f"the softest contacts resonate: at K = {Ks[1]:.3g} N/m the lowest mode "
+            f"({numbers['lowest_mode_hz'][1]:.1f} Hz) meets the harmonics of the gap-edge kinks, "
+            "which pulls κ down. With C = 8500 N s/m (§3.2.1) the damper locks the contact above "
+            f"K/(2π C) ≈ {numbers['c8500_lock_frequency_hz']:.1f} Hz: κ is "
+            f"{_span(numbers['fig_4_10_kappa_total_c8500'])} (Fig. 4.10 speeds) and "
+            f"{_span(numbers['fig_4_11_kappa_total_c8500'])} (Fig. 4.11) at every K, but the "
+            "peak no longer depends on K."
         ),
         assumptions=[
             "Atlas layout 40°, R = 1.22 m, per-contact model, mount k = 2·10⁵ N/m, "
@@ -1666,7 +1820,8 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
             f"{ctx.settings.sweep_t_s:g} s from rest at θ = 0 (the thesis does not state it).",
         ],
         arrays=arrays,
-        headline=f"κ {min(k10):.3f}-{max(k10):.3f} (4.10), {min(k11):.3f}-{max(k11):.3f} (4.11)",
+        headline=f"κ {min(k10):.3f}-{max(k10):.3f} (4.10), {min(k11):.3f}-{max(k11):.3f} (4.11), "
+        "C = 0",
         thesis_headline="0.04 < κ < 0.11; 0.06 < κ < 0.12",
     )
 
@@ -1687,6 +1842,14 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
         "kappa_elastic_max": (N, "1", "max κ (elastic part, K > 0)"),
         "kappa_elastic_fraction_in_range": (N, "1", "fraction of κ (elastic) in 0.04-0.12"),
         "roller_radius_mid_range_m": (N, "m", "r_r putting the median κ (total) at 0.08"),
+        "kappa_total_c8500_min": (N, "1", "min κ (total), K > 0, C = 8500 N s/m"),
+        "kappa_total_c8500_max": (N, "1", "max κ (total), K > 0, C = 8500 N s/m"),
+        "kappa_total_c8500_fraction_in_range": (N, "1", "fraction in 0.04-0.12, C = 8500"),
+        "kappa_total_argmax_speeds_rad_s": (NL, "rad/s", "wheel speeds of the largest κ"),
+        "kappa_total_argmax_stiffness_n_per_m": (N, "N/m", "K of the largest κ (0 = rigid)"),
+        "kappa_total_argmax_mecanum_roller_pass_hz": (NL, "Hz", "N ωᵢ/2π of that case"),
+        "kappa_total_argmax_nearest_mode_hz": (N, "Hz", "natural frequency nearest to them"),
+        "lowest_mode_hz": (NL, "Hz", "lowest natural frequency per K"),
         "duration_s": (N, "s", "simulated time"),
     },
 )
@@ -1695,18 +1858,31 @@ def eq_4_12_kappa_sweep(ctx: Context) -> dict:
     W = np.random.default_rng(412).uniform(0.0, 12.0, (st.kappa_sets, 3))
     Ks = tuple(float(k) for k in st.kappa_stiffness)
     cases = [
-        (kind, K, None, None, tuple(float(x) for x in w))
+        (kind, K, None, None, None, tuple(float(x) for x in w))
         for kind in ("standard", "mecanum")
         for K in Ks
         for w in W
     ]
     pk = np.array(_atlas_peaks(ctx, cases)).reshape(2, len(Ks), len(W), 2)
     kt = (pk[1, :, :, 0] / pk[0, :, :, 0]).ravel()
+    Kd = [K for K in Ks if K > 0.0]
+    damped = [
+        (kind, K, None, None, 8500.0, tuple(float(x) for x in w))
+        for kind in ("standard", "mecanum")
+        for K in Kd
+        for w in W
+    ]
+    pd = np.array(_atlas_peaks(ctx, damped)).reshape(2, len(Kd), len(W), 2)
+    kd = (pd[1, :, :, 0] / pd[0, :, :, 0]).ravel()
     rigid = np.array([K == 0.0 for K in Ks])
     ke = (pk[1, ~rigid, :, 1] / pk[0, ~rigid, :, 1]).ravel()
     lo, hi = KAPPA_412
     inr = lambda k: float(np.mean((k > lo) & (k < hi))) if k.size else float("nan")
     med = float(np.median(kt))
+    iK, iW = np.unravel_index(int(np.argmax(kt)), (len(Ks), len(W)))
+    modes = [np.asarray(_modes_hz(_strong(_atlas("standard", K)))[0]) for K in Ks]
+    f_mec = N_MEC * W[iW] / (2 * math.pi)
+    near = modes[iK][np.argmin(np.abs(modes[iK][:, None] - f_mec[None, :]).min(1))]
     numbers = {
         "num_speed_sets": int(st.kappa_sets),
         "contact_stiffness_n_per_m": list(Ks),
@@ -1718,6 +1894,14 @@ def eq_4_12_kappa_sweep(ctx: Context) -> dict:
         "kappa_elastic_max": float(ke.max()),
         "kappa_elastic_fraction_in_range": inr(ke),
         "roller_radius_mid_range_m": _roller_radius_for(med, 0.5 * (lo + hi)),
+        "kappa_total_c8500_min": float(kd.min()),
+        "kappa_total_c8500_max": float(kd.max()),
+        "kappa_total_c8500_fraction_in_range": inr(kd),
+        "kappa_total_argmax_speeds_rad_s": _fl(W[iW]),
+        "kappa_total_argmax_stiffness_n_per_m": float(Ks[iK]),
+        "kappa_total_argmax_mecanum_roller_pass_hz": _fl(f_mec),
+        "kappa_total_argmax_nearest_mode_hz": float(near),
+        "lowest_mode_hz": [float(m[0]) for m in modes],
         "duration_s": float(st.sweep_t_s),
     }
     checks = [
@@ -1746,7 +1930,14 @@ def eq_4_12_kappa_sweep(ctx: Context) -> dict:
             f"With r_r = {R_R_MEC * 1e3:g} mm, κ (total) lies in {kt.min():.3f}-{kt.max():.3f} "
             f"(median {med:.3f}); r_r = {numbers['roller_radius_mid_range_m'] * 1e3:.2f} mm would "
             "centre the median in the thesis range (κ ∝ Δr(r_r), eq. 4.4; NOTES item 8). The "
-            "elastic part is sensitive to resonances at high speeds and spreads more."
+            "outliers are resonances: the Mecanum excitation is a pure sine at N ωᵢ/2π, and the "
+            f"largest κ ({kt.max():.3f}) occurs for ω = ({', '.join(f'{x:.2f}' for x in W[iW])}) "
+            f"rad/s, whose roller-pass frequencies "
+            f"({', '.join(f'{x:.1f}' for x in f_mec)} Hz) include one close to the "
+            f"{near:.1f} Hz mode of the lightly damped system (C = 0, mount c = 50 N s/m); the "
+            "standard wheel's broadband kink excitation does not single out that speed. With "
+            f"C = 8500 N s/m the elastic contacts give κ {_span([kd.min(), kd.max()])} "
+            f"({inr(kd) * 100:.0f} % of the sets in range)."
         ),
         assumptions=[
             "Speed sets drawn uniformly from 0-12 rad/s per wheel (NumPy seed 412); the thesis "
@@ -1785,6 +1976,22 @@ def eq_4_12_kappa_sweep(ctx: Context) -> dict:
         "fig_4_15_standard_total_m": (NL, "m", "K = 170000, ω = (0.1, 1.2, 0.9), per K'"),
         "fig_4_15_mecanum_total_m": (NL, "m", "same, Mecanum"),
         "fig_4_15_standard_elastic_m": (NL, "m", "elastic peak, standard, per K'"),
+        "fig_4_12_lowest_mode_hz": (
+            NL,
+            "Hz",
+            "lowest natural frequency (standard, K = 190000) per k",
+        ),
+        "fig_4_14_standard_total_over_closure_0": (
+            NL,
+            "1",
+            "Fig. 4.14 standard peak / peak at K' = 0",
+        ),
+        "closure_quasi_static_factor": (NL, "1", "k/(k + K') per K' (k = 2·10⁵ N/m)"),
+        "closure_small_relative_spread": (
+            NL,
+            "1",
+            "per Fig. 4.13, 4.14, 4.15: max over wheels of (max − min)/mean, K' ≤ 0.1 k only",
+        ),
         "closure_max_relative_spread": (
             N,
             "1",
@@ -1800,8 +2007,10 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
     kg = tuple(float(k) for k in st.mount_grid)
     Kpg = tuple(float(k) for k in st.closure_grid)
     kinds = ("standard", "mecanum")
-    c412 = [(kind, 190000.0, k, None, W_410) for kind in kinds for k in kg]
+    k_default = 2e5  # mount stiffness of the other chapter 4 items
+    c412 = [(kind, 190000.0, k, None, None, W_410) for kind in kinds for k in kg]
     p412 = np.array(_atlas_peaks(ctx, c412)).reshape(2, len(kg), 2)
+    f_low = [_f(_modes_hz(_strong(_atlas("standard", 190000.0, k=k)))[0][0]) for k in kg]
     numbers = {
         "fig_4_12_mount_stiffness_n_per_m": list(kg),
         "fig_4_12_standard_total_m": _fl(p412[0, :, 0]),
@@ -1809,32 +2018,43 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
         "fig_4_12_standard_elastic_m": _fl(p412[0, :, 1]),
         "fig_4_12_mecanum_elastic_m": _fl(p412[1, :, 1]),
         "fig_4_12_kappa_total": _fl(p412[1, :, 0] / p412[0, :, 0]),
+        "fig_4_12_lowest_mode_hz": f_low,
         "closure_stiffness_n_per_m": list(Kpg),
     }
     arrays = {"k": np.array(kg), "Kp": np.array(Kpg), "fig_4_12": p412}
-    spreads = []
+    small = np.array(Kpg) <= 0.1 * k_default
+    spread_small, spread_all = [], []
     for fig, K, w in (
         ("fig_4_13", 0.0, W_411),
         ("fig_4_14", 0.0, W_410),
         ("fig_4_15", 170000.0, W_410),
     ):
-        cs = [(kind, K, None, Kp, w) for kind in kinds for Kp in Kpg]
+        cs = [(kind, K, None, Kp, None, w) for kind in kinds for Kp in Kpg]
         pk = np.array(_atlas_peaks(ctx, cs)).reshape(2, len(Kpg), 2)
         numbers[f"{fig}_standard_total_m"] = _fl(pk[0, :, 0])
         numbers[f"{fig}_mecanum_total_m"] = _fl(pk[1, :, 0])
         if fig == "fig_4_15":
             numbers[f"{fig}_standard_elastic_m"] = _fl(pk[0, :, 1])
+        if fig == "fig_4_14":
+            numbers[f"{fig}_standard_total_over_closure_0"] = _fl(pk[0, :, 0] / pk[0, 0, 0])
         arrays[fig] = pk
         tot = pk[:, :, 0]
-        spreads.extend((tot.max(1) - tot.min(1)) / tot.mean(1))
-    spread = float(max(spreads))
+        spread_all.append(float(np.max((tot.max(1) - tot.min(1)) / tot.mean(1))))
+        ts = tot[:, small]
+        spread_small.append(float(np.max((ts.max(1) - ts.min(1)) / ts.mean(1))))
+    qs = k_default / (k_default + np.array(Kpg))
+    spread = max(spread_all)
+    spread_s = max(spread_small[:2])  # rigid sphere, Figs. 4.13-4.14
     ch_t = float((p412[0, -1, 0] - p412[0, 0, 0]) / p412[0, 0, 0])
     ch_e = float((p412[0, -1, 1] - p412[0, 0, 1]) / p412[0, 0, 1])
+    numbers["closure_quasi_static_factor"] = _fl(qs)
+    numbers["closure_small_relative_spread"] = spread_small
     numbers["closure_max_relative_spread"] = spread
     numbers["mount_relative_change_standard_total"] = ch_t
     numbers["mount_relative_change_standard_elastic"] = ch_e
     numbers["duration_s"] = float(st.sweep_t_s)
     kap = p412[1, :, 0] / p412[0, :, 0]
+    ratio14 = np.array(numbers["fig_4_14_standard_total_over_closure_0"])
     checks = [
         _check(
             "fig_4_12_increase",
@@ -1858,11 +2078,35 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
             bool(kap.max() < 1),
         ),
         _check(
-            "closure_insignificant",
-            "K′ has insignificant effect (Figs. 4.13-4.15)",
+            "closure_small_rigid",
+            "K′ ≤ 0.1 k: insignificant effect, rigid sphere (Figs. 4.13-4.14)",
+            spread_s,
+            "< 0.1",
+            spread_s < 0.1,
+            0.1,
+        ),
+        _check(
+            "closure_small_elastic",
+            "K′ ≤ 0.1 k: insignificant effect, K = 170000 N/m (Fig. 4.15)",
+            spread_small[2],
+            "< 0.1",
+            spread_small[2] < 0.1,
+            0.1,
+        ),
+        _check(
+            "closure_all",
+            "K′ insignificant over the whole K′ grid",
             spread,
             "< 0.1",
             spread < 0.1,
+            0.1,
+        ),
+        _check(
+            "closure_quasi_static",
+            "Fig. 4.14 peaks follow k/(k + K′) (physical sign)",
+            _fl(ratio14),
+            _fl(qs),
+            bool(np.max(np.abs(ratio14 - qs)) < 0.1),
             0.1,
         ),
     ]
@@ -1876,21 +2120,31 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
         "vibration of the centre of the sphere remains the same, regardless of the value of K′ "
         "and regardless of the omnidirectional wheel type.” (Figs. 4.13-4.15) (§4.3.3-4.3.4)",
         reason=(
-            "Whether k increases the peak depends on the quantity: over the k grid the total "
-            f"changes by {ch_t * 100:+.1f} % and the elastic part by {ch_e * 100:+.1f} %. The "
-            "total sphere-centre displacement follows the wheel shape, so k and K′ barely move "
-            f"it (K′ spread {spread * 100:.1f} %)."
+            f"Mount stiffness: over k = {kg[0]:.0e}-{kg[-1]:.0e} N/m the total peak changes by "
+            f"{ch_t * 100:+.1f} % and the elastic part by {ch_e * 100:+.1f} %: a softer mount "
+            f"lowers the lowest mode ({f_low[0]:.1f} Hz at the softest k, {f_low[-1]:.1f} Hz at "
+            "the stiffest) towards the excitation harmonics, so in this base-excited linear "
+            "system the response grows as k falls, the opposite of the thesis' explanation "
+            "(“the magnitude of the vibration increases with the natural frequency”). Mecanum "
+            "stays far below the standard wheel, as the thesis says. Closure stiffness: with "
+            f"K′ ≤ 0.1 k the rigid-sphere peaks move by {spread_small[0] * 100:.1f} % (Fig. "
+            f"4.13) and {spread_small[1] * 100:.1f} % (Fig. 4.14), close to insignificant, but "
+            f"the K = 170000 N/m peak by {spread_small[2] * 100:.0f} %: without contact damping "
+            "that case sits near a resonance that a small K′ detunes. A closure spring "
+            "comparable to the mount carries part of the sphere and the peak scales "
+            "quasi-statically as k/(k + K′) with the "
+            f"physical sign (spread {spread * 100:.0f} % over the grid; NOTES item 5)."
         ),
         assumptions=[
             "Fig. 4.12 wheel speeds are not given; ω = (0.1, 1.2, 0.9) rad/s is used.",
             "Fig. 4.15: K = 170000 N/m as in the text (the caption prints 1700000).",
             "K′ with the physical sign (NOTES item 5), along each contact normal; k and K′ "
             "ranges chosen (the figures are missing, NOTES item 8); K = 0 is the rigid sphere.",
-            "Other parameters as Figs. 4.10-4.11.",
+            "Other parameters as Figs. 4.10-4.11 (k = 2·10⁵ N/m where k is not swept, C = 0).",
         ],
         arrays=arrays,
         headline=f"k: {ch_t * 100:+.1f} % (total), {ch_e * 100:+.1f} % (elastic); "
-        f"K′ spread {spread * 100:.1f} %",
+        f"K′ ≤ 0.1 k: {spread_s * 100:.1f} % (rigid sphere)",
         thesis_headline="k ↑ → peak ↑; K′ insignificant",
     )
 
@@ -1928,8 +2182,9 @@ def fig_4_16_4_18_excitation_potential(ctx: Context) -> dict:
     eta = np.logspace(-3.0, 0.0, n)
     Nm = np.unique(np.round(np.logspace(math.log10(4.0), math.log10(200.0), n)))
     rr = _mecanum_roller_radius(Nm)
-    ps = aj.peak_excitation(aj.WheelShape.standard(N_STD, eta, R_B), R_CH3)
-    pm = aj.peak_excitation(aj.WheelShape.mecanum(Nm, rr, R_B), R_CH3)
+    peaks = jax.jit(aj.peak_excitation)
+    ps = peaks(aj.WheelShape.standard(N_STD, eta, R_B), R_CH3)
+    pm = peaks(aj.WheelShape.mecanum(Nm, rr, R_B), R_CH3)
     std = [np.asarray(x) for x in ps]
     mec = [np.asarray(x) for x in pm]
     ref_s = aj.peak_excitation(_std_shape(1), R_CH3)
@@ -2059,10 +2314,9 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
             aj.thesis_atlas_params(e, rigid_contact=True, rigid_mount=True, vibration_model=model)
             for e in els
         ]
-        res = ctx.runner.run(
-            ps, drive, st.t_ch3_s, dt=st.rigid_dt_s, substeps=st.rigid_substeps, save_history=True
+        peaks[model] = np.array(
+            [float(r.peak_displacement_m) for r in _run(ctx, "rigid", ps, drive)]
         )
-        peaks[model] = np.array([float(r.peak_displacement_m) for r in res])
     th = np.radians(np.array(els))
     lam_c, lam_d = 3 * np.sin(th) ** 2, 1.5 * np.cos(th) ** 2
     lmin, lmax = np.minimum(lam_c, lam_d), np.maximum(lam_c, lam_d)
@@ -2143,13 +2397,20 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
         "Both equal 1 only at θ = arcsin(1/√3) = 35.26°, where the tripod is an orthogonal "
         f"triad and the models coincide (here to {numbers['orthonormal_max_rel_difference']:.0e}). "
         "Away from it the vector sum scales each mode by √λ where the constraint scales it by "
-        "1/√λ: below 35° the vertical mode is soft and the exact peak is larger; above 35° the "
-        "horizontal modes are soft and again the exact peak is larger, for the wheel-phase "
-        "combinations that occur. The ratio of the peaks lies between √(λmin/λmax) and "
-        "√(λmax/λmin) and changes with elevation "
-        f"({(ratio.min() - 1) * 100:+.0f} % to {(ratio.max() - 1) * 100:+.0f} % over "
-        f"{els[0]:g}°-{els[-1]:g}°), so an optimiser over wheel placement that uses the vector "
-        "sum optimises the wrong function; the coupled model is the physical one."
+        "1/√λ. Below 35.26° the vertical common mode is the soft one (3 sin²θ < 1), above it "
+        "the horizontal modes are (1.5 cos²θ < 1), and the exact constraint amplifies whatever "
+        "part of the excitation falls into the soft mode, so the peak ratio lies between "
+        "√(λmin/λmax) and √(λmax/λmin); which way it goes depends on the wheel-phase "
+        "combination that produces the peak. Here the exact peak is larger at most elevations "
+        f"(up to {(ratio.max() - 1) * 100:+.0f} % at {els[int(np.argmax(ratio))]:g}°)"
+        + (
+            f" and smaller at {', '.join(f'{e:g}°' for e, r in zip(els, ratio) if r < 1 - 1e-6)}"
+            f" (down to {(ratio.min() - 1) * 100:+.0f} %)"
+            if ratio.min() < 1 - 1e-6
+            else ""
+        )
+        + ". The error depends on the wheel placement, so an optimiser over placement that "
+        "uses the vector sum optimises the wrong function; the coupled model is the physical one."
     )
     return _result(
         checks,

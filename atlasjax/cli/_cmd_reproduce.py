@@ -22,7 +22,9 @@ def register(sub):
         metavar="DIR",
         help="output folder (default ./reproduction)",
     )
-    p.add_argument("--quick", action="store_true", help="reduced grids and durations")
+    p.add_argument(
+        "--quick", action="store_true", help="reduced grids and a coarser chapter 3 time step"
+    )
     p.add_argument("--json", action="store_true", help="print summary.json to stdout")
     p.add_argument(
         "--items",
@@ -31,13 +33,34 @@ def register(sub):
         help="run only these items (ids as in summary.json)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="processes (default 1): 2 computes chapter 4 in a helper process, "
+        "faster on 2 free cores (XLA compilation holds the GIL, so threads cannot overlap it)",
+    )
+    p.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="keep compiled simulations in DIR (JAX persistent compilation cache) so later "
+        "runs skip most of the compilation",
+    )
+    p.add_argument(
+        "--schema", action="store_true", help="print the summary.json schema (Markdown) and exit"
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from .._reproduce.items import ITEM_ORDER
-    from .._reproduce.report import run_report
+    from .._reproduce.report import run_report, schema_markdown
 
+    if args.schema:
+        print(schema_markdown())
+        return 0
     items = None
     if args.items:
         items = [s.strip() for s in args.items.split(",") if s.strip()]
@@ -46,7 +69,17 @@ def run(args) -> int:
             raise ConfigError(
                 f"unknown item(s) {', '.join(bad)}; choose from {', '.join(ITEM_ORDER)}."
             )
-    summary = run_report(args.out, quick=args.quick, items=items, progress=not args.no_progress)
+    if args.jobs is not None and args.jobs < 1:
+        raise ConfigError(f"`--jobs` must be at least 1, got {args.jobs}.")
+    jobs = args.jobs if args.jobs is not None else 1
+    summary = run_report(
+        args.out,
+        quick=args.quick,
+        items=items,
+        progress=not args.no_progress,
+        jobs=jobs,
+        cache_dir=args.cache,
+    )
     if args.json:
         print(json.dumps(summary, indent=2, ensure_ascii=False))
     else:
