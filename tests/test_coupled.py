@@ -24,14 +24,19 @@ def _run(p, t1=1.0, w=W, **kw):
     return aj.simulate(p, aj.constant_speed_drive(w), t1, **kw)
 
 
-def test_orthogonal_coupled_equals_thesis():
-    w = (0.4, 4.8, 1.2)
-    for kw in (
+@pytest.mark.parametrize(
+    "kw",
+    [
         {},
-        {"rigid_mount": True},
         {"rigid_contact": True},
-        {"rigid_contact": True, "rigid_mount": True},
-    ):
+        # the other two rigid variants reuse the same code paths; heavy, run with -m slow
+        pytest.param({"rigid_mount": True}, marks=pytest.mark.slow),
+        pytest.param({"rigid_contact": True, "rigid_mount": True}, marks=pytest.mark.slow),
+    ],
+)
+def test_orthogonal_coupled_equals_thesis(kw):
+    w = (0.4, 4.8, 1.2)
+    if True:
         a = _run(aj.thesis_orthogonal_params(contact_damping=8500.0, **kw), 0.5, w)
         b = _run(
             aj.thesis_orthogonal_params(contact_damping=8500.0, vibration_model="coupled", **kw),

@@ -371,7 +371,7 @@ def test_gradient_matches_central_differences(field, x0):
     assert g == pytest.approx(fd, rel=1e-4, abs=1e-9)
 
 
-def test_gradient_wrt_placement_and_margin_finite_at_rest():
+def test_gradient_finite_at_rest_and_t0():
     def f(el, speeds):
         lay = aj.Layout.from_angles(
             jnp.array([0.0, 2 * math.pi / 3, 4 * math.pi / 3]),
@@ -395,10 +395,7 @@ def test_gradient_wrt_placement_and_margin_finite_at_rest():
     # zero speeds: no excitation, ΔR ≡ 0 at every step (the NaN trap of NOTES)
     g0 = jax.grad(f, argnums=(0, 1))(0.7, jnp.zeros(3))
     assert all(np.all(np.isfinite(x)) for x in g0)
-    w = jnp.array([0.4, 4.8, 3.6])
-    g = float(jax.grad(f)(0.7, w))
-    fd = (float(f(0.7 + 1e-5, w)) - float(f(0.7 - 1e-5, w))) / 2e-5
-    assert g == pytest.approx(fd, rel=1e-4)
+    # (finite-difference agreement w.r.t. placement at speed: tests/test_coupled.py)
 
 
 def test_vmap_grad_equals_per_member_grad():
@@ -509,8 +506,7 @@ def test_printed_and_kinematic_forcing_agree_for_smooth_profile():
     """
     lay = aj.presets.orthogonal(sphere_radius=1.22, wheel_radius=0.0758)
     shape = aj.WheelShape.mecanum(16.0, 9e-3, 0.0758)
-    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4,
-                                wheel_angles0=jnp.full((3,), math.pi / 32))
+    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4, wheel_angles0=jnp.full((3,), math.pi / 32))
     peaks = []
     for form in ("kinematic", "eq_3_3"):
         p = aj.make_params(lay, shape, contact_damping=8500.0, excitation_form=form)
@@ -518,6 +514,8 @@ def test_printed_and_kinematic_forcing_agree_for_smooth_profile():
     # Two discretisations of one ODE (FOH on e vs FOH on r̈_w): they differ by O((ω dt)²),
     # measured 1.1e-5 relative here.
     assert float(peaks[0].peak_displacement_m) == pytest.approx(
-        float(peaks[1].peak_displacement_m), rel=5e-5)
+        float(peaks[1].peak_displacement_m), rel=5e-5
+    )
     assert float(peaks[0].peak_elastic_displacement_m) == pytest.approx(
-        float(peaks[1].peak_elastic_displacement_m), rel=1e-3)
+        float(peaks[1].peak_elastic_displacement_m), rel=1e-3
+    )
