@@ -108,3 +108,20 @@ from ._optimize.run import (
     load_checkpoint as load_checkpoint,
     optimize as optimize,
 )
+
+from ._montecarlo import (
+    PARAMETER_PATHS as PARAMETER_PATHS,
+    ParameterSpread as ParameterSpread,
+    SampleResult as SampleResult,
+    Scenario as MonteCarloScenario,
+    UncertaintyModel as UncertaintyModel,
+    evaluate_batch as montecarlo_evaluate_batch,
+    make_spread as make_spread,
+    nominal_sensitivities as nominal_sensitivities,
+)
+from ._montecarlo_run import (
+    MonteCarloConfig as MonteCarloConfig,
+    MonteCarloResult as MonteCarloResult,
+    StopRun as StopRun,
+    run_montecarlo as run_montecarlo,
+)

@@ -114,6 +114,26 @@ ALIASES = {
     "layout.sphere_radius": "sphere_radius",
     "layout.wheel_radii": "wheel_radii",
 }
+# the key names of the `atlasjax simulate` config schema (units in the names) also work
+ALIASES.update(
+    sphere_mass_kg="sphere_mass",
+    platform_mass_kg="platform_mass",
+    wheel_mass_kg="wheel_masses",
+    wheel_inertia_kg_m2="wheel_inertias",
+    com_offset_m="com_offset",
+    contact_stiffness_n_per_m="contact_stiffness",
+    contact_damping_n_s_per_m="contact_damping",
+    mount_stiffness_n_per_m="mount_stiffness",
+    mount_damping_n_s_per_m="mount_damping",
+    closure_stiffness_n_per_m="closure_stiffness",
+    closure_axis_stiffness_n_per_m="closure_axis_stiffness",
+    rolling_arm_m="rolling_arm",
+    spin_lever_m="spin_lever",
+    gravity_m_per_s2="gravity",
+    preload_n="preload",
+    base_radius_m="base_radius",
+    roller_radius_m="roller_radius",
+)
 for _f in _LAYOUT_FIELDS:
     ALIASES.setdefault(f"layout.{_f}", _f)
 for _f in _SHAPE_FIELDS:
@@ -202,7 +222,9 @@ class ParameterSpread(eqx.Module):
         if self.distribution == "normal":
             return math.sqrt(2.0) * jax.scipy.special.erfinv(v)
         c = self.truncate.astype(v.dtype)
-        return math.sqrt(2.0) * jax.scipy.special.erfinv(v * jax.scipy.special.erf(c / math.sqrt(2)))
+        return math.sqrt(2.0) * jax.scipy.special.erfinv(
+            v * jax.scipy.special.erf(c / math.sqrt(2))
+        )
 
     def deviation(self, u) -> Array:
         """Deviation from the nominal (size,), in the parameter's unit."""

@@ -40,8 +40,6 @@ from jax.sharding import NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from . import _montecarlo as mc
-from ._params import make_params, thesis_atlas_params, thesis_orthogonal_params
-from ._wheel_shape import WheelShape
 
 #: The built-in default study (also examples/montecarlo_atlas.toml; see docs/montecarlo.md).
 DEFAULT_CONFIG_TOML = """\
@@ -55,12 +53,21 @@ seed = 0
 chunk_size = 256
 sensitivities = true       # gradient-based sensitivities at the nominal (forward mode)
 
-[platform]
-preset = "thesis_atlas"    # thesis_atlas | thesis_orthogonal | custom ([layout] + [[wheel]])
+# The platform in the schema of `atlasjax simulate` (docs/config.md): [layout] (or
+# [[wheel]] tables), [wheel_shape], [platform]. This is
+# aj.thesis_atlas_params(vibration_model="coupled", contact_damping=8500).
+[layout]
+preset = "atlas"           # R = 1.22 m, r = 7.58 cm
 elevation_deg = 40.0
+
+[wheel_shape]
+kind = "standard"          # 14 rollers, r_b = 7.58 cm
+roundness = 0.4485
+
+[platform]
 vibration_model = "coupled"
-contact_damping = 8500.0   # N s/m
-# gravity = [0.0, 0.0, -9.81]   # m/s^2: loads the contacts statically (off in the thesis)
+contact_damping_n_s_per_m = 8500.0
+# gravity_m_per_s2 = [0.0, 0.0, -9.81]   # loads the contacts statically (off in the thesis)
 
 [drive]
 wheel_speeds = [0.1, 1.2, 0.9]   # rad/s, commanded (nominal) wheel speeds
@@ -124,40 +131,6 @@ _MC_KEYS = {"samples", "seed", "chunk_size", "sensitivities", "devices"}
 _SIM_KEYS = {"enabled", "t1", "dt", "substeps"}
 _DRIVE_KEYS = {"wheel_speeds"}
 _SPREAD_KEYS = {"distribution", "absolute", "relative_pct", "truncate", "shared"}
-_PLATFORM_PRESETS = ("thesis_atlas", "thesis_orthogonal", "custom")
-_MAKE_PARAMS_KEYS = {
-    "sphere_mass",
-    "platform_mass",
-    "wheel_mass",
-    "wheel_inertia",
-    "com_offset",
-    "contact_stiffness",
-    "contact_damping",
-    "mount_stiffness",
-    "mount_damping",
-    "closure_stiffness",
-    "closure_axis",
-    "closure_axis_stiffness",
-    "friction",
-    "rolling_arm",
-    "spin_lever",
-    "gravity",
-    "preload",
-    "sign_sharpness",
-    "rigid_contact",
-    "rigid_mount",
-    "closure_sign",
-    "vibration_model",
-}
-_PLATFORM_KEYS = _MAKE_PARAMS_KEYS | {
-    "preset",
-    "elevation_deg",
-    "wheel",
-    "eta",
-    "num_rollers",
-    "profile",
-    "mecanum_roller_radius",
-}
 
 
 def _config_error(msg):
@@ -201,63 +174,26 @@ def _check_keys(table, allowed, where):
 
 
 def platform_from_dict(cfg: dict):
-    """`PlatformParams` from a `[platform]` table (plus `[layout]`/`[[wheel]]` for custom)."""
-    plat = dict(cfg.get("platform", {}))
-    _check_keys(plat, _PLATFORM_KEYS, "platform")
-    name = plat.pop("preset", "thesis_atlas")
-    if name not in _PLATFORM_PRESETS:
-        raise _config_error(
-            f"[platform] `preset` must be one of {', '.join(_PLATFORM_PRESETS)}, got {name!r}."
-        )
-    kw = {}
-    for k in _MAKE_PARAMS_KEYS & set(plat):
-        v = plat[k]
-        kw[k] = v if isinstance(v, (bool, str)) else np.asarray(v, dtype=float)
-    try:
-        if name == "thesis_atlas":
-            for k in ("num_rollers", "profile"):
-                if k in plat:
-                    raise _config_error(f"[platform] `{k}` applies to preset = 'custom' only.")
-            extra = {k: plat[k] for k in ("wheel", "eta", "mecanum_roller_radius") if k in plat}
-            return thesis_atlas_params(
-                elevation_deg=float(plat.get("elevation_deg", 40.0)), **extra, **kw
-            )
-        if name == "thesis_orthogonal":
-            bad = {"elevation_deg", "wheel", "mecanum_roller_radius", "num_rollers", "profile"}
-            bad &= set(plat)
-            if bad:
-                raise _config_error(
-                    f"[platform] {', '.join(sorted(bad))} do not apply to 'thesis_orthogonal'."
-                )
-            return thesis_orthogonal_params(eta=float(plat.get("eta", 0.4485)), **kw)
-        from .cli._layout_io import layout_from_dict
+    """`PlatformParams` from `[layout]`/`[[wheel]]`, `[wheel_shape]` and `[platform]`, in the
+    schema of `atlasjax simulate` (`atlasjax/cli/_config.py`, docs/config.md)."""
+    from .cli._config import platform_from_dict as shared
 
-        layout = layout_from_dict(cfg)
-        shape = WheelShape.standard(
-            float(plat.get("num_rollers", 14.0)),
-            float(plat.get("eta", 0.4485)),
-            layout.wheel_radii,
-            profile=plat.get("profile", "thesis"),
-            num_wheels=layout.num_wheels,
-        )
-        return make_params(layout, shape, **kw)
-    except ValueError as e:
-        if type(e).__name__ == "ConfigError":
-            raise
-        raise _config_error(f"[platform]: {e}") from e
+    if "layout" not in cfg and "wheel" not in cfg:
+        raise _config_error("the study needs a [layout] table (or [[wheel]] tables).")
+    return shared(cfg)
 
 
 def config_from_dict(cfg: dict, *, samples=None, chunk_size=None, seed=None) -> MonteCarloConfig:
     """Build a `MonteCarloConfig` from a parsed TOML dict (schema: docs/montecarlo.md).
 
-    Tables: `[montecarlo]`, `[platform]` (with `[layout]`/`[[wheel]]` for a custom layout),
-    `[drive]`, `[simulation]`, `[parameters.<path>]`. Keyword arguments override
-    `[montecarlo]` (the command-line options).
+    Tables: `[montecarlo]`; `[layout]` (or `[[wheel]]`), `[wheel_shape]` and `[platform]` in
+    the schema of `atlasjax simulate`; `[drive]`, `[simulation]`, `[parameters.<path>]`.
+    Keyword arguments override `[montecarlo]` (the command-line options).
 
     **Raises:** `ConfigError` naming the table and key for unknown keys or invalid values.
     """
     allowed_top = {"montecarlo", "platform", "drive", "simulation", "parameters", "layout"}
-    allowed_top |= {"wheel"}
+    allowed_top |= {"wheel", "wheel_shape"}
     _check_keys(cfg, allowed_top, "top level")
     m = dict(cfg.get("montecarlo", {}))
     _check_keys(m, _MC_KEYS, "montecarlo")
@@ -344,6 +280,39 @@ def _mesh(ndev: int):
     if ndev > len(devs):
         raise ValueError(f"`devices` = {ndev} but only {len(devs)} device(s) are available.")
     return jax.sharding.Mesh(np.array(devs[:ndev]), (_AXIS,))
+
+
+#: Largest per-device batch on several XLA:CPU devices in one process (see `_cpu_safe_chunk`).
+CPU_DEVICE_BATCH = int(os.environ.get("ATLASJAX_CPU_DEVICE_BATCH", "4"))
+
+
+def _cpu_safe_chunk(chunk: int, ndev: int, mesh) -> int:
+    """Cap the chunk on several CPU devices of one process.
+
+    With jax/jaxlib 0.10.2, XLA:CPU deadlocks when several host devices of one process
+    (`--xla_force_host_platform_device_count`) run the simulator concurrently with more
+    than a few samples each (observed: 16 per device hangs in the matrix exponential of
+    `discretise`, 4 per device runs). Real multi-device hosts (GPUs, one CPU device per
+    process) are not capped. Override with the environment variable
+    ATLASJAX_CPU_DEVICE_BATCH.
+    """
+    devs = list(mesh.devices.flat)
+    local = [d for d in devs if d.process_index == jax.process_index()]
+    if len(local) <= 1 or devs[0].platform != "cpu":
+        return chunk
+    cap = CPU_DEVICE_BATCH * ndev
+    if chunk > cap:
+        import warnings
+
+        warnings.warn(
+            f"chunk_size {chunk} capped at {cap} ({CPU_DEVICE_BATCH} per device): XLA:CPU can "
+            "deadlock running several host devices of one process concurrently with larger "
+            "batches (docs/montecarlo.md); results do not depend on the chunk size.",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return cap
+    return chunk
 
 
 def _chunk_body(model, scenario, key_data, indices):
@@ -519,7 +488,8 @@ def run_montecarlo(
         len(jax.devices()) if jax.process_count() > 1 else jax.local_device_count()
     )
     mesh = _mesh(ndev)
-    chunk_pad = -(-int(config.chunk_size) // ndev) * ndev
+    chunk = _cpu_safe_chunk(int(config.chunk_size), ndev, mesh)
+    chunk_pad = -(-chunk // ndev) * ndev
     host = jax.process_index() == 0
     # replicated inputs as host arrays: valid on one or many processes
     model_h = jax.tree_util.tree_map(np.asarray, model)
@@ -550,7 +520,10 @@ def run_montecarlo(
 
         mask = np.asarray(multihost_utils.broadcast_one_to_all(mask))
     todo = np.nonzero(~mask)[0].astype(np.int64)
-    n_parts = len(list(ck.glob("part_*.npz"))) if (ck is not None and host) else 0
+    n_parts = 0  # next part number: one past the largest existing one
+    if ck is not None and host:
+        nums = [int(p.stem.split("_")[1]) for p in ck.glob("part_*.npz")]
+        n_parts = max(nums) + 1 if nums else 0
 
     chunk_fn, sens_fn, compile_s = _prepare(
         model_h, scen_h, key_data, mesh, chunk_pad, config.sensitivities
@@ -568,8 +541,8 @@ def run_montecarlo(
     evaluated = 0
     complete = True
     try:
-        for start in range(0, len(todo), int(config.chunk_size)):
-            idx = todo[start : start + int(config.chunk_size)]
+        for start in range(0, len(todo), chunk):
+            idx = todo[start : start + chunk]
             m = len(idx)
             padded = np.concatenate([idx, np.full(chunk_pad - m, idx[-1], np.int64)])
             out = chunk_fn(model_h, scen_h, key_data, _global_indices(padded, mesh))
@@ -616,7 +589,7 @@ def run_montecarlo(
         wall_s=time.perf_counter() - t_start,
         devices=ndev,
         processes=jax.process_count(),
-        chunk_size=int(config.chunk_size),
+        chunk_size=chunk,
         padded_chunk=chunk_pad,
     )
     result = MonteCarloResult(

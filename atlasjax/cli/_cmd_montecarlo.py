@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import sys
 
 from .._montecarlo_run import config_from_dict, default_config_dict, run_montecarlo
 from ._layout_io import ConfigError, load_toml
@@ -37,6 +39,17 @@ def register(sub):
     )
     p.add_argument("--json", action="store_true", help="print summary.json to stdout")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    g = p.add_argument_group(
+        "several hosts", "jax.distributed.initialize before the run (docs/montecarlo.md)"
+    )
+    g.add_argument("--coordinator", default=None, metavar="HOST:PORT", help="process 0's address")
+    g.add_argument("--num-processes", type=int, default=None, metavar="N")
+    g.add_argument("--process-id", type=int, default=None, metavar="I")
+    g.add_argument(
+        "--distributed",
+        action="store_true",
+        help="initialise with the cluster's auto-detected settings (SLURM, ...)",
+    )
     p.set_defaults(func=run)
 
 
@@ -45,9 +58,41 @@ def _positive(name, v):
         raise ConfigError(f"`{name}` must be >= 1, got {v}.")
 
 
+def _initialize_distributed(args) -> None:
+    """Connect the processes of a multi-host run (before any JAX computation)."""
+    import jax
+
+    given = [args.coordinator, args.num_processes, args.process_id]
+    if not args.distributed and all(v is None for v in given):
+        return
+    if not args.distributed and any(v is None for v in given):
+        raise ConfigError(
+            "--coordinator, --num-processes and --process-id go together (or --distributed)."
+        )
+    if args.num_processes is not None and not 0 <= args.process_id < args.num_processes:
+        raise ConfigError(f"--process-id must lie in [0, {args.num_processes}).")
+    # CPU devices need a cross-process collectives implementation for the result gathers
+    # (GPU runs use their own; this setting only concerns CPU devices)
+    jax.config.update("jax_cpu_collectives_implementation", "gloo")
+    if args.distributed:
+        jax.distributed.initialize()
+    else:
+        jax.distributed.initialize(
+            coordinator_address=args.coordinator,
+            num_processes=args.num_processes,
+            process_id=args.process_id,
+        )
+
+
 def run(args) -> int:
     _positive("--samples", args.samples)
     _positive("--chunk-size", args.chunk_size)
+    if "scipy.linalg" not in sys.modules:
+        # jaxlib's CPU LAPACK kernels call scipy's OpenBLAS, whose worker threads thrash
+        # on small batched factorisations (5x slower Monte Carlo on 2 cores); it reads this
+        # when scipy.linalg is first loaded, i.e. at the first linear solve.
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    _initialize_distributed(args)
     cfg = load_toml(args.config) if args.config else default_config_dict()
     config = config_from_dict(cfg, samples=args.samples, chunk_size=args.chunk_size, seed=args.seed)
     out = ensure_dir(args.out)
@@ -75,6 +120,7 @@ def run(args) -> int:
 def _fmt(x):
     if x is None:
         return "-"
+    x = x + 0.0  # no "-0"
     if x == 0 or (1e-3 <= abs(x) < 1e5):
         return f"{x:.5g}"
     return f"{x:.4e}"

@@ -1,0 +1,306 @@
+"""Simulation cases (issues 3 and 7) on the NOTES prototype scenario, plus the FLOP limit.
+
+Scenario: orthogonal layout, per-contact ("thesis") model, ω = (0.1, 1.2, 0.3) rad/s,
+K = 188 208 N/m, C = 8500 N s/m, k = 2·10⁵ N/m, c = 50 N s/m, M_s = 5 kg, m = 0.25 kg,
+η = 0.4485, 14 rollers, 10 s simulated (1 s in quick mode, for both sides).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+import atlasjax as aj
+
+from ._common import Case, Prepared, compile_and_time, fmt_s, interleave
+
+W = (0.1, 1.2, 0.3)
+PROTO = dict(M_s=5.0, m=0.25, K=188208.0, C=8500.0, k=2.0e5, c=50.0)
+#: atlasjax steps tried, coarsest first, until the peak matches scipy to 0.1 %
+STEPS = ((1e-3, 10), (2.5e-4, 40), (1e-4, 100))
+BATCH = 1024
+
+
+def prototype_params(vibration_model="thesis"):
+    return aj.thesis_orthogonal_params(contact_damping=PROTO["C"], vibration_model=vibration_model)
+
+
+def _scipy_reference():
+    tests = Path(__file__).resolve().parents[1] / "tests"
+    if str(tests) not in sys.path:
+        sys.path.insert(0, str(tests))
+    import reference_scipy
+
+    return reference_scipy
+
+
+def member_fn(p0, t1, dt, substeps):
+    """θ = (log K/K₀, log C/C₀, η, log k/k₀) ↦ simulation result of the prototype."""
+    drive = aj.constant_speed_drive(jnp.asarray(W))
+    K0, C0, k0 = p0.contact_stiffness, p0.contact_damping, p0.mount_stiffness
+
+    def params(theta):
+        return eqx.tree_at(
+            lambda p: (
+                p.contact_stiffness,
+                p.contact_damping,
+                p.shape.roundness,
+                p.mount_stiffness,
+            ),
+            p0,
+            (
+                K0 * jnp.exp(theta[0]),
+                C0 * jnp.exp(theta[1]),
+                jnp.full((3,), theta[2]),
+                k0 * jnp.exp(theta[3]),
+            ),
+        )
+
+    def member(theta):
+        return aj.simulate(params(theta), drive, t1, dt=dt, substeps=substeps, save_history=False)
+
+    return member
+
+
+def _peak(res):
+    return res.peak_displacement_m, res.peak_elastic_displacement_m, res.status
+
+
+def run(quick: bool, results: dict) -> list[Case]:
+    t1 = 1.0 if quick else 10.0
+    horizon = f"{t1:g} s simulated" + (" (quick: 1 s both sides)" if quick else "")
+    cases = []
+    rs = _scipy_reference()
+    # ---------------------------------------------------------------- scipy reference
+    ref = rs.simulate_reference(
+        rs.orthogonal_normals(),
+        np.asarray(W),
+        t1,
+        model="thesis",
+        method="RK45",
+        rtol=1e-6,
+        atol=1e-9,
+        **PROTO,
+    )
+    t_scipy = ref["wall_s"]
+    peak_ref = ref["peak_abs_m"]
+    theta0 = jnp.array([0.0, 0.0, 0.4485, 0.0])
+    p0 = prototype_params("thesis")
+    for dt, sub in STEPS:
+        member = member_fn(p0, t1, dt, sub)
+        single = Prepared(lambda th: _peak(member(th)), theta0)
+        (t_single,) = interleave([single], rounds=5)
+        out = single.out
+        rel = abs(float(out[0]) - peak_ref) / peak_ref
+        if rel <= 1e-3:
+            break
+    results["steps"] = dict(dt=dt, substeps=sub, num_steps=int(round(t1 / dt)))
+    cases.append(
+        Case(
+            "simulation",
+            "single sim vs scipy RK45",
+            horizon,
+            f"jax {fmt_s(t_single.run_s)} (dt={dt:g}, {sub} substeps)",
+            f"scipy {fmt_s(t_scipy)} ({ref['nfev']} fev, rtol 1e-6/atol 1e-9)",
+            t_scipy / t_single.run_s,
+            1000.0,
+            note=f"peaks {float(out[0]) * 1e3:.5f} / {peak_ref * 1e3:.5f} mm, rel. diff {rel:.1e}"
+            + (" (matched <= 0.1 %)" if rel <= 1e-3 else " (NOT matched)"),
+            extra=dict(
+                jax_s=t_single.run_s,
+                scipy_s=t_scipy,
+                compile_s=t_single.compile_s,
+                peak_jax_m=float(out[0]),
+                peak_scipy_m=peak_ref,
+                rel_diff=rel,
+                dt=dt,
+                substeps=sub,
+            ),
+        )
+    )
+
+    # ---------------------------------------------------------------- batching
+    rng = np.random.default_rng(1)
+    thetas = jnp.asarray(
+        np.stack(
+            [
+                rng.uniform(-0.2, 0.2, BATCH),
+                rng.uniform(-0.3, 0.3, BATCH),
+                rng.uniform(0.35, 0.55, BATCH),
+                rng.uniform(-0.2, 0.2, BATCH),
+            ],
+            1,
+        )
+    )
+    batch = Prepared(jax.vmap(lambda th: _peak(member(th))), thetas)
+    t_single_b, t_batch = interleave([single, batch], rounds=2 if quick else 1, min_total_s=0)
+    outb = batch.out
+    per_member = t_batch.run_s / BATCH
+    results["single"] = t_single
+    results["batch_per_member_s"] = per_member
+    results["single_s"] = min(t_single.run_s, t_single_b.run_s)
+    spread = float(np.ptp(np.asarray(outb[0])) / np.mean(np.asarray(outb[0])))
+    cases.append(
+        Case(
+            "simulation",
+            f"batch of {BATCH} differing members, per member",
+            horizon,
+            f"{fmt_s(per_member)}/member ({fmt_s(t_batch.run_s)} total)",
+            f"single {fmt_s(t_single_b.run_s)}",
+            t_single_b.run_s / per_member,
+            5.0,
+            note=f"K, C, k, eta differ per member (peak spread {spread:.0%}); "
+            f"{int(np.sum(np.asarray(outb[2]) != 0))} failed; single timed in alternation",
+            extra=dict(batch_s=t_batch.run_s, single_s=t_single_b.run_s, compile_s=batch.compile_s),
+        )
+    )
+
+    # ---------------------------------------------------------------- gradient, opt. step
+    def objective(th):
+        res = member(th)
+        # elastic vibration (smooth surrogate) in units of 10 µm, plus a preload penalty
+        return res.smooth_peak_elastic_m / 1e-5 + 1e-3 * res.required_preload_n
+
+    opt = optax.adam(1e-2)
+    state0 = opt.init(theta0)
+
+    def opt_step(th, state):
+        val, grad = jax.value_and_grad(objective)(th)
+        upd, state = opt.update(grad, state, th)
+        return optax.apply_updates(th, upd), state, val
+
+    fwd = Prepared(objective, theta0)
+    grad = Prepared(jax.grad(objective), theta0)
+    step = Prepared(opt_step, theta0, state0)
+    t_fwd, t_grad, t_step = interleave([fwd, grad, step], rounds=5)
+    g = grad.out
+    th1, _, val = step.out
+    results["grad"] = t_grad
+    results["opt_step"] = t_step
+    what = "objective = smooth elastic peak + preload penalty, d/d(K, C, eta, k)"
+    cases.append(
+        Case(
+            "gradient",
+            "reverse-mode grad vs forward (simulator)",
+            f"{horizon}; {what}",
+            f"grad {fmt_s(t_grad.run_s)}",
+            f"forward {fmt_s(t_fwd.run_s)}",
+            t_grad.run_s / t_fwd.run_s,
+            4.0,
+            sense="<=",
+            note=f"gradient finite: {bool(np.all(np.isfinite(np.asarray(g))))}",
+            extra=dict(grad_s=t_grad.run_s, forward_s=t_fwd.run_s),
+        )
+    )
+    cases.append(
+        Case(
+            "gradient",
+            "optimisation step vs forward objective",
+            f"{horizon}; jit(value_and_grad) + optax.adam update",
+            f"step {fmt_s(t_step.run_s)}",
+            f"objective {fmt_s(t_fwd.run_s)}",
+            t_step.run_s / t_fwd.run_s,
+            5.0,
+            sense="<=",
+            note=f"objective {float(val):.4g}, step finite: "
+            f"{bool(np.all(np.isfinite(np.asarray(th1))))}",
+            extra=dict(step_s=t_step.run_s, objective_s=t_fwd.run_s),
+        )
+    )
+
+    # ---------------------------------------------------------------- coupled vs per-contact
+    member_c = member_fn(prototype_params("coupled"), t1, dt, sub)
+    coupled = Prepared(lambda th: _peak(member_c(th)), theta0)
+    t_thesis, t_coupled = interleave([single, coupled], rounds=5)
+    outc = coupled.out
+    cases.append(
+        Case(
+            "simulation",
+            "coupled 3-D model vs per-contact fast path",
+            horizon + " (orthogonal: same physics)",
+            f"coupled {fmt_s(t_coupled.run_s)}",
+            f"per-contact {fmt_s(t_thesis.run_s)}",
+            t_coupled.run_s / t_thesis.run_s,
+            1.5,
+            sense="<=",
+            note=f"peaks agree to {abs(float(outc[0]) / float(out[0]) - 1):.1e}",
+            extra=dict(coupled_s=t_coupled.run_s, thesis_s=t_thesis.run_s),
+        )
+    )
+    return cases
+
+
+def flop_cases(quick: bool, results: dict) -> list[Case]:
+    """Near the limit: FLOPs per fine step of the fast path against the measured matmul rate."""
+    p = prototype_params("thesis")
+    model = aj.build_linear_model(p)
+    n = p.num_wheels
+    nz = model.num_dof
+    N = 2 * nz  # state [w, ẇ]
+    nu = n + 3  # inputs u = [e, a]
+    Nf = model.T.shape[0]
+    lti = 2 * N * N + 2 * (2 * N * nu) + 2 * N  # Φ X + W0 u0 + W1 u1 (+ adds)
+    outputs = 2 * (2 * nz * n + 2 * Nf * nz + 2 * Nf * n) + 2 * 3 * Nf + 6 * n + 4 * n * Nf
+    per_step = lti + outputs
+    steps = results["steps"]["num_steps"]
+    t_member_step = results["batch_per_member_s"] / steps
+    t_single_step = results["single_s"] / steps
+    # float64 matmul rate on this machine, same run
+    size = 1024
+    a = jnp.asarray(np.random.default_rng(0).normal(size=(size, size)))
+    t_mm, _ = compile_and_time(jnp.dot, a, a, repeat=5)
+    peak = 2 * size**3 / t_mm.run_s
+    achieved = per_step / t_member_step
+    achieved_single = per_step / t_single_step
+    return [
+        Case(
+            "limit",
+            "fast-path fine step vs float64 matmul rate",
+            f"{per_step} flop/step (LTI {lti} + outputs {outputs}), N={N}, inputs={nu}",
+            f"{achieved / 1e9:.3f} GFLOP/s batched ({achieved_single / 1e9:.4f} single)",
+            f"matmul {peak / 1e9:.2f} GFLOP/s ({size}^2 f64)",
+            peak / achieved,
+            20.0,
+            sense="<=",
+            note=f"{fmt_s(t_member_step)} per member-step in the {BATCH} batch; "
+            f"fraction of peak {achieved / peak:.1e}",
+            extra=dict(
+                flops_per_step=per_step,
+                lti_flops=lti,
+                output_flops=outputs,
+                member_step_s=t_member_step,
+                single_step_s=t_single_step,
+                matmul_flops_per_s=peak,
+                achieved_flops_per_s=achieved,
+            ),
+        )
+    ]
+
+
+def compile_cases(results: dict) -> list[Case]:
+    rows = []
+    for key, label in (
+        ("single", "simulate"),
+        ("grad", "grad of simulate"),
+        ("opt_step", "optimisation step"),
+    ):
+        t = results[key]
+        rows.append(
+            Case(
+                "compile",
+                f"cold compile: {label}",
+                "jit(...).lower().compile()",
+                f"{t.compile_s:.2f} s",
+                "",
+                None,
+                unit="s",
+                extra=dict(compile_s=t.compile_s),
+            )
+        )
+    return rows
