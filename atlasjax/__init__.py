@@ -93,35 +93,27 @@ from ._wheel_shape import radius_profile as radius_profile
 
 __version__ = "0.1.0"
 
-from ._optimize.constraints import (
-    Constraints as Constraints,
-    check_feasible as check_feasible,
-    min_separation_angle as min_separation_angle,
-)
+from ._montecarlo import PARAMETER_PATHS as PARAMETER_PATHS
+from ._montecarlo import ParameterSpread as ParameterSpread
+from ._montecarlo import SampleResult as SampleResult
+from ._montecarlo import Scenario as MonteCarloScenario
+from ._montecarlo import UncertaintyModel as UncertaintyModel
+from ._montecarlo import evaluate_batch as montecarlo_evaluate_batch
+from ._montecarlo import make_spread as make_spread
+from ._montecarlo import nominal_sensitivities as nominal_sensitivities
+from ._montecarlo_run import MonteCarloConfig as MonteCarloConfig
+from ._montecarlo_run import MonteCarloResult as MonteCarloResult
+from ._montecarlo_run import StopRun as StopRun
+from ._montecarlo_run import run_montecarlo as run_montecarlo
+from ._optimize.constraints import Constraints as Constraints
+from ._optimize.constraints import check_feasible as check_feasible
+from ._optimize.constraints import min_separation_angle as min_separation_angle
 from ._optimize.design import DesignSpace as DesignSpace
-from ._optimize.objectives import DutyCycle as DutyCycle, Objective as Objective
-from ._optimize.run import (
-    NonFiniteObjectiveError as NonFiniteObjectiveError,
-    OptimizeConfig as OptimizeConfig,
-    OptimizeResult as OptimizeResult,
-    Problem as LayoutProblem,
-    load_checkpoint as load_checkpoint,
-    optimize as optimize,
-)
-
-from ._montecarlo import (
-    PARAMETER_PATHS as PARAMETER_PATHS,
-    ParameterSpread as ParameterSpread,
-    SampleResult as SampleResult,
-    Scenario as MonteCarloScenario,
-    UncertaintyModel as UncertaintyModel,
-    evaluate_batch as montecarlo_evaluate_batch,
-    make_spread as make_spread,
-    nominal_sensitivities as nominal_sensitivities,
-)
-from ._montecarlo_run import (
-    MonteCarloConfig as MonteCarloConfig,
-    MonteCarloResult as MonteCarloResult,
-    StopRun as StopRun,
-    run_montecarlo as run_montecarlo,
-)
+from ._optimize.objectives import DutyCycle as DutyCycle
+from ._optimize.objectives import Objective as Objective
+from ._optimize.run import NonFiniteObjectiveError as NonFiniteObjectiveError
+from ._optimize.run import OptimizeConfig as OptimizeConfig
+from ._optimize.run import OptimizeResult as OptimizeResult
+from ._optimize.run import Problem as LayoutProblem
+from ._optimize.run import load_checkpoint as load_checkpoint
+from ._optimize.run import optimize as optimize
