@@ -19,10 +19,12 @@ The translational platform carries the sphere: R̈_l = P / M_T (eq. 3.38 with eq
 
 from __future__ import annotations
 
+import equinox as eqx
 import jax.numpy as jnp
 
 from ._contact import smooth_abs, smooth_sign
 from ._kinematics import constraint_rows, forward_kinematics
+from ._metrics import safe_norm
 from ._params import PlatformParams
 from ._quaternion import quat_to_matrix
 
@@ -49,6 +51,23 @@ def static_normal_forces(params: PlatformParams):
     if Rh.shape[0] == 3:
         return jnp.linalg.solve(Rh.T, F)
     return Rh @ jnp.linalg.solve(Rh.T @ Rh, F)
+
+
+def preload_response(params: PlatformParams):
+    """`(N_g, n_c)`: static normal forces without preload (gravity only) and the normal forces
+    per newton of preload along the preload direction û — the configured `preload` direction,
+    else Σ R̂ᵢ (pressing the sphere onto the wheels) — so N⁰(P) = N_g + P n_c (eq. 3.37)."""
+    Rh = params.layout.contact_dirs
+    d = params.preload
+    dn = safe_norm(d)
+    default = jnp.sum(Rh, 0)
+    u = jnp.where(dn > 0, d / jnp.where(dn > 0, dn, 1.0), default / safe_norm(default))
+    Ng = static_normal_forces(eqx.tree_at(lambda p: p.preload, params, jnp.zeros(3)))
+    if Rh.shape[0] == 3:
+        nc = jnp.linalg.solve(Rh.T, u)
+    else:
+        nc = Rh @ jnp.linalg.solve(Rh.T @ Rh, u)
+    return Ng, nc
 
 
 def resisting_torque(params: PlatformParams, Omega, normal_forces):

@@ -30,6 +30,7 @@ import jax.numpy as jnp
 from ._custom_types import Array
 from ._dynamics import (
     minimum_normal_forces,
+    preload_response,
     static_normal_forces,
     torque_drive_acceleration,
     traction_forces,
@@ -489,18 +490,7 @@ def required_preload(params: PlatformParams, required_normal):
     wheels, force −P ĉ... i.e. along the direction that compresses every contact) such that the
     static normal forces N⁰(P) = N_g + P n_c reach `required_normal`: max over wheels with
     n_c,ᵢ > 0 of (requiredᵢ − N_g,ᵢ) / n_c,ᵢ, floored at 0 (eqs. 3.45-3.46 intent)."""
-    Rh = params.layout.contact_dirs
-    d = params.preload
-    dn = safe_norm(d)
-    # preload direction: the configured preload, else the direction that loads all contacts
-    # equally (Σ R̂ᵢ), i.e. pressing the sphere onto the wheels.
-    default = jnp.sum(Rh, 0)
-    u = jnp.where(dn > 0, d / jnp.where(dn > 0, dn, 1.0), default / safe_norm(default))
-    Ng = static_normal_forces(eqx.tree_at(lambda p: p.preload, params, jnp.zeros(3)))
-    if Rh.shape[0] == 3:
-        nc = jnp.linalg.solve(Rh.T, u)
-    else:
-        nc = Rh @ jnp.linalg.solve(Rh.T @ Rh, u)
+    Ng, nc = preload_response(params)
     pos = nc > 1e-12
     need = jnp.where(pos, (required_normal - Ng) / jnp.where(pos, nc, 1.0), -jnp.inf)
     return jnp.maximum(jnp.max(need), 0.0)
@@ -508,4 +498,3 @@ def required_preload(params: PlatformParams, required_normal):
 
 def status_message(code) -> str:
     return SIM_STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
-

@@ -35,7 +35,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._dual_race import race_rows
-from .._dynamics import minimum_normal_forces, static_normal_forces, traction_forces
+from .._dynamics import (
+    minimum_normal_forces,
+    preload_response,
+    static_normal_forces,
+    traction_forces,
+)
 from .._kinematics import (
     constraint_rows,
     forward_kinematics,
@@ -44,7 +49,7 @@ from .._kinematics import (
     least_squares_solve,
     slip_velocities,
 )
-from .._metrics import safe_norm, transmission_effectiveness
+from .._metrics import transmission_effectiveness
 from .._params import PlatformParams
 from .._simulate import constant_speed_drive, simulate
 from .._triple_race import contact_set
@@ -409,19 +414,9 @@ def preload_term(params: PlatformParams, duty: DutyCycle, *, temperature=0.5):
     n_c,ᵢ > 0. The term is the soft-max (temperature [N]) over wheels and duty cycle, not
     floored at 0: a negative value is gravity's spare margin. Diagnostic: the true max,
     floored at 0 (as `SimulationResult.required_preload_n`)."""
-    lay = params.layout
-    Rh = lay.contact_dirs
     lam = _tractions(params, duty)
     Nmin = jax.vmap(lambda l: minimum_normal_forces(params, l))(lam)
-    d = params.preload
-    dn = safe_norm(d)
-    default = jnp.sum(Rh, 0)
-    u = jnp.where(dn > 0, d / jnp.where(dn > 0, dn, 1.0), default / safe_norm(default))
-    Ng = static_normal_forces(eqx.tree_at(lambda p: p.preload, params, jnp.zeros(3)))
-    if Rh.shape[0] == 3:
-        nc = jnp.linalg.solve(Rh.T, u)
-    else:
-        nc = Rh @ jnp.linalg.solve(Rh.T @ Rh, u)
+    Ng, nc = preload_response(params)
     pos = nc > 1e-9
     need = jnp.where(pos, (Nmin - Ng) / jnp.where(pos, nc, 1.0), -1e30)
     wts = duty.weights[:, None] * jnp.where(pos, 1.0, 0.0)[None, :]
