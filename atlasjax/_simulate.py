@@ -48,7 +48,13 @@ from ._vibration import (
     outputs,
     state_space,
 )
-from ._wheel_shape import excitation, gap_depth, mecanum_depth, radius_profile
+from ._wheel_shape import (
+    excitation,
+    excitation_derivatives,
+    gap_depth,
+    mecanum_depth,
+    radius_profile,
+)
 
 DRIVE_MODES = ("speed", "torque")
 
@@ -304,8 +310,7 @@ def simulate(
     )
 
     def excite(th, thd):
-        e = excitation(params.shape, th, R)
-        _, de, _ = radius_profile(params.shape, th, R)
+        e, de, _ = excitation_derivatives(params.shape, th, R)  # one profile evaluation
         return e, de * thd
 
     def fine_outputs(X, e, ed):

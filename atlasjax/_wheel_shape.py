@@ -275,7 +275,7 @@ def mecanum_depth(
     return roller_radius**2 / (sphere_radius + roller_radius + root)
 
 
-def _excitation_derivatives(
+def excitation_derivatives(
     shape: WheelShape, theta: WheelVec, sphere_radius: ScalarLike
 ) -> tuple[WheelVec, WheelVec, WheelVec]:
     """(e, de/dθ, d²e/dθ²) with e = r_w − r_b, analytic on each smooth piece."""
@@ -334,7 +334,7 @@ def radius_profile(
 
     `(r_w, dr_dtheta, d2r_dtheta2)`, each of shape (wheels,), in m, m/rad and m/rad².
     """
-    e, de, d2e = _excitation_derivatives(shape, theta, sphere_radius)
+    e, de, d2e = excitation_derivatives(shape, theta, sphere_radius)
     return shape.base_radius + e, de, d2e
 
 
@@ -353,7 +353,7 @@ def excitation(shape: WheelShape, theta: WheelVec, sphere_radius: ScalarLike) ->
 
     e (m), shape (wheels,).
     """
-    return _excitation_derivatives(shape, theta, sphere_radius)[0]
+    return excitation_derivatives(shape, theta, sphere_radius)[0]
 
 
 def radius_rates(
