@@ -150,13 +150,25 @@ def race_tracking(
     """Compare Ω from the ideal single-race Jacobian with the race-switching dual-race
     Jacobian along a wheel-speed schedule (thesis §2.2.2, Table 2.1, Fig. 2.7).
 
+    Jit-compatible with `times` and `dt` concrete (they fix the sample count); `layout`,
+    `speeds` and `phi0` may be traced, e.g. differentiated.
+
     The default schedule is Table 2.1; the thesis does not say whether its entries are
     steps or ramps (NOTES item 3), so `interpolation` selects "step" or "linear".
     """
     if times is None:
         times, speeds = TABLE_2_1[:, 0], TABLE_2_1[:, 1:]
-    times = jnp.asarray(times, dtype=float)
-    ts = jnp.arange(float(times[0]), float(times[-1]) + 0.5 * dt, dt)
+    if isinstance(times, jax.core.Tracer) or isinstance(dt, jax.core.Tracer):
+        raise ValueError(
+            "`times` and `dt` of race_tracking must be concrete (they fix the number of "
+            "samples): close over them, or mark them static, when jitting; `layout`, `speeds` "
+            "and `phi0` may be traced."
+        )
+    times_np = np.asarray(times, dtype=float)
+    if times_np.ndim != 1 or times_np.size < 2 or np.any(np.diff(times_np) <= 0):
+        raise ValueError("`times` must be a 1-D increasing sequence of at least two entries.")
+    times = jnp.asarray(times_np)
+    ts = jnp.asarray(np.arange(times_np[0], times_np[-1] + 0.5 * dt, dt))
     sched = _table(times, speeds, interpolation)
     w = jax.vmap(sched)(ts)
     phi = jax.vmap(sched.integral)(ts)

@@ -150,6 +150,25 @@ def test_dual_race_table_2_1(interp, mag, ang):
     assert abs(pm - 3.8) < 0.3 and abs(pa - 3.2) < 0.3
 
 
+def test_race_tracking_jits_with_traced_layout_and_speeds():
+    from atlasjax._dual_race import TABLE_2_1
+
+    times, speeds = TABLE_2_1[:, 0], jnp.asarray(TABLE_2_1[:, 1:])
+    lay = atlas_demonstrator()
+    eager = race_tracking(lay, times, speeds, dt=2e-3)
+    fn = jax.jit(lambda la, sp: race_tracking(la, times, sp, dt=2e-3).peak_magnitude_error_pct)
+    assert float(fn(lay, speeds)) == pytest.approx(float(eager.peak_magnitude_error_pct), rel=1e-12)
+    # differentiable in the speeds: scaling all speeds leaves the relative error unchanged
+    g = jax.grad(lambda c: fn(lay, c * speeds))(1.0)
+    assert np.isfinite(float(g)) and abs(float(g)) < 1e-6
+    with pytest.raises(ValueError, match="`times`"):
+        jax.jit(lambda t: race_tracking(lay, t, speeds).peak_magnitude_error_pct)(
+            jnp.asarray(times)
+        )
+    with pytest.raises(ValueError, match="increasing"):
+        race_tracking(lay, times[::-1], speeds)
+
+
 def test_collinear_triple_race_condition():
     lay = collinear()
     cond = triple_race_condition(lay)
