@@ -73,6 +73,7 @@ from ._simulate import SimulationResult as SimulationResult
 from ._simulate import Trajectory as Trajectory
 from ._simulate import constant_speed_drive as constant_speed_drive
 from ._simulate import constant_torque_drive as constant_torque_drive
+from ._simulate import gradient_memory_estimate as gradient_memory_estimate
 from ._simulate import rigid_vector_field as rigid_vector_field
 from ._simulate import simulate as simulate
 from ._simulate import status_message as simulation_status_message  # noqa: E402

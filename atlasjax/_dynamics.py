@@ -114,12 +114,24 @@ def torque_drive_acceleration(params: PlatformParams, q, Omega, torques, platfor
     return jnp.linalg.solve(effective_inertia(params, q), rhs)
 
 
-def traction_forces(params: PlatformParams, q, Omega, Omega_dot, platform_accel):
-    """Traction multipliers λᵢ [N] along v̂ᵢ needed to produce (Ω, Ω̇) (eq. 3.40 solved for the
-    contact forces; least-norm for n > 3)."""
+def traction_map(params: PlatformParams):
+    """The matrix that takes the torque the contacts must supply to the traction multipliers
+    (eq. 3.40 solved for λ; least-norm for n > 3): λ = T_λ need. Depends on the layout only,
+    so simulations factor it once."""
     lay = params.layout
     A = constraint_rows(lay)
-    N0 = static_normal_forces(params)
+    if A.shape[0] == 3:
+        return jnp.linalg.inv(lay.sphere_radius * A.T)
+    return A @ jnp.linalg.inv(A.T @ A) / lay.sphere_radius
+
+
+def traction_forces(
+    params: PlatformParams, q, Omega, Omega_dot, platform_accel, *, N0=None, tmap=None
+):
+    """Traction multipliers λᵢ [N] along v̂ᵢ needed to produce (Ω, Ω̇) (eq. 3.40 solved for the
+    contact forces; least-norm for n > 3). `N0` (`static_normal_forces`) and `tmap`
+    (`traction_map`) may be passed precomputed."""
+    N0 = static_normal_forces(params) if N0 is None else N0
     I_O = inertia_about_centre(params, q)
     need = (
         I_O @ Omega_dot
@@ -127,9 +139,13 @@ def traction_forces(params: PlatformParams, q, Omega, Omega_dot, platform_accel)
         - resisting_torque(params, Omega, N0)
         - com_torque(params, q, platform_accel)
     )
-    if A.shape[0] == 3:
-        return jnp.linalg.solve(lay.sphere_radius * A.T, need)
-    return A @ jnp.linalg.solve(A.T @ A, need) / lay.sphere_radius
+    if tmap is None:
+        lay = params.layout
+        A = constraint_rows(lay)
+        if A.shape[0] == 3:
+            return jnp.linalg.solve(lay.sphere_radius * A.T, need)
+        return A @ jnp.linalg.solve(A.T @ A, need) / lay.sphere_radius
+    return tmap @ need
 
 
 def wheel_torques(params: PlatformParams, q, Omega, Omega_dot, platform_accel):

@@ -20,6 +20,7 @@ independent scipy implementation (tests/reference_scipy.py) cross-check this pat
 
 from __future__ import annotations
 
+import functools
 import math
 
 import diffrax
@@ -35,8 +36,9 @@ from ._dynamics import (
     torque_drive_acceleration,
     traction_forces,
     traction_from_torques,
+    traction_map,
 )
-from ._kinematics import constraint_rows, forward_kinematics
+from ._kinematics import constraint_rows, jacobian
 from ._metrics import safe_norm
 from ._params import PlatformParams
 from ._quaternion import quat_derivative, quat_step
@@ -45,14 +47,16 @@ from ._vibration import (
     build_linear_model,
     discretise,
     equilibrium_state,
+    output_maps,
     outputs,
     state_space,
 )
 from ._wheel_shape import (
-    excitation,
-    excitation_derivatives,
     gap_depth,
     mecanum_depth,
+    profile_constants,
+    profile_derivatives,
+    profile_value_rate,
     radius_profile,
 )
 
@@ -215,14 +219,23 @@ class _Macro(eqx.Module):
     Vl: Array
 
 
-def _macro_eval_speed(params, drive, t, q):
-    lay = params.layout
+class _RigidMaps(eqx.Module):
+    """Layout-constant maps of the rigid part, factored once per simulation (not per step):
+    the forward Jacobian (Ω = J ω, eq. 2.19/2.31), the static normal forces and the traction
+    map (eq. 3.40)."""
+
+    J: Array
+    N0: Array
+    tmap: Array
+
+
+def _macro_eval_speed(params, maps, drive, t, q):
     w = drive.wheel(t)
     th = drive.wheel_angles0 + drive.wheel.integral(t)
-    Om = forward_kinematics(lay, w)
-    Om_dot = forward_kinematics(lay, drive.wheel.rate(t))
+    Om = maps.J @ w
+    Om_dot = maps.J @ drive.wheel.rate(t)
     a = drive.platform_force(t) / params.total_mass
-    lam = traction_forces(params, q, Om, Om_dot, a)
+    lam = traction_forces(params, q, Om, Om_dot, a, N0=maps.N0, tmap=maps.tmap)
     return w, th, Om, lam, a
 
 
@@ -236,6 +249,7 @@ def simulate(
     save_history: bool = True,
     smooth_p: float = 16.0,
     unroll: int = 1,
+    checkpoint: bool | str = "auto",
     X0=None,
 ) -> SimulationResult:
     """Simulate the platform from t = 0 to `t1` [s] (fast path, see module docstring).
@@ -248,6 +262,13 @@ def simulate(
     - `save_history`: keep a `Trajectory` sampled every macro step (off for batches).
     - `smooth_p`: exponent of the smooth peak (a time-averaged p-norm, ≤ the true peak).
     - `X0`: initial reduced vibration state (default: rest in static equilibrium).
+    - `unroll`: unrolling of the fine-step LTI loop (performance only).
+    - `checkpoint`: rematerialise each macro step in reverse mode (True: memory for the
+      gradient O(macro steps × carry), one extra forward pass of compute) or store its
+      residuals (False: about 2-3× cheaper gradients, memory O(steps)). "auto" (default)
+      stores them while the estimate (`gradient_memory_estimate`) is below 32 MB per
+      simulation. Under `vmap(grad)` the memory multiplies by the batch size: pass True
+      for large batched gradients. Forward runs and forward-mode derivatives are unaffected.
 
     **Returns:** `SimulationResult`. Never raises on value problems: a non-finite state sets
     `status`, so one bad member does not kill a vmapped batch.
@@ -268,6 +289,8 @@ def simulate(
         raise ValueError(f"`wheel_angles0` must have shape ({n},).")
     H = dt * substeps
     n_macro = max(1, int(math.ceil(t1 / H - 1e-9)))
+    if checkpoint not in (True, False, "auto"):
+        raise ValueError(f"`checkpoint` must be True, False or 'auto', got {checkpoint!r}.")
     lay = params.layout
     R = lay.sphere_radius
     model = build_linear_model(params)
@@ -276,16 +299,40 @@ def simulate(
     if nz:
         disc = discretise(state_space(model), dt, with_rddot=rdd_input)
     N0 = static_normal_forces(params)
+    maps = _RigidMaps(jacobian(lay), N0, traction_map(params))
     scale = excitation_scale(params)
     A_rows = constraint_rows(lay)
     term = diffrax.ODETerm(rigid_vector_field)
     solver = diffrax.Tsit5()
     args = (params, drive)
 
+    # ---- the vibration step in "Z form": with X_k the FOH state and u_k = [e, a, (r̈)] the
+    #      inputs at fine step k, X_{k+1} = Φ X_k + W0 u_k + W1 u_{k+1}. Z_k = X_k − W1 u_k gives
+    #      Z_{k+1} = Φ Z_k + Γ u_k (Γ = Φ W1 + W0) and the outputs y_k = C X_k + D_e e_k + D_v ė_k
+    #      = C Z_k + D_u u_k + D_v ė_k (D_u = C W1 + [D_e 0]): one input product, one LTI
+    #      recurrence and one output product per macro step, exactly the same arithmetic.
+    omap = output_maps(model)
+    n_u = n + 3 + (n if rdd_input else 0)
+    if nz:
+        W1 = disc.W1
+        Gam = disc.Phi @ W1 + disc.W0
+        Du = omap.C @ W1
+
+    else:
+        W1 = jnp.zeros((0, n_u))
+        Gam = jnp.zeros((0, n_u))
+        Du = jnp.zeros((omap.C.shape[0], n_u))
+    Du = Du.at[:, :n].add(omap.D_e)
+    Gam_e, Gam_a, Gam_r = Gam[:, :n], Gam[:, n : n + 3], Gam[:, n + 3 :]
+    Du_e, Du_a, Du_r = Du[:, :n], Du[:, n : n + 3], Du[:, n + 3 :]
+    Du_ev = jnp.concatenate([Du_e, omap.D_v], 1)  # acts on [e, ė]
+    Gam_ev = jnp.concatenate([Gam_e, jnp.zeros_like(Gam_e)], 1)
+    DG_ev = jnp.concatenate([Du_ev, Gam_ev], 0)  # [outputs; state] per unit [e, ė]
+
     # ---- initial macro state
     q0 = drive.q0 / safe_norm(drive.q0)
     if drive.mode == "speed":
-        w0, th0, Om0, lam0, a0 = _macro_eval_speed(params, drive, 0.0, q0)
+        w0, th0, Om0, lam0, a0 = _macro_eval_speed(params, maps, drive, 0.0, q0)
     else:
         Om0 = drive.Omega0
         th0 = drive.wheel_angles0
@@ -293,10 +340,13 @@ def simulate(
         a0 = drive.platform_force(0.0) / params.total_mass
         lam0 = traction_from_torques(params, q0, Om0, drive.wheel(0.0), a0)
     m0 = _Macro(jnp.asarray(0.0), q0, Om0, th0, w0, lam0, a0, jnp.zeros(3), jnp.zeros(3))
-    e0 = excitation(params.shape, th0, R)
+    prof = profile_constants(params.shape, R)  # θ-independent: once, outside the scan
+    e0, de0, d2e0 = profile_derivatives(params.shape.kind, prof, th0)
     X_init = (
         (equilibrium_state(model, e0) if X0 is None else jnp.asarray(X0)) if nz else (jnp.zeros(0))
     )
+    # (the r̈ entry is a placeholder: every macro step restarts from its own r̈, see below)
+    u_init = jnp.concatenate([e0, a0] + ([jnp.zeros(n)] if rdd_input else []))
     zeros_n = jnp.zeros(n)
     stats0 = Peaks(
         jnp.asarray(0.0),
@@ -309,16 +359,6 @@ def simulate(
         jnp.asarray(0.0),
     )
 
-    def excite(th, thd):
-        e, de, _ = excitation_derivatives(params.shape, th, R)  # one profile evaluation
-        return e, de * thd
-
-    def fine_outputs(X, e, ed):
-        if nz:
-            return outputs(model, X, e, ed)
-        dR = model.H @ (model.P @ e)
-        return dR, dR - model.rigid_map @ e, jnp.zeros(n)
-
     def update_stats(st, dR, el, dN, lam):
         """Fold a block of fine-step outputs (leading axis: fine steps) into the stats."""
         r2 = jnp.sum(dR * dR, -1)
@@ -328,22 +368,31 @@ def simulate(
         return Peaks(
             jnp.maximum(st.peak_displacement, _safe_sqrt(jnp.max(r2))),
             jnp.maximum(st.peak_elastic, _safe_sqrt(jnp.max(e2))),
-            st.sum_p + jnp.sum((r2 / scale**2) ** (0.5 * smooth_p)),
-            st.sum_p_elastic + jnp.sum((e2 / scale**2) ** (0.5 * smooth_p)),
+            st.sum_p + jnp.sum(_half_power(r2 / scale**2, smooth_p)),
+            st.sum_p_elastic + jnp.sum(_half_power(e2 / scale**2, smooth_p)),
             jnp.minimum(st.min_margin, jnp.min(margin, 0)),
             jnp.maximum(st.required_normal, jnp.max(Nmin - dN, 0)),
             jnp.maximum(st.max_abs_dN, jnp.max(jnp.abs(dN), 0)),
             st.count + r2.shape[0],
         )
 
+    # fine-step fractions s_j = j/K, j = 0..K, of the macro step and the Hermite basis
+    sj = jnp.arange(substeps + 1, dtype=float)[:, None] / substeps
+    h00, h10 = 2 * sj**3 - 3 * sj**2 + 1, sj**3 - 2 * sj**2 + sj
+    h01, h11 = -2 * sj**3 + 3 * sj**2, sj**3 - sj**2
+    dh00, dh10 = (6 * sj**2 - 6 * sj) / H, 3 * sj**2 - 4 * sj + 1
+    dh01, dh11 = (-6 * sj**2 + 6 * sj) / H, 3 * sj**2 - 2 * sj
+    d2h00, d2h10 = (12 * sj - 6) / H**2, (6 * sj - 4) / H
+    d2h01, d2h11 = (-12 * sj + 6) / H**2, (6 * sj - 2) / H
+
     def macro_step(carry, k):
-        m, X, stats = carry
+        m, Z, u_last, stats = carry
         t_next = (k + 1.0) * H
         # -- rigid part
         if drive.mode == "speed":
-            Om_mid = forward_kinematics(lay, drive.wheel(m.t + 0.5 * H))
+            Om_mid = maps.J @ drive.wheel(m.t + 0.5 * H)
             q1 = quat_step(m.q, Om_mid, H)
-            w1, th1, Om1, lam1, a1 = _macro_eval_speed(params, drive, t_next, q1)
+            w1, th1, Om1, lam1, a1 = _macro_eval_speed(params, maps, drive, t_next, q1)
         else:
             y0 = (m.q, m.Om, m.th)
             st0 = solver.init(term, m.t, t_next, y0, args)
@@ -357,44 +406,38 @@ def simulate(
         Rl1 = m.Rl + 0.5 * (m.Vl + Vl1) * H
         m1 = _Macro(t_next, q1, Om1, th1, w1, lam1, a1, Rl1, Vl1)
 
-        # -- vibration fine steps, vectorised over the macro step except for the LTI
-        #    recurrence: cubic Hermite θ(s), linear a(s) and λ(s).
-        s = jnp.arange(1, substeps + 1, dtype=m.th.dtype)[:, None] / substeps
-        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        # -- vibration fine steps j = 0..K, vectorised over the macro step except for the LTI
+        #    recurrence: cubic Hermite θ(s), linear a(s) and λ(s); one profile evaluation.
         th = h00 * m.th + h10 * H * m.w + h01 * th1 + h11 * H * w1
-        dh00, dh10 = (6 * s**2 - 6 * s) / H, 3 * s**2 - 4 * s + 1
-        dh01, dh11 = (-6 * s**2 + 6 * s) / H, 3 * s**2 - 2 * s
         thd = dh00 * m.th + dh10 * m.w + dh01 * th1 + dh11 * w1
-        a = (1 - s) * m.a + s * a1
-        if rdd_input:
-            d2h00, d2h10 = (12 * s - 6) / H**2, (6 * s - 4) / H
-            d2h01, d2h11 = (-12 * s + 6) / H**2, (6 * s - 2) / H
+        ev = profile_value_rate(params.shape.kind, prof, th, thd)  # [e, ė], (K+1, 2n)
+        s_in, s_out = sj[:-1], sj[1:]
+        lam = (1 - s_out) * m.lam + s_out * lam1
+        if rdd_input:  # smooth part of r̈_w = θ̇² r_w″ + θ̈ r_w′ (eq. 3.3)
+            _, de, d2e = profile_derivatives(params.shape.kind, prof, th)
             thdd = d2h00 * m.th + d2h10 * m.w + d2h01 * th1 + d2h11 * w1
-            rdd = jax.vmap(lambda t_, td, tdd: _rddot(params.shape, t_, td, tdd, R))(th, thd, thdd)
-            thdd0 = (-6.0 / H**2) * m.th + (-4.0 / H) * m.w + (6.0 / H**2) * th1 + (-2.0 / H) * w1
-            rdd_start = _rddot(params.shape, m.th, m.w, thdd0, R)
-        lam = (1 - s) * m.lam + s * lam1
-        e, ed = jax.vmap(excite)(th, thd)
+            rdd = thd**2 * d2e + thdd * de
+        # one product for both uses (slicing ev first would make XLA evaluate it twice)
+        evp = ev @ DG_ev.T  # (K+1, outputs + state)
+        ny = Du_ev.shape[0]
+        Y = evp[1:, :ny] + (1 - s_out) * (Du_a @ m.a) + s_out * (Du_a @ a1)
+        if rdd_input:
+            Y = Y + rdd[1:] @ Du_r.T
         if nz:
-            e_start = excitation(params.shape, m.th, R)
             if rdd_input:
-                u = jnp.concatenate([e, a, rdd], 1)
-                u0 = jnp.concatenate([e_start, m.a, rdd_start])
-            else:
-                u = jnp.concatenate([e, a], 1)
-                u0 = jnp.concatenate([e_start, m.a])
-            u_prev = jnp.concatenate([u0[None], u[:-1]], 0)
-            G = u_prev @ disc.W0.T + u @ disc.W1.T
+                # θ̈ of the Hermite interpolant jumps at macro boundaries, so r̈ does: restart
+                # the FOH from this step's own r̈ (X is continuous, Z = X − W1 u is not).
+                Z = Z + W1[:, n + 3 :] @ (u_last[n + 3 :] - rdd[0])
+            G = evp[:-1, ny:] + (1 - s_in) * (Gam_a @ m.a) + s_in * (Gam_a @ a1)
+            if rdd_input:
+                G = G + rdd[:-1] @ Gam_r.T
 
-            def lti(Xc, g):
-                Xn = disc.Phi @ Xc + g
-                return Xn, Xn
-
-            X1, Xs = jax.lax.scan(lti, X, G, unroll=unroll)
+            Z1, CZ = _lti_outputs(disc.Phi, omap.C, Z, G, unroll)
+            Y = Y + CZ
         else:
-            X1, Xs = X, jnp.zeros((substeps, 0))
-        dR, el, dN = jax.vmap(fine_outputs)(Xs, e, ed)
+            Z1 = Z
+        dR, el, dN = Y[:, :3], Y[:, 3:6], Y[:, 6:]
+        u1 = jnp.concatenate([ev[-1, :n], a1] + ([rdd[-1]] if rdd_input else []))
         stats1 = update_stats(stats, dR, el, dN, lam)
         if save_history:
             Ntot = N0 + dN[-1]
@@ -402,15 +445,22 @@ def simulate(
             rec = (t_next, q1, Om1, th1, w1, Rl1, Vl1, dR[-1], el[-1], Ntot, lam1, margin)
         else:
             rec = None
-        return (m1, X1, stats1), rec
+        return (m1, Z1, u1, stats1), rec
 
-    (mf, Xf, stats), hist = jax.lax.scan(
-        jax.checkpoint(macro_step), (m0, X_init, stats0), jnp.arange(n_macro, dtype=float)
+    Z_init = X_init - W1 @ u_init
+    if checkpoint == "auto":
+        remat = gradient_memory_estimate(n_macro, substeps, nz, n) > _AUTO_CHECKPOINT_BYTES
+    else:
+        remat = bool(checkpoint)
+    (mf, Zf, uf, stats), hist = jax.lax.scan(
+        jax.checkpoint(macro_step) if remat else macro_step,
+        (m0, Z_init, u_init, stats0),
+        jnp.arange(n_macro, dtype=float),
     )
+    Xf = Zf + W1 @ uf
     traj = None
     if save_history:
-        e_init, ed_init = excite(th0, w0)
-        dR0, el0, dN0 = fine_outputs(X_init, e_init, ed_init)
+        dR0, el0, dN0 = outputs(model, X_init, e0, de0 * w0)
         margin0 = (
             params.friction * (N0 + dN0) - minimum_normal_forces(params, lam0) * params.friction
         )
@@ -467,6 +517,64 @@ def _rddot(shape, th, thd, thdd, R):
     """Smooth part of r̈_w = θ̇² r_w″ + θ̈ r_w′ (eq. 3.3)."""
     _, d1, d2 = radius_profile(shape, th, R)
     return thd**2 * d2 + thdd * d1
+
+
+#: `checkpoint="auto"` stores reverse-mode residuals below this estimate per simulation
+_AUTO_CHECKPOINT_BYTES = 32e6
+
+
+def gradient_memory_estimate(num_macro_steps: int, substeps: int, num_dof: int, wheels: int):
+    """Rough upper estimate [bytes] of the reverse-mode residuals of one `simulate` call without
+    per-macro-step checkpointing (calibrated on the benchmark scenario, where XLA reports
+    5.7 MB for 1000 macro steps of 10 fine steps, 12 states, 3 wheels; this gives 11 MB)."""
+    per_fine = 2 * num_dof + 9 + 4 * wheels + 3 + 3  # states, outputs, [e, ė], inputs
+    return 8.0 * num_macro_steps * (3 * substeps * per_fine + 200)
+
+
+def _lti_states(Phi, Z0, G, unroll):
+    """Z_{k+1} = Φ Z_k + G_k for k = 0..K−1: (Z_K, stacked Z_1..Z_K)."""
+
+    def step(Zc, g):
+        Zn = Phi @ Zc + g
+        return Zn, Zn
+
+    return jax.lax.scan(step, Z0, G, unroll=unroll)
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(4,))
+def _lti_outputs(Phi, C, Z0, G, unroll=1):
+    """The fine-step LTI recurrence of one macro step: (Z_K, [C Z_1; …; C Z_K]).
+
+    A custom JVP keeps reverse mode cheap: the tangent is the same recurrence driven by
+    Φ̇ Z_k + Ġ_k (a product over all k at once), so its transpose costs one Φᵀ product per
+    step instead of the four (two of them outer products for Φ̄ and C̄) that differentiating
+    the loop body gives.
+    """
+
+    def step(Zc, g):
+        Zn = Phi @ Zc + g
+        return Zn, C @ Zn
+
+    return jax.lax.scan(step, Z0, G, unroll=unroll)
+
+
+@_lti_outputs.defjvp
+def _lti_outputs_jvp(unroll, primals, tangents):
+    Phi, C, Z0, G = primals
+    dPhi, dC, dZ0, dG = tangents
+    ZK, Zs = _lti_states(Phi, Z0, G, unroll)
+    Zprev = jnp.concatenate([Z0[None], Zs[:-1]], 0)
+    dZK, dZs = _lti_states(Phi, dZ0, dG + Zprev @ dPhi.T, unroll)
+    return (ZK, Zs @ C.T), (dZK, dZs @ C.T + Zs @ dC.T)
+
+
+def _half_power(x2, p):
+    """(x²)^(p/2) for x² >= 0: repeated multiplication when p/2 is a whole number (the
+    default p = 16), else `pow` (exp∘log, several times dearer per element)."""
+    half = 0.5 * float(p)
+    if half.is_integer() and 1 <= half <= 64:
+        return jax.lax.integer_pow(x2, int(half))
+    return x2**half
 
 
 def _safe_root(x, p):

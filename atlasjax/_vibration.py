@@ -272,6 +272,29 @@ def discretise(ss: StateSpace, dt, *, with_rddot: bool = False) -> Discretisatio
     return Discretisation(Phi, W0, W1, h)
 
 
+class OutputMaps(eqx.Module):
+    """`outputs` as one linear map: y = [ΔR (3); ΔR elastic (3); ΔN (wheels)] = C X + D_e e +
+    D_v ė (exact: `outputs` is linear in X, e and ė)."""
+
+    C: Array
+    D_e: Array
+    D_v: Array
+
+
+def output_maps(model: LinearModel) -> OutputMaps:
+    """The matrices of `outputs`, taken from it by forward-mode differentiation, so that the
+    simulator's stacked form can never drift from the definition."""
+    n = model.rigid_map.shape[1]
+    X = jnp.zeros(2 * model.num_dof, dtype=model.rigid_map.dtype)
+    e = jnp.zeros(n, dtype=model.rigid_map.dtype)
+
+    def y(X, e, ed):
+        return jnp.concatenate(outputs(model, X, e, ed))
+
+    C, De, Dv = jax.jacfwd(y, argnums=(0, 1, 2))(X, e, e)
+    return OutputMaps(C, De, Dv)
+
+
 def full_coordinates(model: LinearModel, X, e, e_dot):
     """Full displacements x and velocities ẋ from the reduced state X = [w, ẇ]."""
     m = model.num_dof

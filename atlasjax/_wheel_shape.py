@@ -275,33 +275,81 @@ def mecanum_depth(
     return roller_radius**2 / (sphere_radius + roller_radius + root)
 
 
-def excitation_derivatives(
-    shape: WheelShape, theta: WheelVec, sphere_radius: ScalarLike
-) -> tuple[WheelVec, WheelVec, WheelVec]:
-    """(e, de/dθ, d²e/dθ²) with e = r_w − r_b, analytic on each smooth piece."""
-    theta = jnp.asarray(theta)
-    n = shape.num_rollers
+class ProfileConstants(NamedTuple):
+    """Per-wheel constants of the radius profile, computed once per simulation (not per
+    time step): the roller pitch 2π/n, the gap θ_s, the wavenumber k and the depth Δr."""
+
+    pitch: WheelVec
+    gap: WheelVec
+    k: WheelVec
+    depth: WheelVec
+
+
+def profile_constants(shape: WheelShape, sphere_radius: ScalarLike) -> ProfileConstants:
+    """The θ-independent part of `excitation_derivatives` (eqs. 3.6, 3.9-3.10, 4.4)."""
+    n = jnp.asarray(shape.num_rollers, dtype=float)
     if shape.kind == "mecanum":
         depth = mecanum_depth(shape.roller_radius, sphere_radius)
-        s = jnp.sin(n * theta)
-        c = jnp.cos(n * theta)
-        return -depth * s, -depth * n * c, depth * n**2 * s
-
+        zero = jnp.zeros_like(depth)
+        return ProfileConstants(zero, zero, n + zero, depth)
     pitch = 2.0 * jnp.pi / n  # θ_s + θ_b, eq. 3.9
-    phi = jnp.mod(theta, pitch)
-    phi = jnp.where(phi >= pitch, phi - pitch, phi)  # mod can round up to exactly one pitch
     gap = shape.roundness * pitch  # θ_s, eq. 3.10
-    inside = phi < gap  # never true when η = 0
     safe_gap = jnp.where(gap > 0.0, gap, 1.0)  # double where: no division by zero anywhere
     cycles = 2.0 if shape.profile == "thesis" else 1.0
     k = cycles * jnp.pi / safe_gap
     depth = gap_depth(n, shape.roundness, shape.base_radius, sphere_radius)
-    s = jnp.sin(k * phi)
-    c = jnp.cos(k * phi)
-    e = jnp.where(inside, -depth * s, 0.0)
-    de = jnp.where(inside, -depth * k * c, 0.0)
-    d2e = jnp.where(inside, depth * k**2 * s, 0.0)
+    return ProfileConstants(pitch, gap, k, depth)
+
+
+def profile_derivatives(
+    kind: str, consts: ProfileConstants, theta: WheelVec
+) -> tuple[WheelVec, WheelVec, WheelVec]:
+    """(e, de/dθ, d²e/dθ²) from precomputed `profile_constants` (the hot-loop form)."""
+    if kind == "mecanum":
+        s = jnp.sin(consts.k * theta)
+        c = jnp.cos(consts.k * theta)
+        d = consts.depth
+        return -d * s, -d * consts.k * c, d * consts.k**2 * s
+    pitch = consts.pitch
+    phi = jnp.mod(theta, pitch)
+    phi = jnp.where(phi >= pitch, phi - pitch, phi)  # mod can round up to exactly one pitch
+    inside = phi < consts.gap  # never true when η = 0
+    s = jnp.sin(consts.k * phi)
+    c = jnp.cos(consts.k * phi)
+    d = consts.depth
+    e = jnp.where(inside, -d * s, 0.0)
+    de = jnp.where(inside, -d * consts.k * c, 0.0)
+    d2e = jnp.where(inside, d * consts.k**2 * s, 0.0)
     return e, de, d2e
+
+
+def profile_value_rate(
+    kind: str, consts: ProfileConstants, theta: Array, theta_dot: Array
+) -> Array:
+    """[e, ė] stacked on the last axis (…, 2·wheels), with ė = θ̇ de/dθ (eq. 3.2), from one
+    sine evaluation: cos x = sin(x + π/2). The simulator's hot loop; same values as
+    `profile_derivatives` to rounding."""
+    if kind == "mecanum":
+        x = consts.k * theta
+        inside = jnp.ones(theta.shape, dtype=bool)
+    else:
+        phi = jnp.mod(theta, consts.pitch)
+        phi = jnp.where(phi >= consts.pitch, phi - consts.pitch, phi)
+        inside = phi < consts.gap
+        x = consts.k * phi
+    d = jnp.broadcast_to(consts.depth, theta.shape)
+    arg = jnp.concatenate([x, x + 0.5 * jnp.pi], -1)
+    amp = jnp.concatenate([-d, -d * consts.k * theta_dot], -1)
+    return jnp.where(jnp.concatenate([inside, inside], -1), amp * jnp.sin(arg), 0.0)
+
+
+def excitation_derivatives(
+    shape: WheelShape, theta: WheelVec, sphere_radius: ScalarLike
+) -> tuple[WheelVec, WheelVec, WheelVec]:
+    """(e, de/dθ, d²e/dθ²) with e = r_w − r_b, analytic on each smooth piece (eqs. 3.8,
+    3.11, 4.6); see `radius_profile`."""
+    theta = jnp.asarray(theta)
+    return profile_derivatives(shape.kind, profile_constants(shape, sphere_radius), theta)
 
 
 def radius_profile(

@@ -406,6 +406,74 @@ def test_vmap_grad_equals_per_member_grad():
     np.testing.assert_allclose(batched, single, rtol=1e-10)
 
 
+@pytest.mark.parametrize("model", ["thesis", "coupled"])
+def test_checkpoint_modes_and_forward_mode_agree_with_reverse(model):
+    """Per-macro rematerialisation (checkpoint=True), stored residuals (False, the "auto"
+    choice for short runs) and forward mode (the LTI recurrence's custom JVP) give the
+    same derivative."""
+    base = aj.thesis_orthogonal_params(contact_damping=8500.0, vibration_model=model)
+    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
+
+    def f(x, checkpoint):
+        p = eqx.tree_at(lambda q: q.contact_stiffness, base, jnp.exp(x) * jnp.ones(3))
+        r = aj.simulate(p, d, 0.3, dt=1e-3, substeps=10, save_history=False, checkpoint=checkpoint)
+        return r.smooth_peak_elastic_m * 1e4 + 1e-3 * r.required_preload_n
+
+    x0 = math.log(188208.0)
+    g = {c: float(jax.jit(jax.grad(lambda x: f(x, c)))(x0)) for c in (True, False, "auto")}
+    fwd = float(jax.jvp(lambda x: f(x, "auto"), (x0,), (1.0,))[1])
+    assert np.isfinite(g[True]) and abs(g[True]) > 1e-6
+    assert g[False] == pytest.approx(g[True], rel=1e-10)
+    assert g["auto"] == pytest.approx(g[True], rel=1e-10)
+    assert fwd == pytest.approx(g[True], rel=1e-10)
+    # the "auto" choice: residuals stored for this short run, remat for very long ones
+    jaxpr = str(jax.make_jaxpr(jax.grad(lambda x: f(x, "auto")))(x0))
+    assert "checkpoint" not in jaxpr and "remat" not in jaxpr
+    jaxpr = str(jax.make_jaxpr(jax.grad(lambda x: f(x, True)))(x0))
+    assert "checkpoint" in jaxpr or "remat" in jaxpr
+    assert (
+        aj.gradient_memory_estimate(10**5, 10, 6, 3)
+        > 32e6
+        > aj.gradient_memory_estimate(300, 10, 6, 3)
+    )
+    with pytest.raises(ValueError, match="`checkpoint`"):
+        f(x0, "sometimes")
+
+
+def test_output_maps_and_stacked_profile_match_their_definitions():
+    from atlasjax._vibration import output_maps, outputs
+    from atlasjax._wheel_shape import profile_constants, profile_derivatives, profile_value_rate
+
+    rng = np.random.default_rng(3)
+    for model in ("thesis", "coupled"):
+        for rc, rm in ((False, False), (True, False), (False, True)):
+            p = aj.thesis_orthogonal_params(
+                contact_damping=8500.0, vibration_model=model, rigid_contact=rc, rigid_mount=rm
+            )
+            lm = build_linear_model(p)
+            om = output_maps(lm)
+            X = jnp.asarray(rng.normal(size=2 * lm.num_dof))
+            e, ed = jnp.asarray(rng.normal(size=3)) * 1e-4, jnp.asarray(rng.normal(size=3)) * 1e-3
+            y = jnp.concatenate(outputs(lm, X, e, ed))
+            np.testing.assert_allclose(
+                om.C @ X + om.D_e @ e + om.D_v @ ed, y, rtol=1e-12, atol=1e-18
+            )
+    for shape in (
+        aj.thesis_orthogonal_params().shape,
+        aj.thesis_atlas_params(40.0, wheel="mecanum").shape,
+    ):
+        consts = profile_constants(shape, 1.22)
+        th = jnp.asarray(rng.uniform(-20, 20, size=(50, 3)))
+        thd = jnp.asarray(rng.normal(size=(50, 3)))
+        e, de, _ = profile_derivatives(shape.kind, consts, th)
+        ev = profile_value_rate(shape.kind, consts, th, thd)
+        np.testing.assert_allclose(ev[:, :3], e, rtol=0, atol=1e-15 * float(jnp.max(jnp.abs(e))))
+        np.testing.assert_allclose(
+            ev[:, 3:], de * thd, rtol=0, atol=1e-14 * float(jnp.max(jnp.abs(de * thd)))
+        )
+        np.testing.assert_array_equal(e, aj.excitation(shape, th, 1.22))
+
+
 # ------------------------------------------------------------------ batching and status
 def test_bad_member_does_not_kill_batch():
     base = aj.thesis_orthogonal_params(contact_damping=8500.0)
