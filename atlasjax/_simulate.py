@@ -251,6 +251,7 @@ def simulate(
     unroll: int = 1,
     checkpoint: bool | str = "auto",
     X0=None,
+    progress=None,
 ) -> SimulationResult:
     """Simulate the platform from t = 0 to `t1` [s] (fast path, see module docstring).
 
@@ -269,6 +270,9 @@ def simulate(
       stores them while the estimate (`gradient_memory_estimate`) is below 32 MB per
       simulation. Under `vmap(grad)` the memory multiplies by the batch size: pass True
       for large batched gradients. Forward runs and forward-mode derivatives are unaffected.
+    - `progress`: optional host callable `progress(done, total)` (macro steps), called through
+      `jax.debug.callback` about 100 times over the run (for progress bars; calls may arrive
+      out of order; under `vmap` once per member). None (default) adds nothing to the program.
 
     **Returns:** `SimulationResult`. Never raises on value problems: a non-finite state sets
     `status`, so one bad member does not kill a vmapped batch.
@@ -439,6 +443,17 @@ def simulate(
         dR, el, dN = Y[:, :3], Y[:, 3:6], Y[:, 6:]
         u1 = jnp.concatenate([ev[-1, :n], a1] + ([rdd[-1]] if rdd_input else []))
         stats1 = update_stats(stats, dR, el, dN, lam)
+        if progress is not None:
+            done = k + 1.0
+            report = (jnp.mod(done, every) == 0) | (done == n_macro)
+            jax.lax.cond(
+                report,
+                lambda d: jax.debug.callback(
+                    functools.partial(_report_progress, total=n_macro, fn=progress), d
+                ),
+                lambda d: None,
+                done,
+            )
         if save_history:
             Ntot = N0 + dN[-1]
             margin = params.friction * (Ntot - minimum_normal_forces(params, lam1))
@@ -448,6 +463,7 @@ def simulate(
         return (m1, Z1, u1, stats1), rec
 
     Z_init = X_init - W1 @ u_init
+    every = max(1, n_macro // 100)
     if checkpoint == "auto":
         remat = gradient_memory_estimate(n_macro, substeps, nz, n) > _AUTO_CHECKPOINT_BYTES
     else:
@@ -529,6 +545,10 @@ def gradient_memory_estimate(num_macro_steps: int, substeps: int, num_dof: int, 
     5.7 MB for 1000 macro steps of 10 fine steps, 12 states, 3 wheels; this gives 11 MB)."""
     per_fine = 2 * num_dof + 9 + 4 * wheels + 3 + 3  # states, outputs, [e, ė], inputs
     return 8.0 * num_macro_steps * (3 * substeps * per_fine + 200)
+
+
+def _report_progress(done, *, total, fn):
+    fn(int(done), int(total))
 
 
 def _lti_states(Phi, Z0, G, unroll):

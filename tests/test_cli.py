@@ -273,6 +273,27 @@ def test_simulate_config_echo_reloads_to_the_same_case(default_run, allclose):
     assert cfg.run.t_end_s == 0.5 and cfg.run.dt_s == 2.5e-4 and cfg.run.substeps == 40
 
 
+def test_simulate_progress_hook_feeds_the_bar():
+    from atlasjax.cli import _cmd_simulate as cs
+
+    class Bar:  # the part of tqdm's interface the hook uses
+        n, total = 0, 1
+
+        def update(self, k):
+            self.n += k
+
+    bar = Bar()
+    cs._PROGRESS_BAR = bar
+    try:
+        for done in (3, 1, 7):  # out-of-order callbacks never move the bar back
+            cs._progress_hook(done, 10)
+    finally:
+        cs._PROGRESS_BAR = None
+    assert (bar.n, bar.total) == (7, 10)
+    cs._progress_hook(9, 10)  # no bar: ignored
+    assert bar.n == 7
+
+
 def test_simulate_readable_output(tmp_path):
     # same structure as the default run: compiled once per process, so this is cheap
     rc, out, err = run_cli("simulate", "--t-end", "0.5", "--no-plots", "--out", tmp_path)

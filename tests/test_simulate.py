@@ -474,6 +474,25 @@ def test_output_maps_and_stacked_profile_match_their_definitions():
         np.testing.assert_array_equal(e, aj.excitation(shape, th, 1.22))
 
 
+def test_progress_callback_reports_macro_steps_without_changing_results():
+    p = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    d = aj.constant_speed_drive(W_NOTES)
+    calls = []
+    r = _sim(
+        p, d, 0.5, save_history=False, progress=lambda done, total: calls.append((done, total))
+    )
+    jax.block_until_ready(r.peak_displacement_m)
+    jax.effects_barrier()
+    r0 = _sim(p, d, 0.5, save_history=False)
+    assert float(r.peak_displacement_m) == float(r0.peak_displacement_m)
+    # 50 macro steps: every step reported, ending at 50 of 50
+    assert sorted(calls) == [(k, 50) for k in range(1, 51)]
+    calls.clear()
+    jax.block_until_ready(_sim(p, d, 3.0, save_history=False, progress=lambda *a: calls.append(a)))
+    jax.effects_barrier()
+    assert 100 <= len(calls) <= 101 and max(calls) == (300, 300)
+
+
 # ------------------------------------------------------------------ batching and status
 def test_bad_member_does_not_kill_batch():
     base = aj.thesis_orthogonal_params(contact_damping=8500.0)

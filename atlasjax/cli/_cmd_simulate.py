@@ -6,10 +6,11 @@ K = 188 208 N/m and C = 8 500 N·s/m at constant wheel speeds ω = (0.1, 1.2, 0.
 for 10 s (thesis Fig. 3.12, the NOTES prototype case). `--preset` picks another built-in
 case, `--config` a TOML file in the schema of docs/config.md (merged onto the preset).
 
-Progress: `aj.simulate` is a single compiled `lax.scan`, so there is no honest per-step
-progress to report from the host. The progress bar (tqdm, on stderr, only on a terminal)
-advances over the phases instead: build the model, compile (which dominates short runs),
-simulate, write outputs. The summary reports the compile and run times separately.
+Progress (tqdm, on stderr, only on a terminal): one bar over the phases (build the model,
+compile, which dominates short runs, simulate, write outputs) and, while the compiled scan
+runs, a second bar over the simulated time fed by `simulate(progress=...)` (a
+`jax.debug.callback` about 100 times per run). The summary reports the compile and run times
+separately.
 
 Exit codes: 0 ok; 2 bad input (`ConfigError`, message names the table and key); 3 the
 simulation failed (status ≠ 0: the message goes to stderr, all outputs but the plots of a
@@ -201,6 +202,18 @@ def write_timeseries(out: Path, cols: dict) -> tuple[Path, Path]:
     return csv, npz
 
 
+#: the bar the running simulation reports to (set by `run`; the compiled program calls the
+#: module-level hook, so cached compilations stay valid across runs)
+_PROGRESS_BAR = None
+
+
+def _progress_hook(done: int, total: int) -> None:
+    bar = _PROGRESS_BAR
+    if bar is not None and done > bar.n:
+        bar.total = total
+        bar.update(done - bar.n)
+
+
 def _simulate_compiled(cfg):
     """Lower and compile `aj.simulate` (plus `modal_analysis` and `no_slip_condition`) for
     this case; return (compiled, compile seconds)."""
@@ -215,6 +228,7 @@ def _simulate_compiled(cfg):
             substeps=rs.substeps,
             save_history=True,
             smooth_p=rs.smooth_p,
+            progress=_progress_hook,
         )
         # compiled together: eager dispatch of these small analyses costs more than the
         # simulation itself on a short run.
@@ -258,8 +272,15 @@ def run(args) -> int:
         bar.update(1)
 
         bar.set_postfix_str(phases[2])
+        global _PROGRESS_BAR
         t0 = time.perf_counter()
-        res, modes, kin = jax.block_until_ready(compiled(params, drive))
+        with tqdm(total=100, desc="  simulated", unit="macro step", disable=None) as inner:
+            _PROGRESS_BAR = inner
+            try:
+                res, modes, kin = jax.block_until_ready(compiled(params, drive))
+                jax.effects_barrier()  # the last progress callbacks
+            finally:
+                _PROGRESS_BAR = None
         run_s = time.perf_counter() - t0
         bar.update(1)
 
