@@ -7,6 +7,7 @@ K = 188 208 N/m, C = 8500 N s/m, k = 2·10⁵ N/m, c = 50 N s/m, M_s = 5 kg, m =
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -25,6 +26,10 @@ PROTO = dict(M_s=5.0, m=0.25, K=188208.0, C=8500.0, k=2.0e5, c=50.0)
 #: atlasjax steps tried, coarsest first, until the peak matches scipy to 0.1 %
 STEPS = ((1e-3, 10), (2.5e-4, 40), (1e-4, 100))
 BATCH = 1024
+#: the batch is evaluated as a vmap over chunks of this many members (`jax.lax.map` with
+#: `batch_size`): intermediates of 128 members stay in cache; one vmap over all 1024 is
+#: reported beside it
+BATCH_CHUNK = 128
 
 
 def prototype_params(vibration_model="thesis"):
@@ -138,26 +143,45 @@ def run(quick: bool, results: dict) -> list[Case]:
             1,
         )
     )
-    batch = Prepared(jax.vmap(lambda th: _peak(member(th))), thetas)
-    t_single_b, t_batch = interleave([single, batch], rounds=2 if quick else 1, min_total_s=0)
+    peak_fn = lambda th: _peak(member(th))  # noqa: E731
+    batch = Prepared(lambda ths: jax.lax.map(peak_fn, ths, batch_size=BATCH_CHUNK), thetas)
+    flat = Prepared(jax.vmap(peak_fn), thetas)
+    t_single_b, t_batch, t_flat = interleave(
+        [single, batch, flat], rounds=2 if quick else 1, min_total_s=0
+    )
     outb = batch.out
+    same = bool(np.allclose(np.asarray(outb[0]), np.asarray(flat.out[0]), rtol=1e-12, atol=0))
     per_member = t_batch.run_s / BATCH
+    # the single side is the fastest of all its timed calls in this run (5 alone, 1-2 beside
+    # the batch): a load spike during the few alternated calls must not flatter the ratio
+    t_one = min(t_single.run_s, t_single_b.run_s)
     results["single"] = t_single
     results["batch_per_member_s"] = per_member
-    results["single_s"] = min(t_single.run_s, t_single_b.run_s)
+    results["single_s"] = t_one
     spread = float(np.ptp(np.asarray(outb[0])) / np.mean(np.asarray(outb[0])))
     cases.append(
         Case(
             "simulation",
             f"batch of {BATCH} differing members, per member",
-            horizon,
+            horizon + f"; vmap in chunks of {BATCH_CHUNK} (lax.map batch_size)",
             f"{fmt_s(per_member)}/member ({fmt_s(t_batch.run_s)} total)",
-            f"single {fmt_s(t_single_b.run_s)}",
-            t_single_b.run_s / per_member,
+            f"single {fmt_s(t_one)}",
+            t_one / per_member,
             5.0,
             note=f"K, C, k, eta differ per member (peak spread {spread:.0%}); "
-            f"{int(np.sum(np.asarray(outb[2]) != 0))} failed; single timed in alternation",
-            extra=dict(batch_s=t_batch.run_s, single_s=t_single_b.run_s, compile_s=batch.compile_s),
+            f"{int(np.sum(np.asarray(outb[2]) != 0))} failed; single timed in alternation; "
+            f"one vmap over all {BATCH}: {fmt_s(t_flat.run_s / BATCH)}/member "
+            f"({t_one / (t_flat.run_s / BATCH):.2f}x), same peaks: {same}",
+            extra=dict(
+                batch_s=t_batch.run_s,
+                single_s=t_one,
+                single_alternated_s=t_single_b.run_s,
+                compile_s=batch.compile_s,
+                chunk=BATCH_CHUNK,
+                flat_vmap_s=t_flat.run_s,
+                flat_vmap_ratio=t_one / (t_flat.run_s / BATCH),
+                flat_same_peaks=same,
+            ),
         )
     )
 
@@ -233,6 +257,53 @@ def run(quick: bool, results: dict) -> list[Case]:
             extra=dict(coupled_s=t_coupled.run_s, thesis_s=t_thesis.run_s),
         )
     )
+
+    # ---------------------------------------------------------------- coupled: placement grad
+    def placement_result(x):
+        """Coupled model on a 3-wheel Atlas-type layout; x = (azimuth offset, elevation, log K)."""
+        az = x[0] + jnp.array([0.0, 2.0, 4.0]) * (jnp.pi / 3.0)
+        lay = aj.Layout.from_angles(
+            az, -x[1] * jnp.ones(3), jnp.zeros(3), sphere_radius=1.22, wheel_radii=0.0758
+        )
+        p = aj.make_params(
+            lay,
+            vibration_model="coupled",
+            contact_stiffness=188208.0 * jnp.exp(x[2]) * jnp.ones(3),
+            contact_damping=8500.0,
+            gravity=(0.0, 0.0, -9.81),
+        )
+        drive = aj.constant_speed_drive(jnp.asarray(W))
+        return aj.simulate(p, drive, t1, dt=dt, substeps=sub, save_history=False)
+
+    def vibration_objective(x):  # issue 7: the vibration the placement optimiser minimises
+        res = placement_result(x)
+        return res.smooth_peak_displacement_m / 1e-3 + res.smooth_peak_elastic_m / 1e-5
+
+    def preload_objective(x):  # issue 3: the same plus the required preload (slip margin)
+        return vibration_objective(x) + 1e-3 * placement_result(x).required_preload_n
+
+    x0 = jnp.array([0.1, math.radians(40.0), 0.0])
+    for label, fn in (
+        ("vibration", vibration_objective),
+        ("vibration + preload", preload_objective),
+    ):
+        fwd_c = Prepared(fn, x0)
+        grad_c = Prepared(jax.grad(fn), x0)
+        t_fc, t_gc = interleave([fwd_c, grad_c], rounds=5)
+        cases.append(
+            Case(
+                "gradient",
+                f"grad vs forward (coupled, placement): {label}",
+                f"{horizon}; Atlas-type layout, d/d(azimuth, elevation, log K)",
+                f"grad {fmt_s(t_gc.run_s)}",
+                f"forward {fmt_s(t_fc.run_s)}",
+                t_gc.run_s / t_fc.run_s,
+                4.0,
+                sense="<=",
+                note=f"gradient finite: {bool(np.all(np.isfinite(np.asarray(grad_c.out))))}",
+                extra=dict(grad_s=t_gc.run_s, forward_s=t_fc.run_s),
+            )
+        )
     return cases
 
 
@@ -243,10 +314,15 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
     n = p.num_wheels
     nz = model.num_dof
     N = 2 * nz  # state [w, ẇ]
-    nu = n + 3  # inputs u = [e, a]
-    Nf = model.T.shape[0]
-    lti = 2 * N * N + 2 * (2 * N * nu) + 2 * N  # Φ X + W0 u0 + W1 u1 (+ adds)
-    outputs = 2 * (2 * nz * n + 2 * Nf * nz + 2 * Nf * n) + 2 * 3 * Nf + 6 * n + 4 * n * Nf
+    ny = 3 + 3 + n  # outputs ΔR, ΔR elastic, ΔN
+    sub = results["steps"]["substeps"]
+    # per fine step of the Z form (atlasjax/_simulate.py): Φ Z + g, C Z, the product of
+    # [e, ė] with the stacked output/input maps ((K+1)/K evaluations per step), the affine
+    # platform-acceleration terms, and the statistics (norms, p-power, margins)
+    lti = 2 * N * N + N + 2 * ny * N
+    inputs = (2 * (2 * n) * (ny + N) + 4 * (ny + N)) * (sub + 1) // sub + ny
+    stats = 2 * 6 + 2 * 4 + 8 * n
+    outputs = inputs + stats
     per_step = lti + outputs
     steps = results["steps"]["num_steps"]
     t_member_step = results["batch_per_member_s"] / steps
@@ -262,7 +338,7 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
         Case(
             "limit",
             "fast-path fine step vs float64 matmul rate",
-            f"{per_step} flop/step (LTI {lti} + outputs {outputs}), N={N}, inputs={nu}",
+            f"{per_step} flop/step (LTI {lti} + inputs/outputs/stats {outputs}), N={N}",
             f"{achieved / 1e9:.3f} GFLOP/s batched ({achieved_single / 1e9:.4f} single)",
             f"matmul {peak / 1e9:.2f} GFLOP/s ({size}^2 f64)",
             peak / achieved,
