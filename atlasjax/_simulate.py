@@ -6,8 +6,9 @@ time-invariant vibration part driven by the wheel-shape excitation (eqs. 3.41-3.
 simulator exploits that:
 
 - macro steps of length H = `substeps`·dt advance the rigid part: exactly for prescribed
-  wheel speeds (the schedule is integrated in closed form), with a diffrax `Tsit5` step for
-  wheel torques;
+  wheel speeds (the schedule is integrated in closed form; all macro steps are evaluated
+  up front, vectorised, since the rigid part does not depend on the vibration), with a
+  diffrax `Tsit5` step per macro step for wheel torques;
 - inside each macro step, `substeps` fine steps advance the vibration state with the exact
   first-order-hold discretisation (`_vibration.discretise`) of the LTI system, the wheel
   angles interpolated by cubic Hermite from the macro step;
@@ -239,6 +240,32 @@ def _macro_eval_speed(params, maps, drive, t, q):
     return w, th, Om, lam, a
 
 
+def _rigid_speed_path(params, maps, drive, q0, H, n_macro):
+    """The rigid part at t_k = k H, k = 0..n_macro, for prescribed wheel speeds: the same
+    formulas as a step-by-step evaluation (closed-form wheel angles, Ω = J ω, exponential
+    midpoint attitude steps, λ from eq. 3.40, trapezoidal platform position)."""
+    ts = jnp.arange(n_macro + 1, dtype=float) * H
+    w = jax.vmap(drive.wheel)(ts)
+    th = drive.wheel_angles0 + jax.vmap(drive.wheel.integral)(ts)
+    Om = w @ maps.J.T
+    Om_dot = jax.vmap(drive.wheel.rate)(ts) @ maps.J.T
+    a = jax.vmap(drive.platform_force)(ts) / params.total_mass
+    Om_mid = jax.vmap(drive.wheel)(ts[:-1] + 0.5 * H) @ maps.J.T
+
+    def att(q, om):
+        q1 = quat_step(q, om, H)
+        return q1, q1
+
+    _, qs = jax.lax.scan(att, q0, Om_mid)
+    q = jnp.concatenate([q0[None], qs], 0)
+    lam = jax.vmap(
+        lambda q_, o, od, a_: traction_forces(params, q_, o, od, a_, N0=maps.N0, tmap=maps.tmap)
+    )(q, Om, Om_dot, a)
+    Vl = jax.vmap(drive.platform_force.integral)(ts) / params.total_mass
+    Rl = jnp.concatenate([jnp.zeros((1, 3)), jnp.cumsum(0.5 * (Vl[:-1] + Vl[1:]) * H, 0)], 0)
+    return _Macro(ts, q, Om, th, w, lam, a, Rl, Vl)
+
+
 def simulate(
     params: PlatformParams,
     drive: Drive,
@@ -389,15 +416,16 @@ def simulate(
     d2h00, d2h10 = (12 * sj - 6) / H**2, (6 * sj - 4) / H
     d2h01, d2h11 = (-12 * sj + 6) / H**2, (6 * sj - 2) / H
 
-    def macro_step(carry, k):
+    def macro_step(carry, xs):
         m, Z, u_last, stats = carry
-        t_next = (k + 1.0) * H
         # -- rigid part
-        if drive.mode == "speed":
-            Om_mid = maps.J @ drive.wheel(m.t + 0.5 * H)
-            q1 = quat_step(m.q, Om_mid, H)
-            w1, th1, Om1, lam1, a1 = _macro_eval_speed(params, maps, drive, t_next, q1)
+        if drive.mode == "speed":  # precomputed for all macro steps (below)
+            k, m, m1 = xs
+            t_next, q1, Om1, th1, w1, lam1, a1 = m1.t, m1.q, m1.Om, m1.th, m1.w, m1.lam, m1.a
+            Rl1, Vl1 = m1.Rl, m1.Vl
         else:
+            k = xs
+            t_next = (k + 1.0) * H
             y0 = (m.q, m.Om, m.th)
             st0 = solver.init(term, m.t, t_next, y0, args)
             y1, _, _, _, _ = solver.step(term, m.t, t_next, y0, args, st0, made_jump=False)
@@ -406,9 +434,9 @@ def simulate(
             w1 = (R / lay.wheel_radii) * (A_rows @ Om1)
             a1 = drive.platform_force(t_next) / params.total_mass
             lam1 = traction_from_torques(params, q1, Om1, drive.wheel(t_next), a1)
-        Vl1 = drive.platform_force.integral(t_next) / params.total_mass
-        Rl1 = m.Rl + 0.5 * (m.Vl + Vl1) * H
-        m1 = _Macro(t_next, q1, Om1, th1, w1, lam1, a1, Rl1, Vl1)
+            Vl1 = drive.platform_force.integral(t_next) / params.total_mass
+            Rl1 = m.Rl + 0.5 * (m.Vl + Vl1) * H
+            m1 = _Macro(t_next, q1, Om1, th1, w1, lam1, a1, Rl1, Vl1)
 
         # -- vibration fine steps j = 0..K, vectorised over the macro step except for the LTI
         #    recurrence: cubic Hermite θ(s), linear a(s) and λ(s); one profile evaluation.
@@ -468,10 +496,21 @@ def simulate(
         remat = gradient_memory_estimate(n_macro, substeps, nz, n) > _AUTO_CHECKPOINT_BYTES
     else:
         remat = bool(checkpoint)
+    ks = jnp.arange(n_macro, dtype=float)
+    if drive.mode == "speed":
+        # Prescribed speeds: the rigid part does not depend on the vibration, so it is
+        # evaluated for all macro steps at once (vectorised; only the attitude needs a short
+        # scan). The main scan, and its reverse pass, then carry the vibration alone.
+        ms = _rigid_speed_path(params, maps, drive, q0, H, n_macro)
+        m_prev = jax.tree.map(lambda x: x[:-1], ms)
+        m_next = jax.tree.map(lambda x: x[1:], ms)
+        xs = (ks, m_prev, m_next)
+    else:
+        xs = ks
     (mf, Zf, uf, stats), hist = jax.lax.scan(
         jax.checkpoint(macro_step) if remat else macro_step,
         (m0, Z_init, u_init, stats0),
-        jnp.arange(n_macro, dtype=float),
+        xs,
     )
     Xf = Zf + W1 @ uf
     traj = None
