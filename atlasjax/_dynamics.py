@@ -139,13 +139,7 @@ def traction_forces(
         - resisting_torque(params, Omega, N0)
         - com_torque(params, q, platform_accel)
     )
-    if tmap is None:
-        lay = params.layout
-        A = constraint_rows(lay)
-        if A.shape[0] == 3:
-            return jnp.linalg.solve(lay.sphere_radius * A.T, need)
-        return A @ jnp.linalg.solve(A.T @ A, need) / lay.sphere_radius
-    return tmap @ need
+    return (traction_map(params) if tmap is None else tmap) @ need
 
 
 def wheel_torques(params: PlatformParams, q, Omega, Omega_dot, platform_accel):

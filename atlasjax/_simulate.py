@@ -58,7 +58,6 @@ from ._wheel_shape import (
     profile_constants,
     profile_derivatives,
     profile_value_rate,
-    radius_profile,
 )
 
 DRIVE_MODES = ("speed", "torque")
@@ -230,16 +229,6 @@ class _RigidMaps(eqx.Module):
     tmap: Array
 
 
-def _macro_eval_speed(params, maps, drive, t, q):
-    w = drive.wheel(t)
-    th = drive.wheel_angles0 + drive.wheel.integral(t)
-    Om = maps.J @ w
-    Om_dot = maps.J @ drive.wheel.rate(t)
-    a = drive.platform_force(t) / params.total_mass
-    lam = traction_forces(params, q, Om, Om_dot, a, N0=maps.N0, tmap=maps.tmap)
-    return w, th, Om, lam, a
-
-
 def _rigid_speed_path(params, maps, drive, q0, H, n_macro):
     """The rigid part at t_k = k H, k = 0..n_macro, for prescribed wheel speeds: the same
     formulas as a step-by-step evaluation (closed-form wheel angles, Ω = J ω, exponential
@@ -348,7 +337,6 @@ def simulate(
         W1 = disc.W1
         Gam = disc.Phi @ W1 + disc.W0
         Du = omap.C @ W1
-
     else:
         W1 = jnp.zeros((0, n_u))
         Gam = jnp.zeros((0, n_u))
@@ -363,7 +351,11 @@ def simulate(
     # ---- initial macro state
     q0 = drive.q0 / safe_norm(drive.q0)
     if drive.mode == "speed":
-        w0, th0, Om0, lam0, a0 = _macro_eval_speed(params, maps, drive, 0.0, q0)
+        # prescribed speeds: the rigid part does not depend on the vibration, so it is
+        # evaluated for all macro steps at once (vectorised; only the attitude needs a short
+        # scan); the main scan, and its reverse pass, then carry the vibration alone
+        ms = _rigid_speed_path(params, maps, drive, q0, H, n_macro)
+        w0, th0, Om0, lam0, a0 = ms.w[0], ms.th[0], ms.Om[0], ms.lam[0], ms.a[0]
     else:
         Om0 = drive.Omega0
         th0 = drive.wheel_angles0
@@ -372,7 +364,7 @@ def simulate(
         lam0 = traction_from_torques(params, q0, Om0, drive.wheel(0.0), a0)
     m0 = _Macro(jnp.asarray(0.0), q0, Om0, th0, w0, lam0, a0, jnp.zeros(3), jnp.zeros(3))
     prof = profile_constants(params.shape, R)  # θ-independent: once, outside the scan
-    e0, de0, d2e0 = profile_derivatives(params.shape.kind, prof, th0)
+    e0, de0, _ = profile_derivatives(params.shape.kind, prof, th0)
     X_init = (
         (equilibrium_state(model, e0) if X0 is None else jnp.asarray(X0)) if nz else (jnp.zeros(0))
     )
@@ -498,10 +490,6 @@ def simulate(
         remat = bool(checkpoint)
     ks = jnp.arange(n_macro, dtype=float)
     if drive.mode == "speed":
-        # Prescribed speeds: the rigid part does not depend on the vibration, so it is
-        # evaluated for all macro steps at once (vectorised; only the attitude needs a short
-        # scan). The main scan, and its reverse pass, then carry the vibration alone.
-        ms = _rigid_speed_path(params, maps, drive, q0, H, n_macro)
         m_prev = jax.tree.map(lambda x: x[:-1], ms)
         m_next = jax.tree.map(lambda x: x[1:], ms)
         xs = (ks, m_prev, m_next)
@@ -566,12 +554,6 @@ def simulate(
         num_macro_steps=n_macro,
         status=status.astype(jnp.int32),
     )
-
-
-def _rddot(shape, th, thd, thdd, R):
-    """Smooth part of r̈_w = θ̇² r_w″ + θ̈ r_w′ (eq. 3.3)."""
-    _, d1, d2 = radius_profile(shape, th, R)
-    return thd**2 * d2 + thdd * d1
 
 
 #: `checkpoint="auto"` stores reverse-mode residuals below this estimate per simulation
