@@ -275,12 +275,15 @@ def run(quick: bool, results: dict) -> list[Case]:
         drive = aj.constant_speed_drive(jnp.asarray(W))
         return aj.simulate(p, drive, t1, dt=dt, substeps=sub, save_history=False)
 
-    def vibration_objective(x):  # issue 7: the vibration the placement optimiser minimises
-        res = placement_result(x)
+    def vibration_terms(res):
         return res.smooth_peak_displacement_m / 1e-3 + res.smooth_peak_elastic_m / 1e-5
 
-    def preload_objective(x):  # issue 3: the same plus the required preload (slip margin)
-        return vibration_objective(x) + 1e-3 * placement_result(x).required_preload_n
+    def vibration_objective(x):  # issue 7: the vibration the placement optimiser minimises
+        return vibration_terms(placement_result(x))
+
+    def preload_objective(x):  # issue 3: the same plus the required preload (one simulation)
+        res = placement_result(x)
+        return vibration_terms(res) + 1e-3 * res.required_preload_n
 
     x0 = jnp.array([0.1, math.radians(40.0), 0.0])
     for label, fn in (
