@@ -53,11 +53,13 @@ from ._vibration import (
     state_space,
 )
 from ._wheel_shape import (
+    ProfileConstants,
     gap_depth,
     mecanum_depth,
     profile_constants,
     profile_derivatives,
     profile_value_rate,
+    profile_value_rate_members_last,
 )
 
 DRIVE_MODES = ("speed", "torque")
@@ -434,7 +436,7 @@ def simulate(
         #    recurrence: cubic Hermite θ(s), linear a(s) and λ(s); one profile evaluation.
         th = h00 * m.th + h10 * H * m.w + h01 * th1 + h11 * H * w1
         thd = dh00 * m.th + dh10 * m.w + dh01 * th1 + dh11 * w1
-        ev = profile_value_rate(params.shape.kind, prof, th, thd)  # [e, ė], (K+1, 2n)
+        ev = _profile(params.shape.kind)(*prof, th, thd)  # [e, ė], (K+1, 2n)
         s_in, s_out = sj[:-1], sj[1:]
         lam = (1 - s_out) * m.lam + s_out * lam1
         if rdd_input:  # smooth part of r̈_w = θ̇² r_w″ + θ̈ r_w′ (eq. 3.3)
@@ -607,6 +609,46 @@ def _lti_outputs_jvp(unroll, primals, tangents):
     Zprev = jnp.concatenate([Z0[None], Zs[:-1]], 0)
     dZK, dZs = _lti_states(Phi, dZ0, dG + Zprev @ dPhi.T, unroll)
     return (ZK, Zs @ C.T), (dZK, dZs @ C.T + Zs @ dC.T)
+
+
+@functools.cache
+def _profile(kind: str):
+    """`profile_value_rate` (the [e, ė] of the fine points) with a batching rule.
+
+    Under `vmap` (forward runs: batches, Monte Carlo) the rule evaluates the profile with
+    the members on the last axis (`profile_value_rate_members_last`, a polynomial sine):
+    `vmap` itself would put them first, where the (fine points, 2·wheels) arrays are too
+    narrow to vectorise and XLA:CPU's f64 sine runs element by element (measured: the
+    batched simulator 20 % faster per member). Derivatives (any mode, also under `vmap`)
+    take the JVP rule, which differentiates `profile_value_rate`, so gradients are those of
+    the single-member code.
+    """
+
+    def plain(pitch, gap, k, depth, th, thd):
+        return profile_value_rate(kind, ProfileConstants(pitch, gap, k, depth), th, thd)
+
+    @jax.custom_batching.custom_vmap
+    def batched(pitch, gap, k, depth, th, thd):
+        return plain(pitch, gap, k, depth, th, thd)
+
+    @batched.def_vmap
+    def _rule(axis_size, in_batched, *args):
+        # members last; an input they share keeps a trailing axis of 1 (broadcasting)
+        last = [jnp.moveaxis(x, 0, -1) if b else x[..., None] for x, b in zip(args, in_batched)]
+        pitch, gap, k, depth, th, thd = last
+        ev = profile_value_rate_members_last(kind, ProfileConstants(pitch, gap, k, depth), th, thd)
+        ev = jnp.broadcast_to(ev, ev.shape[:-1] + (axis_size,))
+        return jnp.moveaxis(ev, -1, 0), True
+
+    @jax.custom_jvp
+    def profile(pitch, gap, k, depth, th, thd):
+        return batched(pitch, gap, k, depth, th, thd)
+
+    @profile.defjvp
+    def _jvp(primals, tangents):
+        return jax.jvp(plain, primals, tangents)
+
+    return profile
 
 
 def _half_power(x2, p):

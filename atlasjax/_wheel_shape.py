@@ -12,6 +12,7 @@ Units: lengths in metres, angles in radians. Everything is pure JAX and safe und
 η = 0, at the gap edges and at η = 1.
 """
 
+import math
 from collections.abc import Sequence
 from typing import Literal, NamedTuple
 
@@ -341,6 +342,51 @@ def profile_value_rate(
     arg = jnp.concatenate([x, x + 0.5 * jnp.pi], -1)
     amp = jnp.concatenate([-d, -d * consts.k * theta_dot], -1)
     return jnp.where(jnp.concatenate([inside, inside], -1), amp * jnp.sin(arg), 0.0)
+
+
+#: Taylor coefficients of sin y / y in powers of y², to y²⁶ (|error| < 3e-17 on [−π, π])
+_SIN_TAYLOR = tuple((-1.0) ** j / math.factorial(2 * j + 1) for j in range(14))
+
+
+def _sin_pi(y: Array) -> Array:
+    """sin y for y ∈ [−π, π] (callers clip) by a degree-27 Taylor polynomial, Horner form:
+    |error| ≲ 1e-15 (rounding of the alternating terms; truncation < 3e-17). Pure
+    multiply-adds, so XLA vectorises it across batch members where the f64 `sin` of
+    XLA:CPU runs element by element (~9 ns per element in the batched simulator loop)."""
+    y2 = y * y
+    acc = jnp.full_like(y, _SIN_TAYLOR[-1])
+    for c in reversed(_SIN_TAYLOR[:-1]):
+        acc = acc * y2 + c
+    return y * acc
+
+
+def profile_value_rate_members_last(
+    kind: str, consts: ProfileConstants, theta: Array, theta_dot: Array
+) -> Array:
+    """`profile_value_rate` for a batch stored members-last: `consts` leaves (wheels, B) and
+    `theta`, `theta_dot` (…, wheels, B) (B may be 1 for members that share them);
+    returns [e; ė] stacked on axis −2, shape (…, 2·wheels, B). The batched simulator's
+    kernel (`_simulate._vibration_block`): elementwise in the members, so they fill the SIMD
+    lanes. Standard wheels use `_sin_pi` on the reduced angle (inside the gap
+    x = k φ ∈ [0, 2π) for the printed profile, [0, π) for the half-sine, so sin x =
+    sin(π − x) and cos x = sin(π/2 − x) with both arguments wrapped into [−π, π]); equal to
+    `profile_value_rate` within ~1e-15 relative to the depth (tested)."""
+    if kind == "mecanum":
+        x = consts.k * theta
+        d = -consts.depth
+        s, c = jnp.sin(x), jnp.cos(x)
+    else:
+        phi = jnp.mod(theta, consts.pitch)
+        phi = jnp.where(phi >= consts.pitch, phi - consts.pitch, phi)
+        inside = phi < consts.gap
+        x = consts.k * phi
+        d = jnp.where(inside, -consts.depth, 0.0)
+        # outside the gap x may be large (masked by d = 0): clip so the polynomial stays finite
+        y1 = jnp.clip(jnp.pi - x, -jnp.pi, jnp.pi)
+        y2 = 0.5 * jnp.pi - x
+        y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
+        s, c = _sin_pi(y1), _sin_pi(y2)
+    return jnp.concatenate([d * s, (d * consts.k * theta_dot) * c], -2)
 
 
 def excitation_derivatives(

@@ -474,6 +474,79 @@ def test_output_maps_and_stacked_profile_match_their_definitions():
         np.testing.assert_array_equal(e, aj.excitation(shape, th, 1.22))
 
 
+@pytest.mark.parametrize("profile", ["thesis", "half_sine", "mecanum"])
+def test_members_last_profile_matches_profile_value_rate(profile):
+    """The batched simulator's kernel (members on the last axis, polynomial sine) against
+    the single-member form, per member: angles far outside one pitch, negative ones, and
+    η = 0, small, large and 1 (the clipped arguments outside the gap must stay finite)."""
+    from atlasjax._wheel_shape import (
+        ProfileConstants,
+        profile_constants,
+        profile_value_rate,
+        profile_value_rate_members_last,
+    )
+
+    rng = np.random.default_rng(11)
+    etas = (0.0, 0.02, 0.4485, 0.9, 1.0)
+    shapes = []
+    for i, eta in enumerate(etas):
+        if profile == "mecanum":  # members differ in the roller radius
+            sh = aj.WheelShape.mecanum(16.0, 5e-3 + 2e-3 * i, 0.0758, num_wheels=3)
+        else:
+            sh = aj.WheelShape.standard(14.0, eta, 0.0758, num_wheels=3, profile=profile)
+        shapes.append(sh)
+    consts = [profile_constants(sh, 1.22) for sh in shapes]
+    th = jnp.asarray(rng.uniform(-30, 30, size=(len(etas), 40, 3)))
+    thd = jnp.asarray(rng.normal(size=(len(etas), 40, 3)))
+    ref = jnp.stack(
+        [profile_value_rate(sh.kind, c, t, v) for sh, c, t, v in zip(shapes, consts, th, thd)]
+    )
+    last = ProfileConstants(*[jnp.stack(x, -1) for x in zip(*consts)])
+    got = profile_value_rate_members_last(
+        shapes[0].kind, last, jnp.moveaxis(th, 0, -1), jnp.moveaxis(thd, 0, -1)
+    )
+    got = jnp.moveaxis(got, -1, 0)
+    assert got.shape == ref.shape and bool(jnp.all(jnp.isfinite(got)))
+    depth = np.array([float(jnp.max(c.depth)) for c in consts])
+    scale_e = depth[:, None, None] + 1e-300
+    scale_v = (depth * np.array([float(jnp.max(c.k)) for c in consts]))[:, None, None] + 1e-300
+    err_e = np.max(np.abs(np.asarray(got - ref))[..., :3] / scale_e)
+    err_v = np.max(np.abs(np.asarray(got - ref))[..., 3:] / (scale_v * np.max(np.abs(thd))))
+    # the polynomial sine: rounding of its alternating terms, ~1e-15 of the depth
+    assert err_e < 1e-14 and err_v < 1e-14
+    if profile != "mecanum":  # η = 0: no gap, exactly zero
+        assert float(jnp.max(jnp.abs(got[0]))) == 0.0
+
+
+def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs():
+    """Forward `vmap` over members that differ in η and K runs the profile members-last
+    (no `sin` left in the batched program) and gives the per-member results; forward-mode
+    derivatives under `vmap` take the JVP rule and match too."""
+    base = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
+
+    def run(x):
+        p = eqx.tree_at(
+            lambda q: (q.contact_stiffness, q.shape.roundness),
+            base,
+            (188208.0 * jnp.exp(x[0]) * jnp.ones(3), x[1] * jnp.ones(3)),
+        )
+        r = aj.simulate(p, d, 0.3, dt=1e-3, substeps=10, save_history=False)
+        return jnp.stack([r.peak_displacement_m, r.peak_elastic_displacement_m, r.smooth_peak_displacement_m])
+
+    xs = jnp.array([[0.0, 0.4485], [0.2, 0.3], [-0.1, 0.55], [0.05, 0.0]])
+    batched = jax.jit(jax.vmap(run))(xs)
+    single = jnp.stack([jax.jit(run)(x) for x in xs])
+    np.testing.assert_allclose(batched, single, rtol=1e-12, atol=1e-18)
+    # the fine points' sine: (K+1, 2 wheels) per member; none of it left in the batch
+    assert ":f64[11,6] = sin" in str(jax.make_jaxpr(run)(xs[0]))
+    batched_jaxpr = str(jax.make_jaxpr(jax.vmap(run))(xs))
+    assert ":f64[4,11,6] = sin" not in batched_jaxpr and ":f64[11,6,4] = sin" not in batched_jaxpr
+    jb = jax.jit(jax.vmap(jax.jacfwd(run)))(xs)
+    js = jnp.stack([jax.jit(jax.jacfwd(run))(x) for x in xs])
+    np.testing.assert_allclose(jb, js, rtol=1e-10, atol=1e-16)
+
+
 def test_progress_callback_reports_macro_steps_without_changing_results():
     p = aj.thesis_orthogonal_params(contact_damping=8500.0)
     d = aj.constant_speed_drive(W_NOTES)
