@@ -73,6 +73,21 @@ def member_fn(p0, t1, dt, substeps):
     return member
 
 
+def batch_thetas(size: int = BATCH) -> np.ndarray:
+    """The batch's members: θ = (log K/K₀, log C/C₀, η, log k/k₀), K ±20 %, C ±30 %,
+    η 0.35-0.55, k ±20 % (fixed seed: every process draws the same members)."""
+    rng = np.random.default_rng(1)
+    return np.stack(
+        [
+            rng.uniform(-0.2, 0.2, size),
+            rng.uniform(-0.3, 0.3, size),
+            rng.uniform(0.35, 0.55, size),
+            rng.uniform(-0.2, 0.2, size),
+        ],
+        1,
+    )
+
+
 def _peak(res):
     return res.peak_displacement_m, res.peak_elastic_displacement_m, res.status
 
@@ -131,18 +146,7 @@ def run(quick: bool, results: dict) -> list[Case]:
     )
 
     # ---------------------------------------------------------------- batching
-    rng = np.random.default_rng(1)
-    thetas = jnp.asarray(
-        np.stack(
-            [
-                rng.uniform(-0.2, 0.2, BATCH),
-                rng.uniform(-0.3, 0.3, BATCH),
-                rng.uniform(0.35, 0.55, BATCH),
-                rng.uniform(-0.2, 0.2, BATCH),
-            ],
-            1,
-        )
-    )
+    thetas = jnp.asarray(batch_thetas())
     peak_fn = lambda th: _peak(member(th))  # noqa: E731
     batch = Prepared(lambda ths: jax.lax.map(peak_fn, ths, batch_size=BATCH_CHUNK), thetas)
     flat = Prepared(jax.vmap(peak_fn), thetas)

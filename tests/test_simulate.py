@@ -532,7 +532,9 @@ def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs():
             (188208.0 * jnp.exp(x[0]) * jnp.ones(3), x[1] * jnp.ones(3)),
         )
         r = aj.simulate(p, d, 0.3, dt=1e-3, substeps=10, save_history=False)
-        return jnp.stack([r.peak_displacement_m, r.peak_elastic_displacement_m, r.smooth_peak_displacement_m])
+        return jnp.stack(
+            [r.peak_displacement_m, r.peak_elastic_displacement_m, r.smooth_peak_displacement_m]
+        )
 
     xs = jnp.array([[0.0, 0.4485], [0.2, 0.3], [-0.1, 0.55], [0.05, 0.0]])
     batched = jax.jit(jax.vmap(run))(xs)
