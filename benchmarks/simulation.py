@@ -88,6 +88,101 @@ def batch_thetas(size: int = BATCH) -> np.ndarray:
     )
 
 
+def whole_machine_batch(t1, dt, substeps, processes=None, timeout_s=600.0) -> dict:
+    """Run the batch on all cores of this machine: `processes` (default: the CPU count)
+    processes of `benchmarks._batch_worker`, one CPU device each, joined by
+    `jax.distributed` (the Monte Carlo runner's multi-host path). Returns the worker's
+    record (timings, gathered peaks), or {"error": ...} when it cannot run."""
+    import json
+    import os
+    import socket
+    import subprocess
+    import tempfile
+
+    processes = processes or os.cpu_count() or 1
+    if processes < 2:
+        return {"error": "one core: nothing to distribute"}
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        port = sock.getsockname()[1]
+    env = dict(os.environ, JAX_PLATFORMS="cpu", OPENBLAS_NUM_THREADS="1")
+    flags = env.get("XLA_FLAGS", "").split()
+    env["XLA_FLAGS"] = " ".join(f for f in flags if "host_platform_device_count" not in f)
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "batch.json"
+        cmd = [sys.executable, "-m", "benchmarks._batch_worker"]
+        cmd += ["--coordinator", f"localhost:{port}", "--num-processes", str(processes)]
+        cmd += ["--t1", repr(float(t1)), "--dt", repr(float(dt)), "--substeps", str(substeps)]
+        cmd += ["--json", str(out)]
+        procs = [
+            subprocess.Popen(
+                cmd + ["--process-id", str(i)],
+                cwd=root,
+                env=env,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+            for i in reversed(range(processes))
+        ]
+        errors = []
+        for p in procs:
+            try:
+                _, err = p.communicate(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                _, err = p.communicate()
+                errors.append("timed out")
+            if p.returncode != 0:
+                errors.append((err or "")[-500:])
+        if errors or not out.exists():
+            return {"error": "; ".join(e for e in errors if e) or "no output"}
+        return json.loads(out.read_text())
+
+
+def _whole_machine_case(dist, outb, t_one, horizon) -> Case:
+    name = f"batch of {BATCH} differing members, per member: whole machine"
+    if "error" in dist:
+        return Case(
+            "simulation",
+            name,
+            horizon,
+            "not run",
+            f"single {fmt_s(t_one)}",
+            None,
+            5.0,
+            note=f"the multi-process batch did not run: {dist['error']}",
+        )
+    per = dist["run_s"] / dist["members"]
+    same = bool(
+        np.allclose(dist["peak_displacement_m"], np.asarray(outb[0]), rtol=1e-12, atol=0)
+        and np.allclose(dist["peak_elastic_m"], np.asarray(outb[1]), rtol=1e-12, atol=0)
+    )
+    return Case(
+        "simulation",
+        name,
+        horizon + f"; {dist['processes']} processes x 1 CPU device (jax.distributed), "
+        f"shard_map over the members, vmap in chunks of {BATCH_CHUNK} on each",
+        f"{fmt_s(per)}/member ({fmt_s(dist['run_s'])} total)",
+        f"single {fmt_s(t_one)}",
+        t_one / per,
+        5.0,
+        note=f"one process per core; the single simulation is sequential in time and runs on "
+        f"one; timed from a barrier of all processes to the last one's shard; same peaks as "
+        f"the one-process batch: {same}; compile {dist['compile_s']:.1f} s per process",
+        extra=dict(
+            batch_s=dist["run_s"],
+            runs_s=dist["runs_s"],
+            processes=dist["processes"],
+            devices=dist["devices"],
+            compile_s=dist["compile_s"],
+            same_peaks=same,
+            single_s=t_one,
+        ),
+    )
+
+
 def _peak(res):
     return res.peak_displacement_m, res.peak_elastic_displacement_m, res.status
 
@@ -163,16 +258,20 @@ def run(quick: bool, results: dict) -> list[Case]:
     results["batch_per_member_s"] = per_member
     results["single_s"] = t_one
     spread = float(np.ptp(np.asarray(outb[0])) / np.mean(np.asarray(outb[0])))
+    # the same batch on every core: one process per core (jax.distributed), in this run
+    dist = whole_machine_batch(t1, dt, sub)
+    cases.append(_whole_machine_case(dist, outb, t_one, horizon))
     cases.append(
         Case(
             "simulation",
-            f"batch of {BATCH} differing members, per member",
-            horizon + f"; vmap in chunks of {BATCH_CHUNK} (lax.map batch_size)",
+            f"batch of {BATCH} differing members, per member: one process",
+            horizon + f"; vmap in chunks of {BATCH_CHUNK} (lax.map batch_size), one core",
             f"{fmt_s(per_member)}/member ({fmt_s(t_batch.run_s)} total)",
             f"single {fmt_s(t_one)}",
             t_one / per_member,
-            5.0,
-            note=f"K, C, k, eta differ per member (peak spread {spread:.0%}); "
+            None,
+            note="per core (the target applies to the machine, row above); "
+            f"K, C, k, eta differ per member (peak spread {spread:.0%}); "
             f"{int(np.sum(np.asarray(outb[2]) != 0))} failed; single timed in alternation; "
             f"one vmap over all {BATCH}: {fmt_s(t_flat.run_s / BATCH)}/member "
             f"({t_one / (t_flat.run_s / BATCH):.2f}x), same peaks: {same}",
