@@ -260,6 +260,8 @@ def run(quick: bool, results: dict) -> list[Case]:
     spread = float(np.ptp(np.asarray(outb[0])) / np.mean(np.asarray(outb[0])))
     # the same batch on every core: one process per core (jax.distributed), in this run
     dist = whole_machine_batch(t1, dt, sub)
+    if "error" not in dist:
+        results["batch_machine_per_member_s"] = dist["run_s"] / dist["members"]
     cases.append(_whole_machine_case(dist, outb, t_one, horizon))
     cases.append(
         Case(
@@ -431,7 +433,12 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
     outputs = inputs + stats
     per_step = lti + outputs
     steps = results["steps"]["num_steps"]
-    t_member_step = results["batch_per_member_s"] / steps
+    # like with like: the matmul uses every core (XLA:CPU's threaded dot), so the batch is the
+    # whole-machine one when it ran (one process per core), else the one-process batch
+    machine = "batch_machine_per_member_s" in results
+    t_member_step = results["batch_machine_per_member_s" if machine else "batch_per_member_s"]
+    t_member_step = t_member_step / steps
+    t_core_step = results["batch_per_member_s"] / steps
     t_single_step = results["single_s"] / steps
     # float64 matmul rate on this machine, same run
     size = 1024
@@ -450,13 +457,17 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
             peak / achieved,
             20.0,
             sense="<=",
-            note=f"{fmt_s(t_member_step)} per member-step in the {BATCH} batch; "
-            f"fraction of peak {achieved / peak:.1e}",
+            note=f"{fmt_s(t_member_step)} per member-step in the {BATCH} batch "
+            + ("on the whole machine" if machine else "in one process")
+            + f" ({fmt_s(t_core_step)} in one process, {per_step / t_core_step / 1e9:.3f} "
+            f"GFLOP/s); fraction of peak {achieved / peak:.1e}",
             extra=dict(
                 flops_per_step=per_step,
                 lti_flops=lti,
                 output_flops=outputs,
                 member_step_s=t_member_step,
+                whole_machine=machine,
+                one_process_member_step_s=t_core_step,
                 single_step_s=t_single_step,
                 matmul_flops_per_s=peak,
                 achieved_flops_per_s=achieved,
