@@ -366,3 +366,29 @@ def test_bad_input_errors_name_the_field():
 
     with pytest.raises(ValueError, match="unknown preset"):
         preset("hexapod")
+
+
+def test_closed_form_gram_solve_is_as_accurate_as_lu():
+    """The least-squares solve uses a closed-form LDLᵀ of the 3×3 Gram matrix (elementwise
+    under vmap): its error against the exact solution is that of LAPACK's LU, from
+    condition 1 to 1e12 (beyond, the singularity test regularises)."""
+    from atlasjax._kinematics import _solve_sym3
+
+    rng = np.random.default_rng(0)
+    for cond in (1.0, 1e3, 1e6, 1e9, 1e12):
+        worst, worst_lu = 0.0, 0.0
+        for _ in range(30):
+            Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+            G = Q @ np.diag([1.0, cond**-0.5, 1.0 / cond]) @ Q.T * 1e-3
+            x = rng.normal(size=(3, 4))
+            b = G @ x
+            got = np.asarray(_solve_sym3(jnp.asarray(G), jnp.asarray(b)))
+            lu = np.linalg.solve(G, b)
+            worst = max(worst, np.max(np.abs(got - x)) / np.max(np.abs(x)))
+            worst_lu = max(worst_lu, np.max(np.abs(lu - x)) / np.max(np.abs(x)))
+        # within a small factor of LU's own error (plus rounding at cond 1)
+        assert worst <= 3.0 * worst_lu + 1e-15, (cond, worst, worst_lu)
+    # vector and matrix right-hand sides
+    G = jnp.asarray([[2.0, 0.5, 0.1], [0.5, 1.0, 0.2], [0.1, 0.2, 3.0]])
+    b = jnp.asarray([1.0, -2.0, 0.5])
+    np.testing.assert_allclose(_solve_sym3(G, b), np.linalg.solve(G, b), rtol=1e-14)
