@@ -259,7 +259,7 @@ def run(quick: bool, results: dict) -> list[Case]:
     results["single_s"] = t_one
     spread = float(np.ptp(np.asarray(outb[0])) / np.mean(np.asarray(outb[0])))
     # the same batch on every core: one process per core (jax.distributed), in this run
-    dist = whole_machine_batch(t1, dt, sub)
+    dist = whole_machine_batch(t1, dt, sub, timeout_s=180.0 if quick else 600.0)
     if "error" not in dist:
         results["batch_machine_per_member_s"] = dist["run_s"] / dist["members"]
     cases.append(_whole_machine_case(dist, outb, t_one, horizon))
