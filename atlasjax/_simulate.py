@@ -42,7 +42,7 @@ from ._dynamics import (
 from ._kinematics import constraint_rows, jacobian
 from ._metrics import safe_norm
 from ._params import PlatformParams
-from ._quaternion import quat_derivative, quat_step
+from ._quaternion import quat_derivative, quat_exp, quat_mul
 from ._schedule import Schedule
 from ._vibration import (
     build_linear_model,
@@ -243,11 +243,13 @@ def _rigid_speed_path(params, maps, drive, q0, H, n_macro):
     a = jax.vmap(drive.platform_force)(ts) / params.total_mass
     Om_mid = jax.vmap(drive.wheel)(ts[:-1] + 0.5 * H) @ maps.J.T
 
-    def att(q, om):
-        q1 = quat_step(q, om, H)
-        return q1, q1
-
-    _, qs = jax.lax.scan(att, q0, Om_mid)
+    # attitude: q_{k+1} = exp(½ H Ω_mid,k) ∘ q_k (exponential midpoint), i.e. the running
+    # product E_k ∘ … ∘ E_0 ∘ q0 — an associative scan (log-depth, vectorised), whose reverse
+    # pass is a few large operations instead of one small step per macro step
+    E = quat_exp(0.5 * H * Om_mid)
+    P = jax.lax.associative_scan(lambda a, b: quat_mul(b, a), E)
+    qs = quat_mul(P, q0)
+    qs = qs / safe_norm(qs)[:, None]
     q = jnp.concatenate([q0[None], qs], 0)
     lam = jax.vmap(
         lambda q_, o, od, a_: traction_forces(params, q_, o, od, a_, N0=maps.N0, tmap=maps.tmap)

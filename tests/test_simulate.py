@@ -681,3 +681,30 @@ def test_printed_and_kinematic_forcing_agree_for_smooth_profile():
     assert float(peaks[0].peak_elastic_displacement_m) == pytest.approx(
         float(peaks[1].peak_elastic_displacement_m), rel=1e-3
     )
+
+
+def test_speed_drive_attitude_scan_equals_sequential_exponential_steps():
+    """The rigid path's attitude is an associative scan of the exponential-midpoint steps;
+    it must equal stepping q ← exp(½ H Ω_mid) ∘ q one macro step at a time."""
+    from atlasjax._quaternion import quat_step
+
+    p = aj.thesis_atlas_params(40.0, contact_damping=8500.0, vibration_model="coupled")
+    ts = jnp.linspace(0.0, 3.0, 7)
+    vals = jnp.stack([jnp.sin(ts) + 0.3, jnp.cos(2 * ts), 0.5 * ts], 1)
+    d = aj.Drive(
+        wheel=aj.Schedule(ts, vals, "linear"),
+        platform_force=aj.Schedule.constant([0.0, 0.0, 0.0]),
+        wheel_angles0=jnp.zeros(3),
+        q0=jnp.array([0.9, 0.1, -0.3, 0.2]) / jnp.linalg.norm(jnp.array([0.9, 0.1, -0.3, 0.2])),
+        Omega0=jnp.zeros(3),
+    )
+    H = 1e-2
+    r = aj.simulate(p, d, 3.0, dt=1e-3, substeps=10)
+    J = aj.jacobian(p.layout)
+    q = d.q0
+    qs = [q]
+    for k in range(300):
+        q = quat_step(q, J @ d.wheel((k + 0.5) * H), H)
+        qs.append(q)
+    np.testing.assert_allclose(r.trajectory.q, jnp.stack(qs), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(jnp.linalg.norm(r.trajectory.q, axis=1), 1.0, rtol=0, atol=1e-14)
