@@ -386,11 +386,11 @@ def simulate(
         jnp.asarray(0.0),
     )
 
-    def update_stats(st, dR, el, dN, lam):
-        """Fold a block of fine-step outputs (leading axis: fine steps) into the stats."""
+    def update_stats(st, dR, el, dN, Nmin):
+        """Fold a block of fine-step outputs (leading axis: fine steps) into the stats;
+        `Nmin`: the friction-limit normal forces (eq. 3.46) at the same fine steps."""
         r2 = jnp.sum(dR * dR, -1)
         e2 = jnp.sum(el * el, -1)
-        Nmin = minimum_normal_forces(params, lam)
         margin = params.friction * (N0 + dN - Nmin)
         return Peaks(
             jnp.maximum(st.peak_displacement, _safe_sqrt(jnp.max(r2))),
@@ -416,7 +416,7 @@ def simulate(
         m, Z, u_last, stats = carry
         # -- rigid part
         if drive.mode == "speed":  # precomputed for all macro steps (below)
-            k, m, m1 = xs
+            k, m, m1, Nmin = xs
             t_next, q1, Om1, th1, w1, lam1, a1 = m1.t, m1.q, m1.Om, m1.th, m1.w, m1.lam, m1.a
             Rl1, Vl1 = m1.Rl, m1.Vl
         else:
@@ -440,7 +440,8 @@ def simulate(
         thd = dh00 * m.th + dh10 * m.w + dh01 * th1 + dh11 * w1
         ev = _profile(params.shape.kind)(*prof, th, thd)  # [e, ė], (K+1, 2n)
         s_in, s_out = sj[:-1], sj[1:]
-        lam = (1 - s_out) * m.lam + s_out * lam1
+        if drive.mode != "speed":
+            Nmin = minimum_normal_forces(params, (1 - s_out) * m.lam + s_out * lam1)
         if rdd_input:  # smooth part of r̈_w = θ̇² r_w″ + θ̈ r_w′ (eq. 3.3)
             _, de, d2e = profile_derivatives(params.shape.kind, prof, th)
             thdd = d2h00 * m.th + d2h10 * m.w + d2h01 * th1 + d2h11 * w1
@@ -466,7 +467,7 @@ def simulate(
             Z1 = Z
         dR, el, dN = Y[:, :3], Y[:, 3:6], Y[:, 6:]
         u1 = jnp.concatenate([ev[-1, :n], a1] + ([rdd[-1]] if rdd_input else []))
-        stats1 = update_stats(stats, dR, el, dN, lam)
+        stats1 = update_stats(stats, dR, el, dN, Nmin)
         if progress is not None:
             done = k + 1.0
             report = (jnp.mod(done, every) == 0) | (done == n_macro)
@@ -496,7 +497,14 @@ def simulate(
     if drive.mode == "speed":
         m_prev = jax.tree.map(lambda x: x[:-1], ms)
         m_next = jax.tree.map(lambda x: x[1:], ms)
-        xs = (ks, m_prev, m_next)
+        # the friction-limit normal forces (eq. 3.46) at every fine step do not depend on the
+        # vibration either: evaluated here, vectorised (about as much memory as the rigid path
+        # itself), so the scan only compares them with ΔN and its reverse pass hands their
+        # cotangents to one vectorised pullback (placement gradient of the required preload
+        # on the 10-s benchmark: 18 -> 13 ms)
+        s_out = sj[1:]
+        lam_fine = (1 - s_out) * m_prev.lam[:, None] + s_out * m_next.lam[:, None]
+        xs = (ks, m_prev, m_next, minimum_normal_forces(params, lam_fine))
     else:
         xs = ks
     (mf, Zf, uf, stats), hist = jax.lax.scan(
