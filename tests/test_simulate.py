@@ -688,23 +688,28 @@ def test_speed_drive_attitude_scan_equals_sequential_exponential_steps():
     it must equal stepping q ← exp(½ H Ω_mid) ∘ q one macro step at a time."""
     from atlasjax._quaternion import quat_step
 
-    p = aj.thesis_atlas_params(40.0, contact_damping=8500.0, vibration_model="coupled")
+    p = aj.thesis_orthogonal_params(contact_damping=8500.0)
     ts = jnp.linspace(0.0, 3.0, 7)
     vals = jnp.stack([jnp.sin(ts) + 0.3, jnp.cos(2 * ts), 0.5 * ts], 1)
+    q0 = jnp.array([0.9, 0.1, -0.3, 0.2])
     d = aj.Drive(
         wheel=aj.Schedule(ts, vals, "linear"),
         platform_force=aj.Schedule.constant([0.0, 0.0, 0.0]),
         wheel_angles0=jnp.zeros(3),
-        q0=jnp.array([0.9, 0.1, -0.3, 0.2]) / jnp.linalg.norm(jnp.array([0.9, 0.1, -0.3, 0.2])),
+        q0=q0 / jnp.linalg.norm(q0),
         Omega0=jnp.zeros(3),
     )
     H = 1e-2
-    r = aj.simulate(p, d, 3.0, dt=1e-3, substeps=10)
+    r = jax.jit(lambda p, d: _sim(p, d, 3.0))(p, d)
     J = aj.jacobian(p.layout)
-    q = d.q0
-    qs = [q]
-    for k in range(300):
-        q = quat_step(q, J @ d.wheel((k + 0.5) * H), H)
-        qs.append(q)
-    np.testing.assert_allclose(r.trajectory.q, jnp.stack(qs), rtol=0, atol=1e-13)
+
+    @jax.jit
+    def sequential(q):
+        def step(q, k):
+            q1 = quat_step(q, J @ d.wheel((k + 0.5) * H), H)
+            return q1, q1
+
+        return jnp.concatenate([q[None], jax.lax.scan(step, q, jnp.arange(300.0))[1]], 0)
+
+    np.testing.assert_allclose(r.trajectory.q, sequential(d.q0), rtol=0, atol=1e-13)
     np.testing.assert_allclose(jnp.linalg.norm(r.trajectory.q, axis=1), 1.0, rtol=0, atol=1e-14)
