@@ -246,10 +246,7 @@ def _rigid_speed_path(params, maps, drive, q0, H, n_macro):
     # attitude: q_{k+1} = exp(½ H Ω_mid,k) ∘ q_k (exponential midpoint), i.e. the running
     # product E_k ∘ … ∘ E_0 ∘ q0 — an associative scan (log-depth, vectorised), whose reverse
     # pass is a few large operations instead of one small step per macro step
-    E = quat_exp(0.5 * H * Om_mid)
-    P = jax.lax.associative_scan(lambda a, b: quat_mul(b, a), E)
-    qs = quat_mul(P, q0)
-    qs = qs / safe_norm(qs)[:, None]
+    qs = _attitude_path(q0, Om_mid, H)
     q = jnp.concatenate([q0[None], qs], 0)
     lam = jax.vmap(
         lambda q_, o, od, a_: traction_forces(params, q_, o, od, a_, N0=maps.N0, tmap=maps.tmap)
@@ -257,6 +254,16 @@ def _rigid_speed_path(params, maps, drive, q0, H, n_macro):
     Vl = jax.vmap(drive.platform_force.integral)(ts) / params.total_mass
     Rl = jnp.concatenate([jnp.zeros((1, 3)), jnp.cumsum(0.5 * (Vl[:-1] + Vl[1:]) * H, 0)], 0)
     return _Macro(ts, q, Om, th, w, lam, a, Rl, Vl)
+
+
+@jax.jit
+def _attitude_path(q0, Om_mid, H):
+    """q_1..q_n of q_{k+1} = exp(½ H Ω_mid,k) ∘ q_k by an associative scan, normalised.
+    Jitted so that eager callers compile its log-depth graph once, not op by op."""
+    E = quat_exp(0.5 * H * Om_mid)
+    P = jax.lax.associative_scan(lambda a, b: quat_mul(b, a), E)
+    qs = quat_mul(P, q0)
+    return qs / safe_norm(qs)[:, None]
 
 
 def simulate(
