@@ -302,6 +302,14 @@ def profile_constants(shape: WheelShape, sphere_radius: ScalarLike) -> ProfileCo
     return ProfileConstants(pitch, gap, k, depth)
 
 
+def _gap_phase(consts: ProfileConstants, theta: Array) -> tuple[Array, Array]:
+    """Local angle φ = θ mod pitch ∈ [0, pitch) and whether it lies in the gap (φ < θ_s;
+    never when η = 0): the reduction every standard-wheel profile form shares."""
+    phi = jnp.mod(theta, consts.pitch)
+    phi = jnp.where(phi >= consts.pitch, phi - consts.pitch, phi)  # mod can round up
+    return phi, phi < consts.gap
+
+
 def profile_derivatives(
     kind: str, consts: ProfileConstants, theta: WheelVec
 ) -> tuple[WheelVec, WheelVec, WheelVec]:
@@ -311,10 +319,7 @@ def profile_derivatives(
         c = jnp.cos(consts.k * theta)
         d = consts.depth
         return -d * s, -d * consts.k * c, d * consts.k**2 * s
-    pitch = consts.pitch
-    phi = jnp.mod(theta, pitch)
-    phi = jnp.where(phi >= pitch, phi - pitch, phi)  # mod can round up to exactly one pitch
-    inside = phi < consts.gap  # never true when η = 0
+    phi, inside = _gap_phase(consts, theta)
     s = jnp.sin(consts.k * phi)
     c = jnp.cos(consts.k * phi)
     d = consts.depth
@@ -334,9 +339,7 @@ def profile_value_rate(
         x = consts.k * theta
         inside = jnp.ones(theta.shape, dtype=bool)
     else:
-        phi = jnp.mod(theta, consts.pitch)
-        phi = jnp.where(phi >= consts.pitch, phi - consts.pitch, phi)
-        inside = phi < consts.gap
+        phi, inside = _gap_phase(consts, theta)
         x = consts.k * phi
     d = jnp.broadcast_to(consts.depth, theta.shape)
     arg = jnp.concatenate([x, x + 0.5 * jnp.pi], -1)
@@ -366,7 +369,7 @@ def profile_value_rate_members_last(
     """`profile_value_rate` for a batch stored members-last: `consts` leaves (wheels, B) and
     `theta`, `theta_dot` (…, wheels, B) (B may be 1 for members that share them);
     returns [e; ė] stacked on axis −2, shape (…, 2·wheels, B). The batched simulator's
-    kernel (`_simulate._vibration_block`): elementwise in the members, so they fill the SIMD
+    kernel (`_simulate._profile`): elementwise in the members, so they fill the SIMD
     lanes. Standard wheels use `_sin_pi` on the reduced angle (inside the gap
     x = k φ ∈ [0, 2π) for the printed profile, [0, π) for the half-sine, so sin x =
     sin(π − x) and cos x = sin(π/2 − x) with both arguments wrapped into [−π, π]); equal to
@@ -376,9 +379,7 @@ def profile_value_rate_members_last(
         d = -consts.depth
         s, c = jnp.sin(x), jnp.cos(x)
     else:
-        phi = jnp.mod(theta, consts.pitch)
-        phi = jnp.where(phi >= consts.pitch, phi - consts.pitch, phi)
-        inside = phi < consts.gap
+        phi, inside = _gap_phase(consts, theta)
         x = consts.k * phi
         d = jnp.where(inside, -consts.depth, 0.0)
         # outside the gap x may be large (masked by d = 0): clip so the polynomial stays finite
