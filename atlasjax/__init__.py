@@ -35,6 +35,7 @@ from ._dynamics import static_normal_forces as static_normal_forces
 from ._dynamics import torque_drive_acceleration as torque_drive_acceleration
 from ._dynamics import traction_forces as traction_forces
 from ._dynamics import wheel_torques as wheel_torques
+from ._export import to_mjcf as to_mjcf  # noqa: E402
 from ._kinematics import KinematicCondition as KinematicCondition  # noqa: E402
 from ._kinematics import constraint_rows as constraint_rows
 from ._kinematics import forward_kinematics as forward_kinematics

@@ -1,0 +1,162 @@
+"""The roller-level MuJoCo export: it loads, has the right bodies, axes and contacts, its
+rollers spin freely and the sphere rests where the geometry says (eq. 3.6)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import atlasjax as aj
+from atlasjax._export.mjcf import to_mjcf_with_info
+
+mujoco = pytest.importorskip("mujoco")
+
+
+def _four_wheel():
+    lay = aj.Layout.from_angles(
+        np.radians([0.0, 90.0, 180.0, 270.0]),
+        np.full(4, -math.radians(40.0)),
+        np.radians([0.0, 20.0, 0.0, 20.0]),
+        sphere_radius=1.22,
+        wheel_radii=0.0758,
+    )
+    return aj.make_params(lay)
+
+
+CASES = {
+    "standard": lambda: aj.thesis_atlas_params(),
+    "mecanum": lambda: aj.thesis_atlas_params(wheel="mecanum"),
+    "dual_race": lambda: aj.make_params(aj.presets.atlas_demonstrator()),
+    "four_wheel": _four_wheel,
+}
+
+
+def _rollers_per_wheel(p):
+    lay = p.layout
+    out = []
+    for i, rt in enumerate(lay.race_types):
+        if rt == "single":
+            out.append(int(round(float(p.shape.num_rollers[i]))))
+        else:
+            out.append(2 * int(round(float(lay.rollers_per_race[i]))))
+    return out
+
+
+def _load(p, **kw):
+    xml, info = to_mjcf_with_info(p, **kw)
+    return mujoco.MjModel.from_xml_string(xml), info
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_loads_with_expected_counts(case):
+    p = CASES[case]()
+    model, info = _load(p)
+    n = p.num_wheels
+    rollers = sum(_rollers_per_wheel(p))
+    assert model.nbody == 1 + 1 + n + rollers  # world, sphere, hubs, rollers
+    assert model.njnt == 1 + n + rollers
+    assert model.nu == n
+    assert model.npair == rollers
+    assert [len(r) for r in info.roller_names] == _rollers_per_wheel(p)
+    # only explicit sphere-roller pairs collide: no roller-roller or roller-hub contact
+    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+    sphere = model.geom("sphere_geom").id
+    assert np.all(model.pair_geom1 == sphere)
+    assert model.body("sphere").mass[0] == pytest.approx(float(p.sphere_mass))
+
+
+def test_public_export_is_text():
+    xml = aj.to_mjcf(aj.thesis_atlas_params())
+    assert xml.startswith("<mujoco") and "<pair" in xml
+
+
+@pytest.mark.parametrize("alpha_deg", [90.0, 60.0, 45.0])
+def test_roller_axes_follow_the_layout(alpha_deg):
+    al = math.radians(alpha_deg)
+    lay = aj.presets.atlas(math.radians(30.0), roller_angle=al)
+    shape = (
+        aj.WheelShape.mecanum(16.0, 9e-3, 0.0758, num_wheels=3)
+        if alpha_deg == 45.0
+        else aj.WheelShape.standard(14.0, 0.4485, 0.0758, num_wheels=3)
+    )
+    p = aj.make_params(lay, shape)
+    model, info = _load(p)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    Rh = np.asarray(lay.contact_dirs)
+    vh = np.asarray(lay.actuation_dirs)
+    Om = np.cross(Rh, vh)
+    rows = np.asarray(aj.constraint_rows(lay))
+    for i in range(3):
+        h = -Om[i]
+        hub = model.joint(f"wheel{i}_hinge").id
+        np.testing.assert_allclose(data.xaxis[hub], h, atol=1e-12)
+        for name, psi in zip(info.roller_names[i], info.roller_psi[i]):
+            b = -math.cos(psi) * Rh[i] - math.sin(psi) * vh[i]
+            want = math.cos(al) * h + math.sin(al) * np.cross(h, b)
+            got = data.xaxis[model.joint(f"{name}_hinge").id]
+            np.testing.assert_allclose(got, want, atol=1e-9)
+            # the roller axis is perpendicular to its radius and carried by the wheel plane
+            centre = data.xpos[model.body(name).id] - data.xpos[model.body(f"wheel{i}").id]
+            assert abs(np.dot(centre, got)) < 1e-12
+        # a roller at the contact (ψ → 0) transmits along eq. 2.118's row Ω̂ + cot α v̂
+        a0 = math.cos(al) * h + math.sin(al) * vh[i]
+        np.testing.assert_allclose(np.cross(Rh[i], a0), math.sin(al) * rows[i], atol=1e-12)
+
+
+def test_rollers_spin_freely():
+    p = aj.thesis_atlas_params()
+    model, info = _load(p)
+    data = mujoco.MjData(model)
+    # the roller farthest from the contact (about half a turn away) never touches the sphere
+    name = info.roller_names[0][len(info.roller_names[0]) // 2]
+    j = model.joint(f"{name}_hinge")
+    data.qvel[model.jnt_dofadr[j.id]] = 25.0
+    for _ in range(1000):  # 0.2 s, hubs held at zero speed by their servos
+        mujoco.mj_step(model, data)
+    assert data.qvel[model.jnt_dofadr[j.id]] == pytest.approx(25.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("where", ["roller", "gap_centre"])
+def test_static_height(where):
+    """On roller middles the sphere centre stays at the origin up to the soft contact's
+    penetration (< 1 µm); with every contact at a gap centre it sinks by Δr along each
+    contact normal (eq. 3.6): ΔR = [R̂]⁻ᵀ (Δr, Δr, Δr)."""
+    p = aj.thesis_atlas_params(elevation_deg=40.0)
+    model, info = _load(p)
+    data = mujoco.MjData(model)
+    pitch = 2 * math.pi / 14
+    theta = info.reference_angles if where == "roller" else np.full(3, 0.5 * 0.4485 * pitch)
+    for i in range(3):
+        data.qpos[model.jnt_qposadr[model.joint(f"wheel{i}_hinge").id]] = theta[i]
+    for _ in range(1500):
+        mujoco.mj_step(model, data)
+    x = data.qpos[:3]
+    Rh = np.asarray(p.layout.contact_dirs)
+    dr = float(aj.gap_depth(14.0, 0.4485, 0.0758, 1.22))
+    assert dr == pytest.approx(info.depth[0], rel=1e-12)
+    if where == "roller":
+        assert np.linalg.norm(x) < 1.0e-6
+    else:
+        want = np.linalg.solve(Rh, np.full(3, dr))
+        # within 1 % of Δr: mesh chordal error (≤ 0.5 % Δr) and the contact's penetration
+        np.testing.assert_allclose(x, want, atol=0.01 * dr)
+        assert x[2] < -0.9 * dr / math.sin(math.radians(40.0))
+
+
+def test_default_load_presses_the_sphere_onto_the_wheels():
+    p = aj.thesis_atlas_params()  # gravity and preload are zero
+    _, info = _load(p)
+    s = np.sum(np.asarray(p.layout.contact_dirs), 0)
+    np.testing.assert_allclose(info.load, 5.0 * 9.81 * s / np.linalg.norm(s), rtol=1e-12)
+    np.testing.assert_allclose(info.gravity, info.load / 5.0, rtol=1e-12)
+
+
+def test_bad_options_name_the_option():
+    p = aj.thesis_atlas_params()
+    with pytest.raises(ValueError, match="contact_timeconst"):
+        aj.to_mjcf(p, timestep=1e-3, contact_timeconst=1e-3)
+    with pytest.raises(ValueError, match="impedance"):
+        aj.to_mjcf(p, impedance=1.0)
+    with pytest.raises(ValueError, match="roller radius"):
+        aj.to_mjcf(p, roller_radius=1e-4)
