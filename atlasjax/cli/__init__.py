@@ -14,7 +14,7 @@ import sys
 from ._layout_io import ConfigError
 
 #: Preferred order of subcommands in `atlasjax --help`; others follow alphabetically.
-ORDER = ["optimize", "kinematics", "simulate", "montecarlo", "reproduce"]
+ORDER = ["optimize", "kinematics", "simulate", "montecarlo", "reproduce", "export_mjcf", "validate"]
 
 
 def _subcommand_modules():
