@@ -217,25 +217,36 @@ def make_params(
     )
 
 
-def thesis_orthogonal_params(eta=0.4485, **kwargs) -> PlatformParams:
-    """The §3.2.1 verification case: orthogonal layout, R = 1.22 m, r_b = 7.58 cm, 14 rollers."""
+def thesis_orthogonal_params(eta=0.4485, profile="geometric", **kwargs) -> PlatformParams:
+    """The §3.2.1 verification case: orthogonal layout, R = 1.22 m, r_b = 7.58 cm, 14 rollers.
+
+    `profile` selects the standard wheels' gap profile (see `WheelShape`): the roller-level
+    "geometric" envelope (default), or the printed eq. 3.11 ("thesis") to reproduce the
+    thesis' figures, or "half_sine".
+    """
     lay = orthogonal(sphere_radius=1.22, wheel_radius=0.0758)
-    shape = WheelShape.standard(14.0, eta, 0.0758, num_wheels=3)
+    shape = WheelShape.standard(14.0, eta, 0.0758, profile=profile, num_wheels=3)
     return make_params(lay, shape, **kwargs)
 
 
 def thesis_atlas_params(
-    elevation_deg=40.0, wheel="standard", eta=0.4485, mecanum_roller_radius=9.0e-3, **kwargs
+    elevation_deg=40.0,
+    wheel="standard",
+    eta=0.4485,
+    mecanum_roller_radius=9.0e-3,
+    profile="geometric",
+    **kwargs,
 ) -> PlatformParams:
     """Chapter 4 comparison platform: Atlas layout with standard (14 rollers, η = 0.4485) or
     Mecanum wheels (16 rollers, α = 45°) of the same diameter (r_b = 7.58 cm), chapter 3
     sphere (R = 1.22 m, M_s = 5 kg). The Mecanum roller radius exists only in the missing
-    Fig. 4.2 (NOTES item 8); 9 mm is an assumption documented in docs/model.md.
+    Fig. 4.2 (NOTES item 8); 9 mm is an assumption documented in docs/model.md. `profile`
+    selects the standard wheels' gap profile as in `thesis_orthogonal_params`.
     """
     el = math.radians(elevation_deg)
     if wheel == "standard":
         lay = atlas(el, sphere_radius=1.22, wheel_radius=0.0758)
-        shape = WheelShape.standard(14.0, eta, 0.0758, num_wheels=3)
+        shape = WheelShape.standard(14.0, eta, 0.0758, profile=profile, num_wheels=3)
     elif wheel == "mecanum":
         lay = atlas(el, sphere_radius=1.22, wheel_radius=0.0758, roller_angle=math.pi / 4)
         shape = WheelShape.mecanum(16.0, mecanum_roller_radius, 0.0758, num_wheels=3)

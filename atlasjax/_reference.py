@@ -24,7 +24,7 @@ from ._params import PlatformParams
 from ._quaternion import quat_derivative
 from ._simulate import Drive
 from ._vibration import build_linear_model, equilibrium_state, outputs, state_space
-from ._wheel_shape import excitation, radius_profile
+from ._wheel_shape import excitation, kink_angles, radius_profile
 
 
 class ReferenceResult(eqx.Module):
@@ -65,22 +65,24 @@ def _field(t, y, args):
 
 
 def constant_speed_kink_times(params: PlatformParams, wheel_speeds, t1, theta0=None):
-    """Times in (0, t1) at which a wheel crosses a gap edge (slope discontinuity of the printed
-    profile), for constant wheel speeds. NumPy, host side."""
+    """Times in (0, t1) at which a wheel crosses a slope discontinuity of its profile (the gap
+    edges of the sine profiles, the gap-centre cusp of the geometric one; `kink_angles`), for
+    constant wheel speeds. NumPy, host side."""
     sh = params.shape
     if sh.kind == "mecanum":
         return np.zeros(0)
     w = np.asarray(wheel_speeds, float)
     th0 = np.zeros_like(w) if theta0 is None else np.asarray(theta0, float)
     pitch = 2 * np.pi / np.broadcast_to(np.asarray(sh.num_rollers, float), w.shape)
-    gap = np.broadcast_to(np.asarray(sh.roundness, float), w.shape) * pitch
+    kinks = kink_angles(sh)
+    angles, mask = np.asarray(kinks.angles), np.asarray(kinks.mask)
     times = []
     for i in range(w.shape[0]):
-        if abs(w[i]) < 1e-15 or gap[i] <= 0:
+        if abs(w[i]) < 1e-15:
             continue
         th1 = th0[i] + w[i] * t1
         lo, hi = sorted((th0[i], th1))
-        for edge in (0.0, gap[i]):
+        for edge in angles[i][mask[i]]:
             k0 = math.floor((lo - edge) / pitch[i])
             k1 = math.ceil((hi - edge) / pitch[i])
             ang = edge + pitch[i] * np.arange(k0, k1 + 1)

@@ -7,6 +7,13 @@ elliptical roller cross-sections (Mecanum wheels). This variation is the main so
 vibration in the thesis model; it enters the dynamics as a prescribed positional input
 through ṙ_w and r̈_w (eqs. 3.2-3.3).
 
+Standard wheels default to the roller-level rigid contact envelope (`profile="geometric"`):
+barrel rollers whose outer surface lies on the rim circle r_b, with sharp or filleted ends.
+In a gap the sphere rests on the nearer roller edge, so it sinks by at most the thesis' Δr
+(eq. 3.6) at the gap centre, where the envelope has a cusp, and never rises above r_b. The
+printed eq. 3.11 (a dip followed by a bump above r_b) stays selectable as `profile="thesis"`
+for the reproduction of the thesis' figures, and a single-dip sine as `"half_sine"`.
+
 Units: lengths in metres, angles in radians. Everything is pure JAX and safe under
 `jax.jit`, `jax.vmap` and `jax.grad`; gradients are finite everywhere, including at
 η = 0, at the gap edges and at η = 1.
@@ -24,8 +31,9 @@ import numpy as np
 from ._custom_types import Array, ArrayLike, Bool, Float, ScalarLike, WheelVec
 
 _KINDS = ("standard", "mecanum")
-_PROFILES = ("thesis", "half_sine")
-_ARRAY_FIELDS = ("num_rollers", "roundness", "base_radius", "roller_radius")
+_PROFILES = ("geometric", "thesis", "half_sine")
+_FORMS = ("geometric", "sine", "mecanum")
+_ARRAY_FIELDS = ("num_rollers", "roundness", "base_radius", "roller_radius", "fillet_radius")
 
 
 def _as_float_array(x: ArrayLike) -> Array:
@@ -64,16 +72,21 @@ class WheelShape(eqx.Module):
 
     - `kind`: `"standard"` (rollers perpendicular to the wheel axis, eq. 3.11) or
       `"mecanum"` (45° rollers, eq. 4.6). Static.
-    - `profile`: the standard wheel's gap profile. `"thesis"` is the printed eqs. 3.8/3.11,
-      a full sine period inside the gap (a dip, then a bump above r_b). `"half_sine"` is a
-      physically motivated alternative with a single dip that never exceeds r_b (see
-      `radius_profile`). Ignored for Mecanum wheels. Static.
+    - `profile`: the standard wheel's gap profile. `"geometric"` (default) is the rigid
+      contact envelope of the sphere on barrel rollers whose outer surface lies on the rim
+      circle (see `radius_profile`): the sphere rests on the nearer roller edge in a gap.
+      `"thesis"` is the printed eqs. 3.8/3.11, a full sine period inside the gap (a dip, then
+      a bump above r_b, which rollers cannot produce). `"half_sine"` is a single sine dip
+      that never exceeds r_b. Ignored for Mecanum wheels. Static.
     - `num_rollers`: rollers per wheel n_i (float, so it can be a design variable).
     - `roundness`: the roundness ratio η_i = θ_s/(θ_s + θ_b) in [0, 1] (eq. 3.10);
       1 for Mecanum wheels.
     - `base_radius`: the maximal wheel radius r_b (m).
     - `roller_radius`: the Mecanum roller radius r_r (m, eq. 4.1); 0 and unused for
       standard wheels.
+    - `fillet_radius`: ρ (m), the radius of the rounded roller ends of the geometric
+      profile (0 = sharp ends); tangent to the rim arc and to the flat end face. Unused by
+      the other profiles and by Mecanum wheels.
 
     The array fields have shape (wheels,) (or a common shape with leading batch axes when
     a batch of shapes is built for `jax.vmap`). Build instances with `WheelShape.standard`
@@ -83,7 +96,9 @@ class WheelShape(eqx.Module):
 
     `ValueError` naming the field for an unknown `kind` or `profile`, mismatched shapes,
     and, when the values are concrete (not traced), for NaN, η outside [0, 1],
-    `num_rollers` < 1, `base_radius` <= 0, or a Mecanum `roller_radius` <= 0.
+    `num_rollers` < 1, `base_radius` <= 0, a Mecanum `roller_radius` <= 0, a negative
+    `fillet_radius`, or a fillet that does not fit on the roller (ρ ≥ the roller's half
+    chord r_b sin(θ_b/2), θ_b = (1 − η) 2π/n).
     """
 
     kind: str = eqx.field(static=True)
@@ -92,6 +107,7 @@ class WheelShape(eqx.Module):
     roundness: WheelVec = eqx.field(converter=_as_float_array)
     base_radius: WheelVec = eqx.field(converter=_as_float_array)
     roller_radius: WheelVec = eqx.field(converter=_as_float_array)
+    fillet_radius: WheelVec = eqx.field(converter=_as_float_array)
 
     def __check_init__(self):
         if self.kind not in _KINDS:
@@ -111,8 +127,8 @@ class WheelShape(eqx.Module):
         if any(isinstance(value, jax.core.Tracer) for value in values):
             return  # value checks need concrete values; traced shapes are the caller's job
         # Host-side checks with NumPy: no XLA compilation just to validate a constructor.
-        n, eta, r_b, r_r = (np.asarray(value) for value in values)
-        for name, value in zip(_ARRAY_FIELDS, (n, eta, r_b, r_r)):
+        n, eta, r_b, r_r, rho = (np.asarray(value) for value in values)
+        for name, value in zip(_ARRAY_FIELDS, (n, eta, r_b, r_r, rho)):
             if np.any(np.isnan(value)):
                 raise ValueError(f"{name} contains NaN: {value}")
         if np.any((eta < 0.0) | (eta > 1.0)):
@@ -123,6 +139,23 @@ class WheelShape(eqx.Module):
             raise ValueError(f"base_radius must be positive, got {r_b}")
         if self.kind == "mecanum" and np.any(r_r <= 0.0):
             raise ValueError(f"roller_radius must be positive for Mecanum wheels, got {r_r}")
+        if np.any(rho < 0.0):
+            raise ValueError(f"fillet_radius must be >= 0, got {rho}")
+        half_chord = r_b * np.sin(0.5 * (1.0 - eta) * 2.0 * np.pi / n)
+        if self.kind == "standard" and np.any((rho > 0.0) & (rho >= half_chord)):
+            raise ValueError(
+                f"fillet_radius {rho} does not fit on the rollers: it must be smaller than "
+                f"the roller half chord r_b sin(θ_b/2) = {half_chord}"
+            )
+
+    @property
+    def form(self) -> str:
+        """The profile family the hot loop evaluates (static): `"geometric"` (roller
+        envelope), `"sine"` (the printed eq. 3.11 and the half sine, both a sine of the gap
+        angle) or `"mecanum"` (eq. 4.6)."""
+        if self.kind == "mecanum":
+            return "mecanum"
+        return "geometric" if self.profile == "geometric" else "sine"
 
     @classmethod
     def standard(
@@ -130,8 +163,9 @@ class WheelShape(eqx.Module):
         num_rollers: Float[ArrayLike, "..."] | Sequence[float],
         roundness: Float[ArrayLike, "..."] | Sequence[float],
         base_radius: Float[ArrayLike, "..."] | Sequence[float],
-        profile: Literal["thesis", "half_sine"] = "thesis",
+        profile: Literal["geometric", "thesis", "half_sine"] = "geometric",
         *,
+        fillet_radius: Float[ArrayLike, "..."] | Sequence[float] = 0.0,
         num_wheels: int | None = None,
     ) -> "WheelShape":
         """Standard omnidirectional wheels (eqs. 3.4-3.11).
@@ -141,7 +175,9 @@ class WheelShape(eqx.Module):
         - `num_rollers`: rollers per wheel n, scalar or one per wheel.
         - `roundness`: η in [0, 1], scalar or one per wheel.
         - `base_radius`: r_b (m), scalar or one per wheel.
-        - `profile`: `"thesis"` (printed eq. 3.11) or `"half_sine"` (single dip).
+        - `profile`: `"geometric"` (roller-level contact envelope, the default), `"thesis"`
+          (printed eq. 3.11) or `"half_sine"` (single sine dip).
+        - `fillet_radius`: ρ (m) of the rounded roller ends (geometric profile; 0 = sharp).
         - `num_wheels`: the number of wheels that scalars are broadcast to. Defaults to the
           length of any sequence argument, else 3.
 
@@ -155,7 +191,11 @@ class WheelShape(eqx.Module):
         `WheelShape`.
         """
         arrays = _broadcast_fields(
-            num_wheels, num_rollers=num_rollers, roundness=roundness, base_radius=base_radius
+            num_wheels,
+            num_rollers=num_rollers,
+            roundness=roundness,
+            base_radius=base_radius,
+            fillet_radius=fillet_radius,
         )
         return cls(
             kind="standard",
@@ -202,6 +242,7 @@ class WheelShape(eqx.Module):
             kind="mecanum",
             profile="thesis",
             roundness=jnp.ones_like(arrays["base_radius"]),
+            fillet_radius=jnp.zeros_like(arrays["base_radius"]),
             **arrays,
         )
 
@@ -278,47 +319,125 @@ def mecanum_depth(
 
 class ProfileConstants(NamedTuple):
     """Per-wheel constants of the radius profile, computed once per simulation (not per
-    time step): the roller pitch 2π/n, the gap θ_s, the wavenumber k and the depth Δr."""
+    time step). Every leaf has shape (wheels,) (or (wheels, members) members-last).
+
+    - `pitch`: the roller pitch 2π/n (eq. 3.9); 0 for Mecanum wheels.
+    - `gap`: the angular width of the excitation: θ_s (eq. 3.10) for the sine profiles,
+      θ_s + 2δ for the geometric one (the fillets widen the off-rim interval by δ each side).
+    - `k`: the sine's wavenumber (2π/θ_s printed, π/θ_s half sine, n Mecanum); 0 for the
+      geometric profile.
+    - `depth`: the deepest point, |e| at the gap centre (m).
+    - `offset`: δ, the angle between a roller's sharp-corner position and its fillet centre,
+      seen from the wheel centre (geometric profile; 0 otherwise).
+    - `inner`, `outer`: a = r_b − ρ and b = R + ρ, the distances of the envelope's pivot (the
+      fillet centre, or the corner when ρ = 0) from the wheel centre and from the sphere
+      centre (geometric profile; 0 otherwise).
+    """
 
     pitch: WheelVec
     gap: WheelVec
     k: WheelVec
     depth: WheelVec
+    offset: WheelVec
+    inner: WheelVec
+    outer: WheelVec
+
+
+def _check_form(form: str) -> None:
+    if form not in _FORMS:
+        raise ValueError(
+            f"profile form must be one of {_FORMS} (use `WheelShape.form`), got {form!r}"
+        )
+
+
+def _geometric_value(inner: Array, outer: Array, psi: Array) -> Array:
+    """e(ψ) = a cos ψ + √(b² − a² sin²ψ) − (a + b) ≤ 0: the drop of the sphere centre when it
+    pivots on a roller edge at angle ψ from the contact line (triangle wheel centre, edge,
+    sphere centre with sides a, b). Cancellation-free: −2a sin²(ψ/2) − a² sin²ψ/(q + b)."""
+    s = jnp.sin(psi)
+    q = jnp.sqrt(outer**2 - (inner * s) ** 2)
+    return -2.0 * inner * jnp.sin(0.5 * psi) ** 2 - (inner * s) ** 2 / (q + outer)
 
 
 def profile_constants(shape: WheelShape, sphere_radius: ScalarLike) -> ProfileConstants:
-    """The θ-independent part of `excitation_derivatives` (eqs. 3.6, 3.9-3.10, 4.4)."""
+    """The θ-independent part of `excitation_derivatives` (eqs. 3.6, 3.9-3.10, 4.4).
+
+    For the geometric profile (see `radius_profile`), with θ_b = (1 − η) 2π/n the roller's
+    angular coverage, the half chord x_e = r_b sin(θ_b/2) and the fillet radius ρ: the fillet
+    centre lies at a = r_b − ρ from the wheel centre, at angle φ_c = asin((x_e − ρ)/a) from
+    the roller's middle, so δ = θ_b/2 − φ_c (0 for sharp ends).
+    """
     n = jnp.asarray(shape.num_rollers, dtype=float)
+    R = jnp.asarray(sphere_radius, dtype=float)
     if shape.kind == "mecanum":
         depth = mecanum_depth(shape.roller_radius, sphere_radius)
         zero = jnp.zeros_like(depth)
-        return ProfileConstants(zero, zero, n + zero, depth)
+        return ProfileConstants(zero, zero, n + zero, depth, zero, zero, zero)
     pitch = 2.0 * jnp.pi / n  # θ_s + θ_b, eq. 3.9
     gap = shape.roundness * pitch  # θ_s, eq. 3.10
+    zero = jnp.zeros_like(gap)
+    if shape.profile == "geometric":
+        rho = shape.fillet_radius
+        r_b = shape.base_radius
+        half_roller = 0.5 * (pitch - gap)  # θ_b / 2
+        inner = r_b - rho
+        outer = R + rho + zero
+        corner = jnp.arcsin(jnp.clip((r_b * jnp.sin(half_roller) - rho) / inner, -1.0, 1.0))
+        offset = jnp.where(rho > 0.0, half_roller - corner, 0.0)
+        width = gap + 2.0 * offset
+        depth = -_geometric_value(inner, outer, 0.5 * width)
+        return ProfileConstants(pitch, width, zero, depth, offset, inner, outer)
     safe_gap = jnp.where(gap > 0.0, gap, 1.0)  # double where: no division by zero anywhere
     cycles = 2.0 if shape.profile == "thesis" else 1.0
     k = cycles * jnp.pi / safe_gap
     depth = gap_depth(n, shape.roundness, shape.base_radius, sphere_radius)
-    return ProfileConstants(pitch, gap, k, depth)
+    return ProfileConstants(pitch, gap, k, depth, zero, zero, zero)
 
 
 def _gap_phase(consts: ProfileConstants, theta: Array) -> tuple[Array, Array]:
-    """Local angle φ = θ mod pitch ∈ [0, pitch) and whether it lies in the gap (φ < θ_s;
-    never when η = 0): the reduction every standard-wheel profile form shares."""
-    phi = jnp.mod(theta, consts.pitch)
+    """Local angle φ = (θ + δ) mod pitch ∈ [0, pitch) and whether it lies in the excitation
+    interval (φ < `gap`; never when it is empty): the reduction every standard-wheel profile
+    form shares (δ = 0 except for the filleted geometric profile)."""
+    phi = jnp.mod(theta + consts.offset, consts.pitch)
     phi = jnp.where(phi >= consts.pitch, phi - consts.pitch, phi)  # mod can round up
     return phi, phi < consts.gap
 
 
+def _geometric_derivatives(consts: ProfileConstants, theta: Array):
+    """(e, de/dθ, d²e/dθ², ψ, inside) of the geometric envelope: ψ = min(φ, w − φ) is the
+    angle from the contact line to the nearer pivot (edge or fillet centre)."""
+    phi, inside = _gap_phase(consts, theta)
+    first_half = phi < 0.5 * consts.gap
+    psi = jnp.where(inside, jnp.where(first_half, phi, consts.gap - phi), 0.0)
+    a, b = consts.inner, consts.outer
+    s, c = jnp.sin(psi), jnp.cos(psi)
+    q = jnp.sqrt(b**2 - (a * s) ** 2)
+    e = _geometric_value(a, b, psi)
+    de_dpsi = -a * s - a**2 * s * c / q
+    d2e = -a * c - a**2 * (c**2 - s**2) / q - a**4 * (s * c) ** 2 / q**3
+    sign = jnp.where(first_half, 1.0, -1.0)
+    return (
+        jnp.where(inside, e, 0.0),
+        jnp.where(inside, sign * de_dpsi, 0.0),
+        jnp.where(inside, d2e, 0.0),
+        psi,
+        inside,
+    )
+
+
 def profile_derivatives(
-    kind: str, consts: ProfileConstants, theta: WheelVec
+    form: str, consts: ProfileConstants, theta: WheelVec
 ) -> tuple[WheelVec, WheelVec, WheelVec]:
-    """(e, de/dθ, d²e/dθ²) from precomputed `profile_constants` (the hot-loop form)."""
-    if kind == "mecanum":
+    """(e, de/dθ, d²e/dθ²) from precomputed `profile_constants` (the hot-loop form);
+    `form` is `WheelShape.form`."""
+    _check_form(form)
+    if form == "mecanum":
         s = jnp.sin(consts.k * theta)
         c = jnp.cos(consts.k * theta)
         d = consts.depth
         return -d * s, -d * consts.k * c, d * consts.k**2 * s
+    if form == "geometric":
+        return _geometric_derivatives(consts, theta)[:3]
     phi, inside = _gap_phase(consts, theta)
     s = jnp.sin(consts.k * phi)
     c = jnp.cos(consts.k * phi)
@@ -330,12 +449,16 @@ def profile_derivatives(
 
 
 def profile_value_rate(
-    kind: str, consts: ProfileConstants, theta: Array, theta_dot: Array
+    form: str, consts: ProfileConstants, theta: Array, theta_dot: Array
 ) -> Array:
-    """[e, ė] stacked on the last axis (…, 2·wheels), with ė = θ̇ de/dθ (eq. 3.2), from one
-    sine evaluation: cos x = sin(x + π/2). The simulator's hot loop; same values as
-    `profile_derivatives` to rounding."""
-    if kind == "mecanum":
+    """[e, ė] stacked on the last axis (…, 2·wheels), with ė = θ̇ de/dθ (eq. 3.2). The
+    simulator's hot loop; same values as `profile_derivatives` to rounding (the sine forms
+    take cos x = sin(x + π/2), so one sine evaluation serves both)."""
+    _check_form(form)
+    if form == "geometric":
+        e, de, _, _, _ = _geometric_derivatives(consts, theta)
+        return jnp.concatenate([e, de * theta_dot], -1)
+    if form == "mecanum":
         x = consts.k * theta
         inside = jnp.ones(theta.shape, dtype=bool)
     else:
@@ -364,39 +487,87 @@ def _sin_pi(y: Array) -> Array:
 
 
 def profile_value_rate_members_last(
-    kind: str, consts: ProfileConstants, theta: Array, theta_dot: Array
+    form: str, consts: ProfileConstants, theta: Array, theta_dot: Array
 ) -> Array:
     """`profile_value_rate` for a batch stored members-last: `consts` leaves (wheels, B) and
     `theta`, `theta_dot` (…, wheels, B) (B may be 1 for members that share them);
     returns [e; ė] stacked on axis −2, shape (…, 2·wheels, B). The batched simulator's
     kernel (`_simulate._profile`): elementwise in the members, so they fill the SIMD
-    lanes. Standard wheels use `_sin_pi` on the reduced angle (inside the gap
-    x = k φ ∈ [0, 2π) for the printed profile, [0, π) for the half-sine, so sin x =
-    sin(π − x) and cos x = sin(π/2 − x) with both arguments wrapped into [−π, π]); equal to
-    `profile_value_rate` within ~1e-15 relative to the depth (tested)."""
-    if kind == "mecanum":
+    lanes. The sine forms use `_sin_pi` on the reduced angle (inside the gap x = k φ ∈
+    [0, 2π) for the printed profile, [0, π) for the half-sine, so sin x = sin(π − x) and
+    cos x = sin(π/2 − x) with both arguments wrapped into [−π, π]); the geometric form takes
+    sin(ψ/2) and cos(ψ/2) = sin(π/2 − ψ/2) by the same polynomial (ψ ∈ [0, π/2]) and a
+    square root. Equal to `profile_value_rate` within ~1e-15 relative to the depth (tested)."""
+    _check_form(form)
+    if form == "mecanum":
         x = consts.k * theta
         d = -consts.depth
         s, c = jnp.sin(x), jnp.cos(x)
-    else:
-        phi, inside = _gap_phase(consts, theta)
-        x = consts.k * phi
-        d = jnp.where(inside, -consts.depth, 0.0)
-        # outside the gap x may be large (masked by d = 0): clip so the polynomial stays finite
-        y1 = jnp.clip(jnp.pi - x, -jnp.pi, jnp.pi)
-        y2 = 0.5 * jnp.pi - x
-        y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
-        s, c = _sin_pi(y1), _sin_pi(y2)
+        return jnp.concatenate([d * s, (d * consts.k * theta_dot) * c], -2)
+    phi, inside = _gap_phase(consts, theta)
+    if form == "geometric":
+        half = 0.5 * consts.gap
+        psi = jnp.clip(jnp.where(phi < half, phi, consts.gap - phi), 0.0, 0.5 * jnp.pi)
+        sh = _sin_pi(0.5 * psi)
+        ch = _sin_pi(0.5 * jnp.pi - 0.5 * psi)
+        a, b = consts.inner, consts.outer
+        s = 2.0 * sh * ch
+        c = 1.0 - 2.0 * sh * sh
+        q = jnp.sqrt(b * b - (a * s) ** 2)
+        e = -2.0 * a * sh * sh - (a * s) ** 2 / (q + b)
+        de = jnp.where(phi < half, 1.0, -1.0) * (-a * s - a * a * s * c / q)
+        return jnp.concatenate(
+            [jnp.where(inside, e, 0.0), jnp.where(inside, de * theta_dot, 0.0)], -2
+        )
+    x = consts.k * phi
+    d = jnp.where(inside, -consts.depth, 0.0)
+    # outside the gap x may be large (masked by d = 0): clip so the polynomial stays finite
+    y1 = jnp.clip(jnp.pi - x, -jnp.pi, jnp.pi)
+    y2 = 0.5 * jnp.pi - x
+    y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
+    s, c = _sin_pi(y1), _sin_pi(y2)
     return jnp.concatenate([d * s, (d * consts.k * theta_dot) * c], -2)
+
+
+def rolling_radius(form: str, consts: ProfileConstants, theta: WheelVec, base_radius) -> WheelVec:
+    """Effective rolling radius r_eff(θ): the sphere's contact point moves along the wheel's
+    actuation direction at θ̇ r_eff, so R (R̂ᵢ × v̂ᵢ)·Ω = θ̇ᵢ r_eff,ᵢ − v̂ᵢ·Ṙ_c (eqs. 2.8-2.9
+    with the contact point off the contact line and a moving sphere centre Ṙ_c).
+
+    With P the wheel's contact point and u the unit normal from P to the sphere centre, the
+    wheel's surface velocity along the contact tangent is θ̇ P·u. For the geometric profile
+    in a gap the sphere pivots on the edge (or fillet) at angle ψ, tilted from the contact
+    line by β with sin β = (a/b) sin ψ, so r_eff = a cos(ψ + β) + ρ (r_b on a roller). For the
+    sine profiles and Mecanum wheels, whose contact point stays on the contact line, r_eff =
+    r_w = r_b + e.
+
+    **Arguments:**
+
+    - `form`, `consts`: `WheelShape.form` and `profile_constants`.
+    - `theta`: wheel angles (rad), (wheels,) or with leading axes.
+    - `base_radius`: r_b (m), (wheels,).
+
+    **Returns:**
+
+    r_eff (m), the shape of `theta`.
+    """
+    _check_form(form)
+    if form != "geometric":
+        return base_radius + profile_derivatives(form, consts, theta)[0]
+    _, _, _, psi, inside = _geometric_derivatives(consts, theta)
+    a, b = consts.inner, consts.outer
+    beta = jnp.arcsin(a * jnp.sin(psi) / b)
+    rho = base_radius - a
+    return jnp.where(inside, a * jnp.cos(psi + beta) + rho, base_radius)
 
 
 def excitation_derivatives(
     shape: WheelShape, theta: WheelVec, sphere_radius: ScalarLike
 ) -> tuple[WheelVec, WheelVec, WheelVec]:
-    """(e, de/dθ, d²e/dθ²) with e = r_w − r_b, analytic on each smooth piece (eqs. 3.8,
-    3.11, 4.6); see `radius_profile`."""
+    """(e, de/dθ, d²e/dθ²) with e = r_w − r_b, analytic on each smooth piece (eqs. 3.6,
+    3.8, 3.11, 4.6); see `radius_profile`."""
     theta = jnp.asarray(theta)
-    return profile_derivatives(shape.kind, profile_constants(shape, sphere_radius), theta)
+    return profile_derivatives(shape.form, profile_constants(shape, sphere_radius), theta)
 
 
 def radius_profile(
@@ -404,20 +575,32 @@ def radius_profile(
 ) -> tuple[WheelVec, WheelVec, WheelVec]:
     """Contact radius r_w(θ) and its first two derivatives for every wheel (eqs. 3.8, 3.11, 4.6).
 
-    Standard wheels, with the local angle φ = θ mod (2π/n) and θ_s = η 2π/n:
+    Standard wheels, with the local angle φ = θ mod (2π/n) and θ_s = η 2π/n (the gap is
+    φ ∈ [0, θ_s), the roller φ ∈ [θ_s, 2π/n)):
 
+    - `profile="geometric"` (default): the rigid contact envelope of a sphere of radius R
+      on barrel rollers whose outer surface lies on the rim circle r_b (in the wheel plane,
+      which holds the sphere centre, a roller's profile is an arc of that circle; the
+      closest roller point to the sphere centre lies in that plane, so the 3-D contact is
+      this planar one). On a roller r_w = r_b. In a gap the sphere pivots on the nearer
+      roller edge at angle ψ = min(φ, θ_s − φ) from the contact line:
+      r_w = r_b cos ψ + √(R² − r_b² sin²ψ) − R, which equals the thesis' eq. 3.6 depth at the
+      gap centre, where the two edges hold the sphere together and the envelope has a cusp
+      (the only slope discontinuity: at the edges the slope is continuous, only the
+      curvature jumps). With rounded ends of fillet radius ρ the pivot is the fillet centre,
+      at a = r_b − ρ from the wheel centre and δ beyond the corner position (see
+      `profile_constants`): the same formula with r_b → a, R → R + ρ and the interval
+      widened by δ on each side. The sphere never rises above r_b.
     - `profile="thesis"` (printed eqs. 3.8/3.11): r_w = r_b − Δr sin(2π φ/θ_s) for
       φ < θ_s, else r_b. A full sine period, a dip and then a bump to r_b + Δr.
     - `profile="half_sine"`: r_w = r_b − Δr sin(π φ/θ_s) for φ < θ_s, else r_b. A single
-      dip of depth Δr that never exceeds r_b: the sphere sinks into the gap (a physically
-      motivated alternative, see NOTES item 4).
+      dip of depth Δr that never exceeds r_b.
 
-    with Δr from `gap_depth`. At η = 0, r_w = r_b exactly. Mecanum wheels follow eq. 4.6,
-    r_w = r_b − Δr sin(n θ), with Δr from `mecanum_depth` (smooth everywhere).
+    with Δr from `gap_depth`. At η = 0 (and ρ = 0), r_w = r_b exactly. Mecanum wheels follow
+    eq. 4.6, r_w = r_b − Δr sin(n θ), with Δr from `mecanum_depth` (smooth everywhere).
 
-    The standard profiles have slope discontinuities at the gap edges (see `kink_angles`);
-    the derivatives are analytic on each smooth piece and take the one-sided value from
-    the right at a kink.
+    The standard profiles have slope discontinuities (see `kink_angles`); the derivatives
+    are analytic on each smooth piece and take the one-sided value from the right at a kink.
 
     **Arguments:**
 
@@ -477,12 +660,14 @@ def radius_rates(
 
 
 class KinkAngles(NamedTuple):
-    """Local angles (within one roller pitch) of the profile's slope discontinuities.
+    """Local angles (within one roller pitch, φ = θ mod 2π/n) of the profile's slope
+    discontinuities.
 
     **Fields:**
 
-    - `angles`: shape (wheels, 2), rad; column 0 is the gap start (0), column 1 the gap end
-      θ_s. Always finite.
+    - `angles`: shape (wheels, 2), rad. Sine profiles: column 0 is the gap start (0),
+      column 1 the gap end θ_s. Geometric profile: column 0 is the cusp at the gap centre
+      θ_s/2, column 1 is unused (masked). Always finite.
     - `mask`: shape (wheels, 2), bool; True where that angle is a real kink.
     """
 
@@ -493,9 +678,12 @@ class KinkAngles(NamedTuple):
 def kink_angles(shape: WheelShape) -> KinkAngles:
     """Where the wheel profile's slope jumps, as local angles in [0, 2π/n).
 
-    Standard wheels with 0 < η < 1 have kinks at φ = 0 and φ = θ_s. At η = 1 the gap end
+    Sine profiles with 0 < η < 1 have kinks at φ = 0 and φ = θ_s. At η = 1 the gap end
     coincides with the next gap start: the thesis profile is then a plain sine (no kink),
-    the half-sine profile keeps one kink at 0. η = 0 and Mecanum wheels have none.
+    the half-sine profile keeps one kink at 0. The geometric envelope is C¹ at the roller
+    edges (only its curvature jumps there) and has one kink, the cusp at the gap centre
+    φ = θ_s/2, whenever its interval is not empty (η > 0 or a fillet). η = 0 (sharp ends)
+    and Mecanum wheels have none.
 
     **Arguments:**
 
@@ -509,6 +697,10 @@ def kink_angles(shape: WheelShape) -> KinkAngles:
     angles = jnp.stack([jnp.zeros_like(gap), gap], axis=-1)
     if shape.kind == "mecanum":
         return KinkAngles(angles, jnp.zeros(angles.shape, dtype=bool))
+    if shape.profile == "geometric":
+        centre = jnp.stack([0.5 * gap, jnp.zeros_like(gap)], axis=-1)
+        has = (shape.roundness > 0.0) | (shape.fillet_radius > 0.0)
+        return KinkAngles(centre, jnp.stack([has, jnp.zeros_like(has)], axis=-1))
     has_gap = shape.roundness > 0.0
     partial = shape.roundness < 1.0
     start = has_gap & partial if shape.profile == "thesis" else has_gap
@@ -539,7 +731,10 @@ def peak_excitation(shape: WheelShape, sphere_radius: ScalarLike) -> PeakExcitat
 
     With amplitude Δr and wavenumber k of the sine in eqs. 3.11 / 4.6, the peaks are Δr,
     k Δr and k² Δr: k = 2π/θ_s = n/η (thesis profile), π/θ_s (half sine) or n (Mecanum).
-    All three are 0 at η = 0 (with finite gradients there).
+    For the geometric envelope (see `radius_profile`) the deepest point and the steepest
+    slope are at the cusp, ψ = w/2 (w the interval width), and the largest curvature at the
+    pivot, ψ = 0: |e''(0)| = a + a²/b (a = r_b − ρ, b = R + ρ). All three are 0 at η = 0
+    (sharp ends) with finite gradients there.
 
     **Arguments:**
 
@@ -554,6 +749,14 @@ def peak_excitation(shape: WheelShape, sphere_radius: ScalarLike) -> PeakExcitat
     if shape.kind == "mecanum":
         depth = mecanum_depth(shape.roller_radius, sphere_radius)
         return PeakExcitation(depth, depth * n, depth * n**2)
+    if shape.profile == "geometric":
+        consts = profile_constants(shape, sphere_radius)
+        has = consts.gap > 0.0
+        psi = 0.5 * consts.gap
+        a, b = consts.inner, consts.outer
+        s, c = jnp.sin(psi), jnp.cos(psi)
+        slope = a * s + a**2 * s * c / jnp.sqrt(b**2 - (a * s) ** 2)
+        return PeakExcitation(consts.depth, slope, jnp.where(has, a + a**2 / b, 0.0))
     gap = shape.roundness * 2.0 * jnp.pi / n
     has_gap = gap > 0.0
     cycles = 2.0 if shape.profile == "thesis" else 1.0

@@ -183,7 +183,13 @@ def test_half_sine_profile_is_a_single_dip():
 # --------------------------------------------------------------------- derivatives
 
 _SHAPES = {
-    "thesis": lambda: WheelShape.standard([14.0, 12.0, 20.0], [0.4485, 0.3, 1.0], R_B),
+    "thesis": lambda: WheelShape.standard(
+        [14.0, 12.0, 20.0], [0.4485, 0.3, 1.0], R_B, profile="thesis"
+    ),
+    "geometric": lambda: WheelShape.standard([14.0, 12.0, 20.0], [0.4485, 0.3, 0.9], R_B),
+    "geometric_fillet": lambda: WheelShape.standard(
+        [14.0, 12.0, 20.0], [0.4485, 0.3, 0.6], R_B, fillet_radius=[4e-4, 1e-3, 2e-4]
+    ),
     "half_sine": lambda: WheelShape.standard(
         [14.0, 12.0, 20.0], [0.4485, 0.3, 0.9], R_B, profile="half_sine"
     ),
@@ -248,7 +254,7 @@ def test_radius_rates_are_the_chain_rule():
 
 
 def test_kink_angles_are_where_the_slope_jumps():
-    shape = WheelShape.standard([14.0, 14.0, 14.0], [ETA, 0.0, 1.0], R_B)
+    shape = WheelShape.standard([14.0, 14.0, 14.0], [ETA, 0.0, 1.0], R_B, profile="thesis")
     kinks = _kinks(shape)
     assert kinks.angles.shape == (3, 2) and kinks.mask.shape == (3, 2)
     assert np.all(np.isfinite(kinks.angles))
@@ -275,7 +281,8 @@ def test_kink_angles_are_where_the_slope_jumps():
 @pytest.mark.parametrize("name", list(_SHAPES))
 def test_peak_excitation_matches_dense_sampling(name):
     shape = _SHAPES[name]()
-    thetas = _pitch_samples(shape)
+    # the kinks themselves too: the geometric envelope's extremes sit on its cusp
+    thetas = np.concatenate([_pitch_samples(shape)[:-2], np.asarray(_kinks(shape).angles).T])
     r, d, dd = _profile_batch(shape, thetas)
     peaks = _peaks(shape, R_SPHERE)
     e = r - np.asarray(shape.base_radius)
@@ -412,6 +419,7 @@ def test_other_invalid_inputs_raise():
             roundness=jnp.ones(3),
             base_radius=jnp.ones(3),
             roller_radius=jnp.ones(3),
+            fillet_radius=jnp.zeros(3),
         )
     with pytest.raises(ValueError, match="profile"):
         WheelShape.standard(14.0, 0.4, R_B, profile="square")
@@ -423,6 +431,7 @@ def test_other_invalid_inputs_raise():
             roundness=jnp.ones(2),
             base_radius=jnp.ones(3),
             roller_radius=jnp.ones(3),
+            fillet_radius=jnp.zeros(3),
         )
     with pytest.raises(ValueError, match="base_radius"):
         WheelShape.standard([14.0, 14.0, 14.0], 0.4, [R_B, R_B])
@@ -479,3 +488,185 @@ def test_jit_does_not_retrace_on_new_values():
     )
     with pytest.raises(Exception):  # a different static kind needs (and forbids) a new trace
         f(WheelShape.mecanum(16.0, 0.01, R_B), jnp.array([0.1, 0.2, 0.3]), 1.22)
+
+
+# --------------------------------------------------------------------- geometric envelope
+
+
+def _roller_curves(n, eta, r_b, rho):
+    """The wheel-plane cross-section of one barrel roller centred on the +y axis, as curves
+    p(t), t ∈ [0, 1]: the rim arc (radius r_b about the wheel centre), the two fillets and
+    the two flat end faces (perpendicular to the roller axis, down to the axis). Built from
+    the geometry alone (no envelope formula)."""
+    half = 0.5 * (1.0 - eta) * 2.0 * np.pi / n  # θ_b / 2
+    x_e = r_b * np.sin(half)  # half chord: the end faces are x = ±x_e
+    axis_y = 0.5 * r_b * np.cos(half)  # roller axis height (any value below the corners)
+    if rho == 0.0:
+        phi_c = half
+        corner_y = r_b * np.cos(half)
+    else:
+        a = r_b - rho
+        phi_c = np.arcsin((x_e - rho) / a)
+        cx, cy = a * np.sin(phi_c), a * np.cos(phi_c)
+        corner_y = cy
+    curves = [lambda t: r_b * np.stack([np.sin((2 * t - 1) * phi_c), np.cos((2 * t - 1) * phi_c)])]
+    for sgn in (1.0, -1.0):
+        if rho > 0.0:
+            # fillet from the rim tangent point (angle φ_c) to the end face (normal along +x)
+            curves.append(
+                lambda t, s=sgn: np.stack(
+                    [
+                        s * (cx + rho * np.sin(phi_c + t * (0.5 * np.pi - phi_c))),
+                        cy + rho * np.cos(phi_c + t * (0.5 * np.pi - phi_c)),
+                    ]
+                )
+            )
+        curves.append(
+            lambda t, s=sgn: np.stack([s * x_e + 0 * t, corner_y + t * (axis_y - corner_y)])
+        )
+    return curves
+
+
+def _brute_force_radius(n, eta, r_b, rho, R, theta):
+    """r_w(θ) by brute force: the sphere centre sits on the contact line at the largest
+    height d where its distance to every roller curve is still ≥ R (found by bisection),
+    distances by dense sampling plus bounded scalar minimisation of each curve parameter.
+    Also returns the contact point and its unit normal (towards the sphere centre)."""
+    from scipy.optimize import brentq, minimize_scalar
+
+    pitch = 2.0 * np.pi / n
+    gap = eta * pitch
+    curves = _roller_curves(n, eta, r_b, rho)
+    # roller j's middle sits at wheel angle θ_s + θ_b/2 + j·pitch, and the wheel angle θ
+    # brings local angle φ = θ mod pitch onto the contact line: roller centre angle from the
+    # contact line is (θ_s + θ_b/2 + j pitch) − θ
+    mid = gap + 0.5 * (pitch - gap)
+    rots = [mid + j * pitch - np.mod(theta, pitch) for j in range(-2, 3)]
+
+    def dist(dh, want_point=False):
+        best = (np.inf, None)
+        for ang in rots:
+            c, s_ = np.cos(ang), np.sin(ang)
+            rot = np.array([[c, s_], [-s_, c]])  # roller frame → contact frame (clockwise)
+            for curve in curves:
+                ts = np.linspace(0.0, 1.0, 201)
+                pts = rot @ curve(ts)
+                dd = np.hypot(pts[0], pts[1] - dh)
+                k = int(np.argmin(dd))
+                lo, hi = ts[max(k - 1, 0)], ts[min(k + 1, 200)]
+                res = minimize_scalar(
+                    lambda t: float(np.hypot(*(rot @ curve(np.array([t])) - [[0.0], [dh]])).item()),
+                    bounds=(lo, hi),
+                    method="bounded",
+                    options={"xatol": 1e-14},
+                )
+                if res.fun < best[0]:
+                    best = (res.fun, (rot @ curve(np.array([res.x])))[:, 0])
+        return best if want_point else best[0]
+
+    d = brentq(lambda dh: dist(dh) - R, R + 0.5 * r_b, R + r_b + 1e-9, xtol=1e-14)
+    _, p = dist(d, want_point=True)
+    u = (np.array([0.0, d]) - p) / np.hypot(*(np.array([0.0, d]) - p))
+    return d - R - r_b, p, u
+
+
+_GEOMETRIC_CASES = [
+    # (n, η, r_b, fillet ρ, R): the thesis wheel, a coarse wheel on a small sphere, fillets
+    (14.0, 0.4485, 0.0758, 0.0, 1.22),
+    (6.0, 0.6, 0.05, 0.0, 0.15),
+    (14.0, 0.4485, 0.0758, 1.5e-3, 1.22),
+    (8.0, 0.25, 0.04, 2e-3, 0.3),
+]
+
+
+@pytest.mark.parametrize("case", _GEOMETRIC_CASES)
+def test_geometric_profile_matches_brute_force_contact(case):
+    """The envelope against a brute-force minimum-distance computation over the roller
+    cross-sections, to 1e-9 m, across the gap, the cusp, the fillets and the roller; and the
+    rolling radius against P·u from the brute-force contact point (P) and normal (u)."""
+    from atlasjax._wheel_shape import profile_constants, rolling_radius
+
+    n, eta, r_b, rho, R = case
+    shape = WheelShape.standard(n, eta, r_b, fillet_radius=rho, num_wheels=1)
+    pitch = 2.0 * np.pi / n
+    thetas = np.concatenate(
+        [np.linspace(-0.3, 1.3, 23) * eta * pitch, [0.5 * eta * pitch, 0.6 * pitch + 3 * pitch]]
+    )
+    consts = profile_constants(shape, R)
+    for th in thetas:
+        e_ref, p, u = _brute_force_radius(n, eta, r_b, rho, R, th)
+        r_w = float(radius_profile(shape, jnp.array([th]), R)[0][0])
+        # bisection and bounded minimisation converge to ~1e-14 m; 1e-9 is the issue's bar
+        assert abs((r_w - r_b) - e_ref) < 1e-9, (th, r_w - r_b, e_ref)
+        r_eff = float(rolling_radius("geometric", consts, jnp.array([th]), shape.base_radius)[0])
+        assert abs(r_eff - float(p @ u)) < 1e-9, (th, r_eff, float(p @ u))
+
+
+def test_geometric_profile_depth_is_eq_3_6_and_never_above_r_b():
+    shape = _thesis_shape("geometric")
+    thetas = _pitch_samples(shape, 20_001)
+    r, _, _ = _profile_batch(shape, thetas)
+    assert np.all(r <= R_B)
+    depth = float(_gap_depth(N_ROLLERS, ETA, R_B, R_SPHERE))
+    np.testing.assert_allclose(np.min(r), R_B - depth, rtol=0, atol=1e-15)
+    # on the rollers the sphere rests on the rim: exactly r_b
+    on_roller = (thetas[:, 0] % PITCH) >= GAP
+    assert np.all(r[on_roller] == R_B)
+    # symmetric about the gap centre, with a cusp there (slopes ±, equal magnitude)
+    e_left = _profile(shape, np.full(3, 0.5 * GAP - 1e-3), R_SPHERE)
+    e_right = _profile(shape, np.full(3, 0.5 * GAP + 1e-3), R_SPHERE)
+    np.testing.assert_allclose(e_left[0], e_right[0], rtol=1e-12)
+    np.testing.assert_allclose(e_left[1], -e_right[1], rtol=1e-12)
+    assert float(e_left[1][0]) < -1e-3
+
+
+def test_geometric_profile_is_c1_at_the_roller_edges():
+    for shape in (_thesis_shape("geometric"), _SHAPES["geometric_fillet"]()):
+        from atlasjax._wheel_shape import profile_constants
+
+        c = profile_constants(shape, R_SPHERE)
+        edges = np.asarray(c.gap - c.offset)  # end of the excitation interval (φ frame)
+        eps = 1e-7
+        _, d_in, dd_in = _profile(shape, edges - eps, R_SPHERE)
+        _, d_out, dd_out = _profile(shape, edges + eps, R_SPHERE)
+        # slope continuous (→ 0 at the edge, linearly in eps); curvature jumps
+        assert np.all(np.abs(np.asarray(d_in)) < 1e-6 * R_B)
+        assert np.all(np.asarray(d_out) == 0.0)
+        assert np.all(np.abs(np.asarray(dd_in)) > 0.5 * R_B)
+
+
+def test_geometric_kinks_are_the_cusps():
+    shape = WheelShape.standard([14.0, 14.0, 14.0], [ETA, 0.0, 0.3], R_B)
+    kinks = _kinks(shape)
+    np.testing.assert_array_equal(kinks.mask, [[True, False], [False, False], [True, False]])
+    np.testing.assert_allclose(kinks.angles[:, 0], 0.5 * np.array([ETA, 0.0, 0.3]) * PITCH)
+    # a fillet makes a dip (and a cusp) even without a gap
+    filleted = WheelShape.standard(14.0, 0.0, R_B, fillet_radius=1e-3, num_wheels=1)
+    assert bool(_kinks(filleted).mask[0, 0])
+    e = float(excitation(filleted, jnp.zeros(1), R_SPHERE)[0])
+    assert e < -1e-6
+
+
+def test_geometric_gradients_are_finite_and_match_finite_differences():
+    def total(eta, rho, theta):
+        shape = WheelShape.standard(N_ROLLERS, eta, R_B, fillet_radius=rho, num_wheels=3)
+        return jnp.sum(excitation(shape, theta, R_SPHERE))
+
+    theta = jnp.array([0.3 * GAP, 0.7 * GAP, 0.5 * GAP + 1e-4])
+    g = jax.jit(jax.grad(total, argnums=(0, 1)))
+    ge, gr = g(ETA, 5e-4, theta)
+    h = 1e-6
+    fe = (total(ETA + h, 5e-4, theta) - total(ETA - h, 5e-4, theta)) / (2 * h)
+    fr = (total(ETA, 5e-4 + h * 1e-3, theta) - total(ETA, 5e-4 - h * 1e-3, theta)) / (2e-3 * h)
+    np.testing.assert_allclose(ge, fe, rtol=1e-6)
+    np.testing.assert_allclose(gr, fr, rtol=1e-5)
+    # at η = 0 with sharp ends (no gap at all) the gradient is finite
+    g0 = g(0.0, 0.0, theta)
+    assert all(bool(jnp.isfinite(x)) for x in g0)
+
+
+def test_fillet_radius_is_validated():
+    with pytest.raises(ValueError, match="fillet_radius"):
+        WheelShape.standard(14.0, ETA, R_B, fillet_radius=-1e-3)
+    with pytest.raises(ValueError, match="fillet_radius"):
+        WheelShape.standard(14.0, ETA, R_B, fillet_radius=0.02)  # half chord is 9.4 mm
