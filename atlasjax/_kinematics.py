@@ -56,6 +56,15 @@ def constraint_rows(layout: Layout, contact_dirs=None) -> Float[Array, "wheels 3
     return jnp.cross(Rh, vh) + cot(layout.roller_angles)[:, None] * vh
 
 
+def rolling_directions(layout: Layout) -> Float[Array, "wheels 3"]:
+    """dᵢ = v̂ᵢ − cot αᵢ (R̂ᵢ × v̂ᵢ): R aᵢ·Ω = (Ω × R R̂ᵢ)·dᵢ for the rows aᵢ of
+    `constraint_rows` (eq. 2.118), so the no-slip condition of a wheel whose sphere centre
+    moves with velocity Ṙ_c reads R aᵢ·Ω = rᵢ ωᵢ − dᵢ·Ṙ_c (d = v̂ for standard wheels)."""
+    vh = layout.actuation_dirs
+    axle = jnp.cross(layout.contact_dirs, vh)
+    return vh - cot(layout.roller_angles)[:, None] * axle
+
+
 def inverse_jacobian(layout: Layout, rows=None) -> Float[Array, "wheels 3"]:
     """J⁻¹ = R [r]⁻¹ [A] so that ω = J⁻¹ Ω (eqs. 2.22, 2.27, inverse of 2.121)."""
     A = constraint_rows(layout) if rows is None else rows

@@ -39,7 +39,7 @@ from ._dynamics import (
     traction_from_torques,
     traction_map,
 )
-from ._kinematics import constraint_rows, jacobian
+from ._kinematics import constraint_rows, jacobian, rolling_directions
 from ._metrics import safe_norm
 from ._params import PlatformParams
 from ._quaternion import quat_derivative, quat_exp, quat_mul
@@ -51,6 +51,7 @@ from ._vibration import (
     output_maps,
     outputs,
     state_space,
+    velocity_maps,
 )
 from ._wheel_shape import (
     ProfileConstants,
@@ -60,6 +61,7 @@ from ._wheel_shape import (
     profile_derivatives,
     profile_value_rate,
     profile_value_rate_members_last,
+    rolling_radius,
 )
 
 DRIVE_MODES = ("speed", "torque")
@@ -141,14 +143,25 @@ class Peaks(eqx.Module):
     required_normal: Array  # (wheels,) max_t (N_min − ΔN) [N]
     max_abs_dN: Array  # (wheels,) max_t |ΔN| [N]
     count: Array
+    sum_rate: Array  # (3,) Σ Ω_rolling over macro steps [rad/s]
+    sum_rate_kin: Array  # (3,) Σ J ω over macro steps [rad/s]
+    max_rate_dev: Array  # max_k |Ω_rolling − J ω| / |J ω|
+    min_rate_ratio: Array  # min_k |Ω_rolling| / |J ω|
+    max_rate_ratio: Array  # max_k |Ω_rolling| / |J ω|
 
 
 class Trajectory(eqx.Module):
-    """History saved once per macro step (all arrays have a leading time axis)."""
+    """History saved once per macro step (all arrays have a leading time axis).
+
+    `Omega` is the thesis' rigid kinematics J ω (eqs. 2.19/2.31), which drives the attitude;
+    `Omega_rolling` the rate a rigid roller-level contact gives for the same wheel speeds:
+    the gap's effective rolling radius and the sphere-centre motion included (see
+    `rolling_rate_correction`)."""
 
     ts: Array
     q: Array
     Omega: Array
+    Omega_rolling: Array
     wheel_angles: Array
     wheel_speeds: Array
     platform_position: Array
@@ -161,7 +174,13 @@ class Trajectory(eqx.Module):
 
 
 class SimulationResult(eqx.Module):
-    """What `simulate` returns. Units: SI. `status` 0 = ok (see `SIM_STATUS_MESSAGES`)."""
+    """What `simulate` returns. Units: SI. `status` 0 = ok (see `SIM_STATUS_MESSAGES`).
+
+    Rotation-rate fields, from the macro-step samples of `Omega_rolling` (see `Trajectory`):
+    `mean_rolling_rate` and `mean_kinematic_rate` (3,) [rad/s], the time means of Ω_rolling
+    and of J ω; `mean_rate_error` = |mean Ω_rolling − mean J ω| / |mean J ω| (a fraction; the
+    mean rate loss of the gaps); `rate_ripple_peak` = max_t |Ω_rolling − J ω| / |J ω| and
+    `rate_ripple_p2p` = max_t − min_t of |Ω_rolling| / |J ω| (fractions)."""
 
     trajectory: Trajectory | None
     peak_displacement_m: Array
@@ -177,6 +196,11 @@ class SimulationResult(eqx.Module):
     final_Omega: Array
     final_wheel_angles: Array
     final_state: Array
+    mean_rolling_rate: Array
+    mean_kinematic_rate: Array
+    mean_rate_error: Array
+    rate_ripple_peak: Array
+    rate_ripple_p2p: Array
     num_steps: int = eqx.field(static=True)
     num_macro_steps: int = eqx.field(static=True)
     status: Array = None
@@ -375,10 +399,21 @@ def simulate(
         lam0 = traction_from_torques(params, q0, Om0, drive.wheel(0.0), a0)
     m0 = _Macro(jnp.asarray(0.0), q0, Om0, th0, w0, lam0, a0, jnp.zeros(3), jnp.zeros(3))
     prof = profile_constants(params.shape, R)  # θ-independent: once, outside the scan
-    e0, de0, _ = profile_derivatives(params.shape.kind, prof, th0)
+    e0, de0, _ = profile_derivatives(params.shape.form, prof, th0)
     X_init = (
         (equilibrium_state(model, e0) if X0 is None else jnp.asarray(X0)) if nz else (jnp.zeros(0))
     )
+    # rolling rate (eqs. 2.8-2.9 with the effective rolling radius and a moving centre):
+    # R aᵢ·Ω = r_eff,ᵢ ωᵢ − dᵢ·Ṙ_c with dᵢ = v̂ᵢ − cot αᵢ (R̂ᵢ × v̂ᵢ), so Ω = J ω + ΔΩ
+    Cv, Dv = velocity_maps(model)
+    d_rows = rolling_directions(lay)
+    r_base = params.shape.base_radius
+
+    def rate_correction(th_, w_, v_c):
+        r_eff = rolling_radius(params.shape.form, prof, th_, r_base)
+        return maps.J @ (((r_eff - r_base) * w_ - d_rows @ v_c) / lay.wheel_radii)
+
+    v_c0 = (Cv @ X_init if nz else 0.0) + Dv @ (de0 * w0)
     # (the r̈ entry is a placeholder: every macro step restarts from its own r̈, see below)
     u_init = jnp.concatenate([e0, a0] + ([jnp.zeros(n)] if rdd_input else []))
     zeros_n = jnp.zeros(n)
@@ -391,6 +426,11 @@ def simulate(
         jnp.full((n,), -jnp.inf),
         zeros_n,
         jnp.asarray(0.0),
+        jnp.zeros(3),
+        jnp.zeros(3),
+        jnp.asarray(0.0),
+        jnp.asarray(jnp.inf),
+        jnp.asarray(-jnp.inf),
     )
 
     def update_stats(st, dR, el, dN, Nmin):
@@ -408,6 +448,35 @@ def simulate(
             jnp.maximum(st.required_normal, jnp.max(Nmin - dN, 0)),
             jnp.maximum(st.max_abs_dN, jnp.max(jnp.abs(dN), 0)),
             st.count + r2.shape[0],
+            st.sum_rate,
+            st.sum_rate_kin,
+            st.max_rate_dev,
+            st.min_rate_ratio,
+            st.max_rate_ratio,
+        )
+
+    def update_rate_stats(st, Om_roll, Om_kin):
+        kin = safe_norm(Om_kin)
+        moving = kin > 0.0
+        den = jnp.where(moving, kin, 1.0)
+        dev = jnp.where(moving, safe_norm(Om_roll - Om_kin) / den, 0.0)
+        ratio = jnp.where(moving, safe_norm(Om_roll) / den, 1.0)
+        return eqx.tree_at(
+            lambda p: (
+                p.sum_rate,
+                p.sum_rate_kin,
+                p.max_rate_dev,
+                p.min_rate_ratio,
+                p.max_rate_ratio,
+            ),
+            st,
+            (
+                st.sum_rate + Om_roll,
+                st.sum_rate_kin + Om_kin,
+                jnp.maximum(st.max_rate_dev, dev),
+                jnp.minimum(st.min_rate_ratio, ratio),
+                jnp.maximum(st.max_rate_ratio, ratio),
+            ),
         )
 
     # fine-step fractions s_j = j/K, j = 0..K, of the macro step and the Hermite basis
@@ -445,12 +514,12 @@ def simulate(
         #    recurrence: cubic Hermite θ(s), linear a(s) and λ(s); one profile evaluation.
         th = h00 * m.th + h10 * H * m.w + h01 * th1 + h11 * H * w1
         thd = dh00 * m.th + dh10 * m.w + dh01 * th1 + dh11 * w1
-        ev = _profile(params.shape.kind)(*prof, th, thd)  # [e, ė], (K+1, 2n)
+        ev = _profile(params.shape.form)(*prof, th, thd)  # [e, ė], (K+1, 2n)
         s_in, s_out = sj[:-1], sj[1:]
         if drive.mode != "speed":
             Nmin = minimum_normal_forces(params, (1 - s_out) * m.lam + s_out * lam1)
         if rdd_input:  # smooth part of r̈_w = θ̇² r_w″ + θ̈ r_w′ (eq. 3.3)
-            _, de, d2e = profile_derivatives(params.shape.kind, prof, th)
+            _, de, d2e = profile_derivatives(params.shape.form, prof, th)
             thdd = d2h00 * m.th + d2h10 * m.w + d2h01 * th1 + d2h11 * w1
             rdd = thd**2 * d2e + thdd * de
         # one product for both uses (slicing ev first would make XLA evaluate it twice)
@@ -475,6 +544,11 @@ def simulate(
         dR, el, dN = Y[:, :3], Y[:, 3:6], Y[:, 6:]
         u1 = jnp.concatenate([ev[-1, :n], a1] + ([rdd[-1]] if rdd_input else []))
         stats1 = update_stats(stats, dR, el, dN, Nmin)
+        # the rolling rate at the macro-step end: X = Z + W1 u there (as Xf below)
+        X1 = Z1 + W1 @ u1 if nz else Z1
+        v_c = (Cv @ X1 if nz else 0.0) + Dv @ ev[-1, n:]
+        Om_roll1 = Om1 + rate_correction(th1, w1, v_c)
+        stats1 = update_rate_stats(stats1, Om_roll1, Om1)
         if progress is not None:
             done = k + 1.0
             report = (jnp.mod(done, every) == 0) | (done == n_macro)
@@ -489,7 +563,7 @@ def simulate(
         if save_history:
             Ntot = N0 + dN[-1]
             margin = params.friction * (Ntot - minimum_normal_forces(params, lam1))
-            rec = (t_next, q1, Om1, th1, w1, Rl1, Vl1, dR[-1], el[-1], Ntot, lam1, margin)
+            rec = (t_next, q1, Om1, Om_roll1, th1, w1, Rl1, Vl1, dR[-1], el[-1], Ntot, lam1, margin)
         else:
             rec = None
         return (m1, Z1, u1, stats1), rec
@@ -530,6 +604,7 @@ def simulate(
             jnp.asarray(0.0),
             q0,
             Om0,
+            Om0 + rate_correction(th0, w0, v_c0),
             th0,
             w0,
             jnp.zeros(3),
@@ -543,6 +618,14 @@ def simulate(
         cat = [jnp.concatenate([jnp.asarray(f)[None], h], 0) for f, h in zip(first, hist)]
         traj = Trajectory(*cat)
     count = stats.count
+    mean_roll = stats.sum_rate / n_macro
+    mean_kin = stats.sum_rate_kin / n_macro
+    kin_norm = safe_norm(mean_kin)
+    mean_rate_error = jnp.where(
+        kin_norm > 0.0,
+        safe_norm(mean_roll - mean_kin) / jnp.where(kin_norm > 0, kin_norm, 1.0),
+        0.0,
+    )
     smooth = scale * _safe_root(stats.sum_p / count, smooth_p)
     smooth_el = scale * _safe_root(stats.sum_p_elastic / count, smooth_p)
     req = stats.required_normal
@@ -569,6 +652,11 @@ def simulate(
         final_Omega=mf.Om,
         final_wheel_angles=mf.th,
         final_state=Xf,
+        mean_rolling_rate=mean_roll,
+        mean_kinematic_rate=mean_kin,
+        mean_rate_error=mean_rate_error,
+        rate_ripple_peak=stats.max_rate_dev,
+        rate_ripple_p2p=stats.max_rate_ratio - stats.min_rate_ratio,
         num_steps=n_macro * substeps,
         num_macro_steps=n_macro,
         status=status.astype(jnp.int32),
@@ -629,8 +717,9 @@ def _lti_outputs_jvp(unroll, primals, tangents):
 
 
 @functools.cache
-def _profile(kind: str):
-    """`profile_value_rate` (the [e, ė] of the fine points) with a batching rule.
+def _profile(form: str):
+    """`profile_value_rate` (the [e, ė] of the fine points) with a batching rule; called as
+    `_profile(form)(*ProfileConstants, θ, θ̇)`.
 
     Under `vmap` (forward runs: batches, Monte Carlo) the rule evaluates the profile with
     the members on the last axis (`profile_value_rate_members_last`, a polynomial sine):
@@ -640,26 +729,28 @@ def _profile(kind: str):
     take the JVP rule, which differentiates `profile_value_rate`, so gradients are those of
     the single-member code.
     """
+    n_consts = len(ProfileConstants._fields)
 
-    def plain(pitch, gap, k, depth, th, thd):
-        return profile_value_rate(kind, ProfileConstants(pitch, gap, k, depth), th, thd)
+    def plain(*args):
+        consts = ProfileConstants(*args[:n_consts])
+        return profile_value_rate(form, consts, *args[n_consts:])
 
     @jax.custom_batching.custom_vmap
-    def batched(pitch, gap, k, depth, th, thd):
-        return plain(pitch, gap, k, depth, th, thd)
+    def batched(*args):
+        return plain(*args)
 
     @batched.def_vmap
     def _rule(axis_size, in_batched, *args):
         # members last; an input they share keeps a trailing axis of 1 (broadcasting)
         last = [jnp.moveaxis(x, 0, -1) if b else x[..., None] for x, b in zip(args, in_batched)]
-        pitch, gap, k, depth, th, thd = last
-        ev = profile_value_rate_members_last(kind, ProfileConstants(pitch, gap, k, depth), th, thd)
+        consts = ProfileConstants(*last[:n_consts])
+        ev = profile_value_rate_members_last(form, consts, *last[n_consts:])
         ev = jnp.broadcast_to(ev, ev.shape[:-1] + (axis_size,))
         return jnp.moveaxis(ev, -1, 0), True
 
     @jax.custom_jvp
-    def profile(pitch, gap, k, depth, th, thd):
-        return batched(pitch, gap, k, depth, th, thd)
+    def profile(*args):
+        return batched(*args)
 
     @profile.defjvp
     def _jvp(primals, tangents):

@@ -323,6 +323,23 @@ def outputs(model: LinearModel, X, e, e_dot):
     return dR, elastic, dN
 
 
+def sphere_velocity(model: LinearModel, X, e_dot):
+    """Velocity of the sphere centre relative to the platform, d(ΔR)/dt (3,) [m/s]: ΔR is a
+    position-level output, so its rate is H ẋ, linear in the reduced state X and ė (no ë)."""
+    _, xd = full_coordinates(model, X, jnp.zeros_like(e_dot), e_dot)
+    return model.H @ xd
+
+
+def velocity_maps(model: LinearModel) -> tuple[Array, Array]:
+    """(C_v, D_v) with `sphere_velocity` = C_v X + D_v ė, by forward-mode differentiation of
+    the definition (as `output_maps`)."""
+    n = model.rigid_map.shape[1]
+    X = jnp.zeros(2 * model.num_dof, dtype=model.rigid_map.dtype)
+    e = jnp.zeros(n, dtype=model.rigid_map.dtype)
+    Cv, Dv = jax.jacfwd(lambda X, ed: sphere_velocity(model, X, ed), argnums=(0, 1))(X, e)
+    return Cv, Dv
+
+
 def equilibrium_state(model: LinearModel, e0):
     """Reduced state at rest in static equilibrium with the excitation e₀ (zero velocity)."""
     m = model.num_dof

@@ -465,8 +465,8 @@ def test_output_maps_and_stacked_profile_match_their_definitions():
         consts = profile_constants(shape, 1.22)
         th = jnp.asarray(rng.uniform(-20, 20, size=(50, 3)))
         thd = jnp.asarray(rng.normal(size=(50, 3)))
-        e, de, _ = profile_derivatives(shape.kind, consts, th)
-        ev = profile_value_rate(shape.kind, consts, th, thd)
+        e, de, _ = profile_derivatives(shape.form, consts, th)
+        ev = profile_value_rate(shape.form, consts, th, thd)
         np.testing.assert_allclose(ev[:, :3], e, rtol=0, atol=1e-15 * float(jnp.max(jnp.abs(e))))
         np.testing.assert_allclose(
             ev[:, 3:], de * thd, rtol=0, atol=1e-14 * float(jnp.max(jnp.abs(de * thd)))
@@ -474,7 +474,9 @@ def test_output_maps_and_stacked_profile_match_their_definitions():
         np.testing.assert_array_equal(e, aj.excitation(shape, th, 1.22))
 
 
-@pytest.mark.parametrize("profile", ["thesis", "half_sine", "mecanum"])
+@pytest.mark.parametrize(
+    "profile", ["geometric", "geometric_fillet", "thesis", "half_sine", "mecanum"]
+)
 def test_members_last_profile_matches_profile_value_rate(profile):
     """The batched simulator's kernel (members on the last axis, polynomial sine) against
     the single-member form, per member: angles far outside one pitch, negative ones, and
@@ -492,6 +494,10 @@ def test_members_last_profile_matches_profile_value_rate(profile):
     for i, eta in enumerate(etas):
         if profile == "mecanum":  # members differ in the roller radius
             sh = aj.WheelShape.mecanum(16.0, 5e-3 + 2e-3 * i, 0.0758, num_wheels=3)
+        elif profile == "geometric_fillet":  # η = 1 leaves no roller for a fillet: 0.95
+            sh = aj.WheelShape.standard(
+                14.0, min(eta, 0.95), 0.0758, num_wheels=3, fillet_radius=4e-4 * (i % 3)
+            )
         else:
             sh = aj.WheelShape.standard(14.0, eta, 0.0758, num_wheels=3, profile=profile)
         shapes.append(sh)
@@ -499,22 +505,24 @@ def test_members_last_profile_matches_profile_value_rate(profile):
     th = jnp.asarray(rng.uniform(-30, 30, size=(len(etas), 40, 3)))
     thd = jnp.asarray(rng.normal(size=(len(etas), 40, 3)))
     ref = jnp.stack(
-        [profile_value_rate(sh.kind, c, t, v) for sh, c, t, v in zip(shapes, consts, th, thd)]
+        [profile_value_rate(sh.form, c, t, v) for sh, c, t, v in zip(shapes, consts, th, thd)]
     )
     last = ProfileConstants(*[jnp.stack(x, -1) for x in zip(*consts)])
     got = profile_value_rate_members_last(
-        shapes[0].kind, last, jnp.moveaxis(th, 0, -1), jnp.moveaxis(thd, 0, -1)
+        shapes[0].form, last, jnp.moveaxis(th, 0, -1), jnp.moveaxis(thd, 0, -1)
     )
     got = jnp.moveaxis(got, -1, 0)
     assert got.shape == ref.shape and bool(jnp.all(jnp.isfinite(got)))
     depth = np.array([float(jnp.max(c.depth)) for c in consts])
     scale_e = depth[:, None, None] + 1e-300
-    scale_v = (depth * np.array([float(jnp.max(c.k)) for c in consts]))[:, None, None] + 1e-300
+    # slope scale: k Δr for the sine forms; the cusp slope for the geometric envelope
+    slope = np.array([float(jnp.max(aj.peak_excitation(sh, 1.22).velocity)) for sh in shapes])
+    scale_v = slope[:, None, None] + 1e-300
     err_e = np.max(np.abs(np.asarray(got - ref))[..., :3] / scale_e)
     err_v = np.max(np.abs(np.asarray(got - ref))[..., 3:] / (scale_v * np.max(np.abs(thd))))
     # the polynomial sine: rounding of its alternating terms, ~1e-15 of the depth
     assert err_e < 1e-14 and err_v < 1e-14
-    if profile != "mecanum":  # η = 0: no gap, exactly zero
+    if profile not in ("mecanum", "geometric_fillet"):  # η = 0: no gap, exactly zero
         assert float(jnp.max(jnp.abs(got[0]))) == 0.0
 
 
