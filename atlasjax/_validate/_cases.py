@@ -1,0 +1,145 @@
+"""Validation cases: platforms, wheel speeds and the atlasjax model that matches MuJoCo's.
+
+Thesis chapter-4 geometry (`thesis_atlas_params`): R = 1.22 m, r_b = 7.58 cm, 14 rollers,
+η = 0.4485, M_s = 5 kg; Mecanum: 16 rollers of r_r = 9 mm at α = 45°. Wheel speeds are
+scaled (1, √2, π/2) sets (irrational ratios, so the three wheels' gap phases never repeat
+together). The four-wheel case takes consistent speeds ω = J⁻¹ Ω (eq. 2.27), so no wheel has
+to slip.
+
+atlasjax side: `vibration_model="coupled"` with `rigid_mount=True` (MuJoCo's hubs are fixed)
+and, for three wheels, `rigid_contact=True`: the exact constraint ΔR = [R̂]⁻ᵀ (r_b − r_w),
+the limit MuJoCo's stiff contact converges to (its penetration tracks the geometry with a
+time constant τ, see docs/validation.md). Four contacts over-constrain the sphere centre,
+so that case uses elastic contacts of MuJoCo's own static stiffness (measured on the same
+model: normal force / penetration) with critical damping; both models are then stiff
+enough to be quasi-static, where each contact is a spring of equal stiffness and the
+sphere centre is the least-squares fit of the four contact constraints.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._layout import Layout
+from .._params import PlatformParams, make_params, thesis_atlas_params
+from .._wheel_shape import WheelShape
+
+SPEED_SETS = {
+    "s1": (1.0, math.sqrt(2.0), math.pi / 2.0),
+    "s2": (-math.sqrt(2.0), math.pi / 2.0, 1.0),
+    "s3": (0.8 * math.pi / 2.0, -0.8, 0.8 * math.sqrt(2.0)),
+}
+STANDARD_PROFILES = ("geometric", "thesis", "half_sine")
+RIGID = dict(vibration_model="coupled", rigid_contact=True, rigid_mount=True)
+
+
+@dataclass
+class Case:
+    """One comparison: a platform, constant wheel speeds [rad/s] and the profiles to run
+    on the atlasjax side (`"mecanum"` stands for eq. 4.6)."""
+
+    name: str
+    title: str
+    params: PlatformParams
+    wheel_speeds: np.ndarray
+    profiles: tuple[str, ...]
+    elastic: bool = False
+    extra: dict = field(default_factory=dict)
+
+
+def available_profiles() -> tuple[str, ...]:
+    """The standard-wheel profiles this installation's `WheelShape.standard` accepts."""
+    out = []
+    for p in STANDARD_PROFILES:
+        try:
+            WheelShape.standard(14.0, 0.4485, 0.0758, profile=p, num_wheels=3)
+        except (ValueError, TypeError):
+            continue
+        out.append(p)
+    return tuple(out)
+
+
+def with_profile(params: PlatformParams, profile: str) -> PlatformParams:
+    """`params` with its standard wheels' profile replaced (Mecanum shapes unchanged)."""
+    import equinox as eqx
+
+    sh = params.shape
+    if sh.kind == "mecanum" or sh.profile == profile:
+        return params
+    kw = {}
+    if hasattr(sh, "fillet_radius"):
+        kw["fillet_radius"] = sh.fillet_radius
+    try:
+        new = WheelShape.standard(
+            sh.num_rollers, sh.roundness, sh.base_radius, profile=profile, **kw
+        )
+    except TypeError:
+        new = WheelShape.standard(sh.num_rollers, sh.roundness, sh.base_radius, profile=profile)
+    return eqx.tree_at(lambda p: p.shape, params, new)
+
+
+def four_wheel_layout() -> Layout:
+    """Four standard wheels at 90° azimuth steps, 40° below the equator, actuation tilts
+    0°/20° alternating (a non-singular, over-actuated layout)."""
+    return Layout.from_angles(
+        np.radians([0.0, 90.0, 180.0, 270.0]),
+        np.full(4, -math.radians(40.0)),
+        np.radians([0.0, 20.0, 0.0, 20.0]),
+        sphere_radius=1.22,
+        wheel_radii=0.0758,
+    )
+
+
+def build_cases(quick: bool) -> list[Case]:
+    """The cases of `atlasjax validate` (quick: one speed set per elevation)."""
+    from .._kinematics import inverse_kinematics
+
+    profiles = available_profiles()
+    std_profiles = profiles if not quick else tuple(p for p in profiles if p != "half_sine")
+    cases = []
+    sets40 = ("s1",) if quick else ("s1", "s2", "s3")
+    sets20 = ("s2",) if quick else ("s1", "s2", "s3")
+    for elev, sets in ((40.0, sets40), (20.0, sets20)):
+        for s in sets:
+            cases.append(
+                Case(
+                    f"atlas{int(elev)}_{s}",
+                    f"Atlas {elev:g}°, standard wheels, ω = {_fmt_speeds(SPEED_SETS[s])} rad/s",
+                    thesis_atlas_params(elevation_deg=elev, **RIGID),
+                    np.asarray(SPEED_SETS[s]),
+                    std_profiles,
+                )
+            )
+    cases.append(
+        Case(
+            "mecanum40_s1",
+            "Atlas 40°, Mecanum wheels (α = 45°, 16 rollers, r_r = 9 mm), ω = "
+            f"{_fmt_speeds(SPEED_SETS['s1'])} rad/s",
+            thesis_atlas_params(elevation_deg=40.0, wheel="mecanum", **RIGID),
+            np.asarray(SPEED_SETS["s1"]),
+            ("mecanum",),
+        )
+    )
+    lay4 = four_wheel_layout()
+    base4 = make_params(lay4, sphere_mass=5.0, vibration_model="coupled", rigid_mount=True)
+    Om = np.array([0.03, -0.05, 0.09])
+    w4 = np.asarray(inverse_kinematics(lay4, Om))
+    cases.append(
+        Case(
+            "four_wheel_40",
+            "four standard wheels at 40° (tilts 0°/20°), elastic contacts of MuJoCo's "
+            f"stiffness, ω = J⁻¹ Ω for Ω = {tuple(Om)} rad/s",
+            base4,
+            w4,
+            ("geometric",) if "geometric" in profiles else profiles[:1],
+            elastic=True,
+        )
+    )
+    return cases
+
+
+def _fmt_speeds(w) -> str:
+    return "(" + ", ".join(f"{v:.4g}" for v in w) + ")"

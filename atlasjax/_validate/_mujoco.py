@@ -1,0 +1,153 @@
+"""The MuJoCo side of the validation: build the roller-level model, settle it, drive it.
+
+MuJoCo is imported lazily (it is an optional dependency, extra `mujoco`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .._export.mjcf import to_mjcf_with_info
+from .._kinematics import jacobian
+from .._params import PlatformParams
+
+
+def import_mujoco():
+    """`import mujoco` with a clear message when the optional dependency is missing."""
+    try:
+        import mujoco
+    except ImportError as e:  # pragma: no cover - exercised only without the extra
+        raise ImportError(
+            "the MuJoCo comparison needs the `mujoco` package: pip install 'atlasjax[mujoco]'"
+        ) from e
+    return mujoco
+
+
+class MujocoRun(NamedTuple):
+    """Time series of one MuJoCo run (SI units; samples every `stride` steps).
+
+    - `t` (T,) [s]; `position` (T, 3) sphere-centre position minus the static equilibrium
+      position `equilibrium` [m]; `omega` (T, 3) sphere angular velocity, world frame [rad/s];
+      `wheel_angles`, `wheel_speeds` (T, wheels) [rad], [rad/s].
+    - `equilibrium` (3,): the sphere centre settled with every wheel on a roller middle [m]
+      (the static penetration of the soft contact, subtracted from `position`).
+    - `penetration` (wheels,): contact penetration at that equilibrium [m].
+    - `steps`, `wall_s`: MuJoCo steps and wall time of the driven run.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    omega: np.ndarray
+    wheel_angles: np.ndarray
+    wheel_speeds: np.ndarray
+    equilibrium: np.ndarray
+    penetration: np.ndarray
+    steps: int
+    wall_s: float
+
+
+def _hinge_adr(mujoco, model, name):
+    j = model.joint(name).id
+    return int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j])
+
+
+def run_mujoco(
+    params: PlatformParams,
+    wheel_speeds,
+    t_end: float,
+    *,
+    settle_s: float = 0.2,
+    stride: int = 1,
+    **mjcf_options,
+) -> MujocoRun:
+    """Settle the exported model with every wheel on a roller middle, then drive it at
+    constant wheel speeds ω [rad/s] from those wheel angles for `t_end` seconds.
+
+    The driven run starts in the rigid-kinematics state: hubs at ω, the sphere at Ω = J ω
+    (eq. 2.15), every roller at the spin that rolls it without slip on the sphere at its
+    contact. **Returns:** a `MujocoRun`.
+    """
+    import time
+
+    mujoco = import_mujoco()
+    xml, info = to_mjcf_with_info(params, **mjcf_options)
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    lay = params.layout
+    n = lay.num_wheels
+    w = np.asarray(wheel_speeds, dtype=float)
+    hubs = [_hinge_adr(mujoco, model, f"wheel{i}_hinge") for i in range(n)]
+    for i, (qa, _) in enumerate(hubs):
+        data.qpos[qa] = info.reference_angles[i]
+    dt = model.opt.timestep
+    for _ in range(int(round(settle_s / dt))):
+        mujoco.mj_step(model, data)
+    eq = data.qpos[:3].copy()
+    pen = np.zeros(n)
+    for c in range(data.ncon):
+        name = model.geom(data.contact[c].geom2).name
+        i = int(name[len("wheel") :].split("_")[0])
+        pen[i] = max(pen[i], -float(data.contact[c].dist))
+    # driven run: rigid-kinematics initial velocities
+    mujoco.mj_resetData(model, data)
+    data.qpos[:3] = eq
+    for i, (qa, _) in enumerate(hubs):
+        data.qpos[qa] = info.reference_angles[i]
+    Om = np.asarray(jacobian(lay), dtype=float) @ w
+    data.qvel[3:6] = Om  # body frame = world at the identity attitude
+    R = float(lay.sphere_radius)
+    Rh = np.asarray(lay.contact_dirs, dtype=float)
+    vh = np.asarray(lay.actuation_dirs, dtype=float)
+    r_b = np.asarray(params.shape.base_radius, dtype=float)
+    for i, (qa, va) in enumerate(hubs):
+        data.qvel[va] = w[i]
+        data.ctrl[i] = w[i]
+        v_rel = np.cross(Om, R * Rh[i]) - w[i] * r_b[i] * vh[i]
+        rho = info.roller_rho[i]
+        for name, a in zip(info.roller_names[i], info.roller_axes[i]):
+            _, rva = _hinge_adr(mujoco, model, f"{name}_hinge")
+            ra = np.cross(Rh[i], a)
+            data.qvel[rva] = float(v_rel @ ra) / (rho * float(ra @ ra))
+    steps = int(round(t_end / dt))
+    m = steps // stride + 1
+    t = np.zeros(m)
+    pos = np.zeros((m, 3))
+    om = np.zeros((m, 3))
+    th = np.zeros((m, n))
+    thd = np.zeros((m, n))
+    qa_idx = [qa for qa, _ in hubs]
+    va_idx = [va for _, va in hubs]
+
+    def record(k):
+        t[k] = data.time
+        pos[k] = data.qpos[:3] - eq
+        om[k] = data.xmat[model.body("sphere").id].reshape(3, 3) @ data.qvel[3:6]
+        th[k] = data.qpos[qa_idx]
+        thd[k] = data.qvel[va_idx]
+
+    record(0)
+    t0 = time.perf_counter()
+    for s in range(1, steps + 1):
+        mujoco.mj_step(model, data)
+        if s % stride == 0:
+            record(s // stride)
+    wall = time.perf_counter() - t0
+    if not np.all(np.isfinite(pos)):
+        raise FloatingPointError("the MuJoCo run diverged (non-finite sphere position)")
+    return MujocoRun(t, pos, om, th, thd, eq, pen, steps, wall)
+
+
+def geometric_radius(shape_n, eta, r_b, R, theta):
+    """Reference geometric contact radius r_w(θ) of a sharp-cornered barrel wheel (numpy):
+    r_b on a roller; in a gap the sphere rests on the nearer corner at angle β from the
+    contact line, r_w = r_b cos β + √(R² − r_b² sin² β) − R, whose value at the gap centre
+    is r_b − Δr of eq. 3.6."""
+    pitch = 2.0 * math.pi / shape_n
+    gap = eta * pitch
+    phi = np.mod(theta, pitch)
+    beta = np.minimum(phi, gap - phi)
+    rw = r_b * np.cos(beta) + np.sqrt(R * R - (r_b * np.sin(beta)) ** 2) - R
+    return np.where(phi < gap, rw, r_b)
