@@ -49,6 +49,10 @@ _RESULT_KEYS = (
     "required_normal_forces_n",
     "required_preload_n",
     "max_dynamic_normal_force_n",
+    "mean_rolling_rate_rad_s",
+    "mean_rate_error_percent",
+    "rate_ripple_peak_percent",
+    "rate_ripple_p2p_percent",
 )
 
 #: Thesis figures of the orthogonal rigid case by roundness η (Figs. 3.6-3.9).
@@ -177,6 +181,10 @@ def timeseries_columns(traj, num_wheels: int) -> dict:
             cols[f"{prefix}_{i + 1}{unit}"] = a[:, i]
 
     vec("Omega", traj.Omega, "xyz", "_rad_s")
+    vec("Omega_rolling", traj.Omega_rolling, "xyz", "_rad_s")
+    kin = np.linalg.norm(np.asarray(traj.Omega), axis=1)
+    dev = np.linalg.norm(np.asarray(traj.Omega_rolling) - np.asarray(traj.Omega), axis=1)
+    cols["rate_ripple_percent"] = np.where(kin > 0, 100.0 * dev / np.where(kin > 0, kin, 1), 0.0)
     vec("q", traj.q, "wxyz", "")
     vec("R_l", traj.platform_position, "xyz", "_m")
     vec("V_l", traj.platform_velocity, "xyz", "_m_s")
@@ -324,6 +332,11 @@ def run(args) -> int:
             "no_slip_condition": bool(kin.no_slip),
             "kinematic_status_message": kinematic_status_message(kin.status),
             "final_Omega_rad_s": res.final_Omega,
+            "mean_rolling_rate_rad_s": res.mean_rolling_rate,
+            "mean_kinematic_rate_rad_s": res.mean_kinematic_rate,
+            "mean_rate_error_percent": 100.0 * float(res.mean_rate_error),
+            "rate_ripple_peak_percent": 100.0 * float(res.rate_ripple_peak),
+            "rate_ripple_p2p_percent": 100.0 * float(res.rate_ripple_p2p),
             "final_q": res.final_q,
             "final_wheel_angles_rad": res.final_wheel_angles,
             "final_platform_position_m": traj.platform_position[-1],
@@ -384,6 +397,11 @@ def _print_summary(s: dict, out: Path) -> None:
     print(f"peak displacement |dR|:         {mm(s['peak_displacement_m'])}")
     print(f"peak elastic displacement:      {mm(s['peak_elastic_displacement_m'])}")
     print(f"smooth peak displacement:       {mm(s['smooth_peak_displacement_m'])}")
+    print(
+        f"sphere rate vs J omega:         mean error {s['mean_rate_error_percent']:.4g} %, "
+        f"ripple peak {s['rate_ripple_peak_percent']:.4g} %, "
+        f"peak-to-peak {s['rate_ripple_p2p_percent']:.4g} %"
+    )
     print(f"min kinetic-slip margin:        {float(s['min_slip_margin_n']):.6g} N")
     print(f"required preload:               {float(s['required_preload_n']):.6g} N")
     print(

@@ -183,9 +183,14 @@ SHAPE_SPEC = (
     Key("kind", "choice", "-", '"standard"',
         '"standard" (eqs. 3.4-3.11) or "mecanum" (45° rollers, eqs. 4.1-4.6)',
         choices=("standard", "mecanum")),
-    Key("profile", "choice", "-", '"thesis"',
-        'standard wheels only: "thesis" (printed eq. 3.11, dip then bump) or "half_sine" '
-        "(single dip)", choices=("thesis", "half_sine")),
+    Key("profile", "choice", "-", '"geometric"',
+        'standard wheels only: "geometric" (contact envelope of barrel rollers on the rim '
+        'circle: the sphere rests on the roller edges in a gap), "thesis" (printed eq. 3.11, '
+        'dip then bump above r_b) or "half_sine" (single sine dip)',
+        choices=("geometric", "thesis", "half_sine")),
+    Key("fillet_radius_m", "wheel", "m", "0",
+        'standard wheels, profile "geometric" only: radius of the rounded roller ends '
+        "(0 = sharp ends)", "nonneg"),
     Key("num_rollers", "wheel", "-", "14 (standard), 16 (mecanum)",
         "rollers per wheel nᵢ (may be fractional: a design variable)", "ge1"),
     Key("roundness", "wheel", "-", "0.4485",
@@ -267,7 +272,7 @@ _ATLAS_LAYOUT = {
     "sphere_radius_m": 1.22,
     "wheel_radius_m": 0.0758,
 }
-_STANDARD = {"kind": "standard", "profile": "thesis", "num_rollers": 14, "roundness": 0.4485}
+_STANDARD = {"kind": "standard", "profile": "geometric", "num_rollers": 14, "roundness": 0.4485}
 
 SIM_PRESETS: dict[str, dict] = {
     "orthogonal": {
@@ -505,14 +510,20 @@ def shape_from_dict(table: dict, layout, where: str = "wheel_shape") -> WheelSha
         if kind == "standard":
             if "roller_radius_m" in vals:
                 raise ConfigError(f'[{where}] `roller_radius_m` applies to kind = "mecanum" only.')
+            profile = vals.get("profile", "geometric")
+            if "fillet_radius_m" in vals and profile != "geometric":
+                raise ConfigError(
+                    f'[{where}] `fillet_radius_m` applies to profile = "geometric" only.'
+                )
             return WheelShape.standard(
                 vals.get("num_rollers", 14.0),
                 vals.get("roundness", 0.4485),
                 r_b,
-                profile=vals.get("profile", "thesis"),
+                profile=profile,
+                fillet_radius=vals.get("fillet_radius_m", 0.0),
                 num_wheels=n,
             )
-        for k in ("roundness", "profile"):
+        for k in ("roundness", "profile", "fillet_radius_m"):
             if k in vals:
                 raise ConfigError(
                     f'[{where}] `{k}` applies to kind = "standard" only '
@@ -819,6 +830,8 @@ def params_to_dict(params: PlatformParams) -> dict:
     ws = {"kind": sh.kind}
     if sh.kind == "standard":
         ws.update(profile=sh.profile, roundness=_py(sh.roundness))
+        if sh.profile == "geometric":
+            ws["fillet_radius_m"] = _py(sh.fillet_radius)
     else:
         ws["roller_radius_m"] = _py(sh.roller_radius)
     ws.update(num_rollers=_py(sh.num_rollers), base_radius_m=_py(sh.base_radius))
