@@ -2,7 +2,7 @@
 
 Eqs. 3.12-3.17 (Hertz contact of the sphere and a roller), 3.18-3.22 (rolling resistance)
 and 3.23-3.31 (spin resistance). The sign functions of eqs. 3.20 and 3.25 are replaced by
-`smooth_sign` (NOTES item 10) so that the torques are differentiable at zero speed.
+`smooth_sign` (docs/model.md F10) so that the torques are differentiable at zero speed.
 
 Units: forces in N, lengths in m, moduli and pressures in Pa, angular velocities in
 rad/s, torques in N·m. All functions are pure JAX, safe under `jit`, `vmap` and `grad`,

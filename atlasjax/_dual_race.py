@@ -2,12 +2,12 @@
 
 Each dual-race wheel touches the sphere alternately with race 1 and race 2, at points
 shifted by ±Δθ from the ideal contact along the wheel axle, with sin Δθ = d / (2(R + r_r))
-(eq. 2.59). In vector form (NOTES, "safe general form" of eq. 2.78)
+(eq. 2.59). In vector form (docs/model.md F2, the safe general form of eq. 2.78)
 
     R̂ᵢⱼ = cos Δθ R̂ᵢ − sⱼ sin Δθ Ω̂ᵢ,   Ω̂ᵢⱼ = R̂ᵢⱼ × v̂ᵢ = cos Δθ Ω̂ᵢ + sⱼ sin Δθ R̂ᵢ,
 
 with s₁ = +1 (race 1) and s₂ = −1 (race 2), which reproduces eqs. 2.63 and 2.65 and the
-general closed form eq. 2.78 (the printed eq. 2.71 has typos, NOTES item 2). The race in
+general closed form eq. 2.78 (the printed eq. 2.71 has typos, docs/model.md F2). The race in
 contact follows from the integrated wheel angle φᵢ (eqs. 2.55-2.58): race index
 floor(N φᵢ / π) mod 2 (0 → race 1, 1 → race 2) for 2N rollers per wheel.
 """
@@ -154,7 +154,7 @@ def race_tracking(
     `speeds` and `phi0` may be traced, e.g. differentiated.
 
     The default schedule is Table 2.1; the thesis does not say whether its entries are
-    steps or ramps (NOTES item 3), so `interpolation` selects "step" or "linear".
+    steps or ramps (docs/model.md F3), so `interpolation` selects "step" or "linear".
     """
     if times is None:
         times, speeds = TABLE_2_1[:, 0], TABLE_2_1[:, 1:]

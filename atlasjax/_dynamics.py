@@ -72,7 +72,7 @@ def preload_response(params: PlatformParams):
 
 def resisting_torque(params: PlatformParams, Omega, normal_forces):
     """Total resisting moment on the sphere: rolling (eq. 3.20) and spin (eq. 3.29), smooth
-    signs (NOTES item 10); both oppose the motion."""
+    signs (docs/model.md F10); both oppose the motion."""
     lay = params.layout
     N = jnp.maximum(normal_forces, 0.0)
     eps = params.sign_sharpness
@@ -169,7 +169,7 @@ def traction_from_torques(params: PlatformParams, q, Omega, torques, platform_ac
 
 def minimum_normal_forces(params: PlatformParams, traction, sharpness=None):
     """Normal forces at the friction limit, Nᵢ = |λᵢ| / (μᵢ sin αᵢ) [N] (eq. 3.46 with the
-    absolute value NOTES asks for; smooth |·| with `sharpness` in N, default 1e-9 N)."""
+    absolute value, docs/model.md F12; smooth |·| with `sharpness` in N, default 1e-9 N)."""
     s = 1e-9 if sharpness is None else sharpness
     return smooth_abs(traction, s) / (params.friction * jnp.sin(params.layout.roller_angles))
 

@@ -75,7 +75,7 @@ wheel_speeds = [0.1, 1.2, 0.9]   # rad/s, commanded (nominal) wheel speeds
 [simulation]
 enabled = true
 t1 = 1.0          # s
-dt = 1e-3         # s (5e-5 relative accuracy on the peak, NOTES case)
+dt = 1e-3         # s (5e-5 relative accuracy on the peak, thesis case, docs/model.md F14)
 substeps = 10
 
 # Wheel placement: machining / assembly errors of the wheel mounts, 0.5 deg 1 sigma.

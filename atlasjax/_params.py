@@ -1,6 +1,6 @@
 """Physical parameters of a platform: the pytree every simulation takes as `args`.
 
-Values the thesis does not give (NOTES item 9) have documented defaults here and in
+Values the thesis does not give (docs/model.md F9) have documented defaults here and in
 docs/model.md; every one of them is a field that configs, optimisers and Monte Carlo runs
 can change.
 """
@@ -42,13 +42,13 @@ class PlatformParams(eqx.Module):
       `spin_lever` l_sᵢ [m] (eq. 3.24; 0 switches spin resistance off).
     - `gravity` g [m/s²] (inertial frame) and `preload` F_ext [N] on the sphere (eq. 3.37):
       they set the static normal forces.
-    - `sign_sharpness` [rad/s]: width of the smooth sign functions (NOTES item 10).
-    - static: `rigid_contact`, `rigid_mount` (exact constraints, NOTES item 6),
-      `closure_sign` ("physical" default, or "printed", NOTES item 5),
+    - `sign_sharpness` [rad/s]: width of the smooth sign functions (docs/model.md F10).
+    - static: `rigid_contact`, `rigid_mount` (exact constraints, docs/model.md F6),
+      `closure_sign` ("physical" default, or "printed", docs/model.md F5),
       `vibration_model` ("thesis" per-contact §3.1.2, or "coupled" 3-D),
       `excitation_form` ("kinematic" default: the contact spring acts on s − Δ − e, exact for
       the kinked printed profile; or "eq_3_3": the printed eq. 3.41 forcing −M_s r̈_w with r̈_w
-      from eq. 3.3, which drops the impulses at the roller-gap edges, NOTES item 4; thesis
+      from eq. 3.3, which drops the impulses at the roller-gap edges, docs/model.md F4; thesis
       per-contact model only).
     """
 
@@ -174,9 +174,9 @@ def make_params(
     """Build `PlatformParams`, broadcasting scalars over wheels.
 
     Defaults are the chapter 3 verification platform (§3.2.1): M_s = 5 kg, M_l = 5 kg,
-    m = 0.25 kg, K = 188 208 N/m, μ = 0.9; and these assumed values (NOTES item 9):
+    m = 0.25 kg, K = 188 208 N/m, μ = 0.9; and these assumed values (docs/model.md F9):
     I_w = ½ m r² (solid disc), [I_s] = ⅔ M_s R² 𝟙 (thin spherical shell, the Atlas sphere is
-    a shell), mount k = 2·10⁵ N/m and c = 50 N s/m (the NOTES prototype), K' = 0.
+    a shell), mount k = 2·10⁵ N/m and c = 50 N s/m (docs/model.md F14), K' = 0.
     """
     n = layout.num_wheels
     if shape is None:
@@ -240,7 +240,7 @@ def thesis_atlas_params(
     """Chapter 4 comparison platform: Atlas layout with standard (14 rollers, η = 0.4485) or
     Mecanum wheels (16 rollers, α = 45°) of the same diameter (r_b = 7.58 cm), chapter 3
     sphere (R = 1.22 m, M_s = 5 kg). The Mecanum roller radius exists only in the missing
-    Fig. 4.2 (NOTES item 8); 9 mm is an assumption documented in docs/model.md. `profile`
+    Fig. 4.2 (docs/model.md F8); 9 mm is an assumption documented in docs/model.md. `profile`
     selects the standard wheels' gap profile as in `thesis_orthogonal_params`.
     """
     el = math.radians(elevation_deg)

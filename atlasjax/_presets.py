@@ -2,7 +2,7 @@
 
 - `orthogonal` — eqs. 2.37-2.43 (Fig. 2.2).
 - `atlas` — eqs. 2.44-2.49 (convention "2.44", the default) or eqs. 2.94-2.98
-  (convention "2.94", wheels 2 and 3 swapped and actuation directions flipped; NOTES item 1).
+  (convention "2.94", wheels 2 and 3 swapped and actuation directions flipped; docs/model.md F1).
 - `collinear` — eqs. 2.99-2.100 (Fig. 2.10), a triple-race layout meeting eqs. 2.83-2.86.
 - `orthogonal6` — eqs. 2.101-2.110 (Fig. 2.11), six wheels.
 - `atlas_demonstrator` — the dual-race Atlas demonstrator of §2.2.2 (R = 15 cm,
@@ -58,7 +58,7 @@ def atlas(
     """Atlas layout: three wheels at 120° below the equator at elevation θ (Fig. 2.3).
 
     `convention="2.44"` gives eqs. 2.44-2.45; `"2.94"` gives eqs. 2.94-2.95 (wheels 2 and 3
-    swapped, actuation directions flipped). Both are valid layouts (NOTES item 1).
+    swapped, actuation directions flipped). Both are valid layouts (docs/model.md F1).
     """
     if convention == "2.44":
         az = jnp.array([0.0, 2 * jnp.pi / 3, 4 * jnp.pi / 3])

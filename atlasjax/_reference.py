@@ -3,7 +3,7 @@
 One ODE state holds the rigid part (q, Ω, θ, R_l, V_l) and the reduced vibration state X;
 the vector field has the diffrax shape f(t, y, args) and evaluates the excitation e(θ(t))
 and ė = e′(θ) θ̇ continuously (no interpolation). It is stiff (the damping on the 0.25 kg
-wheels puts an eigenvalue near −C/m; NOTES) and the roller-gap profile has kinks, so the
+wheels puts an eigenvalue near −C/m; docs/model.md F11) and the roller-gap profile has kinks, so the
 default solver is the implicit `Kvaerno5` with a PID controller; for constant wheel speeds the
 kink times are known and are passed as `jump_ts` so the solver restarts there.
 """

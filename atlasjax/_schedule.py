@@ -3,7 +3,7 @@
 A `Schedule` holds sample times and values with a static interpolation rule:
 "step" (piecewise constant, right-continuous; the value at tₖ holds until tₖ₊₁) or
 "linear" (linear interpolation); the last value is held after the last time.
-Thesis Table 2.1 does not say which it means (NOTES item 3), so both are offered.
+Thesis Table 2.1 does not say which it means (docs/model.md F3), so both are offered.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Helpers for the two kinds of errors (STYLE.md): structural ``ValueError`` at trace time,
+"""Helpers for the two kinds of errors (docs/model.md F16): structural ``ValueError`` at trace time,
 and value checks that only run when the values are concrete (never inside jit/vmap, where
 per-member status codes report problems instead)."""
 

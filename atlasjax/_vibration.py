@@ -7,18 +7,18 @@ to the platform, measured along nᵢ = −R̂ᵢ (from wheel centre to sphere ce
 - "thesis" (per-contact, §3.1.2): for every contact the sphere displacement sᵢ along nᵢ (with
   the full sphere mass M_s) and the mount deflection Δᵢ; the sphere-centre displacement is the
   vector sum ΔR = Σ sᵢ nᵢ, as printed.
-- "coupled" (NOTES item 13): the sphere displacement u ∈ R³ shared by all contacts and the
+- "coupled" (docs/model.md F13): the sphere displacement u ∈ R³ shared by all contacts and the
   mount deflections Δᵢ; ΔR = u.
 
 The contact deflection (gap increase) is δᵢ = sᵢ − Δᵢ − eᵢ (thesis) or nᵢ·u − Δᵢ − eᵢ
 (coupled). Then, with σ = +1 for the physically consistent closure sign and σ = −1 for the
-printed eq. 3.41 (NOTES item 5),
+printed eq. 3.41 (docs/model.md F5),
 
     M_s s̈ = −K δ − C δ̇ − σ K' s − M_s nᵀa,   m Δ̈ = K δ + C δ̇ − k Δ − c Δ̇ − m nᵀa,
 
 which is eqs. 3.41-3.42 rewritten with s = Δ + δ + e (the thesis' −M_s r̈_w term is absorbed in
 s̈, so the impulses of r̈_w at the gap edges never appear). Rigid contact (δ ≡ 0) and rigid
-mount (Δ ≡ 0) are exact constraints x = T z + P e (NOTES item 6); the remaining ë term is
+mount (Δ ≡ 0) are exact constraints x = T z + P e (docs/model.md F6); the remaining ë term is
 removed by the mass-weighted shift w = z + Q e, Q = (TᵀMT)⁻¹TᵀMP, so the reduced system
 
     M_r ẅ + D_r ẇ + S_r w = E_e e + E_v ė + E_a a
@@ -146,7 +146,7 @@ def build_linear_model(params: PlatformParams) -> LinearModel:
 def _printed_forcing_model(params, Mfull, D, S, Be, Bv, Ba, H, Gs, Gm, rigid_map, n):
     """Eq. 3.41 as printed: coordinates x' = x − E e (the thesis' Δ + δ instead of s) forced by
     −M_s r̈_w with r̈_w from eq. 3.3 (smooth part only: the impulses at the gap edges are
-    dropped, NOTES item 4). Constraints are homogeneous in x' (δ = s' − Δ)."""
+    dropped, docs/model.md F4). Constraints are homogeneous in x' (δ = s' − Δ)."""
     E = jnp.concatenate([jnp.eye(n), jnp.zeros((n, n))], 0)
     Nfull = Mfull.shape[0]
     rc, rm = params.rigid_contact, params.rigid_mount
@@ -308,7 +308,7 @@ def outputs(model: LinearModel, X, e, e_dot):
     """(ΔR total (3,), ΔR elastic (3,), contact-force fluctuation ΔN (wheels,)).
 
     Elastic part = ΔR − (ΔR of the fully rigid system for the same e): Σ (sᵢ − eᵢ) nᵢ for the
-    thesis model, i.e. Σ (Δᵢ + δᵢ) nᵢ (NOTES item 7). ΔN = −(K δ + C δ̇) (compression
+    thesis model, i.e. Σ (Δᵢ + δᵢ) nᵢ (docs/model.md F7). ΔN = −(K δ + C δ̇) (compression
     positive); zero for rigid contacts, where the contact force is a constraint force.
     """
     x, xd = full_coordinates(model, X, e, e_dot)
@@ -386,7 +386,7 @@ def natural_frequencies_eq_4_9(K, k, Kp, M_s, m, closure_sign="printed"):
 
     As printed (`closure_sign="printed"`): |[−M_s ω² − K', −M_s ω² + K − K'], [−m ω² + k, −K]|
     = 0, i.e. M_s m λ² − (M_s (K + k) + m (K − K')) λ + (K − K') k − K K' = 0 for λ = ω².
-    The physical sign (NOTES item 5) replaces K' by −K'. Returns the two roots (low, high);
+    The physical sign (docs/model.md F5) replaces K' by −K'. Returns the two roots (low, high);
     a negative root (unstable printed model) is reported as 0.
     """
     Kp_eff = Kp if closure_sign == "printed" else -Kp

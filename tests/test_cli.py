@@ -404,7 +404,7 @@ def test_non_finite_simulation_exit_3(tmp_path):
 @pytest.mark.slow
 def test_unstable_simulation_exit_3(tmp_path):
     """The printed closure sign with a large K' makes the vibration model unstable
-    (NOTES item 5): status 2, exit code 3, summary still written. Slow: one more compile."""
+    (docs/model.md F5): status 2, exit code 3, summary still written. Slow: one more compile."""
     cfg = tmp_path / "unstable.toml"
     cfg.write_text('[platform]\nclosure_sign = "printed"\nclosure_stiffness_n_per_m = 1e7\n')
     out = tmp_path / "out"

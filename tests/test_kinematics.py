@@ -138,7 +138,7 @@ def test_dual_race_closed_form_eq_2_78(convention):
 
 @pytest.mark.parametrize(
     "interp, mag, ang",
-    # NOTES item 3: steps give ≈3.9 % / 3.1°, ramps ≈3.6 % / 3.1°; the thesis states 3.8 % / 3.2°.
+    # docs/model.md F3: steps ≈3.9 % / 3.1°, ramps ≈3.6 % / 3.1°; the thesis states 3.8 % / 3.2°.
     [("step", 3.94, 3.13), ("linear", 3.59, 3.14)],
 )
 def test_dual_race_table_2_1(interp, mag, ang):

@@ -4,7 +4,7 @@ The dynamics (`_dynamics`) applies a rolling (eq. 3.20) and a spin (eq. 3.29) re
 the contact module (`_contact`) has the same torques per contact. These tests check that
 the torque the dynamics puts into the sphere's moment balance is the sum of the contact
 module's per-contact torques (and a NumPy transcription of eqs. 3.20/3.29 with the smooth
-sign of NOTES item 10), and that each resistance on its own dissipates: Ω·τ <= 0 for any Ω,
+sign of docs/model.md F10), and that each resistance on its own dissipates: Ω·τ <= 0 for any Ω,
 strictly < 0 in a motion that excites it alone (spin only: Ω along a contact normal;
 rolling only: Ω along a wheel's rolling axis), also as the rate of the kinetic energy.
 

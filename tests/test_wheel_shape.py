@@ -21,7 +21,7 @@ from atlasjax._wheel_shape import (
     radius_rates,
 )
 
-# The thesis' standard wheel (chapter 3 and NOTES): 14 rollers, η = 0.4485, r_b = 7.58 cm,
+# The thesis' standard wheel (chapter 3, docs/model.md F14): 14 rollers, η = 0.4485, r_b = 7.58 cm,
 # on a sphere of radius 1.22 m.
 N_ROLLERS = 14.0
 ETA = 0.4485

@@ -13,11 +13,11 @@ and usable alone. `SENSE` says whether a term is minimised (+1) or maximised (�
 | `slip` | RMS speed-normalised slip under wheel-speed errors (n > 3) | min | eqs. 2.33-2.36 |
 | `race_error` | RMS relative Ω error of race switching (dual-race wheels) | min | eqs. 2.54, 2.78 |
 | `triple_slip` | RMS speed-normalised slip of triple-race contact sets | min | eqs. 2.79, 2.28 |
-| `vibration` | p-mean smooth peak sphere-centre displacement [m] | min | §3.1, issue 7 |
+| `vibration` | p-mean smooth peak sphere-centre displacement [m] | min | §3.1, docs/model.md F13 |
 | `preload` | soft-max required preload [N] against kinetic slip | min | eqs. 3.45-3.46 |
 | `slip_margin` | soft-min kinetic-slip margin μN − |λ|/sin α [N] | max | eqs. 3.37, 3.46 |
 
-Non-smooth reductions are replaced by smooth ones (NOTES, "max over time is
+Non-smooth reductions are replaced by smooth ones (docs/model.md F17, "max over time is
 non-smooth"): the worst case by a log-sum-exp soft-min/soft-max of temperature τ (between
 the weighted mean and the true extreme, within τ log m of the latter), the time peak by the
 simulator's time-averaged p-norm, and norms by RMS values with a guarded square root
@@ -408,7 +408,7 @@ def _tractions(params, duty):
 def preload_term(params: PlatformParams, duty: DutyCycle, *, temperature=0.5):
     """Required preload [N] (the intent of eqs. 3.45-3.46): the traction λ needed for each
     duty-cycle motion (Ω, Ω̇) (eq. 3.40 solved for the contact forces) needs
-    Nᵢ ≥ |λᵢ| / (μᵢ sin αᵢ) (eq. 3.46 with NOTES' absolute value). With a preload P along
+    Nᵢ ≥ |λᵢ| / (μᵢ sin αᵢ) (eq. 3.46, its absolute value: docs/model.md F12). With preload P along
     the closure direction û (the configured `preload` direction, else Σ R̂ᵢ) the static forces
     are N_g + P n_c (eq. 3.37), so P ≥ (N_min,ᵢ − N_g,ᵢ) / n_c,ᵢ over wheels with
     n_c,ᵢ > 0. The term is the soft-max (temperature [N]) over wheels and duty cycle, not

@@ -107,7 +107,7 @@ def _displacement_axes(ax, t, d, sub, scale):
 
 def plot_displacement(t, dR, dR_elastic, *, figure_ref=None, label=None) -> Figure:
     """Sphere-centre displacement ΔR(t) relative to the platform [mm], x/y/z and magnitude,
-    with its elastic part (Δ + δ, NOTES item 7) below; a magnified view of the first
+    with its elastic part (Δ + δ, docs/model.md F7) below; a magnified view of the first
     `ZOOM_S` s is added for runs longer than twice that (as in thesis Figs. 3.6-3.13)."""
     t = np.asarray(t)
     dR = np.asarray(dR)
@@ -155,7 +155,7 @@ def captions(figure_refs: dict | None = None, label: str | None = None) -> dict:
         "(eq. 3.38)." + cf("platform") + suffix,
         "displacement.png": "Sphere-centre displacement ΔR(t) relative to the platform [mm] "
         "(x, y, z and magnitude) and its elastic part ΔR − ΔR_rigid (contact and mount "
-        "deflections, NOTES item 7)." + cf("displacement") + suffix,
+        "deflections, docs/model.md F7)." + cf("displacement") + suffix,
     }
 
 
