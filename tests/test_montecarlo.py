@@ -1,4 +1,4 @@
-"""Monte Carlo over tolerances (issue 6): determinism, devices, resume, statistics, failures.
+"""Monte Carlo over tolerances: determinism, devices, resume, statistics, failures.
 
 All simulation-backed tests share one short scenario (0.05 s simulated, chunk 8) so they
 reuse one compilation in this process; the 4-device run happens in a subprocess (XLA_FLAGS

@@ -1,4 +1,4 @@
-"""Layout optimisation (issue 5): design space, objective terms, constraints, optimiser loop.
+"""Layout optimisation: design space, objective terms, constraints, optimiser loop.
 
 Must-show items covered here: gradients of every objective term w.r.t. every design-variable
 kind against central finite differences; a closed-form optimum (isotropic Atlas elevation)

@@ -596,7 +596,7 @@ def test_geometric_profile_matches_brute_force_contact(case):
     for th in thetas:
         e_ref, p, u = _brute_force_radius(n, eta, r_b, rho, R, th)
         r_w = float(radius_profile(shape, jnp.array([th]), R)[0][0])
-        # bisection and bounded minimisation converge to ~1e-14 m; 1e-9 is the bar
+        # bisection and bounded minimisation converge to ~1e-14 m; 1e-9 is the target
         assert abs((r_w - r_b) - e_ref) < 1e-9, (th, r_w - r_b, e_ref)
         r_eff = float(rolling_radius("geometric", consts, jnp.array([th]), shape.base_radius)[0])
         assert abs(r_eff - float(p @ u)) < 1e-9, (th, r_eff, float(p @ u))

@@ -1,3 +1,3 @@
-"""Differentiable layout optimisation (issue 5): design space, objectives, constraints and
+"""Differentiable layout optimisation: design space, objectives, constraints and
 the optimiser loop. Private package: the public names are re-exported by `atlasjax`.
 """

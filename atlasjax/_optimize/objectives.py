@@ -383,7 +383,7 @@ def vibration_term(params: PlatformParams, duty: DutyCycle):
     over time of |ΔR|); so it is the p-norm time average over every run, ≤ the true peak.
     Averaging over initial wheel phases removes the arbitrary dependence of a short run on
     where the roller gaps start. Use the coupled model (`vibration_model="coupled"`,
-    issue 7). Diagnostics: the true peak over all runs (`vibration_true_peak`), the peak
+    docs/model.md F13). Diagnostics: the true peak over all runs (`vibration_true_peak`), the peak
     elastic part and the worst simulator status."""
     res = vibration_runs(params, duty)
     s = res.smooth_peak_displacement_m

@@ -1,4 +1,4 @@
-"""`atlasjax optimize`: differentiable layout optimisation (issue 5).
+"""`atlasjax optimize`: differentiable layout optimisation.
 
 Without arguments it runs the **flagship study**: the three-wheel Atlas demonstrator
 layout with standard wheels (`thesis_atlas_params`, coupled vibration model, C = 8500 N s/m,

@@ -1,4 +1,4 @@
-"""Regenerate the thesis-vs-coupled table of docs/model.md (issue 7).
+"""Regenerate the thesis-vs-coupled table of docs/model.md (F13).
 
 Peak |ΔR| over 10 s, ω = (0.1, 1.2, 0.9) rad/s, Atlas layout, elevation 10°-80°, for the rigid
 (rigid contact and mount) and the compliant (K = 188 208 N/m, C = 8500 N s/m) cases.
