@@ -1,0 +1,75 @@
+"""MuJoCo against atlasjax on short runs: the geometric envelope (rigid contact and mount)
+reproduces the roller-level model's displacement, and MuJoCo's mean rate is J ω (eq. 2.15);
+the report's verdict sentence follows the number."""
+
+import math
+
+import numpy as np
+import pytest
+
+import atlasjax as aj
+from atlasjax._export.mjcf import mjcf_info
+from atlasjax._validate import TARGETS, verdict
+from atlasjax._validate._atlasjax import run_atlasjax
+from atlasjax._validate._cases import RIGID, with_profile
+from atlasjax._validate._compare import compare, rate_metrics
+from atlasjax._validate._mujoco import geometric_radius, run_mujoco
+
+pytest.importorskip("mujoco")
+
+T_END = 1.5
+DT = 2.0e-4
+
+
+@pytest.fixture(scope="module")
+def atlas_runs():
+    p = with_profile(aj.thesis_atlas_params(elevation_deg=40.0, **RIGID), "geometric")
+    w = np.array([1.0, math.sqrt(2.0), math.pi / 2.0])
+    info = mjcf_info(p, timestep=DT)
+    mj = run_mujoco(p, w, T_END, timestep=DT)
+    return p, w, info, mj
+
+
+def test_mujoco_follows_the_sharp_corner_geometry(atlas_runs):
+    """Independent of the simulator: the quasi-static rigid displacement [R̂]⁻ᵀ (r_b − r_w)
+    with the corner geometry (eq. 3.6 at the gap centre) matches MuJoCo's trace."""
+    p, w, info, mj = atlas_runs
+    rw = geometric_radius(14.0, 0.4485, 0.0758, 1.22, mj.wheel_angles)
+    x = (0.0758 - rw) @ np.linalg.inv(np.asarray(p.layout.contact_dirs)).T
+    c = compare(mj.t, mj.position, mj.t, x)
+    assert abs(c["peak_error_pct"]) < TARGETS["peak_displacement_error_pct"]
+    assert np.max(np.abs(c["p2p_axis_error_pct"])) < TARGETS["p2p_displacement_error_pct"]
+    assert np.max(c["rms_difference_m"]) < 0.02 * float(info.depth[0])
+
+
+def test_atlasjax_geometric_profile_meets_the_targets(atlas_runs):
+    p, w, info, mj = atlas_runs
+    if p.shape.profile != "geometric":
+        pytest.skip("this atlasjax has no geometric profile")
+    res = run_atlasjax(p, w, info.reference_angles, T_END, DT)
+    c = compare(mj.t, mj.position + res.displacement[0], res.t, res.displacement)
+    assert abs(c["peak_error_pct"]) <= TARGETS["peak_displacement_error_pct"]
+    assert abs(c["p2p_worst_error_pct"]) <= TARGETS["p2p_displacement_error_pct"]
+    r = rate_metrics(mj.omega, np.broadcast_to(res.omega_kinematic[0], mj.omega.shape))
+    assert r["mean_rate_error_pct"] <= TARGETS["mean_rate_error_pct"]
+    # MuJoCo's wheels really turn at the commanded speeds (velocity servos)
+    np.testing.assert_allclose(np.mean(mj.wheel_speeds, 0), w, rtol=1e-4)
+
+
+def test_printed_profile_is_far_from_mujoco(atlas_runs):
+    """The printed eq. 3.11 (a dip, then a bump above r_b) overshoots MuJoCo's
+    peak-to-peak by far more than the target: the comparison can fail."""
+    p, w, info, mj = atlas_runs
+    q = with_profile(p, "thesis")
+    res = run_atlasjax(q, w, info.reference_angles, T_END, DT)
+    c = compare(mj.t, mj.position, res.t, res.displacement)
+    assert abs(c["p2p_worst_error_pct"]) > 10 * TARGETS["p2p_displacement_error_pct"]
+
+
+def test_verdict_sentence_follows_the_number():
+    ok, s = verdict("peak", 1.2, 3.0)
+    bad, t = verdict("peak", -3.2, 3.0)
+    assert ok and not bad
+    assert "+1.2 %" in s and "meets" in s and "NOT" not in s
+    assert "-3.2 %" in t and "does NOT meet" in t
+    assert not verdict("peak", float("nan"), 3.0)[0]
