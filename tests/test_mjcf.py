@@ -160,3 +160,14 @@ def test_bad_options_name_the_option():
         aj.to_mjcf(p, impedance=1.0)
     with pytest.raises(ValueError, match="roller radius"):
         aj.to_mjcf(p, roller_radius=1e-4)
+
+
+def test_cli_export_mjcf(tmp_path, capsys):
+    from atlasjax.cli import main
+
+    out = tmp_path / "m.xml"
+    assert main(["export-mjcf", "--out", str(out)]) == 0
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert model.nu == 3 and model.npair == 42
+    assert main(["export-mjcf", "--timestep", "1e-3", "--out", str(out)]) == 2
+    assert "--contact-timeconst" in capsys.readouterr().err
