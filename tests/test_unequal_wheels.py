@@ -295,3 +295,17 @@ def test_wheel_shape_excitation_on_unequal_wheels():
         -dr_m * np.sin(n_r * theta),
         rtol=1e-7,
     )
+
+
+def test_stopped_wheels_and_zero_vectors():
+    """Gaps found by mutation testing (docs/testing.md): ι and ξ are 0 when every wheel is
+    stopped (eq. 4.7 is 0/0 there; the documented value is 0), and the safe norm has a
+    finite, zero gradient at the zero vector (double-where)."""
+    lay = layout(4)
+    z = jnp.zeros(4)
+    assert float(aj.transfer_ratio(lay, z)) == 0.0
+    assert float(aj.transmission_effectiveness(lay, z)) == 0.0
+    g = jax.grad(lambda x: aj.safe_norm(x))(jnp.zeros(3))
+    np.testing.assert_array_equal(np.asarray(g), 0.0)
+    g = jax.grad(lambda w: aj.transfer_ratio(lay, w))(z)
+    assert np.all(np.isfinite(np.asarray(g)))
