@@ -187,7 +187,8 @@ SUMMARY_KEYS = (
 
 def expected_columns(n=3):
     cols = ["t_s"]
-    cols += [f"Omega_{c}_rad_s" for c in "xyz"] + [f"q_{c}" for c in "wxyz"]
+    cols += [f"Omega_{c}_rad_s" for c in "xyz"] + [f"Omega_rolling_{c}_rad_s" for c in "xyz"]
+    cols += ["rate_ripple_percent"] + [f"q_{c}" for c in "wxyz"]
     cols += [f"R_l_{c}_m" for c in "xyz"] + [f"V_l_{c}_m_s" for c in "xyz"]
     cols += [f"dR_{c}_m" for c in "xyz"] + ["dR_norm_m"]
     cols += [f"dR_elastic_{c}_m" for c in "xyz"] + ["dR_elastic_norm_m"]
@@ -226,7 +227,9 @@ def test_simulate_json_summary(default_run):
     assert len(s["natural_frequencies_hz"]) == 6 and min(s["natural_frequencies_hz"]) > 0
     assert 0 < s["peak_elastic_displacement_m"] < s["peak_displacement_m"]
     assert s["smooth_peak_displacement_m"] <= s["peak_displacement_m"]
-    assert s["thesis_figures"] == {"displacement": "Fig. 3.12"}
+    # the default profile is the roller-level envelope, not the printed one of Fig. 3.12
+    assert s["thesis_figures"] == {}
+    assert s["config"]["wheel_shape"]["profile"] == "geometric"
     assert s["config"]["platform"]["contact_damping_n_s_per_m"] == [8500.0] * 3
     assert s["config"]["drive"]["values"] == [[0.1, 1.2, 0.3]]
 
@@ -262,7 +265,7 @@ def test_simulate_png_files(default_run):
         assert len(data) > 1000, name
         assert data[:8] == PNG_SIGNATURE, name
         assert name in s["figures"] and s["figures"][name]
-    assert "Fig. 3.12" in s["figures"]["displacement.png"]
+    assert "Fig." not in s["figures"]["displacement.png"]
 
 
 def test_simulate_config_echo_reloads_to_the_same_case(default_run, allclose):
@@ -298,7 +301,7 @@ def test_simulate_readable_output(tmp_path):
     # same structure as the default run: compiled once per process, so this is cheap
     rc, out, err = run_cli("simulate", "--t-end", "0.5", "--no-plots", "--out", tmp_path)
     assert rc == 0, err
-    assert "peak displacement" in out and "Fig. 3.12" in out
+    assert "peak displacement" in out and "sphere rate vs J omega" in out
     assert not list(tmp_path.glob("*.png"))
     assert (tmp_path / "summary.json").is_file()
 
@@ -369,7 +372,10 @@ def test_examples_all_load():
 
 def test_example_orthogonal_is_the_thesis_case(allclose):
     cfg = load_simulation_config(EXAMPLES / "simulate_orthogonal.toml")
-    assert allclose(cfg.params, aj.thesis_orthogonal_params(contact_damping=8500.0))
+    # the example reproduces Fig. 3.12, so it pins the printed profile
+    assert allclose(
+        cfg.params, aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis")
+    )
     assert allclose(cfg.drive, aj.constant_speed_drive([0.1, 1.2, 0.3]))
     assert cfg.run.t_end_s == 10.0
 
@@ -535,7 +541,11 @@ def test_schema_covers_every_platform_parameter():
     assert kwargs == {k.target for k in PLATFORM_SPEC}
     # the wheel-shape table covers every WheelShape field
     shape_fields = {f.name for f in dataclasses.fields(aj.WheelShape)}
-    to_field = {"base_radius_m": "base_radius", "roller_radius_m": "roller_radius"}
+    to_field = {
+        "base_radius_m": "base_radius",
+        "roller_radius_m": "roller_radius",
+        "fillet_radius_m": "fillet_radius",
+    }
     assert shape_fields == {to_field.get(k.name, k.name) for k in SHAPE_SPEC}
 
 
@@ -599,6 +609,10 @@ def test_merge_rules(allclose):
     # [platform] merges key by key onto the base preset
     cfg = simulation_config_from_dict({"platform": {"contact_damping_n_s_per_m": 20000}})
     assert allclose(cfg.params, aj.thesis_orthogonal_params(contact_damping=20000.0))
+    assert thesis_figures(cfg.params, cfg.drive) == {}  # geometric profile: not Fig. 3.13
+    cfg = simulation_config_from_dict(
+        {"platform": {"contact_damping_n_s_per_m": 20000}, "wheel_shape": {"profile": "thesis"}}
+    )
     assert thesis_figures(cfg.params, cfg.drive) == {"displacement": "Fig. 3.13"}
     # a different wheel kind replaces the base's [wheel_shape]
     cfg = simulation_config_from_dict(
@@ -647,17 +661,25 @@ def test_sphere_inertia_forms():
 
 
 def test_thesis_figure_references():
-    def refs(preset, **platform):
+    def refs(preset, profile="thesis", **platform):
         cfg = simulation_config_from_dict(
-            {"preset": preset, **({"platform": platform} if platform else {})}
+            {
+                "preset": preset,
+                "wheel_shape": {"profile": profile},
+                **({"platform": platform} if platform else {}),
+            }
         )
         return thesis_figures(cfg.params, cfg.drive)
+
+    assert refs("orthogonal") == {"displacement": "Fig. 3.12"}
+    assert refs("orthogonal", profile="geometric") == {}
+    assert refs("orthogonal_rigid", profile="half_sine") == {}
 
     assert refs("orthogonal_rigid") == {"displacement": "Fig. 3.8"}
     assert refs("orthogonal", contact_damping_n_s_per_m=0.0) == {"displacement": "Fig. 3.11"}
     assert refs("orthogonal", contact_damping_n_s_per_m=1234.0) == {}
     assert refs("atlas") == {}
     cfg = simulation_config_from_dict(
-        {"preset": "orthogonal_rigid", "wheel_shape": {"roundness": 0.3}}
+        {"preset": "orthogonal_rigid", "wheel_shape": {"roundness": 0.3, "profile": "thesis"}}
     )
     assert thesis_figures(cfg.params, cfg.drive) == {"displacement": "Fig. 3.6"}

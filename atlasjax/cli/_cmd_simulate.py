@@ -125,7 +125,9 @@ def thesis_figures(params, drive) -> dict:
         and _same(lay.wheel_radii, 0.0758)
         and _same(lay.roller_angles, math.pi / 2)
         and sh.kind == "standard"
-        and sh.profile == "thesis"
+        # the thesis' figures use the printed eq. 3.11 profile; round wheels (η = 0, sharp
+        # ends) are the same under every profile
+        and (sh.profile == "thesis" or (_same(sh.roundness, 0.0) and _same(sh.fillet_radius, 0.0)))
         and _same(sh.num_rollers, 14.0)
         and _same(sh.base_radius, 0.0758)
         and _same(sh.roundness, sh.roundness[0])
