@@ -73,7 +73,7 @@ def test_notes_item_13_table_values():
     for model in ("thesis", "coupled"):
         for el in (20.0, 40.0, 60.0):
             p = aj.thesis_atlas_params(
-                el, vibration_model=model, rigid_contact=True, rigid_mount=True
+                el, vibration_model=model, rigid_contact=True, rigid_mount=True, profile="thesis"
             )
             run[model, el] = float(_run(p, 10.0, save_history=False).peak_displacement_m) * 1e3
     for el, vs, ex in ((40.0, 0.66, 0.73), (20.0, 0.77, 0.99), (60.0, 0.88, 1.08)):
@@ -83,8 +83,12 @@ def test_notes_item_13_table_values():
 
 def test_coupled_matches_independent_reference():
     el = math.radians(40.0)
-    p = aj.thesis_atlas_params(
-        40.0, vibration_model="coupled", contact_damping=8500.0, closure_stiffness=2e4
+    p = aj.thesis_atlas_params(  # the printed profile, as the scipy reference implements
+        40.0,
+        vibration_model="coupled",
+        contact_damping=8500.0,
+        closure_stiffness=2e4,
+        profile="thesis",
     )
     ours = _run(p, 1.0, dt=2.5e-4, substeps=40, save_history=False)
     r = ref.simulate_exact(

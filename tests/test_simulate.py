@@ -124,7 +124,8 @@ def test_rigid_peak_grows_with_roundness():
 # ------------------------------------------------------------------ non-rigid sphere
 @pytest.fixture(scope="module")
 def notes_runs():
-    """NOTES prototype case over 2 s for C = 0, 8500, 20000 N s/m (one compile)."""
+    """NOTES prototype case over 2 s for C = 0, 8500, 20000 N s/m (one compile), with the
+    printed eq. 3.11 profile that the prototype and the scipy reference use."""
     run = jax.jit(
         lambda p: aj.simulate(
             p, aj.constant_speed_drive(W_NOTES), 2.0, dt=1e-3, substeps=10, save_history=False
@@ -132,8 +133,8 @@ def notes_runs():
     )
     out = {}
     for C in (0.0, 8500.0, 20000.0):
-        out[C] = run(aj.thesis_orthogonal_params(contact_damping=C))
-    rigid = aj.thesis_orthogonal_params(rigid_contact=True, rigid_mount=True)
+        out[C] = run(aj.thesis_orthogonal_params(contact_damping=C, profile="thesis"))
+    rigid = aj.thesis_orthogonal_params(rigid_contact=True, rigid_mount=True, profile="thesis")
     out["rigid"] = _sim(rigid, aj.constant_speed_drive(W_NOTES), 2.0, save_history=False)
     return out
 
@@ -175,7 +176,7 @@ def test_agrees_with_independent_scipy_reference(notes_runs):
 
 
 def test_agrees_with_scipy_rk45_short():
-    p = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    p = aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis")
     ours = float(
         _sim(
             p, aj.constant_speed_drive(W_NOTES), 0.6, dt=2.5e-4, substeps=40, save_history=False
