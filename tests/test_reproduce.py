@@ -1,9 +1,10 @@
 """Tests of the thesis reproduction report (`atlasjax reproduce`, docs/reproduction.md).
 
-A reduced report (quick mode, the items that need no elastic simulation) runs once per module;
-the tests check its summary.json against the thesis statements with stated tolerances, the
-schema, the figures and the CLI. The elastic items are checked against the independent scipy
-reference in the `slow` tests.
+One reduced report runs once per module: every item, at reduced size (`SMALL`: the quick
+mode's horizons and steps, small grids). The tests check each item's numbers (against the
+thesis, the live independent reference, or recorded values with the tolerance's basis
+stated), the sources and quotes of the checks, the generated wording, the schema, the
+figures and the CLI.
 """
 
 from __future__ import annotations
@@ -11,15 +12,17 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
 import struct
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from atlasjax._reproduce import figures, run_report, validate_summary
+from atlasjax._reproduce import _chapter2, _chapter3, _chapter4, _common, figures, validate_summary
 from atlasjax._reproduce import items as I
-from atlasjax._reproduce.report import schema_markdown
+from atlasjax._reproduce import report as R
+from atlasjax._reproduce.report import run_report, schema_markdown
 from atlasjax.cli import main
 
 try:  # works whether or not tests/ is a package
@@ -27,25 +30,46 @@ try:  # works whether or not tests/ is a package
 except ImportError:
     import reference_scipy as ref
 
-SUBSET = [
-    "fig_2_7_dual_race",
-    "singularity_maps",
-    "six_wheel_slip",
-    "triple_race_collinear",
-    "fig_3_3_3_5_perfect_world",
-    "fig_3_10_peak_vs_eta",
-    "fig_4_4_4_6_excitation",
-    "fig_4_7_transmission",
-    "fig_4_8_4_9_natural_frequency",
-    "fig_4_16_4_18_excitation_potential",
-]
+SUBSET = list(I.ITEM_ORDER)
+#: Recorded numbers of the reduced run (see `test_chapter_4_sweeps_at_reduced_size`), from
+#: `SMALL` with the printed eq. 3.11 profile pinned.
+RECORDED: dict = {
+    "k10": [0.0804240081, 0.0704551049, 0.0757775894],
+    "k11": [0.0621346238, 0.0323720899, 0.0314799648],
+    "k12": [0.0737775418, 0.588055644],
+    "mount": [-0.339993501, -0.656810655],
+    "spread": [0.102091066, 0.0490431423, 0.466102973],
+}
+#: The reduced size of the default run: the quick mode's 10 s horizons and steps (a 10-s run
+#: costs milliseconds; compilation dominates) with small grids. The printed-forcing runs of
+#: the full report are checked by `tests/test_simulate.py` and the slow full-mode test here.
+SMALL = dict(
+    eta_grid=(0.0, 0.2, 0.4485, 0.7, 1.0),
+    stiffness_grid=(1e5, 188208.0),
+    mount_grid=(2e4, 2e6),
+    closure_grid=(0.0, 1e4, 1e5),
+    kappa_sets=2,
+    kappa_stiffness=(0.0, 188208.0),
+    omega_step=1.25,
+    elevations_deg=(20.0, 30.0, _common.ORTHONORMAL_ELEVATION, 40.0, 60.0),
+    potential_points=30,
+)
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "reproduction.md"
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
+def monkeypatch_module():
+    mp = pytest.MonkeyPatch()
+    yield mp
+    mp.undo()
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory, monkeypatch_module):
     out = tmp_path_factory.mktemp("repro")
+    small = I.Context.create(True, **SMALL)
+    monkeypatch_module.setattr(R.Context, "create", classmethod(lambda cls, quick: small))
     summary = run_report(out, quick=True, items=SUBSET, progress=False)
     return out, summary
 
@@ -63,14 +87,18 @@ def png_size(path):
 
 
 # ---------------------------------------------------------------- chapter 2
-def test_dual_race_peaks_within_a_few_tenths_of_the_thesis(report):
-    # NOTES item 3: Table 2.1 does not say steps or ramps; expect a few tenths, not digits.
+def test_dual_race_peaks_and_the_reading_band(report):
+    # docs/model.md F3: Table 2.1 does not say steps or ramps. Recorded values; 1e-5 is far
+    # below the effect of the sampling step (1 ms) and above float64 rounding
     n = numbers(report[1], "fig_2_7_dual_race")
-    for interp in ("step", "linear"):
-        assert n[f"{interp}_peak_magnitude_error_pct"] == pytest.approx(3.8, abs=0.3)
-        assert n[f"{interp}_peak_direction_error_deg"] == pytest.approx(3.2, abs=0.3)
-    # the two readings of the table differ, so the item is not insensitive to it
-    assert abs(n["step_peak_magnitude_error_pct"] - n["linear_peak_magnitude_error_pct"]) > 0.1
+    assert n["step_peak_magnitude_error_pct"] == pytest.approx(3.93711, abs=1e-5)
+    assert n["linear_peak_magnitude_error_pct"] == pytest.approx(3.59284, abs=1e-5)
+    assert n["step_peak_direction_error_deg"] == pytest.approx(3.13312, abs=1e-5)
+    assert n["linear_peak_direction_error_deg"] == pytest.approx(3.13504, abs=1e-5)
+    assert n["tolerance_pct"] == n["tolerance_deg"] == 0.05  # the printed one-decimal rounding
+    checks = {c["id"]: c["agree"] for c in report[1]["items"]["fig_2_7_dual_race"]["checks"]}
+    # 3.8 % lies between the readings; 3.2° lies 0.015° above both (beyond the rounding)
+    assert checks == {"magnitude_within_readings": True, "direction_within_readings": False}
 
 
 def test_six_wheel_slip_factor_eq_2_110(report):
@@ -268,8 +296,8 @@ def test_cli_schema_flag(capsys):
 
 
 def test_helper_process_gives_the_same_records(report, tmp_path):
-    # jobs=2 computes the chapter 4 item in a second Python process
-    ids = ["six_wheel_slip", "fig_4_7_transmission"]
+    # jobs=2 computes the chapter 4 item in a second Python process (at quick size)
+    ids = ["six_wheel_slip", "fig_4_4_4_6_excitation"]  # no size-dependent settings
     s = run_report(tmp_path, quick=True, items=ids, progress=False, jobs=2)
     assert validate_summary(s) == []
     assert list(s["items"]) == ids
@@ -279,66 +307,215 @@ def test_helper_process_gives_the_same_records(report, tmp_path):
             png_size(tmp_path / f["file"])
 
 
-# ---------------------------------------------------------------- slow: elastic items
-@pytest.mark.slow
-def test_non_rigid_elastic_part_matches_the_scipy_reference(tmp_path):
-    s = run_report(tmp_path, quick=True, items=["fig_3_11_3_13_non_rigid"], progress=False)
-    assert validate_summary(s) == []
-    n = numbers(s, "fig_3_11_3_13_non_rigid")
-    assert n["eq_3_3_total_peak_m"] is None  # quick mode skips the printed-forcing runs
-    N = ref.orthogonal_normals()
-    for i, C in enumerate(n["damping_n_s_per_m"]):
-        ex = ref.simulate_exact(N, (0.1, 1.2, 0.3), 10.0, C=C)
-        # quick mode: 1 ms steps; the peak converges as dt² (5e-5 at dt = 1e-3 on the total)
-        assert n["total_peak_m"][i] == pytest.approx(ex["peak_abs_m"], rel=1e-3)
-        assert n["elastic_peak_m"][i] == pytest.approx(ex["peak_elastic_m"], rel=2e-2)
-    ex = ref.simulate_exact(N, (0.1, 1.2, 0.3), 10.0, C=8500.0, rigid_mount=True)
-    assert n["rigid_mount_elastic_peak_m"][1] == pytest.approx(ex["peak_elastic_m"], rel=2e-2)
-    ex = ref.simulate_exact(N, (0.1, 1.2, 0.3), 10.0, C=8500.0)
-    # the quoted reference values (4 digits) are those of the independent implementation
-    assert n["scipy_reference_elastic_peak_c8500_m"] == pytest.approx(
-        ex["peak_elastic_m"], rel=2e-3
-    )
-    assert n["scipy_reference_total_peak_c8500_m"] == pytest.approx(ex["peak_abs_m"], rel=2e-4)
-    # the overdamped rigid-mount estimate M_s Δv / C explains the rigid-mount value
+# ---------------------------------------------------------------- elastic and sweep items
+def _checks(summary, item):
+    return {c["id"]: c for c in summary["items"][item]["checks"]}
+
+
+def test_rigid_displacement_matches_the_independent_closed_form(report):
+    n = numbers(report[1], "fig_3_6_3_9_rigid_displacement")
+    for eta, peak in zip(n["eta"], n["peak_displacement_m"]):
+        exact = ref.rigid_excitation_peak(
+            ref.orthogonal_normals(), (0.1, 1.2, 0.3), n["duration_s"], dt=5e-4, eta=eta
+        )
+        # both sample the closed-form profile every 0.5 ms (rigid step 1 ms, 2 substeps);
+        # sampling error of a crest ≤ (ω n h/η)²/2 ≈ 2e-4 at ω = 1.2 rad/s, η = 0.3
+        assert peak == pytest.approx(exact, rel=2e-4)
+    assert all(c["agree"] for c in _checks(report[1], "fig_3_6_3_9_rigid_displacement").values())
+
+
+def test_non_rigid_against_the_live_independent_solution(report):
+    rec = report[1]["items"]["fig_3_11_3_13_non_rigid"]
+    n = rec["numbers"]
+    ex = ref.simulate_exact(ref.orthogonal_normals(), (0.1, 1.2, 0.3), n["duration_s"], C=8500.0)
+    # the report computed its reference in the run (same implementation, same sampling)
+    assert n["reference_total_peak_m"][1] == pytest.approx(ex["peak_abs_m"], rel=1e-12)
+    assert n["reference_elastic_peak_m"][1] == pytest.approx(ex["peak_elastic_m"], rel=1e-12)
+    # quick steps (1 ms, 10 substeps): measured 5.1e-4 (total) and 3.5e-3 (elastic)
+    assert max(n["total_rel_difference"]) < 1e-3
+    assert max(n["elastic_rel_difference"]) < 7e-3
+    c = _checks(report[1], "fig_3_11_3_13_non_rigid")
+    assert c["independent_total"]["agree"] and c["independent_elastic"]["agree"]
+    assert c["independent_rigid_mount"]["agree"]
+    # the thesis' “orders of magnitude lower” fails for both quantities, and the words say so
+    assert c["orders_total"]["agree"] is False and c["orders_elastic"]["agree"] is False
+    assert "holds for neither here" in rec["reason"]
+    # quick mode skips the printed forcing: its reference checks are "n/a", not counted
+    assert n["eq_3_3_total_peak_m"] is None
+    assert c["prototype_total_printed_forcing"]["source"] == "reference"
+    assert c["prototype_total_printed_forcing"]["agree"] == "n/a"
+    # the rigid-mount elastic part: the overdamped estimate M_s Δv / C explains it
     assert n["rigid_mount_elastic_peak_m"][1] == pytest.approx(
         n["estimate_rigid_mount_elastic_m"][0], rel=0.05
-    )
+    )  # measured 2 %: the estimate ignores the mount's 50 N s/m and the sampling
 
 
-@pytest.mark.slow
-def test_printed_forcing_reproduces_the_notes_prototype(tmp_path):
-    # full mode runs the printed eq. 3.3 forcing (excitation_form="eq_3_3")
-    s = run_report(tmp_path, quick=False, items=["fig_3_11_3_13_non_rigid"], progress=False)
-    assert validate_summary(s) == []
-    n = numbers(s, "fig_3_11_3_13_non_rigid")
-    assert n["eq_3_3_total_peak_m"][1] == pytest.approx(0.7172e-3, rel=1e-4)
-    # NOTES quotes 2 significant digits: 0.018 / 0.009 / 0.005 mm
+def test_coupled_vs_vector_sum_against_reference_and_prototype(report):
+    n = numbers(report[1], "coupled_vs_vector_sum")
+    c = _checks(report[1], "coupled_vs_vector_sum")
+    assert all(x["agree"] for x in c.values()), c
+    assert n["reference_max_rel_difference"] < 2e-4  # 0.5 ms sampling of the crests
+    # the prototype's table, quoted to 2 decimals in mm (±0.005 mm)
     np.testing.assert_allclose(
-        n["eq_3_3_rigid_mount_elastic_peak_m"], [18e-6, 9e-6, 5e-6], atol=0.5e-6
-    )
-    # the kinematic (default) form keeps the gap-edge impulses: a larger elastic part
-    assert n["elastic_peak_m"][1] > 2 * n["eq_3_3_elastic_peak_m"][1]
-    assert s["items"]["fig_3_11_3_13_non_rigid"]["checks"][-1]["agree"] is True
-
-
-@pytest.mark.slow
-def test_issue_7_matches_notes_item_13(tmp_path):
-    s = run_report(tmp_path, quick=True, items=["issue_7_thesis_vs_coupled"], progress=False)
-    n = numbers(s, "issue_7_thesis_vs_coupled")
-    np.testing.assert_allclose(
-        n["ours_at_notes_thesis_peak_m"], n["notes_thesis_peak_m"], atol=0.005e-3
+        n["ours_at_prototype_thesis_peak_m"], n["prototype_thesis_peak_m"], atol=0.005e-3
     )
     np.testing.assert_allclose(
-        n["ours_at_notes_coupled_peak_m"], n["notes_coupled_peak_m"], atol=0.005e-3
+        n["ours_at_prototype_coupled_peak_m"], n["prototype_coupled_peak_m"], atol=0.005e-3
     )
     assert n["orthonormal_max_rel_difference"] < 1e-9
-    for e in n["notes_elevation_deg"]:
-        i = n["elevation_deg"].index(e)
-        N = ref.atlas_normals(math.radians(e))
-        for model, key in (("thesis", "thesis_peak_m"), ("coupled", "coupled_peak_m")):
-            exact = ref.rigid_excitation_peak(N, (0.1, 1.2, 0.9), 10.0, dt=1e-4, model=model)
-            assert n[key][i] == pytest.approx(exact, rel=2e-3)
+    assert c["prototype_table"]["source"] == "reference"
+
+
+def test_chapter_4_sweeps_at_reduced_size(report):
+    s = report[1]
+    n10 = numbers(s, "fig_4_10_4_11_peak_vs_stiffness")
+    n12 = numbers(s, "eq_4_12_kappa_sweep")
+    n13 = numbers(s, "fig_4_12_4_15_mount_closure")
+    # recorded values of this reduced run (float64, deterministic fast path); 1e-6 relative
+    # admits the run-to-run rounding of XLA:CPU reductions and nothing a model change gives
+    got = {
+        "k10": n10["fig_4_10_kappa_total"],
+        "k11": n10["fig_4_11_kappa_total"],
+        "k12": [n12["kappa_total_min"], n12["kappa_total_max"]],
+        "mount": [
+            n13["mount_relative_change_standard_total"],
+            n13["mount_relative_change_standard_elastic"],
+        ],
+        "spread": n13["closure_small_relative_spread"],
+    }
+    for key, want in RECORDED.items():
+        np.testing.assert_allclose(got[key], want, rtol=1e-6, err_msg=key)
+    assert n10["contact_stiffness_n_per_m"][0] == 0.0  # K = 0 is the rigid sphere (F6)
+
+
+# ---------------------------------------------------------------- sources, quotes, wording
+def _norm(text: str) -> str:
+    """Letters and digits only, LaTeX and Unicode spellings mapped to one form."""
+    t = text.lower()
+    for a, b in (
+        ("κ", "kappa"), ("η", "eta"), ("θ", "theta"), ("α", "alpha"), ("ω", "omega"),
+        ("≠", "neq"), ("±", "pm"), ("°", "circ"), ("′", "prime"), ("ᵢ", "i"), ("%", ""),
+        ("-\n", ""),
+    ):  # fmt: skip
+        t = t.replace(a, b)
+    return "".join(ch for ch in t if ch.isalnum())
+
+
+def _numbers_in(x):
+    if isinstance(x, bool):
+        return []
+    if isinstance(x, (int, float)):
+        return [x]
+    if isinstance(x, list):
+        return [v for y in x for v in _numbers_in(y)]
+    return []
+
+
+def test_every_check_names_its_source_and_thesis_values_are_quoted(report):
+    for iid, rec in report[1]["items"].items():
+        for c in rec["checks"]:
+            assert c["source"] in ("thesis", "reference", "independent", "identity"), iid
+            if c["tolerance"] is not None:
+                assert c["basis"], (iid, c["id"])
+            if c["source"] == "reference":
+                assert c["origin"] and "/work/shared" not in c["origin"], (iid, c["id"])
+                assert "NOTES" not in c["origin"]
+            if c["source"] != "thesis":
+                continue
+            for v in _numbers_in(c["expected"]):
+                assert f"{v:g}" in c["quote"], (iid, c["id"], v)
+
+
+def _seed_text():
+    path = os.environ.get("ATLASJAX_THESIS_TEXT")
+    if path:
+        return Path(path).read_text()
+    seeds = sorted((Path(__file__).resolve().parents[2] / "shared" / "seed").glob("*.txt"))
+    return seeds[0].read_text() if seeds else None
+
+
+def test_every_thesis_quote_is_in_the_thesis_text(report):
+    text = _seed_text()
+    if text is None:
+        pytest.skip("thesis text not available (set ATLASJAX_THESIS_TEXT)")
+    seed = _norm(text)
+    missing = [
+        (iid, c["id"], c["quote"])
+        for iid, rec in report[1]["items"].items()
+        for c in rec["checks"]
+        if c["source"] == "thesis" and _norm(c["quote"]) not in seed
+    ]
+    assert not missing
+
+
+def test_identity_checks_are_shown_but_not_counted(report):
+    s = report[1]
+    ident = {
+        (iid, c["id"]) for iid, r in s["items"].items() for c in r["checks"]
+        if c["source"] == "identity"
+    }  # fmt: skip
+    assert {
+        ("six_wheel_slip", "eq_2_109"),
+        ("triple_race_collinear", "eq_2_99_2_100"),
+        ("fig_3_3_3_5_perfect_world", "no_relative_motion"),
+        ("fig_3_10_peak_vs_eta", "round_wheel"),
+        ("fig_4_4_4_6_excitation", "higher_frequency"),
+    } <= ident
+    assert sum(s["check_counts"]["identity"].values()) == len(ident)
+    rec = copy.deepcopy(s["items"]["six_wheel_slip"]["checks"])
+    rec[-1]["agree"] = False  # a failing identity check does not change the verdict
+    assert _common._overall(rec) is True
+
+
+def test_default_closure_sign_disagrees_with_the_thesis(report):
+    rec = report[1]["items"]["fig_4_8_4_9_natural_frequency"]
+    c = {x["id"]: x for x in rec["checks"]}
+    assert c["fig_4_9_physical"]["agree"] is False and c["fig_4_9_printed"]["agree"] is True
+    assert rec["agreement"] is False
+    assert "disagrees with the thesis' claim" in rec["reason"]
+
+
+def test_wording_follows_the_numbers(report):
+    s = report[1]
+    # Figs. 3.11-3.13: flip the total peaks below a tenth of the rigid one
+    n = copy.deepcopy(numbers(s, "fig_3_11_3_13_non_rigid"))
+    assert "holds for neither here" in _chapter3.nonrigid_reason(n)
+    n["total_peak_m"] = [0.01 * x for x in n["total_peak_m"]]
+    assert "holds for the total displacement only" in _chapter3.nonrigid_reason(n)
+    n["elastic_peak_m"] = [0.01 * x for x in n["elastic_peak_m"]]
+    assert "holds for both here" in _chapter3.nonrigid_reason(n)
+    # Fig. 4.12: the sign of the mount trend
+    n = copy.deepcopy(numbers(s, "fig_4_12_4_15_mount_closure"))
+    before = _chapter4.mount_closure_reason(n)
+    n["mount_relative_change_standard_total"] *= -1
+    n["mount_relative_change_standard_elastic"] *= -1
+    assert _chapter4.mount_closure_reason(n) != before
+    for word in ("grows with k", "falls as k grows"):
+        assert (word in before) != (word in _chapter4.mount_closure_reason(n))
+    # Figs. 4.10-4.11: the reduction of the total
+    n = copy.deepcopy(numbers(s, "fig_4_10_4_11_peak_vs_stiffness"))
+    assert "holds for the elastic part only" in _chapter4.stiffness_reason(n)
+    n["fig_4_10_standard_total_over_rigid"] = [0.1] * len(n["fig_4_10_standard_total_over_rigid"])
+    assert "holds for both" in _chapter4.stiffness_reason(n)
+    # Fig. 4.9: the default sign's trend
+    n = copy.deepcopy(numbers(s, "fig_4_8_4_9_natural_frequency"))
+    assert "disagrees with" in _chapter4.closure_sign_reason(n)
+    n["physical_trend_hz_per_n_per_m"] = -abs(n["physical_trend_hz_per_n_per_m"])
+    flipped = _chapter4.closure_sign_reason(n)
+    assert "so the default model agrees with" in flipped and "disagrees" not in flipped
+    # Fig. 2.7: a thesis value outside the band of the readings
+    n = copy.deepcopy(numbers(s, "fig_2_7_dual_race"))
+    assert "3.8 %; the thesis value lies between" in _chapter2.fig_2_7_reason(n)
+    n["thesis_peak_magnitude_error_pct"] = 4.5
+    assert "4.5 %; the thesis value lies 0.51 % outside" in _chapter2.fig_2_7_reason(n)
+    assert _chapter2.fig_2_7_checks(n)[0]["agree"] is False
+
+
+def test_no_product_name_mentions_a_tracker_number():
+    for iid in I.ITEM_ORDER:
+        assert "issue" not in iid
+    root = Path(I.__file__).parent
+    assert not [p.name for p in root.glob("*.py") if "issue" in p.name]
 
 
 @pytest.mark.slow
@@ -356,3 +533,22 @@ def test_vmapped_runner_matches_the_loop():
         assert float(a.peak_displacement_m) == pytest.approx(
             float(b.peak_displacement_m), rel=1e-12
         )
+
+
+@pytest.mark.slow
+def test_full_mode_non_rigid_within_its_measured_tolerance(tmp_path):
+    # full mode runs the printed eq. 3.3 forcing (excitation_form="eq_3_3") too
+    s = run_report(tmp_path, quick=False, items=["fig_3_11_3_13_non_rigid"], progress=False)
+    assert validate_summary(s) == []
+    c = _checks(s, "fig_3_11_3_13_non_rigid")
+    for cid in (
+        "independent_total",
+        "independent_elastic",
+        "prototype_total_printed_forcing",
+        "prototype_elastic_printed_forcing",
+    ):
+        assert c[cid]["agree"] is True, cid
+    n = numbers(s, "fig_3_11_3_13_non_rigid")
+    assert n["eq_3_3_total_peak_m"][1] == pytest.approx(0.7172e-3, rel=1e-4)
+    # the kinematic (default) form keeps the gap-edge impulses: a larger elastic part
+    assert n["elastic_peak_m"][1] > 2 * n["eq_3_3_elastic_peak_m"][1]

@@ -22,7 +22,68 @@ from ._common import (
     _fl,
     _result,
     item,
+    pick,
 )
+
+#: The thesis prints its Fig. 2.7 peaks to one decimal, so each stands for ±0.05.
+ROUNDING_FIG_2_7 = 0.05
+Q_MAGNITUDE = "The magnitude error peaks at 3.8 %, for the selected input set."
+Q_DIRECTION = "peaks at an angle of 3.2°"
+
+
+def fig_2_7_checks(n) -> list:
+    """The thesis' peaks against the band of the two readings of Table 2.1, widened by the
+    printed rounding (a reading band: the thesis value must lie between the readings)."""
+    checks = []
+    for q, unit, key, quote in (
+        ("magnitude", "pct", "magnitude_error_pct", Q_MAGNITUDE),
+        ("direction", "deg", "direction_error_deg", Q_DIRECTION),
+    ):
+        a, b = n[f"step_peak_{key}"], n[f"linear_peak_{key}"]
+        th, tol = n[f"thesis_peak_{key}"], n[f"tolerance_{unit}"]
+        checks.append(
+            _check(
+                f"{q}_within_readings",
+                f"thesis' peak {q} error between the step and ramp readings of Table 2.1",
+                [a, b],
+                th,
+                min(a, b) - tol <= th <= max(a, b) + tol,
+                tol,
+                source="thesis",
+                basis="rounding of the printed value (one decimal)",
+                quote=quote,
+            )
+        )
+    return checks
+
+
+def fig_2_7_reason(n) -> str:
+    """The finding of Fig. 2.7 in words, from the numbers (each clause follows a comparison)."""
+    tol = n["tolerance_pct"]
+    parts = []
+    for q, key, unit, sym in (
+        ("magnitude", "magnitude_error_pct", "pct", " %"),
+        ("direction", "direction_error_deg", "deg", "°"),
+    ):
+        a, b, th = n[f"step_peak_{key}"], n[f"linear_peak_{key}"], n[f"thesis_peak_{key}"]
+        lo, hi = min(a, b) - tol, max(a, b) + tol
+        closer = pick(abs(a - th) <= abs(b - th), "the step reading", "the ramp reading")
+        inside = lo <= th <= hi
+        miss = min(abs(th - lo), abs(th - hi))
+        parts.append(
+            f"{q}: steps {a:.2f}{sym}, ramps {b:.2f}{sym}, thesis {th:g}{sym}; "
+            + pick(
+                inside,
+                f"the thesis value lies between the two readings (± its rounding), "
+                f"{closer} is the closer",
+                f"the thesis value lies {miss:.2f}{sym} outside both readings, beyond its rounding",
+            )
+        )
+    return (
+        "Table 2.1 does not say whether its inputs are steps or linear ramps (docs/model.md "
+        "F3), so each peak is compared with the band of both readings, widened by the printed "
+        "rounding (±0.05): " + "; ".join(parts) + "."
+    )
 
 
 @item(
@@ -39,14 +100,16 @@ from ._common import (
         "step_time_of_peak_direction_s": (N, "s", "time of the peak direction error (steps)"),
         "thesis_peak_magnitude_error_pct": (N, "%", "thesis value (3.8 %)"),
         "thesis_peak_direction_error_deg": (N, "deg", "thesis value (3.2°)"),
-        "tolerance_pct": (N, "%", "agreement tolerance on the magnitude error"),
-        "tolerance_deg": (N, "deg", "agreement tolerance on the direction error"),
+        "tolerance_pct": (N, "%", "rounding of the printed magnitude (one decimal: ±0.05)"),
+        "tolerance_deg": (N, "deg", "rounding of the printed direction (one decimal: ±0.05)"),
         "sample_step_s": (N, "s", "time step of the race tracking"),
     },
 )
 def fig_2_7_dual_race(ctx: Context) -> dict:
     lay = aj.presets.atlas_demonstrator()
-    tol_pct, tol_deg = 0.3, 0.3
+    # the verdict tolerance is the rounding of the printed values; the two readings of
+    # Table 2.1 (steps, ramps) span the interpretation band around which it is applied
+    tol_pct, tol_deg = ROUNDING_FIG_2_7, ROUNDING_FIG_2_7
     out, arrays = {}, {}
     table = np.asarray(aj.TABLE_2_1)
 
@@ -76,45 +139,19 @@ def fig_2_7_dual_race(ctx: Context) -> dict:
         "tolerance_deg": tol_deg,
         "sample_step_s": float(ts[1] - ts[0]),
     }
-    checks = []
-    for interp in ("step", "linear"):
-        m, a = out[interp][0], out[interp][1]
-        checks.append(
-            _check(
-                f"{interp}_magnitude",
-                f"peak magnitude error, Table 2.1 as {interp}",
-                m,
-                3.8,
-                abs(m - 3.8) <= tol_pct,
-                tol_pct,
-            )
-        )
-        checks.append(
-            _check(
-                f"{interp}_direction",
-                f"peak direction error, Table 2.1 as {interp}",
-                a,
-                3.2,
-                abs(a - 3.2) <= tol_deg,
-                tol_deg,
-            )
-        )
+    checks = fig_2_7_checks(numbers)
     s, li = out["step"], out["linear"]
     return _result(
         checks,
         numbers,
         "“The magnitude error peaks at 3.8 %, for the selected input set. The angular "
         "deviation [...] (Equation 2.77) [...] peaks at an angle of 3.2°.” (§2.2.2, Fig. 2.7)",
-        reason=(
-            "Agreement to a few tenths, not to the digit: Table 2.1 does not say whether its "
-            "inputs are steps or linear ramps (NOTES item 3). Read as steps (piecewise "
-            f"constant) the peaks are {s[0]:.2f} % and {s[1]:.2f}°; as ramps {li[0]:.2f} % and "
-            f"{li[1]:.2f}°. The step reading is the closer one for the magnitude."
-        ),
+        reason=fig_2_7_reason(numbers),
         assumptions=[
             "Demonstrator of §2.2.2: R = 15 cm, r_r = 4.85 mm, d = 12.5 mm, r = 25 mm, 2N = 16, "
             "θ = 40° (aj.presets.atlas_demonstrator).",
-            "Both readings of Table 2.1 are reported (steps and linear ramps).",
+            "Both readings of Table 2.1 are reported (steps and linear ramps); the thesis does "
+            "not say which it used (docs/model.md F3).",
             f"Race tracking sampled every {numbers['sample_step_s'] * 1e3:.1f} ms.",
         ],
         arrays=arrays,
@@ -195,26 +232,42 @@ def singularity_maps(ctx: Context) -> dict:
         "eq_2_132_det_at_40deg_45deg": float(d_ref[0]),
         "grid_points": int(TH.size),
     }
+    # float64 rounding of a 3×3 determinant of unit-length rows: measured ≤ 1e-13 here
     tol = 1e-10
+    ind = dict(source="independent", basis="float64 rounding of a 3×3 determinant")
     checks = [
-        _check("eq_2_48", "det[A] of the Atlas layout equals eq. 2.48", e48, 0.0, e48 < tol, tol),
+        _check(
+            "eq_2_48",
+            "det[A] of the Atlas layout equals the closed form eq. 2.48 (typed from the thesis)",
+            e48,
+            "(3√3/2) sin²θ cos θ",
+            e48 < tol,
+            tol,
+            **ind,
+        ),
         _check(
             "eq_2_48_zeros",
             "det = 0 only at θ = 0° and 90°",
             [numbers["eq_2_48_det_at_0deg"], numbers["eq_2_48_det_at_90deg"]],
-            [0.0, 0.0],
+            "θ = 0 and θ = ±90° only",
             abs(d48[0]) < tol
             and abs(d48[-1]) < tol
             and numbers["eq_2_48_min_abs_det_interior"] > tol,
             tol,
+            source="thesis",
+            basis="float64 rounding of a 3×3 determinant",
+            quote="the only singularities would be for θ = 0 and θ = ±90°",
         ),
         _check(
             "eq_2_127",
-            "det[A] of the orthogonal layout equals eq. 2.127",
+            "det[A] of the orthogonal layout equals the closed form eq. 2.127",
             e127,
-            0.0,
+            "cot³α − 1",
             e127 < tol,
             tol,
+            source="independent",
+            # |cot³α| reaches 1.3e3 at α = 5°: 1e-10 absolute is ~1e-13 relative
+            basis="float64 rounding of cot³α (≤ 1.3e3 on the grid)",
         ),
         _check(
             "eq_2_127_zero",
@@ -223,21 +276,29 @@ def singularity_maps(ctx: Context) -> dict:
             [45.0],
             len(cross) == 1 and abs(cross[0] - 45.0) < 1.0 and abs(d_45[0]) < tol,
             1.0,
+            source="thesis",
+            basis="α grid: the sign change lies between two points 0.5° apart around 45°",
+            quote="which corresponds to the condition that α ≠ 45°",
         ),
         _check(
             "eq_2_132",
-            "det of the Atlas layout with roller angle α equals eq. 2.132",
+            "det of the Atlas layout with roller angle α equals the closed form eq. 2.132",
             r132,
-            0.0,
+            "(3√3/2) cos θ (sin²θ + cot²α)",
             r132 < tol,
             tol,
+            **ind,
         ),
         _check(
             "eq_2_132_zeros",
             "det ≠ 0 except at θ = 90° or (θ = 0°, α = 90°)",
             numbers["eq_2_132_min_abs_det_regular"],
-            "> 0",
+            "> 0 elsewhere",
             numbers["eq_2_132_min_abs_det_regular"] > tol,
+            tol,
+            source="thesis",
+            basis="float64 rounding of a 3×3 determinant",
+            quote="the determinant is zero only if θ = 90° or if θ = 0° and α = 90° simultaneously",
         ),
     ]
     return _result(
@@ -310,7 +371,8 @@ def six_wheel_slip(ctx: Context) -> dict:
     J_cf = r_over_R * np.array(
         [[0, 0, -0.5, 0, 0, -0.5], [-0.5, 0, 0, -0.5, 0, 0], [0, -0.5, 0, 0, -0.5, 0]]
     )
-    tol = 0.005
+    tol = 0.005  # the thesis prints S = 0.52 to two decimals: ±0.005 is its rounding
+    exact = 1e-12  # float64 rounding of a 3×6 least-squares solve (measured ~1e-16)
     numbers = {
         "slip_factor": S,
         "slip_ratios": _fl(Si),
@@ -323,30 +385,47 @@ def six_wheel_slip(ctx: Context) -> dict:
         "tolerance": tol,
     }
     checks = [
-        _check("slip_factor", "S for eq. 2.110", S, 0.52, abs(S - 0.52) <= tol, tol),
+        _check(
+            "slip_factor",
+            "S for eq. 2.110",
+            S,
+            0.52,
+            abs(S - 0.52) <= tol,
+            tol,
+            source="thesis",
+            basis="rounding of the printed value (two decimals)",
+            quote="resulting in a slip factor of S = 0.52",
+        ),
         _check(
             "eq_2_108",
-            "slip ratios equal eq. 2.108",
+            "slip ratios equal the closed form eq. 2.108 (typed from the thesis)",
             numbers["slip_ratio_max_abs_error"],
             0.0,
-            numbers["slip_ratio_max_abs_error"] < 1e-12,
-            1e-12,
+            numbers["slip_ratio_max_abs_error"] < exact,
+            exact,
+            source="independent",
+            basis="float64 rounding of the least-squares solve",
         ),
         _check(
             "eq_2_107",
-            "least-squares Jacobian equals eq. 2.107",
+            "least-squares Jacobian equals the closed form eq. 2.107",
             numbers["jacobian_ls_max_abs_error"],
             0.0,
-            numbers["jacobian_ls_max_abs_error"] < 1e-12,
-            1e-12,
+            numbers["jacobian_ls_max_abs_error"] < exact,
+            exact,
+            source="independent",
+            basis="float64 rounding of the least-squares solve",
         ),
         _check(
             "eq_2_109",
-            "enslaving wheels 4-6 to 1-3 removes the slip",
+            "enslaving wheels 4-6 to 1-3 removes the slip (the slave speeds are computed to "
+            "make it zero)",
             S_ms,
             0.0,
-            S_ms < 1e-12,
-            1e-12,
+            S_ms < exact,
+            exact,
+            source="identity",
+            basis="float64 rounding",
         ),
     ]
     return _result(
@@ -422,22 +501,28 @@ def triple_race_collinear(ctx: Context) -> dict:
         "slip_factor_generic_speeds": _f(s_col[1]),
         "orthogonal_slip_factor_generic_speeds": _f(s_ort[1]),
     }
+    exact = 1e-12  # float64 rounding of unit vectors (measured ~1e-16)
+    dirs_err = max(numbers["contact_dirs_max_abs_error"], numbers["induced_dirs_max_abs_error"])
     checks = [
         _check(
             "eq_2_99_2_100",
-            "collinear layout has the R̂ᵢ, Ω̂ᵢ of eqs. 2.99-2.100",
-            max(numbers["contact_dirs_max_abs_error"], numbers["induced_dirs_max_abs_error"]),
+            "collinear preset has the R̂ᵢ, Ω̂ᵢ of eqs. 2.99-2.100 (the arrays it is built from)",
+            dirs_err,
             0.0,
-            max(numbers["contact_dirs_max_abs_error"], numbers["induced_dirs_max_abs_error"])
-            < 1e-12,
-            1e-12,
+            dirs_err < exact,
+            exact,
+            source="identity",
+            basis="float64 rounding",
         ),
         _check(
             "conditions",
             "R̂ᵢ dependent and Ω̂ᵢ independent (eqs. 2.85-2.86)",
             [numbers["det_contact_dirs"], numbers["det_rows"]],
-            [0.0, "≠ 0"],
+            ["det[R̂ᵢ] = 0", "det[Ω̂ᵢ] ≠ 0"],
             bool(cond.no_slip),
+            source="thesis",
+            quote="the three induced angular velocities are linearly independent, while all "
+            "position unit vectors lie in the XY plane, thus being linearly dependent",
         ),
         _check(
             "benchmarks_fail",
@@ -445,14 +530,18 @@ def triple_race_collinear(ctx: Context) -> dict:
             [bool(c_o.no_slip), bool(c_a.no_slip)],
             [False, False],
             not bool(c_o.no_slip) and not bool(c_a.no_slip),
+            source="thesis",
+            quote="this case does not simultaneously fulfill the requirement for n = 6",
         ),
         _check(
             "slip_free_motion",
-            "with all outer races engaged a slip-free motion exists",
+            "with all outer races engaged a slip-free motion exists (ω = (0, R/r, 0))",
             numbers["slip_factor_consistent_speeds"],
             0.0,
             numbers["slip_factor_consistent_speeds"] < 1e-9,
             1e-9,
+            source="independent",
+            basis="float64 rounding of the slip indicator (measured ~1e-16)",
         ),
     ]
     return _result(
@@ -464,10 +553,20 @@ def triple_race_collinear(ctx: Context) -> dict:
         "while Ω̂ᵢ are linearly independent” (eq. 2.86), which the orthogonal and Atlas cases "
         "“do not simultaneously fulfill” (eqs. 2.93, 2.98).",
         reason=(
-            "The condition is one of existence: with all outer races engaged a slip-free "
-            "motion exists (Ω normal to the contact plane, ω = (0, R/r, 0) gives S = "
-            f"{numbers['slip_factor_consistent_speeds']:.1e}), but generic wheel speeds still "
-            f"slip (ω = (1, 1, 1): S = {numbers['slip_factor_generic_speeds']:.3f})."
+            "The condition is one of existence: with all outer races engaged "
+            + pick(
+                numbers["slip_factor_consistent_speeds"] < 1e-9,
+                "a slip-free motion exists",
+                "no slip-free motion was found",
+            )
+            + " (Ω normal to the contact plane, ω = (0, R/r, 0) gives S = "
+            f"{numbers['slip_factor_consistent_speeds']:.1e}), "
+            + pick(
+                numbers["slip_factor_generic_speeds"] > 1e-9,
+                "but generic wheel speeds still slip",
+                "and generic wheel speeds do not slip either",
+            )
+            + f" (ω = (1, 1, 1): S = {numbers['slip_factor_generic_speeds']:.3f})."
         ),
         assumptions=[
             "Collinear layout of eqs. 2.99-2.100 (aj.presets.collinear: R = 1 m, r = 5 cm, "

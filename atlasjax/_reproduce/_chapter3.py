@@ -9,18 +9,18 @@ import numpy as np
 
 import atlasjax as aj
 
+from . import _scipy_reference as scipy_ref
 from ._common import (
     ETA_ATLAS,
     IL,
     M_S,
     N_STD,
     NL,
-    NOTES_PROTOTYPE_ELASTIC,
-    NOTES_PROTOTYPE_TOTAL_C8500,
+    ORIGIN,
+    PROTOTYPE_ELASTIC,
+    PROTOTYPE_TOTAL_C8500,
     R_B,
     R_CH3,
-    SCIPY_REFERENCE_ELASTIC_C8500,
-    SCIPY_REFERENCE_TOTAL_C8500,
     W_311,
     Context,
     I,
@@ -31,12 +31,18 @@ from ._common import (
     _result,
     _run,
     _strong,
+    holds_for,
     item,
+    pick,
+    profile_kw,
 )
 
 
 def _orth(eta, **kw):
-    return aj.thesis_orthogonal_params(eta=float(eta), **kw)
+    """The §3.2.1 orthogonal platform with the printed eq. 3.11 wheel profile (pinned)."""
+    return aj.thesis_orthogonal_params(
+        eta=float(eta), **profile_kw(aj.thesis_orthogonal_params), **kw
+    )
 
 
 @item(
@@ -99,47 +105,60 @@ def fig_3_3_3_5_perfect_world(ctx: Context) -> dict:
         ),
         "max_relative_displacement_m": float(res.peak_displacement_m),
     }
+    # integration error of the rigid-body step under constant torques and force: measured
+    # below 1e-9 relative on this case (exponential-map attitude, exact for a constant axis)
     tol = 1e-6
     checks = [
         _check(
             "omega_linear",
             "Ω grows linearly (Fig. 3.3)",
             numbers["omega_linearity_max_residual_rad_s"],
-            0.0,
+            "linear: fit residual 0",
             numbers["omega_linearity_max_residual_rad_s"] < tol * np.max(np.abs(Om)),
             tol,
+            source="thesis",
+            basis="relative to max |Ω|: rigid-body integration error, measured < 1e-9",
+            quote="Both the linear behaviour and the magnitudes behave as predicted",
         ),
         _check(
             "omega_slope",
-            "slope equals the energy balance of eqs. 3.39-3.40",
+            "slope equals the energy balance of eqs. 3.39-3.40 (closed form)",
             numbers["omega_slope_max_rel_error"],
             0.0,
             numbers["omega_slope_max_rel_error"] < tol,
             tol,
+            source="independent",
+            basis="rigid-body integration error, measured < 1e-9",
         ),
         _check(
             "quaternion",
             "q is harmonic, rotation about a constant axis (Fig. 3.4)",
             numbers["quaternion_max_abs_error"],
-            0.0,
+            "constant axis: closed-form q",
             numbers["quaternion_max_abs_error"] < 1e-5,
             1e-5,
+            source="thesis",
+            basis="attitude integration error over the run (Ω grows linearly), measured",
+            quote="The harmonic plots represent motion about a constant axis",
         ),
         _check(
             "platform",
             "R_l is parabolic, ½ (P/M_T) t² (Fig. 3.5)",
             numbers["platform_position_max_rel_error"],
-            0.0,
+            "parabolic: ½ (P/M_T) t²",
             numbers["platform_position_max_rel_error"] < tol,
             tol,
+            source="thesis",
+            basis="rigid-body integration error, measured < 1e-9",
+            quote="It is expected to develop in a parabolic fashion",
         ),
         _check(
             "no_relative_motion",
-            "no relative motion sphere/platform",
+            "no relative motion sphere/platform (η = 0: the wheels are round, no excitation)",
             numbers["max_relative_displacement_m"],
             0.0,
             numbers["max_relative_displacement_m"] == 0.0,
-            0.0,
+            source="identity",
         ),
     ]
     return _result(
@@ -155,7 +174,7 @@ def fig_3_3_3_5_perfect_world(ctx: Context) -> dict:
             "Orthogonal §3.2.1 platform, η = 0, rigid contact and mount "
             "(aj.thesis_orthogonal_params).",
             f"Duration {st.t_ch3_s:g} s (the thesis does not state it); wheel inertia "
-            "I_w = ½ m r² and sphere inertia ⅔ M_s R² (thin shell), NOTES item 9.",
+            "I_w = ½ m r² and sphere inertia ⅔ M_s R² (thin shell), docs/model.md F9.",
         ],
         arrays={"t": t, "Omega": Om, "q": q, "Rl": Rl, "q_cf": q_cf},
         headline="Ω linear, q harmonic, R_l parabolic, ΔR ≡ 0 (errors < 1e-6)",
@@ -217,21 +236,37 @@ def fig_3_6_3_9_rigid_displacement(ctx: Context) -> dict:
         "duration_s": float(st.t_ch3_s),
     }
     grows = bool(np.all(np.diff(peaks) > 0))
+    # the 1e-3 slack on the lower bound: a gap's extreme falls between two samples of the
+    # 1 ms grid (sampling error (ωn/η · dt)²/2 ≈ 2e-4 at ω = 1.2 rad/s)
+    ratio_ok = bool(np.all((peaks / depth >= 1 - 1e-3) & (peaks / depth <= math.sqrt(3))))
     checks = [
-        _check("grows_with_eta", "max |ΔR| grows with η", _fl(peaks), "increasing", grows),
+        _check(
+            "grows_with_eta",
+            "max |ΔR| grows with η",
+            _fl(peaks),
+            "increasing",
+            grows,
+            source="thesis",
+            quote="the magnitude grows with the roundness ratio",
+        ),
         _check(
             "same_frequency",
             "no change in the frequency of the peaks",
             passes,
-            [expected] * 4,
+            f"the same count for every η ({expected} expected)",
             all(p == expected for p in passes),
+            source="thesis",
+            quote="there is no change in the frequency of the peaks observed in the plots",
         ),
         _check(
             "input_magnitude",
-            "ΔR has the magnitude of the wheel-shape input",
+            "ΔR has the magnitude of the wheel-shape input (Δr ≤ peak ≤ √3 Δr)",
             _fl(peaks / depth),
             "1 ≤ ratio ≤ √3",
-            bool(np.all((peaks / depth >= 1 - 1e-3) & (peaks / depth <= math.sqrt(3)))),
+            ratio_ok,
+            source="thesis",
+            quote="of the same magnitude as the input signal, that is, the shape of the "
+            "omnidirectional",
         ),
     ]
     return _result(
@@ -245,7 +280,8 @@ def fig_3_6_3_9_rigid_displacement(ctx: Context) -> dict:
         assumptions=[
             "The thesis does not state the wheel speeds of Figs. 3.6-3.9; ω = (0.1, 1.2, 0.3) "
             "rad/s of its non-rigid case (§3.2.1) is used.",
-            f"Printed wheel profile (eq. 3.11, a full sine period per gap, NOTES item 4); "
+            f"Printed wheel profile (eq. 3.11, a full sine period per gap, docs/model.md F4, "
+            "pinned with profile='thesis'); "
             f"14 rollers, r_b = 7.58 cm, R = 1.22 m; {st.t_ch3_s:g} s from θ = 0.",
         ],
         arrays={"etas": etas, "runs": {e: runs[e].trajectory for e in etas}, "depth": depth},
@@ -287,16 +323,19 @@ def fig_3_10_peak_vs_eta(ctx: Context) -> dict:
             "monotonic",
             "max |ΔR| increases with η over the grid",
             inc,
-            len(etas) - 1,
+            f"increasing at every step ({len(etas) - 1})",
             inc == len(etas) - 1,
+            source="thesis",
+            quote="increasing the roundness ratio increases the maximal magnitude of the "
+            "vibratory motion of the centre of the sphere",
         ),
         _check(
             "round_wheel",
-            "a perfectly round wheel (η = 0) gives no vibration",
+            "a perfectly round wheel (η = 0) gives no vibration (no excitation by construction)",
             float(peaks[0]),
             0.0,
             float(peaks[0]) == 0.0,
-            0.0,
+            source="identity",
         ),
     ]
     return _result(
@@ -358,10 +397,23 @@ def _hf_rms(x, dt, f_cut=15.0):
             "m",
             "elastic peak, printed eq. 3.3 forcing, rigid mount, per C (null in quick mode)",
         ),
-        "notes_prototype_elastic_peak_m": (NL, "m", "NOTES prototype elastic peaks per C"),
-        "notes_prototype_total_peak_c8500_m": (N, "m", "NOTES prototype total peak, C = 8500"),
-        "scipy_reference_elastic_peak_c8500_m": (N, "m", "independent scipy solution, C = 8500"),
-        "scipy_reference_total_peak_c8500_m": (N, "m", "same, total displacement"),
+        "prototype_elastic_peak_m": (
+            NL,
+            "m",
+            "prototype figures (printed forcing, rigid mount) per C, docs/model.md F14",
+        ),
+        "prototype_total_peak_c8500_m": (N, "m", "prototype figure, total peak, C = 8500"),
+        "reference_total_peak_m": (
+            NL,
+            "m",
+            "independent NumPy/SciPy solution (exact discretisation) computed in this run, "
+            "total peak per C",
+        ),
+        "reference_elastic_peak_m": (NL, "m", "same, elastic peak per C"),
+        "reference_rigid_mount_elastic_peak_m": (N, "m", "same, rigid mount, C = 8500"),
+        "reference_sample_step_s": (N, "s", "sampling step of the independent solution"),
+        "total_rel_difference": (NL, "1", "|ours / reference − 1|, total peak per C"),
+        "elastic_rel_difference": (NL, "1", "|ours / reference − 1|, elastic peak per C"),
         "gap_passing_frequency_hz": (N, "Hz", "roller gaps per second of the fastest wheel"),
         "in_gap_frequency_hz": (N, "Hz", "frequency of the in-gap sine (eq. 3.11), fastest wheel"),
         "duration_s": (N, "s", "simulated time"),
@@ -402,6 +454,18 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
     dv = v_unit * np.array(W_311)
     est_rm = [M_S * dv.max() / C for C in Cs[1:]]
     est_c = float(dv.max() / (2 * math.pi * f_modes[0]))
+    # the independent NumPy/SciPy solution of the same cases, computed now (exact piecewise
+    # matrix exponential, sampled every `reference_dt_s`; it imports nothing of the fast path)
+    N_orth = scipy_ref.orthogonal_normals()
+    ref_runs = [
+        scipy_ref.simulate_exact(N_orth, W_311, st.t_ch3_s, C=C, dt_eval=st.reference_dt_s)
+        for C in Cs
+    ]
+    ref_rm = scipy_ref.simulate_exact(
+        N_orth, W_311, st.t_ch3_s, C=Cs[1], rigid_mount=True, dt_eval=st.reference_dt_s
+    )
+    ref_tot = np.array([r["peak_abs_m"] for r in ref_runs])
+    ref_el = np.array([r["peak_elastic_m"] for r in ref_runs])
     numbers = {
         "damping_n_s_per_m": list(Cs),
         "total_peak_m": _fl(tot),
@@ -421,67 +485,20 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
         "eq_3_3_total_peak_m": None if tot_p is None else _fl(tot_p),
         "eq_3_3_elastic_peak_m": None if el_p is None else _fl(el_p),
         "eq_3_3_rigid_mount_elastic_peak_m": None if el_pm is None else _fl(el_pm),
-        "notes_prototype_elastic_peak_m": list(NOTES_PROTOTYPE_ELASTIC),
-        "notes_prototype_total_peak_c8500_m": NOTES_PROTOTYPE_TOTAL_C8500,
-        "scipy_reference_elastic_peak_c8500_m": SCIPY_REFERENCE_ELASTIC_C8500,
-        "scipy_reference_total_peak_c8500_m": SCIPY_REFERENCE_TOTAL_C8500,
+        "prototype_elastic_peak_m": list(PROTOTYPE_ELASTIC),
+        "prototype_total_peak_c8500_m": PROTOTYPE_TOTAL_C8500,
+        "reference_total_peak_m": _fl(ref_tot),
+        "reference_elastic_peak_m": _fl(ref_el),
+        "reference_rigid_mount_elastic_peak_m": float(ref_rm["peak_elastic_m"]),
+        "reference_sample_step_s": float(st.reference_dt_s),
+        "total_rel_difference": _fl(np.abs(tot / ref_tot - 1.0)),
+        "elastic_rel_difference": _fl(np.abs(el / ref_el - 1.0)),
         "gap_passing_frequency_hz": N_STD * max(W_311) / (2 * math.pi),
         "in_gap_frequency_hz": N_STD / ETA_ATLAS * max(W_311) / (2 * math.pi),
         "duration_s": float(st.t_ch3_s),
         "time_step_s": float(st.nonrigid_dt_s),
     }
-    damped_change = (tot[1:] - tot[0]) / tot[0]
-    have_p = tot_p is not None
-    notes_dev = float(np.max(np.abs(el_pm - np.array(NOTES_PROTOTYPE_ELASTIC)))) if have_p else None
-    checks = [
-        _check(
-            "orders_total",
-            "total ΔR orders of magnitude below the rigid system",
-            _fl(tot / rigid),
-            "≤ 0.1",
-            bool(np.all(tot / rigid <= 0.1)),
-            0.1,
-        ),
-        _check(
-            "orders_elastic",
-            "elastic part orders of magnitude below the rigid system",
-            _fl(el / rigid),
-            "≤ 0.1",
-            bool(np.all(el / rigid <= 0.1)),
-            0.1,
-        ),
-        _check(
-            "damping_slight",
-            "damping: noticeable but very slight reduction of the total",
-            _fl(damped_change),
-            "−20 % < change < 0",
-            bool(np.all((damped_change < 0) & (damped_change > -0.2))),
-            0.2,
-        ),
-        _check(
-            "damping_high_frequency",
-            "damping removes the secondary high-frequency vibration",
-            _fl(hf),
-            "decreasing with C",
-            bool(hf[1] < 0.5 * hf[0] and hf[2] < 0.5 * hf[0]),
-        ),
-        _check(
-            "notes_total_printed_forcing",
-            "printed eq. 3.3 forcing reproduces the NOTES prototype total (C = 8500)",
-            float(tot_p[1]) if have_p else None,
-            NOTES_PROTOTYPE_TOTAL_C8500,
-            bool(abs(tot_p[1] / NOTES_PROTOTYPE_TOTAL_C8500 - 1) < 1e-4) if have_p else "n/a",
-            1e-4,
-        ),
-        _check(
-            "notes_elastic_printed_forcing",
-            "printed forcing, rigid mount: NOTES prototype elastic peaks (2-digit rounding)",
-            _fl(el_pm) if have_p else None,
-            list(NOTES_PROTOTYPE_ELASTIC),
-            bool(notes_dev <= 0.5e-6) if have_p else "n/a",
-            0.5e-6,
-        ),
-    ]
+    checks = nonrigid_checks(numbers, st)
     return _result(
         checks,
         numbers,
@@ -490,49 +507,255 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
         "system.” (Fig. 3.11) “[...] adding damping to the system, shows a noticeable but very "
         "slight reduction in the magnitude of the vibration. It does appear, however to dampen "
         "the secondary higher frequency vibration.” (Figs. 3.12-3.13, §3.2.1)",
-        reason=(
-            "“Orders of magnitude lower” holds for neither quantity here. The total sphere-centre "
-            f"displacement (Δ + δ + r_w) follows the wheel shape: {tot[1] * 1e3:.3f} mm at "
-            f"C = 8500 against {rigid * 1e3:.3f} mm rigid (NOTES prototype 0.7172 mm, exact "
-            "scipy solution 0.7140 mm), because the excitation (gap passes ≤ "
-            f"{numbers['gap_passing_frequency_hz']:.1f} Hz, in-gap sine ≤ "
-            f"{numbers['in_gap_frequency_hz']:.1f} Hz) is far below the {f_modes[0]:.0f} Hz and "
-            f"{f_modes[-1]:.0f} Hz modes "
-            "(NOTES item 7). The elastic part (Δ + δ) is smaller but only by about one order: "
-            f"{el[1] * 1e3:.4f} mm at C = 8500 (NOTES prototype 0.009 mm; an independent scipy "
-            "solution of the same equations gives 0.0763 mm). The printed profile's slope jumps "
-            "at both gap edges (NOTES item 4) impose velocity jumps Δv = ω Δr n/η "
-            f"(up to {dv.max() * 1e3:.1f} mm/s) on the contact, which excite the "
-            f"{f_modes[0]:.0f} Hz / {f_modes[-1]:.0f} Hz modes (estimate Δv/(2π f) = "
-            f"{est_c * 1e3:.3f} mm). With a rigid mount the contact is an overdamped "
-            f"sphere-on-spring (ζ ≫ 1) and the elastic part drops to {el_m[1] * 1e3:.4f} mm "
-            f"(estimate M_s Δv/C = {est_rm[0] * 1e3:.4f} mm), the order of the NOTES figure. "
-            + (
-                "The NOTES prototype figures are those of the thesis' printed forcing (−M_s r̈_w "
-                "with r̈_w from eq. 3.3, which drops the gap-edge impulses; excitation_form="
-                f"'eq_3_3'): total {tot_p[1] * 1e3:.4f} mm at C = 8500 (NOTES 0.7172 mm) and, "
-                "with the mount held rigid, elastic "
-                f"{', '.join(f'{x * 1e3:.4f}' for x in el_pm)} mm for C = 0/8500/20000 (NOTES "
-                "0.018/0.009/0.005 mm); with the printed forcing and the compliant mount the "
-                f"elastic part is {el_p[1] * 1e3:.4f} mm at C = 8500. "
-                if have_p
-                else "The full report also runs the printed eq. 3.3 forcing, which reproduces "
-                "the NOTES prototype figures. "
-            )
-            + f"Damping lowers the total by {-damped_change[0] * 100:.1f} % (C = 0 → 8500), then "
-            f"changes it by {(tot[2] / tot[1] - 1) * 100:+.1f} % (8500 → 20000), and removes "
-            f"{(1 - hf[1] / hf[0]) * 100:.0f} % of the content above 15 Hz (the 22 Hz mode), as "
-            "the thesis says."
-        ),
+        reason=nonrigid_reason(numbers),
         assumptions=[
             "Orthogonal §3.2.1 platform, η = 0.4485, K = 188208 N/m, ω = (0.1, 1.2, 0.3) rad/s "
-            f"(Fig. 3.11), {st.t_ch3_s:g} s from rest.",
-            "Mount k = 2·10⁵ N/m, c = 50 N s/m, K' = 0 (not in the thesis; NOTES prototype, "
-            "NOTES item 9); per-contact model of §3.1.2; physical closure sign.",
+            f"(Fig. 3.11), {st.t_ch3_s:g} s from rest; printed eq. 3.11 profile (pinned).",
+            "Mount k = 2·10⁵ N/m, c = 50 N s/m, K' = 0 (not in the thesis; the prototype's "
+            "choice, docs/model.md F9); per-contact model of §3.1.2; physical closure sign.",
             f"Vibration time step {st.nonrigid_dt_s:g} s; rigid-mount and printed-forcing "
-            f"(excitation_form='eq_3_3') runs at {st.sweep_dt_s:g} s.",
+            f"(excitation_form='eq_3_3') runs at {st.sweep_dt_s:g} s; the independent solution "
+            f"is sampled every {st.reference_dt_s:g} s.",
         ],
         arrays={"C": Cs, "runs": [r.trajectory for r in res], "rigid": rigid},
         headline=f"total {tot[1] * 1e3:.3f} mm, elastic {el[1] * 1e3:.4f} mm (C = 8500)",
         thesis_headline="“orders of magnitude lower” than rigid",
     )
+
+
+# Discretisation error of the fast path on this case, measured against the independent
+# exact solution (10 s, C = 0 / 8500 / 20000 N s/m, largest over the three). Each tolerance
+# is about 2x the largest error measured at that step (docs/reproduction.md, "Tolerances").
+NONRIGID_TOLERANCE = {
+    # fine step [s] -> (total, elastic) relative tolerance, about 2x the measured error
+    1e-4: (1e-3, 7e-3),  # quick mode (dt = 1 ms, 10 substeps): measured 5.1e-4, 3.5e-3
+    6.25e-5: (2e-5, 5e-4),  # full mode (dt = 0.25 ms, 4 substeps): measured 9.7e-6, 2.5e-4
+}
+#: rigid-mount runs at the sweep step (1 ms, 10 substeps) in both modes: measured 3.2e-3
+RIGID_MOUNT_TOLERANCE = 7e-3
+
+
+def nonrigid_tolerance(st) -> tuple:
+    h = st.nonrigid_dt_s / st.nonrigid_substeps
+    fine = min(NONRIGID_TOLERANCE, key=lambda k: abs(math.log(k / h)))
+    if abs(math.log(fine / h)) > 1e-6:
+        raise ValueError(f"no measured tolerance for the fine step {h:g} s")
+    return NONRIGID_TOLERANCE[fine]
+
+
+def nonrigid_checks(n, st) -> list:
+    tot, el = np.array(n["total_peak_m"]), np.array(n["elastic_peak_m"])
+    rigid = n["rigid_peak_m"]
+    hf = np.array(n["high_frequency_rms_m"])
+    damped_change = (tot[1:] - tot[0]) / tot[0]
+    tol_t, tol_e = nonrigid_tolerance(st)
+    d_t, d_e = np.array(n["total_rel_difference"]), np.array(n["elastic_rel_difference"])
+    el_m, ref_rm = n["rigid_mount_elastic_peak_m"][1], n["reference_rigid_mount_elastic_peak_m"]
+    h = st.nonrigid_dt_s / st.nonrigid_substeps
+    basis = f"about 2x the measured discretisation error of the fast path at fine step {h:g} s"
+    tot_p, el_pm = n["eq_3_3_total_peak_m"], n["eq_3_3_rigid_mount_elastic_peak_m"]
+    have_p = tot_p is not None
+    q_orders = (
+        "the magnitude of the vibration is orders of magnitude lower than that of the rigid system"
+    )
+    checks = [
+        _check(
+            "orders_total",
+            "total ΔR orders of magnitude below the rigid system",
+            _fl(tot / rigid),
+            "≤ 0.1",
+            bool(np.all(tot / rigid <= 0.1)),
+            0.1,
+            source="thesis",
+            basis="reading of “orders of magnitude”: at least one (a factor 10)",
+            quote=q_orders,
+        ),
+        _check(
+            "orders_elastic",
+            "elastic part orders of magnitude below the rigid system",
+            _fl(el / rigid),
+            "≤ 0.1",
+            bool(np.all(el / rigid <= 0.1)),
+            0.1,
+            source="thesis",
+            basis="reading of “orders of magnitude”: at least one (a factor 10)",
+            quote=q_orders,
+        ),
+        _check(
+            "damping_slight",
+            "damping: noticeable but very slight reduction of the total",
+            _fl(damped_change),
+            "−20 % < change < 0",
+            bool(np.all((damped_change < 0) & (damped_change > -0.2))),
+            0.2,
+            source="thesis",
+            basis="reading of “very slight”: a reduction of less than 20 %",
+            quote="adding damping to the system, shows a noticeable but very slight reduction "
+            "in the magnitude of the vibration",
+        ),
+        _check(
+            "damping_high_frequency",
+            "damping removes the secondary high-frequency vibration (content above 15 Hz)",
+            _fl(hf),
+            "at least halved by C",
+            bool(hf[1] < 0.5 * hf[0] and hf[2] < 0.5 * hf[0]),
+            0.5,
+            source="thesis",
+            basis="reading of “dampen”: the RMS above 15 Hz at least halved",
+            quote="It does appear, however to dampen the secondary higher frequency vibration",
+        ),
+        _check(
+            "independent_total",
+            "total peaks equal the independent exact solution (C = 0, 8500, 20000)",
+            _fl(d_t),
+            0.0,
+            bool(np.all(d_t <= tol_t)),
+            tol_t,
+            source="independent",
+            basis=basis,
+        ),
+        _check(
+            "independent_elastic",
+            "elastic peaks equal the independent exact solution (C = 0, 8500, 20000)",
+            _fl(d_e),
+            0.0,
+            bool(np.all(d_e <= tol_e)),
+            tol_e,
+            source="independent",
+            basis=basis,
+        ),
+        _check(
+            "independent_rigid_mount",
+            "rigid-mount elastic peak (C = 8500) equals the independent exact solution",
+            abs(el_m / ref_rm - 1.0),
+            0.0,
+            abs(el_m / ref_rm - 1.0) <= RIGID_MOUNT_TOLERANCE,
+            RIGID_MOUNT_TOLERANCE,
+            source="independent",
+            basis=f"measured discretisation error of the {st.sweep_dt_s:g} s sweep step "
+            f"({st.sweep_substeps} substeps)",
+        ),
+        _check(
+            "prototype_total_printed_forcing",
+            "printed eq. 3.3 forcing reproduces the prototype's total peak (C = 8500)",
+            float(tot_p[1]) if have_p else None,
+            PROTOTYPE_TOTAL_C8500,
+            bool(abs(tot_p[1] / PROTOTYPE_TOTAL_C8500 - 1) < 1e-4) if have_p else "n/a",
+            1e-4,
+            source="reference",
+            basis="relative: rounding of the quoted 4 digits (7e-5) plus the measured error "
+            "of the sweep step (5e-5 at 1 ms)",
+            origin=ORIGIN["printed_forcing"],
+        ),
+        _check(
+            "prototype_elastic_printed_forcing",
+            "printed forcing, rigid mount: the prototype's elastic peaks",
+            el_pm if have_p else None,
+            list(PROTOTYPE_ELASTIC),
+            bool(np.max(np.abs(np.array(el_pm) - np.array(PROTOTYPE_ELASTIC))) <= 0.5e-6)
+            if have_p
+            else "n/a",
+            0.5e-6,
+            source="reference",
+            basis="absolute: rounding of the quoted 2 significant digits (±0.5 µm)",
+            origin=ORIGIN["printed_forcing"],
+        ),
+    ]
+    return checks
+
+
+def nonrigid_reason(n) -> str:
+    """The findings of Figs. 3.11-3.13 in words; every verdict clause follows a comparison
+    of the numbers `n` (a test flips the numbers and checks that the words flip)."""
+    tot, el = np.array(n["total_peak_m"]), np.array(n["elastic_peak_m"])
+    rigid = n["rigid_peak_m"]
+    hf = np.array(n["high_frequency_rms_m"])
+    f_modes, dv = n["mode_frequencies_hz"], max(n["velocity_jump_m_per_s"])
+    est_c, est_rm = n["estimate_compliant_elastic_m"], n["estimate_rigid_mount_elastic_m"][0]
+    el_m = n["rigid_mount_elastic_peak_m"]
+    ref_t, ref_e = n["reference_total_peak_m"][1], n["reference_elastic_peak_m"][1]
+    tot_p, el_p, el_pm = (
+        n["eq_3_3_total_peak_m"],
+        n["eq_3_3_elastic_peak_m"],
+        n["eq_3_3_rigid_mount_elastic_peak_m"],
+    )
+    pt, pe = n["prototype_total_peak_c8500_m"], n["prototype_elastic_peak_m"]
+    orders_t = bool(np.all(tot / rigid <= 0.1))
+    orders_e = bool(np.all(el / rigid <= 0.1))
+    which = holds_for([("the total displacement", orders_t), ("the elastic part", orders_e)])
+    el_orders = float(np.log10(rigid / el[1]))  # at C = 8500 N s/m
+    slow = n["in_gap_frequency_hz"] < f_modes[0]
+    damped = (tot[1] - tot[0]) / tot[0]
+    hf_cut = 1 - hf[1] / hf[0]
+    out = (
+        f"“Orders of magnitude lower” holds for {which} here. The total sphere-centre "
+        f"displacement (Δ + δ + r_w) is {tot[1] * 1e3:.3f} mm at C = 8500 against "
+        f"{rigid * 1e3:.3f} mm rigid (ratio {tot[1] / rigid:.2f}; the independent exact "
+        f"solution of this run gives {ref_t * 1e3:.4f} mm"
+        + pick(orders_t, ")", "), ")
+        + pick(
+            orders_t,
+            ". ",
+            pick(
+                slow,
+                "because the excitation (gap passes ≤ "
+                f"{n['gap_passing_frequency_hz']:.1f} Hz, in-gap sine ≤ "
+                f"{n['in_gap_frequency_hz']:.1f} Hz) lies below the {f_modes[0]:.0f} Hz and "
+                f"{f_modes[-1]:.0f} Hz modes, so the sphere follows the wheel shape "
+                "(docs/model.md F7). ",
+                "although the excitation reaches the lowest mode. ",
+            ),
+        )
+        + f"The elastic part (Δ + δ) is {el[1] * 1e3:.4f} mm at C = 8500 (independent "
+        f"solution {ref_e * 1e3:.4f} mm), "
+        + pick(
+            el_orders >= 2,
+            f"{el_orders:.1f} orders of magnitude below the rigid peak. ",
+            pick(
+                el_orders >= 1,
+                "about one order below the rigid peak. ",
+                f"less than one order ({el_orders:.2f}) below the rigid peak. ",
+            ),
+        )
+        + "The printed profile's slope jumps at both gap edges (docs/model.md F4) impose "
+        f"velocity jumps Δv = ω Δr n/η (up to {dv * 1e3:.1f} mm/s) on the contact, which excite "
+        f"the modes (estimate Δv/(2π f) = {est_c * 1e3:.3f} mm). With a rigid mount the contact "
+        f"is an overdamped sphere-on-spring and the elastic part is {el_m[1] * 1e3:.4f} mm "
+        f"(estimate M_s Δv/C = {est_rm * 1e3:.4f} mm). "
+    )
+    if tot_p is not None:
+        match_t = abs(tot_p[1] / pt - 1) < 1e-4
+        match_e = bool(np.max(np.abs(np.array(el_pm) - np.array(pe))) <= 0.5e-6)
+        out += (
+            "With the thesis' printed forcing (−M_s r̈_w with r̈_w from eq. 3.3, which drops the "
+            f"gap-edge impulses; excitation_form='eq_3_3') the total is {tot_p[1] * 1e3:.4f} mm "
+            f"at C = 8500 (prototype {pt * 1e3:.4f} mm: "
+            + pick(match_t, "reproduced", "not reproduced")
+            + ") and, with the mount held rigid, the elastic part is "
+            f"{', '.join(f'{x * 1e3:.4f}' for x in el_pm)} mm for C = 0/8500/20000 (prototype "
+            f"{'/'.join(f'{x * 1e3:.3f}' for x in pe)} mm: "
+            + pick(match_e, "reproduced", "not reproduced")
+            + f"); with the compliant mount it is {el_p[1] * 1e3:.4f} mm. "
+        )
+    else:
+        out += "The full report also runs the printed eq. 3.3 forcing against the prototype. "
+    out += (
+        "Damping "
+        + pick(
+            damped < 0,
+            f"lowers the total by {-damped * 100:.1f} %",
+            f"raises the total by {damped * 100:.1f} %",
+        )
+        + f" (C = 0 → 8500), changes it by {(tot[2] / tot[1] - 1) * 100:+.1f} % (8500 → 20000), "
+        + pick(
+            hf_cut > 0,
+            f"and removes {hf_cut * 100:.0f} % of the content above 15 Hz",
+            f"and adds {-hf_cut * 100:.0f} % to the content above 15 Hz",
+        )
+        + pick(
+            damped < 0 and damped > -0.2 and hf[1] < 0.5 * hf[0],
+            ", as the thesis says.",
+            ", which differs from the thesis' description.",
+        )
+    )
+    return out

@@ -44,8 +44,22 @@ from ._common import (
     _run,
     _span,
     _strong,
+    holds_for,
     item,
+    pick,
+    profile_kw,
 )
+
+Q_CLOSURE = (
+    "the maximum magnitude of the vibration of the centre of the sphere remains the same, "
+    "regardless of the value of K′"
+)
+Q_REDUCTION = (
+    "the significant reduction of the maximum magnitude for various stiffness coefficients "
+    "for the sphere"
+)
+Q_KAPPA_410 = "The values for κ for this case, were all in the range of 0.04 < κ < 0.11"
+Q_KAPPA_411 = "the ratio κ for this case was in the range of 0.06 < κ < 0.12"
 
 
 def _profile(shape_fn, theta):
@@ -56,7 +70,10 @@ def _profile(shape_fn, theta):
 
 
 def _std_shape(n, eta=ETA_ATLAS):
-    return aj.WheelShape.standard(N_STD, eta, R_B, num_wheels=n)
+    """The chapter 3/4 standard wheel with the printed eq. 3.11 profile (pinned)."""
+    return aj.WheelShape.standard(
+        N_STD, eta, R_B, num_wheels=n, **profile_kw(aj.WheelShape.standard)
+    )
 
 
 def _mec_shape(n, rr=R_R_MEC):
@@ -116,6 +133,10 @@ def fig_4_4_4_6_excitation(ctx: Context) -> dict:
             [numbers["ratio_position"], numbers["ratio_velocity"], numbers["ratio_acceleration"]],
             "< 1",
             all(lower),
+            source="thesis",
+            quote="The excitation magnitudes resulting from the shape of the Mecanum wheels are "
+            "significantly lower than the excitation magnitudes resulting from the shape of "
+            "the standard omnidirectional wheels",
         ),
         _check(
             "higher_frequency",
@@ -123,8 +144,19 @@ def fig_4_4_4_6_excitation(ctx: Context) -> dict:
             [numbers["mecanum_roller_pass_hz"], numbers["standard_roller_pass_hz"]],
             "Mecanum > standard",
             N_MEC > N_STD,
+            source="identity",
         ),
-        _check("closed_form", "sampled peaks equal aj.peak_excitation", rel, 0.0, rel < 1e-3, 1e-3),
+        _check(
+            "closed_form",
+            "sampled peaks equal aj.peak_excitation",
+            rel,
+            0.0,
+            rel < 1e-3,
+            1e-3,
+            source="independent",
+            basis="sampling: 4001 points per radian, the sampled peak within 1e-3 of the closed "
+            "form (measured ~1e-5)",
+        ),
     ]
     return _result(
         checks,
@@ -137,9 +169,9 @@ def fig_4_4_4_6_excitation(ctx: Context) -> dict:
         assumptions=[
             "Standard wheel: 14 rollers, η = 0.4485, r_b = 7.58 cm; Mecanum: 16 rollers, same "
             "diameter; sphere R = 1.22 m (the wheel dimensions are only in the missing Figs. "
-            "4.1-4.2, NOTES item 8).",
+            "4.1-4.2, docs/model.md F8).",
             f"Mecanum roller radius r_r = {R_R_MEC * 1e3:g} mm (aj.thesis_atlas_params default, "
-            "NOTES item 8).",
+            "docs/model.md F8).",
             "Accelerations are the smooth part (eq. 3.3); the standard profile's gap-edge "
             "impulses are not drawn.",
         ],
@@ -209,10 +241,13 @@ def fig_4_7_transmission(ctx: Context) -> dict:
             "higher_everywhere",
             "standard ι > Mecanum ι off ω₁ = ω₂ = ω₃ (equal on it)",
             [numbers["min_difference_off_diagonal"], numbers["max_abs_difference_diagonal"]],
-            ["> 0", 0.0],
+            ["> 0 off the diagonal", "= 0 on it"],
             numbers["min_difference_off_diagonal"] > 0
             and numbers["max_abs_difference_diagonal"] < tol,
             tol,
+            source="thesis",
+            basis="float64 rounding of ι",
+            quote="consistently have higher transmission ratio and transmission effectiveness",
         ),
         _check(
             "worst_vs_best",
@@ -221,6 +256,10 @@ def fig_4_7_transmission(ctx: Context) -> dict:
             "≥ 0",
             numbers["worst_standard_minus_best_mecanum"] >= -tol,
             tol,
+            source="thesis",
+            basis="float64 rounding of ι",
+            quote="the worst results for regular omnidirectional wheels are the upper limit "
+            "for the Mecanum wheels",
         ),
         _check(
             "xi_higher",
@@ -228,6 +267,8 @@ def fig_4_7_transmission(ctx: Context) -> dict:
             float((x_s - x_m)[~diag].min()),
             "> 0",
             float((x_s - x_m)[~diag].min()) > 0,
+            source="thesis",
+            quote="consistently have higher transmission ratio and transmission effectiveness",
         ),
     ]
     return _result(
@@ -333,6 +374,8 @@ def fig_4_8_4_9_natural_frequency(ctx: Context) -> dict:
             [inc_K, inc_k],
             [True, True],
             inc_K and inc_k,
+            source="thesis",
+            quote="increasing both these parameters increases the natural frequency of the system",
         ),
         _check(
             "fig_4_9_printed",
@@ -340,13 +383,17 @@ def fig_4_8_4_9_natural_frequency(ctx: Context) -> dict:
             tr_pr,
             "< 0",
             tr_pr < 0,
+            source="thesis",
+            quote="increasing K′ decreases the natural frequency of the system",
         ),
         _check(
             "fig_4_9_physical",
-            "physical sign: larger K' raises the frequency (opposite)",
+            "library default (physical closure sign): larger K′ lowers the frequency",
             tr_ph,
-            "thesis: < 0",
-            "n/a",
+            "< 0",
+            tr_ph < 0,
+            source="thesis",
+            quote="increasing K′ decreases the natural frequency of the system",
         ),
         _check(
             "modal",
@@ -355,6 +402,8 @@ def fig_4_8_4_9_natural_frequency(ctx: Context) -> dict:
             0.0,
             numbers["modal_vs_eq_4_9_max_rel_error"] < 1e-9,
             1e-9,
+            source="independent",
+            basis="float64 rounding of the eigenvalues",
         ),
     ]
     return _result(
@@ -363,15 +412,10 @@ def fig_4_8_4_9_natural_frequency(ctx: Context) -> dict:
         "“It is clear that increasing both these parameters [K and k] increases the natural "
         "frequency of the system” (Fig. 4.8, K′ = 0). “[...] increasing K′ decreases the "
         "natural frequency of the system.” (Fig. 4.9, k = 0; eq. 4.9)",
-        reason=(
-            "The K′ finding follows from the printed sign of eq. 3.41/4.9 (NOTES item 5): with "
-            f"it, f_high falls by {tr_pr:.2e} Hz per N/m; with the physical sign (a closure "
-            f"spring pushing the sphere back onto the wheels) it rises by {tr_ph:.2e} Hz per "
-            "N/m, and the printed model with k = 0 has a negative-stiffness (unstable) mode."
-        ),
+        reason=closure_sign_reason(numbers),
         assumptions=[
             "M_s = 5 kg, m = 0.25 kg (§3.2.1); K in 1·10³-5·10⁵ N/m; k and K′ values chosen "
-            "(the figures are missing, NOTES item 8)."
+            "(the figures are missing, docs/model.md F8)."
         ],
         arrays={"K": Kg, "f48": f48, "f49": f49},
         headline=f"printed dF/dK′ = {tr_pr:.1e}, physical {tr_ph:+.1e} Hz/(N/m)",
@@ -379,16 +423,37 @@ def fig_4_8_4_9_natural_frequency(ctx: Context) -> dict:
     )
 
 
+def closure_sign_reason(n) -> str:
+    """The K′ finding in words, from the fitted trends (printed and physical sign)."""
+    tr_pr, tr_ph = n["printed_trend_hz_per_n_per_m"], n["physical_trend_hz_per_n_per_m"]
+    word = lambda tr: pick(tr < 0, f"falls by {-tr:.2e}", f"rises by {tr:.2e}")  # noqa: E731
+    return (
+        "The thesis' K′ finding follows from the printed (negative) sign of K′ in eq. 3.41/4.9 "
+        f"(docs/model.md F5): with it, f_high {word(tr_pr)} Hz per N/m"
+        + pick(tr_pr < 0, ", as the thesis says", ", unlike the thesis")
+        + "; with the physical sign, the library's default (a closure spring pushing the "
+        f"sphere back onto the wheels), it {word(tr_ph)} Hz per N/m, so the default model "
+        + pick(tr_ph < 0, "agrees with", "disagrees with")
+        + " the thesis' claim"
+        + pick(
+            n["printed_unstable_with_closure"],
+            "; the printed model with k = 0 has a negative-stiffness (unstable) mode.",
+            ".",
+        )
+    )
+
+
 def _atlas(kind, K, *, k=None, Kp=None, C=None, rr=R_R_MEC):
     kw = {} if C is None else {"contact_damping": float(C)}
     if K == 0.0:
-        kw["rigid_contact"] = True  # "K = 0" is the rigid sphere (NOTES item 6)
+        kw["rigid_contact"] = True  # "K = 0" is the rigid sphere (docs/model.md F6)
     else:
         kw["contact_stiffness"] = float(K)
     if k is not None:
         kw["mount_stiffness"] = float(k)
     if Kp is not None:
         kw["closure_stiffness"] = float(Kp)
+    kw.update(profile_kw(aj.thesis_atlas_params))  # the printed eq. 3.11 profile, pinned
     return aj.thesis_atlas_params(ATLAS_ELEVATION, wheel=kind, mecanum_roller_radius=rr, **kw)
 
 
@@ -413,13 +478,56 @@ def _roller_radius_for(kappa, target):
     return rr
 
 
+def stiffness_reason(n) -> str:
+    """The Figs. 4.10-4.11 findings in words; each verdict clause follows a comparison."""
+    k10, k11 = n["fig_4_10_kappa_total"], n["fig_4_11_kappa_total"]
+    Ks = n["contact_stiffness_n_per_m"]
+    tot_r = np.array(n["fig_4_10_standard_total_over_rigid"])
+    el_r = np.array(n["fig_4_10_standard_elastic_over_rigid"])
+    which = holds_for(
+        [
+            ("the total displacement", bool(np.all(tot_r < 0.5))),
+            ("the elastic part", bool(np.all(el_r < 0.5))),
+        ]
+    )
+    soft_low = k10[1] < float(np.median(k10))
+    rr = n["mecanum_roller_radius_m"]
+    return (
+        "κ depends on the Mecanum roller radius, which exists only in the missing Fig. 4.2 "
+        f"(docs/model.md F8). With r_r = {rr * 1e3:g} mm, κ (total) spans "
+        f"{min(k10):.3f}-{max(k10):.3f} (Fig. 4.10 speeds) and {min(k11):.3f}-{max(k11):.3f} "
+        "(Fig. 4.11). The Mecanum response is linear in Δr ∝ r_r² (eq. 4.4), so κ scales "
+        "as Δr(r_r): r_r = "
+        f"{n['fig_4_10_roller_radius_mid_range_m'] * 1e3:.2f} mm would put the median κ "
+        "mid-range for Fig. 4.10 and "
+        f"{n['fig_4_11_roller_radius_mid_range_m'] * 1e3:.2f} mm for Fig. 4.11 (a "
+        f"sensitivity, not a calibration). The “significant reduction” with K holds for {which} "
+        f"(peak / rigid peak: total {tot_r.min():.2f}-{tot_r.max():.2f}, elastic "
+        f"{el_r.min():.3f}-{el_r.max():.3f})"
+        + pick(
+            np.all(tot_r < 0.5),
+            ". ",
+            "; the total sphere-centre displacement follows the wheel shape at these speeds "
+            "(docs/model.md F7). ",
+        )
+        + "Without contact damping (C is not given for chapter 4) at the softest contact, "
+        f"K = {Ks[1]:.3g} N/m, the lowest mode ({n['lowest_mode_hz'][1]:.1f} Hz) meets the "
+        f"harmonics of the gap-edge kinks; κ there is {k10[1]:.3f}, "
+        + pick(soft_low, "below", "not below")
+        + f" the median {float(np.median(k10)):.3f}. With C = 8500 N s/m (§3.2.1) the damper "
+        f"locks the contact above K/(2π C) ≈ {n['c8500_lock_frequency_hz']:.1f} Hz: κ is "
+        f"{_span(n['fig_4_10_kappa_total_c8500'])} (Fig. 4.10 speeds) and "
+        f"{_span(n['fig_4_11_kappa_total_c8500'])} (Fig. 4.11) over the K grid."
+    )
+
+
 @item(
     "fig_4_10_4_11_peak_vs_stiffness",
     "Peak displacement against K, standard against Mecanum, and κ (eq. 4.10)",
     4,
     "Figs. 4.10-4.11, eq. 4.10",
     {
-        "contact_stiffness_n_per_m": (NL, "N/m", "K grid; 0 = rigid sphere (NOTES item 6)"),
+        "contact_stiffness_n_per_m": (NL, "N/m", "K grid; 0 = rigid sphere (docs/model.md F6)"),
         "fig_4_10_standard_total_m": (NL, "m", "max |ΔR| total, standard, ω = (0.1, 1.2, 0.9)"),
         "fig_4_10_mecanum_total_m": (NL, "m", "max |ΔR| total, Mecanum, same speeds"),
         "fig_4_10_standard_elastic_m": (NL, "m", "elastic peak, standard"),
@@ -451,7 +559,10 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
     numbers = {"contact_stiffness_n_per_m": list(Ks)}
     arrays = {"K": np.array(Ks)}
     checks = []
-    for fig, w, rng in (("fig_4_10", W_410, KAPPA_410), ("fig_4_11", W_411, KAPPA_411)):
+    for fig, w, rng, quote in (
+        ("fig_4_10", W_410, KAPPA_410, Q_KAPPA_410),
+        ("fig_4_11", W_411, KAPPA_411, Q_KAPPA_411),
+    ):
         cases = [(kind, K, None, None, None, w) for kind in ("standard", "mecanum") for K in Ks]
         pk = np.array(_atlas_peaks(ctx, cases)).reshape(2, len(Ks), 2)
         kap_t = pk[1, :, 0] / pk[0, :, 0]
@@ -480,6 +591,8 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
                 _fl(kap_t),
                 list(rng),
                 bool(np.all((kap_t > lo) & (kap_t < hi))),
+                source="thesis",
+                quote=quote,
             )
         )
         checks.append(
@@ -489,6 +602,8 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
                 _fl(kap_e),
                 list(rng),
                 bool(np.all((kap_e > lo) & (kap_e < hi))),
+                source="thesis",
+                quote=quote,
             )
         )
         checks.append(
@@ -498,6 +613,8 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
                 float(kap_t.max()),
                 "< 1",
                 bool(kap_t.max() < 1),
+                source="thesis",
+                quote="the maximum magnitude for the Mecanum wheel is significantly lower",
             )
         )
     modes = [_f(_modes_hz(_strong(_atlas("standard", K)))[0][0]) for K in Ks]
@@ -517,6 +634,9 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
             "< 0.5",
             bool(np.all(tot_r < 0.5)),
             0.5,
+            source="thesis",
+            basis="reading of “significant reduction”: at least halved",
+            quote=Q_REDUCTION,
         )
     )
     checks.append(
@@ -527,6 +647,9 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
             "< 0.5",
             bool(np.all(el_r < 0.5)),
             0.5,
+            source="thesis",
+            basis="reading of “significant reduction”: at least halved",
+            quote=Q_REDUCTION,
         )
     )
     k10, k11 = numbers["fig_4_10_kappa_total"], numbers["fig_4_11_kappa_total"]
@@ -538,31 +661,12 @@ def fig_4_10_4_11_peak_vs_stiffness(ctx: Context) -> dict:
         "for the sphere. [...] The values for κ for this case, were all in the range of "
         "0.04 < κ < 0.11” (Fig. 4.10, ω = (0.1, 1.2, 0.9) rad/s). “Similarly, the ratio κ for "
         "this case was in the range of 0.06 < κ < 0.12.” (Fig. 4.11, ω = (2, 2, 2) rad/s)",
-        reason=(
-            "κ depends on the Mecanum roller radius, which exists only in the missing Fig. 4.2 "
-            f"(NOTES item 8). With r_r = {R_R_MEC * 1e3:g} mm, κ (total) spans "
-            f"{min(k10):.3f}-{max(k10):.3f} (Fig. 4.10 speeds) and {min(k11):.3f}-{max(k11):.3f} "
-            "(Fig. 4.11). The Mecanum response is linear in Δr ∝ r_r² (eq. 4.4), so κ scales "
-            "as Δr(r_r): r_r = "
-            f"{numbers['fig_4_10_roller_radius_mid_range_m'] * 1e3:.2f} mm would put the median κ "
-            "mid-range for Fig. 4.10 and "
-            f"{numbers['fig_4_11_roller_radius_mid_range_m'] * 1e3:.2f} mm for Fig. 4.11 (a "
-            "sensitivity, not a calibration). The “significant reduction” with K holds for the "
-            "elastic part only; the total sphere-centre displacement follows the wheel shape at "
-            "these speeds (NOTES item 7). Without contact damping (C is not given for chapter 4) "
-            f"the softest contacts resonate: at K = {Ks[1]:.3g} N/m the lowest mode "
-            f"({numbers['lowest_mode_hz'][1]:.1f} Hz) meets the harmonics of the gap-edge kinks, "
-            "which pulls κ down. With C = 8500 N s/m (§3.2.1) the damper locks the contact above "
-            f"K/(2π C) ≈ {numbers['c8500_lock_frequency_hz']:.1f} Hz: κ is "
-            f"{_span(numbers['fig_4_10_kappa_total_c8500'])} (Fig. 4.10 speeds) and "
-            f"{_span(numbers['fig_4_11_kappa_total_c8500'])} (Fig. 4.11) at every K, but the "
-            "peak no longer depends on K."
-        ),
+        reason=stiffness_reason(numbers),
         assumptions=[
             "Atlas layout 40°, R = 1.22 m, per-contact model, mount k = 2·10⁵ N/m, "
-            "c = 50 N s/m, C = 0, K' = 0 (chapter 4 gives none of these, NOTES item 9).",
-            f"Mecanum roller radius {R_R_MEC * 1e3:g} mm (NOTES item 8).",
-            "K = 0 is the rigid sphere (rigid contact constraint, NOTES item 6).",
+            "c = 50 N s/m, C = 0, K' = 0 (chapter 4 gives none of these, docs/model.md F9).",
+            f"Mecanum roller radius {R_R_MEC * 1e3:g} mm (docs/model.md F8).",
+            "K = 0 is the rigid sphere (rigid contact constraint, docs/model.md F6).",
             f"{ctx.settings.sweep_t_s:g} s from rest at θ = 0 (the thesis does not state it).",
         ],
         arrays=arrays,
@@ -657,6 +761,8 @@ def eq_4_12_kappa_sweep(ctx: Context) -> dict:
             [numbers["kappa_total_min"], numbers["kappa_total_max"]],
             list(KAPPA_412),
             numbers["kappa_total_fraction_in_range"] == 1.0,
+            source="thesis",
+            quote="0.04 < κ < 0.12",
         ),
         _check(
             "kappa_elastic",
@@ -664,6 +770,8 @@ def eq_4_12_kappa_sweep(ctx: Context) -> dict:
             [numbers["kappa_elastic_min"], numbers["kappa_elastic_max"]],
             list(KAPPA_412),
             numbers["kappa_elastic_fraction_in_range"] == 1.0,
+            source="thesis",
+            quote="0.04 < κ < 0.12",
         ),
     ]
     return _result(
@@ -675,7 +783,7 @@ def eq_4_12_kappa_sweep(ctx: Context) -> dict:
         reason=(
             f"With r_r = {R_R_MEC * 1e3:g} mm, κ (total) lies in {kt.min():.3f}-{kt.max():.3f} "
             f"(median {med:.3f}); r_r = {numbers['roller_radius_mid_range_m'] * 1e3:.2f} mm would "
-            "centre the median in the thesis range (κ ∝ Δr(r_r), eq. 4.4; NOTES item 8). The "
+            "centre the median in the thesis range (κ ∝ Δr(r_r), eq. 4.4; docs/model.md F8). The "
             "outliers are resonances: the Mecanum excitation is a pure sine at N ωᵢ/2π, and the "
             f"largest κ ({kt.max():.3f}) occurs for ω = ({', '.join(f'{x:.2f}' for x in W[iW])}) "
             f"rad/s, whose roller-pass frequencies "
@@ -808,6 +916,8 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
             ch_t,
             "> 0",
             ch_t > 0,
+            source="thesis",
+            quote="increasing kᵢ increases the maximum magnitude of the sphere centre motion",
         ),
         _check(
             "fig_4_12_increase_elastic",
@@ -815,6 +925,8 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
             ch_e,
             "> 0",
             ch_e > 0,
+            source="thesis",
+            quote="increasing kᵢ increases the maximum magnitude of the sphere centre motion",
         ),
         _check(
             "fig_4_12_mecanum_lower",
@@ -822,6 +934,9 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
             float(kap.max()),
             "< 1",
             bool(kap.max() < 1),
+            source="thesis",
+            quote="the maximum magnitude for the Mecanum wheel is significantly lower than that of "
+            "the standard omnidirectional wheel",
         ),
         _check(
             "closure_small_rigid",
@@ -830,6 +945,9 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
             "< 0.1",
             spread_s < 0.1,
             0.1,
+            source="thesis",
+            basis="reading of “remains the same”: a spread below 10 %",
+            quote=Q_CLOSURE,
         ),
         _check(
             "closure_small_elastic",
@@ -838,6 +956,9 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
             "< 0.1",
             spread_small[2] < 0.1,
             0.1,
+            source="thesis",
+            basis="reading of “remains the same”: a spread below 10 %",
+            quote=Q_CLOSURE,
         ),
         _check(
             "closure_all",
@@ -846,6 +967,9 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
             "< 0.1",
             spread < 0.1,
             0.1,
+            source="thesis",
+            basis="reading of “remains the same”: a spread below 10 %",
+            quote=Q_CLOSURE,
         ),
         _check(
             "closure_quasi_static",
@@ -854,6 +978,8 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
             _fl(qs),
             bool(np.max(np.abs(ratio14 - qs)) < 0.1),
             0.1,
+            source="independent",
+            basis="the quasi-static estimate ignores the dynamics; 10 % band",
         ),
     ]
     return _result(
@@ -865,33 +991,65 @@ def fig_4_12_4_15_mount_closure(ctx: Context) -> dict:
         "closure mounting stiffness are insignificant, as the maximum magnitude of the "
         "vibration of the centre of the sphere remains the same, regardless of the value of K′ "
         "and regardless of the omnidirectional wheel type.” (Figs. 4.13-4.15) (§4.3.3-4.3.4)",
-        reason=(
-            f"Mount stiffness: over k = {kg[0]:.0e}-{kg[-1]:.0e} N/m the total peak changes by "
-            f"{ch_t * 100:+.1f} % and the elastic part by {ch_e * 100:+.1f} %: a softer mount "
-            f"lowers the lowest mode ({f_low[0]:.1f} Hz at the softest k, {f_low[-1]:.1f} Hz at "
-            "the stiffest) towards the excitation harmonics, so in this base-excited linear "
-            "system the response grows as k falls, the opposite of the thesis' explanation "
-            "(“the magnitude of the vibration increases with the natural frequency”). Mecanum "
-            "stays far below the standard wheel, as the thesis says. Closure stiffness: with "
-            f"K′ ≤ 0.1 k the rigid-sphere peaks move by {spread_small[0] * 100:.1f} % (Fig. "
-            f"4.13) and {spread_small[1] * 100:.1f} % (Fig. 4.14), close to insignificant, but "
-            f"the K = 170000 N/m peak by {spread_small[2] * 100:.0f} %: without contact damping "
-            "that case sits near a resonance that a small K′ detunes. A closure spring "
-            "comparable to the mount carries part of the sphere and the peak scales "
-            "quasi-statically as k/(k + K′) with the "
-            f"physical sign (spread {spread * 100:.0f} % over the grid; NOTES item 5)."
-        ),
+        reason=mount_closure_reason(numbers),
         assumptions=[
             "Fig. 4.12 wheel speeds are not given; ω = (0.1, 1.2, 0.9) rad/s is used.",
             "Fig. 4.15: K = 170000 N/m as in the text (the caption prints 1700000).",
-            "K′ with the physical sign (NOTES item 5), along each contact normal; k and K′ "
-            "ranges chosen (the figures are missing, NOTES item 8); K = 0 is the rigid sphere.",
+            "K′ with the physical sign (docs/model.md F5), along each contact normal; k and K′ "
+            "ranges chosen (the figures are missing, docs/model.md F8); K = 0 is the rigid sphere.",
             "Other parameters as Figs. 4.10-4.11 (k = 2·10⁵ N/m where k is not swept, C = 0).",
         ],
         arrays=arrays,
         headline=f"k: {ch_t * 100:+.1f} % (total), {ch_e * 100:+.1f} % (elastic); "
         f"K′ ≤ 0.1 k: {spread_s * 100:.1f} % (rigid sphere)",
         thesis_headline="k ↑ → peak ↑; K′ insignificant",
+    )
+
+
+def mount_closure_reason(n) -> str:
+    """The Figs. 4.12-4.15 findings in words; each verdict clause follows a comparison."""
+    kg = n["fig_4_12_mount_stiffness_n_per_m"]
+    f_low = n["fig_4_12_lowest_mode_hz"]
+    ch_t = n["mount_relative_change_standard_total"]
+    ch_e = n["mount_relative_change_standard_elastic"]
+    sp = n["closure_small_relative_spread"]
+    spread = n["closure_max_relative_spread"]
+    kap = max(n["fig_4_12_kappa_total"])
+    small = lambda x: pick(x < 0.1, "insignificant (< 10 %)", "significant")  # noqa: E731
+    trend = holds_for([("the total", ch_t > 0), ("the elastic part", ch_e > 0)])
+    return (
+        f"Mount stiffness: over k = {kg[0]:.0e}-{kg[-1]:.0e} N/m the total peak changes by "
+        f"{ch_t * 100:+.1f} % and the elastic part by {ch_e * 100:+.1f} %, so the response "
+        + {
+            "both": "grows with k, in total and elastic part",
+            "neither": "falls as k grows, in total and elastic part",
+        }.get(trend, f"grows with k for {trend}")
+        + f"; the lowest mode moves from {f_low[0]:.1f} Hz (softest k) to {f_low[-1]:.1f} Hz "
+        "(stiffest)"
+        + pick(
+            ch_t < 0 and f_low[0] < f_low[-1],
+            ": a softer mount lowers it towards the excitation harmonics, the opposite of the "
+            "thesis' explanation (“the magnitude of the vibration increases with the natural "
+            "frequency”). ",
+            ". ",
+        )
+        + pick(
+            kap < 1,
+            f"Mecanum stays below the standard wheel at every k (κ ≤ {kap:.3f}), as the thesis "
+            "says. ",
+            f"Mecanum is not below the standard wheel at every k (κ up to {kap:.3f}). ",
+        )
+        + f"Closure stiffness: with K′ ≤ 0.1 k the rigid-sphere peaks move by {sp[0] * 100:.1f} % "
+        f"(Fig. 4.13, {small(sp[0])}) and {sp[1] * 100:.1f} % (Fig. 4.14, {small(sp[1])}), the "
+        f"K = 170000 N/m peak by {sp[2] * 100:.0f} % ({small(sp[2])})"
+        + pick(
+            sp[2] >= 0.1,
+            ": without contact damping that case sits near a resonance that a small K′ detunes. ",
+            ". ",
+        )
+        + f"Over the whole K′ grid the spread is {spread * 100:.0f} % ({small(spread)}); a "
+        "closure spring comparable to the mount carries part of the sphere and the peak "
+        "scales quasi-statically as k/(k + K′) with the physical sign (docs/model.md F5)."
     )
 
 
@@ -929,7 +1087,7 @@ def fig_4_16_4_18_excitation_potential(ctx: Context) -> dict:
     Nm = np.unique(np.round(np.logspace(math.log10(4.0), math.log10(200.0), n)))
     rr = _mecanum_roller_radius(Nm)
     peaks = jax.jit(aj.peak_excitation)
-    ps = peaks(aj.WheelShape.standard(N_STD, eta, R_B), R_CH3)
+    ps = peaks(aj.WheelShape.standard(N_STD, eta, R_B, **profile_kw(aj.WheelShape.standard)), R_CH3)
     pm = peaks(aj.WheelShape.mecanum(Nm, rr, R_B), R_CH3)
     std = [np.asarray(x) for x in ps]
     mec = [np.asarray(x) for x in pm]
@@ -972,6 +1130,8 @@ def fig_4_16_4_18_excitation_potential(ctx: Context) -> dict:
             at_ref,
             [True] * 3,
             all(at_ref),
+            source="thesis",
+            quote="the Mecanum wheel is superior to the standard omnidirectional wheel",
         ),
         _check(
             "low_eta_position",
@@ -979,6 +1139,9 @@ def fig_4_16_4_18_excitation_potential(ctx: Context) -> dict:
             cp,
             "0 < η* ≪ 1",
             0.0 < cp < 0.1,
+            source="thesis",
+            quote="standard omnidirectional wheels have lower maximal excitation magnitudes than "
+            "the best that Mecanum wheels can obtain",
         ),
         _check(
             "velocity_less_pronounced",
@@ -986,6 +1149,8 @@ def fig_4_16_4_18_excitation_potential(ctx: Context) -> dict:
             cv,
             f"0 < η* < {cp:.3g}",
             0.0 < cv < cp,
+            source="thesis",
+            quote="regarding the velocity of the excitation, though less pronounced",
         ),
         _check(
             "acceleration_always",
@@ -993,6 +1158,8 @@ def fig_4_16_4_18_excitation_potential(ctx: Context) -> dict:
             [numbers["mecanum_max_acceleration_m_s2"], numbers["standard_min_acceleration_m_s2"]],
             "max Mecanum < min standard",
             numbers["mecanum_max_acceleration_m_s2"] < numbers["standard_min_acceleration_m_s2"],
+            source="thesis",
+            quote="the Mecanum wheel is always superior to the standard omnidirectional wheel",
         ),
     ]
     return _result(
@@ -1014,7 +1181,7 @@ def fig_4_16_4_18_excitation_potential(ctx: Context) -> dict:
             "Mecanum roller radius tied to the roller count by the touching-ellipse rule "
             "r_r = π r_b/(√2 N) (eq. 4.1 ellipses of semi-axis √2 r_r filling the perimeter); "
             f"it gives r_r = {rr16 * 1e3:.2f} mm at N = 16 (the thesis' rule is in the missing "
-            "figures, NOTES item 8).",
+            "figures, docs/model.md F8).",
             "Standard wheel: 14 rollers, r_b = 7.58 cm, η from 10⁻³ to 1; R = 1.22 m; "
             "accelerations are the smooth part (eq. 3.3).",
         ],

@@ -19,7 +19,7 @@ R_B = 0.0758  # wheel radius r_b [m], §3.2.1
 N_STD = 14.0  # rollers of the standard wheel (§3.2.1, Fig. 4.1)
 ETA_ATLAS = 0.4485  # roundness ratio of the demonstrator wheel (§3.2.1)
 N_MEC = 16.0  # rollers of the chapter 4 Mecanum wheel (§4, Fig. 4.2)
-R_R_MEC = 9.0e-3  # Mecanum roller radius [m]: default of aj.thesis_atlas_params (NOTES item 8)
+R_R_MEC = 9.0e-3  # Mecanum roller radius [m]: default of aj.thesis_atlas_params (docs/model.md F8)
 M_S, M_W = 5.0, 0.25  # sphere and wheel masses [kg], §3.2.1
 K_CH3 = 188208.0  # contact stiffness [N/m], §3.2.1
 W_311 = (0.1, 1.2, 0.3)  # wheel speeds of Fig. 3.11 [rad/s]
@@ -30,14 +30,38 @@ KAPPA_411 = (0.06, 0.12)
 KAPPA_412 = (0.04, 0.12)
 ATLAS_ELEVATION = 40.0  # [deg]
 ORTHONORMAL_ELEVATION = math.degrees(math.asin(1.0 / math.sqrt(3.0)))  # 35.26°
-# NOTES item 13 (rigid Atlas, ω = (0.1, 1.2, 0.9) rad/s, 10 s): elevation -> (sum, exact) [m]
-NOTES_ITEM_13 = {20.0: (0.77e-3, 0.99e-3), 40.0: (0.66e-3, 0.73e-3), 60.0: (0.88e-3, 1.08e-3)}
-# NOTES prototype (orthogonal, C = 0 / 8500 / 20000 N s/m): elastic peaks [m]
-NOTES_PROTOTYPE_ELASTIC = (0.018e-3, 0.009e-3, 0.005e-3)
-NOTES_PROTOTYPE_TOTAL_C8500 = 0.7172e-3
-# tests/reference_scipy.py `simulate_exact` (independent numpy/scipy implementation), same case
-SCIPY_REFERENCE_ELASTIC_C8500 = 0.0763e-3
-SCIPY_REFERENCE_TOTAL_C8500 = 0.7140e-3
+# Figures of the earlier prototypes (not in the thesis); where each comes from is stated in
+# `ORIGIN` and in the docs/model.md findings. They are `reference` checks, never `thesis`.
+# Vector sum against exact constraint, rigid Atlas, ω = (0.1, 1.2, 0.9) rad/s, 10 s:
+# elevation -> (vector sum, exact) [m], quoted to 2 decimals in mm (docs/model.md F13)
+PROTOTYPE_VECTOR_SUM_TABLE = {
+    20.0: (0.77e-3, 0.99e-3),
+    40.0: (0.66e-3, 0.73e-3),
+    60.0: (0.88e-3, 1.08e-3),
+}
+# Orthogonal vibration case with the printed eq. 3.3 forcing (docs/model.md F14): elastic
+# peaks for C = 0 / 8500 / 20000 N s/m with the mount held rigid [m] (2 significant digits)
+# and the total peak at C = 8500 N s/m [m] (4 significant digits)
+PROTOTYPE_ELASTIC = (0.018e-3, 0.009e-3, 0.005e-3)
+PROTOTYPE_TOTAL_C8500 = 0.7172e-3
+ORIGIN = {
+    "vector_sum_table": "prototype of the rigid Atlas vibration case (vector sum against exact "
+    "constraint, 10 s), documented in docs/model.md finding F13",
+    "printed_forcing": "prototype of the orthogonal vibration model with the printed eq. 3.3 "
+    "forcing, documented in docs/model.md finding F14",
+}
+
+
+def profile_kw(fn) -> dict:
+    """`{"profile": "thesis"}` when `fn` takes a `profile` keyword: every item that reproduces
+    a thesis figure pins the printed eq. 3.11 profile, whatever the library's default."""
+    import inspect
+
+    try:
+        params = inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return {}
+    return {"profile": "thesis"} if "profile" in params else {}
 
 
 # ---------------------------------------------------------------- settings and runner
@@ -64,6 +88,7 @@ class Settings:
     elevations_deg: tuple
     potential_points: int
     printed_forcing: bool  # also run the printed eq. 3.3 forcing (two more compilations)
+    reference_dt_s: float  # sampling step of the live independent (scipy) solution
     batch: int | None  # vmap chunk size; None = one jitted simulation per member
 
 
@@ -89,6 +114,8 @@ def settings(quick: bool) -> Settings:
             elevations_deg=(10.0, 20.0, 30.0, ORTHONORMAL_ELEVATION, 40.0, 50.0, 60.0, 70.0, 80.0),
             potential_points=60,
             printed_forcing=False,
+            # the elastic peak sampled every 1e-4 s is within 4e-5 of the 2e-5 s value
+            reference_dt_s=1e-4,
             batch=None,
         )
     K = tuple(sorted(set(np.round(np.logspace(4.0, 6.3, 11), -2)) | {K_CH3}))
@@ -112,6 +139,7 @@ def settings(quick: bool) -> Settings:
         elevations_deg=tuple(sorted(set(np.arange(10.0, 80.1, 5.0)) | {ORTHONORMAL_ELEVATION})),
         potential_points=200,
         printed_forcing=True,
+        reference_dt_s=2e-5,
         batch=8,
     )
 
@@ -201,8 +229,10 @@ class Context:
     cache: dict = dataclasses.field(default_factory=dict)
 
     @classmethod
-    def create(cls, quick: bool) -> Context:
-        s = settings(quick)
+    def create(cls, quick: bool, **overrides) -> Context:
+        """The mode's settings, with `overrides` (field -> value) replaced: the tests run
+        the items at reduced size this way."""
+        s = dataclasses.replace(settings(quick), **overrides)
         return cls(s, SimRunner(s.batch))
 
 
@@ -270,22 +300,75 @@ def _span(values, digits=3) -> str:
     return f"{lo:.{digits}f}-{hi:.{digits}f}"
 
 
-def _check(id, description, ours, thesis, agree, tolerance=None):
+#: Where a check's expected value comes from (docs/reproduction.md, "Sources"):
+#: `thesis` only what the thesis states (with the quoted words), `reference` figures of
+#: earlier prototypes (with their origin), `independent` the project's own independent
+#: model or closed form, `identity` a comparison that holds by construction (reported,
+#: never counted in the agreement).
+SOURCES = ("thesis", "reference", "independent", "identity")
+
+
+def _check(
+    id,
+    description,
+    ours,
+    expected,
+    agree,
+    tolerance=None,
+    *,
+    source,
+    basis=None,
+    quote=None,
+    origin=None,
+):
+    """One comparison. `source` is one of `SOURCES`; a `thesis` check carries `quote` (the
+    thesis' words that state `expected`), a `reference` check its `origin`; every numeric
+    `tolerance` carries its `basis` (printed rounding, measured discretisation error, or
+    the reading of a qualitative claim)."""
+    if source not in SOURCES:
+        raise ValueError(f"check {id!r}: unknown source {source!r}")
+    if source == "thesis" and not quote:
+        raise ValueError(f"check {id!r}: a thesis check needs the quoted words")
+    if source == "reference" and not origin:
+        raise ValueError(f"check {id!r}: a reference check needs its origin")
+    if tolerance is not None and not basis:
+        raise ValueError(f"check {id!r}: a tolerance needs its basis")
     if isinstance(agree, (np.bool_, bool)):
         agree = bool(agree)
     return {
         "id": id,
         "description": description,
+        "source": source,
         "ours": ours,
-        "thesis": thesis,
+        "expected": expected,
         "tolerance": tolerance,
+        "basis": basis,
+        "quote": quote,
+        "origin": origin,
         "agree": agree,
     }
 
 
 def _overall(checks) -> bool | str:
-    flags = [c["agree"] for c in checks if c["agree"] != "n/a"]
+    """Item agreement: all counted checks agree (`identity` checks are not counted)."""
+    flags = [c["agree"] for c in checks if c["agree"] != "n/a" and c["source"] != "identity"]
     return "n/a" if not flags else bool(all(flags))
+
+
+def holds_for(pairs) -> str:
+    """Wording from comparisons: `pairs` = [(label, holds)] -> "both", "neither",
+    "<label> only", or a list of those that hold."""
+    yes = [label for label, ok in pairs if ok]
+    if len(yes) == len(pairs):
+        return "both" if len(pairs) == 2 else "all of " + ", ".join(label for label, _ in pairs)
+    if not yes:
+        return "neither" if len(pairs) == 2 else "none of " + ", ".join(lb for lb, _ in pairs)
+    return " and ".join(yes) + " only"
+
+
+def pick(cond, yes: str, no: str) -> str:
+    """`yes` when `cond` holds, else `no` (prose that follows a computed comparison)."""
+    return yes if bool(cond) else no
 
 
 def _result(

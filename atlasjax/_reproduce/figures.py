@@ -3,7 +3,7 @@
 `render(item_id, result, out_dir, dpi)` draws the figures of one item (the dict returned by
 its function in `items`) and returns `[(file name, caption), ...]`. Every figure has
 labelled axes with units, a legend and a caption carrying the thesis figure number; where a
-parameter exists only in the thesis' missing figures (NOTES item 8) the value we chose is
+parameter exists only in the thesis' missing figures (docs/model.md F8) the value we chose is
 printed on the plot.
 """
 
@@ -130,7 +130,7 @@ def _fig_2_7(r, out, dpi):
         f"{n['linear_peak_magnitude_error_pct']:.2f} % / "
         f"{n['linear_peak_direction_error_deg']:.2f}° (ramps); thesis 3.8 % / 3.2°."
     )
-    note = "Table 2.1 read both as steps and as linear ramps (NOTES item 3)."
+    note = "Table 2.1 read both as steps and as linear ramps (docs/model.md F3)."
     return [_save(fig, out, "fig2_7_dual_race.png", cap, dpi, note)]
 
 
@@ -257,7 +257,7 @@ def _perfect_world(r, out, dpi):
     ax[0, 0].set_xlabel("time t [s]")
     ax[0, 0].set_ylabel("Ω [rad/s]")
     ax[0, 0].legend()
-    note = "duration not given in the thesis; I_w = ½ m r², [I_s] = ⅔ M_s R² (NOTES item 9)."
+    note = "duration not given in the thesis; I_w = ½ m r², [I_s] = ⅔ M_s R² (docs/model.md F9)."
     res.append(
         _save(
             fig,
@@ -360,7 +360,7 @@ def _peak_vs_eta(r, out, dpi):
 def _non_rigid(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
     res = []
-    note = "mount k = 2·10⁵ N/m, c = 50 N s/m, K′ = 0 (NOTES item 9)."
+    note = "mount k = 2·10⁵ N/m, c = 50 N s/m, K′ = 0 (docs/model.md F9)."
     for fignum, C, tr, i in zip((11, 12, 13), a["C"], a["runs"], range(3)):
         fig, ax = _fig(1, 2, width=8.0, height=2.3)
         _xyz(ax[0, 0], tr.ts, tr.displacement)
@@ -377,33 +377,33 @@ def _non_rigid(r, out, dpi):
             f"Figure 3.{fignum} (reproduced): ΔR as a function of time for the orthogonal case "
             f"η = 0.4485, K = 188208 N/m, C = {C:g} N·s/m, ω = (0.1, 1.2, 0.3) rad/s. Left: total "
             "sphere-centre displacement relative to the platform; right: its elastic part "
-            "(NOTES item 7). Only the elastic part is much smaller than the rigid response."
+            "(docs/model.md F7)."
         )
         res.append(_save(fig, out, f"fig3_{fignum}_non_rigid_C_{C:g}.png", cap, dpi, note))
     return res
 
 
-def _issue7(r, out, dpi):
+def _coupled_vs_vector_sum(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
     fig, ax = _fig(1, 2, width=8.0, height=2.5)
     el = a["el"]
     ax[0, 0].plot(el, _mm(a["thesis"]), "o-", color=C_STD, label="vector sum ('thesis')")
     ax[0, 0].plot(el, _mm(a["coupled"]), "s-", color=C_MEC, label="exact ('coupled')")
     ax[0, 0].plot(
-        n["notes_elevation_deg"],
-        _mm(n["notes_thesis_peak_m"]),
+        n["prototype_elevation_deg"],
+        _mm(n["prototype_thesis_peak_m"]),
         "x",
         color="k",
         ms=7,
-        label="NOTES item 13, vector sum",
+        label="prototype table (F13), vector sum",
     )
     ax[0, 0].plot(
-        n["notes_elevation_deg"],
-        _mm(n["notes_coupled_peak_m"]),
+        n["prototype_elevation_deg"],
+        _mm(n["prototype_coupled_peak_m"]),
         "+",
         color="k",
         ms=9,
-        label="NOTES item 13, exact",
+        label="prototype table (F13), exact",
     )
     ax[0, 0].set_xlabel("elevation θ [deg]")
     ax[0, 0].set_ylabel("max |ΔR| [mm]")
@@ -418,13 +418,14 @@ def _issue7(r, out, dpi):
     ax[0, 1].set_ylabel("peak ratio [-]")
     ax[0, 1].legend(loc="upper center")
     cap = (
-        "Issue 7 (no thesis figure): rigid-sphere peak displacement of the Atlas layout, "
+        "Vector sum against coupled model (no thesis figure): rigid-sphere peak displacement of "
+        "the Atlas layout, "
         "per-contact vector sum (§3.1.2) against the exact coupled constraint solution, "
         "ω = (0.1, 1.2, 0.9) rad/s. The models coincide only at 35.26°, where the contact "
         "normals are orthonormal."
     )
     note = "14 rollers, η = 0.4485, r_b = 7.58 cm, R = 1.22 m (chapter 3/4 wheel)."
-    return [_save(fig, out, "issue7_thesis_vs_coupled.png", cap, dpi, note)]
+    return [_save(fig, out, "coupled_vs_vector_sum.png", cap, dpi, note)]
 
 
 # ---------------------------------------------------------------- chapter 4
@@ -434,7 +435,7 @@ def _excitation(r, out, dpi):
     res = []
     note = (
         f"Mecanum roller radius {n['mecanum_roller_radius_m'] * 1e3:g} mm, wheel r_b = 7.58 cm "
-        "(Figs. 4.1-4.2 missing, NOTES item 8); smooth part of ë (eq. 3.3)."
+        "(Figs. 4.1-4.2 missing, docs/model.md F8); smooth part of ë (eq. 3.3)."
     )
     specs = (
         (4, 0, 1e3, "excitation e = r_w − r_b [mm]", "Positional", "position"),
@@ -494,7 +495,7 @@ def _natural_frequency(r, out, dpi):
         x.set_xlabel("contact stiffness K [kN/m]")
         x.set_ylabel("natural frequency [Hz]")
         x.legend()
-    note = "M_s = 5 kg, m = 0.25 kg; k values chosen (figure missing, NOTES item 8)."
+    note = "M_s = 5 kg, m = 0.25 kg; k values chosen (figure missing, docs/model.md F8)."
     res.append(
         _save(
             fig,
@@ -521,7 +522,7 @@ def _natural_frequency(r, out, dpi):
         n["physical_high_hz"],
         "s--",
         color=C_MEC,
-        label="physical sign (NOTES item 5)",
+        label="physical sign (docs/model.md F5)",
     )
     ax[0, 1].set_title("magnified: K = 188208 N/m")
     ax[0, 0].set_xlabel("contact stiffness K [kN/m]")
@@ -538,7 +539,7 @@ def _natural_frequency(r, out, dpi):
             "closure stiffness K′, k = 0. With the printed sign a larger K′ lowers the "
             "frequency (the thesis' finding); with the physical sign it raises it.",
             dpi,
-            "K′ values chosen (figure missing, NOTES item 8).",
+            "K′ values chosen (figure missing, docs/model.md F8).",
         )
     )
     return res
@@ -549,7 +550,7 @@ def _peak_vs_K(r, out, dpi):
     K = a["K"]
     res = []
     note = (
-        f"Mecanum roller radius {n['mecanum_roller_radius_m'] * 1e3:g} mm (NOTES item 8); "
+        f"Mecanum roller radius {n['mecanum_roller_radius_m'] * 1e3:g} mm (docs/model.md F8); "
         "k = 2·10⁵ N/m, c = 50 N s/m, C = 0."
     )
     for fig_id, num, w, rng in (
@@ -596,7 +597,8 @@ def _peak_vs_K(r, out, dpi):
         cap = (
             f"Figure 4.{num} (reproduced): maximum sphere-centre displacement as a function of K, "
             f"standard against Mecanum wheels, ω = {w} rad/s, Atlas layout 40°, and κ (eq. 4.10). "
-            "Total displacement and elastic part shown; K = 0 is the rigid sphere (NOTES item 6)."
+            "Total displacement and elastic part shown; K = 0 is the rigid sphere (docs/model.md "
+            "F6)."
         )
         res.append(_save(fig, out, f"fig4_{num}_peak_vs_K.png", cap, dpi, note))
     return res
@@ -622,7 +624,7 @@ def _kappa_sweep(r, out, dpi):
         "0 < ωᵢ < 12 rad/s (eq. 4.11), Atlas layout 40°."
     )
     note = (
-        "Mecanum roller radius 9 mm (NOTES item 8); speeds drawn with seed 412, "
+        "Mecanum roller radius 9 mm (docs/model.md F8); speeds drawn with seed 412, "
         f"{n['duration_s']:g} s."
     )
     return [_save(fig, out, "eq4_12_kappa_sweep.png", cap, dpi, note, legend_cols=3)]
@@ -632,7 +634,8 @@ def _mount_closure(r, out, dpi):
     a = r["arrays"]
     res = []
     note = (
-        "K′ physical sign (NOTES item 5); k and K′ ranges chosen (figures missing, NOTES item 8)."
+        "K′ physical sign (docs/model.md F5); k and K′ ranges chosen (figures missing, "
+        "docs/model.md F8)."
     )
     fig, ax = _fig(1, 2, width=8.0, height=2.5)
     p = a["fig_4_12"]
@@ -700,7 +703,7 @@ def _potential(r, out, dpi):
     res = []
     note = (
         "Mecanum r_r = π r_b/(√2 N), touching ellipses (rule in the missing figures, "
-        "NOTES item 8); r_b = 7.58 cm, R = 1.22 m."
+        "docs/model.md F8); r_b = 7.58 cm, R = 1.22 m."
     )
     specs = (
         (16, 0, "max |e| [m]", "magnitude", "eta_crossing_position"),
@@ -741,7 +744,7 @@ RENDERERS = {
     "fig_3_6_3_9_rigid_displacement": _rigid_displacement,
     "fig_3_10_peak_vs_eta": _peak_vs_eta,
     "fig_3_11_3_13_non_rigid": _non_rigid,
-    "issue_7_thesis_vs_coupled": _issue7,
+    "coupled_vs_vector_sum": _coupled_vs_vector_sum,
     "fig_4_4_4_6_excitation": _excitation,
     "fig_4_7_transmission": _transmission,
     "fig_4_8_4_9_natural_frequency": _natural_frequency,

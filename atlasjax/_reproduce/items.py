@@ -1,11 +1,13 @@
-"""The reproduction items: one function per thesis result (chapters 2-4 and issue 7).
+"""The reproduction items: one function per thesis result (chapters 2-4) and the
+vector-sum/coupled comparison.
 
 Every item function takes a `Context` and returns a dict (see `ItemSpec` and
 docs/reproduction.md):
 
 - `numbers`: our numbers (JSON scalars or short lists, SI units named in the key);
-- `checks`: the comparisons with the thesis, each with our value, the thesis' value, the
-  tolerance and whether they agree;
+- `checks`: the comparisons, each with its `source` (thesis, reference, independent or
+  identity), our value, the expected value, the tolerance and its basis, the thesis' quoted
+  words or the reference's origin, and whether they agree;
 - `thesis_statement`: the thesis' words, quoted with figure or equation number;
 - `agreement`: `True`, `False` or `"n/a"`, and `reason` when they disagree (or when the
   agreement rests on an interpretation);
@@ -19,7 +21,7 @@ parameter sweeps in fixed-size chunks.
 
 from __future__ import annotations
 
-from . import _chapter2, _chapter3, _chapter4, _issue7  # noqa: F401  (register the items)
+from . import _chapter2, _chapter3, _chapter4, _coupled  # noqa: F401  (register the items)
 from ._common import ITEMS, Context, ItemSpec, Settings, SimRunner, settings
 
 __all__ = ["ITEMS", "ITEM_ORDER", "Context", "ItemSpec", "Settings", "SimRunner", "settings"]
@@ -34,7 +36,7 @@ ITEM_ORDER = (
     "fig_3_6_3_9_rigid_displacement",
     "fig_3_10_peak_vs_eta",
     "fig_3_11_3_13_non_rigid",
-    "issue_7_thesis_vs_coupled",
+    "coupled_vs_vector_sum",
     "fig_4_4_4_6_excitation",
     "fig_4_7_transmission",
     "fig_4_8_4_9_natural_frequency",

@@ -25,9 +25,10 @@ import atlasjax as aj
 
 from ..cli._output import to_jsonable
 from . import figures
+from ._common import SOURCES
 from .items import ITEM_ORDER, ITEMS, Context
 
-SCHEMA_VERSION = "1.0"
+SCHEMA_VERSION = "2.0"  # 2.0: checks name their source; `thesis` became `expected`
 
 #: Top-level keys of summary.json: key -> (type, unit, description).
 TOP_LEVEL = {
@@ -42,6 +43,11 @@ TOP_LEVEL = {
     "num_simulations": ("integer", "1", "calls of aj.simulate"),
     "num_compiled_functions": ("integer", "1", "distinct compiled simulation configurations"),
     "agreement_counts": ("object", "1", "number of items per agreement (keys below)"),
+    "check_counts": (
+        "object",
+        "1",
+        "per source (thesis, reference, independent, identity): {agree, disagree, n/a} counts",
+    ),
     "items": ("object", "-", "item id -> item record (below)"),
 }
 
@@ -54,9 +60,9 @@ PLATFORM_DOC = {
 }
 
 COUNTS_DOC = {
-    "agree": ("integer", "1", "items whose checks all agree"),
-    "disagree": ("integer", "1", "items with at least one disagreeing check"),
-    "n/a": ("integer", "1", "items with no applicable check"),
+    "agree": ("integer", "1", "items whose counted checks all agree (identity checks not counted)"),
+    "disagree": ("integer", "1", "items with at least one disagreeing counted check"),
+    "n/a": ("integer", "1", "items with no applicable counted check"),
 }
 
 #: Keys of every item record.
@@ -68,7 +74,7 @@ ITEM_KEYS = {
     "thesis_statement": ("string", "-", "the thesis' words, quoted with figure/equation number"),
     "agreement": ("boolean|string", "-", "true, false or 'n/a' (all checks agree / not)"),
     "reason": ("string|null", "-", "why they disagree, or what the agreement rests on"),
-    "explanation": ("string|null", "-", "longer explanation paragraph (issue 7)"),
+    "explanation": ("string|null", "-", "longer explanation paragraph"),
     "assumptions": ("string[]", "-", "values the thesis does not give, and their source"),
     "headline": ("string", "-", "our result in one line"),
     "thesis_headline": ("string", "-", "the thesis' result in one line"),
@@ -81,16 +87,25 @@ ITEM_KEYS = {
 #: Keys of every check record.
 CHECK_KEYS = {
     "id": ("string", "-", "check id, unique within the item"),
-    "description": ("string", "-", "the thesis claim being checked"),
+    "description": ("string", "-", "the claim being checked"),
+    "source": (
+        "string",
+        "-",
+        "'thesis', 'reference' (earlier prototypes), 'independent' (the project's own "
+        "independent model) or 'identity' (true by construction, not counted)",
+    ),
     "ours": ("any", "as the claim", "our value(s)"),
-    "thesis": ("any", "as the claim", "the thesis value, or the claim in words"),
+    "expected": ("any", "as the claim", "the expected value, or the claim in words"),
     "tolerance": ("number|null", "as the claim", "tolerance used, when numeric"),
+    "basis": ("string|null", "-", "basis of the tolerance (rounding, measured error, reading)"),
+    "quote": ("string|null", "-", "thesis checks: the thesis' words stating the expected value"),
+    "origin": ("string|null", "-", "reference checks: where the expected figure comes from"),
     "agree": ("boolean|string", "-", "true, false or 'n/a'"),
 }
 
 SETTINGS_DOC = {
     "quick": ("boolean", "-", "quick mode"),
-    "t_ch3_s": ("number", "s", "duration of the chapter 3 and issue 7 runs"),
+    "t_ch3_s": ("number", "s", "duration of the chapter 3 and vector-sum/coupled runs"),
     "rigid_dt_s": ("number", "s", "time step of the rigid runs"),
     "rigid_substeps": ("integer", "1", "fine steps per macro step, rigid runs"),
     "nonrigid_dt_s": ("number", "s", "vibration time step of Figs. 3.11-3.13"),
@@ -105,9 +120,10 @@ SETTINGS_DOC = {
     "kappa_sets": ("integer", "1", "random speed sets of the eq. 4.12 sweep"),
     "kappa_stiffness": ("number[]", "N/m", "K values of the eq. 4.12 sweep (0 = rigid)"),
     "omega_step": ("number", "rad/s", "grid step of Fig. 4.7"),
-    "elevations_deg": ("number[]", "deg", "elevation grid of the issue 7 item"),
+    "elevations_deg": ("number[]", "deg", "elevation grid of the vector-sum/coupled item"),
     "potential_points": ("integer", "1", "points of the Figs. 4.16-4.18 curves"),
     "printed_forcing": ("boolean", "-", "also run the printed eq. 3.3 forcing (full mode)"),
+    "reference_dt_s": ("number", "s", "sampling step of the live independent scipy solution"),
     "batch": ("integer|null", "1", "vmap chunk size (null: one jitted run per member)"),
 }
 
@@ -165,6 +181,10 @@ def validate_summary(summary: dict) -> list[str]:
     _check_keys(summary["settings"], SETTINGS_DOC, "settings", errors)
     _check_keys(summary["platform"], PLATFORM_DOC, "platform", errors)
     _check_keys(summary["agreement_counts"], COUNTS_DOC, "agreement_counts", errors)
+    for src, cnt in summary["check_counts"].items():
+        if src not in SOURCES:
+            errors.append(f"check_counts: unknown source {src!r}")
+        _check_keys(cnt, COUNTS_DOC, f"check_counts.{src}", errors)
     for iid, rec in summary["items"].items():
         if iid not in ITEMS:
             errors.append(f"items: unknown item {iid!r}")
@@ -182,6 +202,14 @@ def validate_summary(summary: dict) -> list[str]:
             if isinstance(c, dict):
                 if c.get("agree") not in (True, False, "n/a"):
                     errors.append(f"{where}.checks[{j}].agree: {c.get('agree')!r}")
+                if c.get("source") not in SOURCES:
+                    errors.append(f"{where}.checks[{j}].source: {c.get('source')!r}")
+                elif c["source"] == "thesis" and not c.get("quote"):
+                    errors.append(f"{where}.checks[{j}]: a thesis check without its quote")
+                elif c["source"] == "reference" and not c.get("origin"):
+                    errors.append(f"{where}.checks[{j}]: a reference check without its origin")
+                if c.get("tolerance") is not None and not c.get("basis"):
+                    errors.append(f"{where}.checks[{j}]: a tolerance without its basis")
                 if c.get("id") in ids:
                     errors.append(f"{where}.checks[{j}]: duplicate id {c.get('id')!r}")
                 ids.add(c.get("id"))
@@ -231,9 +259,12 @@ def _markdown(summary: dict) -> str:
         f"{summary['num_compiled_functions']} compiled simulation configurations, "
         f"backend {summary['platform']['backend']}).",
         "",
-        "Every number below is in `summary.json` (schema: docs/reproduction.md). Quotations "
-        "are from the thesis (chapters 2-4); “NOTES” are the project's notes on the thesis. A "
-        "disagreement with a reasoned cause is a valid result.",
+        "Every number below is in `summary.json` (schema: docs/reproduction.md). Each check "
+        "names its source: **thesis** (only what the thesis states, quoted), **reference** "
+        "(figures of earlier prototypes, origin stated), **independent** (the project's own "
+        "independent model, run in this report) or **identity** (true by construction, shown "
+        "but not counted). Findings F1, F2, ... are those of docs/model.md. A disagreement "
+        "with a reasoned cause is a valid result.",
         "",
     ]
     if s["quick"]:
@@ -244,9 +275,18 @@ def _markdown(summary: dict) -> str:
             "",
         ]
     c = summary["agreement_counts"]
+    cc = summary["check_counts"]
+    per_source = "; ".join(
+        f"{src}: {n['agree']} agree, {n['disagree']} disagree"
+        + (f", {n['n/a']} n/a" if n["n/a"] else "")
+        for src, n in cc.items()
+        if src != "identity" and sum(n.values())
+    )
+    n_id = sum(cc.get("identity", {}).values())
     lines += [
         f"**{c['agree']} items agree, {c['disagree']} disagree (with reasons), "
-        f"{c['n/a']} not applicable.**",
+        f"{c['n/a']} not applicable.** Checks by source: {per_source}"
+        + (f"; {n_id} identity checks not counted." if n_id else "."),
         "",
         "| Item | Thesis | Ours | Thesis says | Agree |",
         "|---|---|---|---|---|",
@@ -282,18 +322,32 @@ def _markdown(summary: dict) -> str:
             lines += [f"**Reason.** {r['reason']}", ""]
         if r["explanation"] and r["explanation"] != r["reason"]:
             lines += [f"**Explanation.** {r['explanation']}", ""]
-        lines += ["| Check | Ours | Thesis | Tolerance | Agree |", "|---|---|---|---|---|"]
+        lines += [
+            "| Check | Source | Ours | Expected | Tolerance (basis) | Agree |",
+            "|---|---|---|---|---|---|",
+        ]
+        notes = []
         for ch in r["checks"]:
             tol = "" if ch["tolerance"] is None else _fmt(ch["tolerance"])
+            if ch["basis"]:
+                tol = f"{tol} ({ch['basis']})" if tol else f"({ch['basis']})"
+            if ch["quote"]:
+                notes.append(f"- `{ch['id']}`: thesis: “{ch['quote']}”")
+            if ch["origin"]:
+                notes.append(f"- `{ch['id']}`: {ch['origin']}")
+            agree = _agree_word(ch["agree"])
             lines.append(
                 _row(
                     ch["description"],
+                    ch["source"],
                     _fmt(ch["ours"]),
-                    _fmt(ch["thesis"]),
+                    _fmt(ch["expected"]),
                     tol,
-                    _agree_word(ch["agree"]),
+                    "(identity)" if ch["source"] == "identity" else agree,
                 )
             )
+        if notes:
+            lines += ["", "Sources of the expected values:", ""] + notes
         lines += ["", "<details><summary>Numbers (SI units)</summary>", ""]
         lines += ["| Key | Value | Unit | Meaning |", "|---|---|---|---|"]
         spec = ITEMS[iid].numbers
@@ -470,6 +524,11 @@ def run_report(
     counts = {"agree": 0, "disagree": 0, "n/a": 0}
     for r in records.values():
         counts[{True: "agree", False: "disagree"}.get(r["agreement"], "n/a")] += 1
+    check_counts = {src: {"agree": 0, "disagree": 0, "n/a": 0} for src in SOURCES}
+    for r in records.values():
+        for ch in r["checks"]:
+            key = {True: "agree", False: "disagree"}.get(ch["agree"], "n/a")
+            check_counts[ch["source"]][key] += 1
     summary = {
         "schema_version": SCHEMA_VERSION,
         "generator": "atlasjax reproduce",
@@ -488,6 +547,7 @@ def run_report(
         "num_simulations": ctx.runner.num_simulations + helper["num_simulations"],
         "num_compiled_functions": ctx.runner.num_compiled + helper["num_compiled"],
         "agreement_counts": counts,
+        "check_counts": check_counts,
         "items": records,
     }
     summary["wall_time_s"] = time.perf_counter() - t_start
@@ -511,7 +571,9 @@ def schema_markdown() -> str:
     out += ["", "### Item record (`items.<id>`)", ""] + _table(ITEM_KEYS)
     out += ["", "### Check record (`items.<id>.checks[]`)", ""] + _table(CHECK_KEYS)
     out += ["", "### `platform`", ""] + _table(PLATFORM_DOC)
-    out += ["", "### `agreement_counts`", ""] + _table(COUNTS_DOC)
+    out += ["", "### `agreement_counts` (and each source of `check_counts`)", ""] + _table(
+        COUNTS_DOC
+    )
     out += ["", "### `settings`", ""] + _table(SETTINGS_DOC)
     out += ["", "### `numbers` per item", ""]
     for iid in ITEM_ORDER:

@@ -12,7 +12,8 @@ def register(sub):
         "reproduce",
         help="reproduce the thesis' figures and numbers (report.md, PNGs, summary.json)",
         description="Regenerate every result of thesis chapters 2-4 that the text defines with "
-        "the library's public API, compare each with the thesis and write DIR/report.md, the "
+        "the library's public API, compare each with the thesis (each check names its source: "
+        "thesis, reference, independent or identity) and write DIR/report.md, the "
         "figures beside it and DIR/summary.json (schema: docs/reproduction.md). The full report "
         "takes several minutes; --quick reduces grids and durations (about a minute).",
     )
@@ -84,9 +85,16 @@ def run(args) -> int:
         print(json.dumps(summary, indent=2, ensure_ascii=False))
     else:
         c = summary["agreement_counts"]
+        cc = summary["check_counts"]
+        by_source = ", ".join(
+            f"{src} {n['agree']}/{n['agree'] + n['disagree']}"
+            for src, n in cc.items()
+            if src != "identity" and n["agree"] + n["disagree"]
+        )
         print(
             f"wrote {args.out}/report.md and summary.json: {len(summary['items'])} items, "
-            f"{c['agree']} agree, {c['disagree']} disagree, {c['n/a']} n/a "
-            f"({summary['wall_time_s']:.0f} s)"
+            f"{c['agree']} agree, {c['disagree']} disagree, {c['n/a']} n/a; checks agreeing "
+            f"by source: {by_source}; {sum(cc['identity'].values())} identity checks not "
+            f"counted ({summary['wall_time_s']:.0f} s)"
         )
     return 0

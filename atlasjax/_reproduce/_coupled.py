@@ -1,4 +1,5 @@
-"""Reproduction item of issue 7: the thesis' per-contact model against the coupled 3-D model."""
+"""Reproduction item: the thesis' per-contact vector sum against the coupled 3-D model
+(exact contact constraints), rigid Atlas layout (docs/model.md F13)."""
 
 from __future__ import annotations
 
@@ -6,10 +7,12 @@ import numpy as np
 
 import atlasjax as aj
 
+from . import _scipy_reference as scipy_ref
 from ._common import (
     NL,
-    NOTES_ITEM_13,
+    ORIGIN,
     ORTHONORMAL_ELEVATION,
+    PROTOTYPE_VECTOR_SUM_TABLE,
     W_410,
     Context,
     N,
@@ -18,14 +21,18 @@ from ._common import (
     _result,
     _run,
     item,
+    pick,
+    profile_kw,
 )
+
+TABLE = PROTOTYPE_VECTOR_SUM_TABLE
 
 
 @item(
-    "issue_7_thesis_vs_coupled",
+    "coupled_vs_vector_sum",
     "Rigid Atlas layout: per-contact vector sum (thesis) against the exact coupled model",
     3,
-    "§3.1.2 (vector sum), NOTES item 13",
+    "§3.1.2 (vector sum); docs/model.md F13",
     {
         "elevation_deg": (NL, "deg", "Atlas elevation grid"),
         "thesis_peak_m": (NL, "m", "max |ΔR|, vibration_model = 'thesis' (vector sum)"),
@@ -37,23 +44,36 @@ from ._common import (
         "ratio_upper_bound": (NL, "1", "√(λmax/λmin)"),
         "orthonormal_elevation_deg": (N, "deg", "arcsin(1/√3), where both models coincide"),
         "orthonormal_max_rel_difference": (N, "1", "|coupled/thesis − 1| at that elevation"),
-        "notes_elevation_deg": (NL, "deg", "elevations of the NOTES item 13 table"),
-        "notes_thesis_peak_m": (NL, "m", "NOTES vector-sum peaks"),
-        "notes_coupled_peak_m": (NL, "m", "NOTES exact peaks"),
-        "ours_at_notes_thesis_peak_m": (NL, "m", "our vector-sum peaks at those elevations"),
-        "ours_at_notes_coupled_peak_m": (NL, "m", "our exact peaks at those elevations"),
-        "tolerance_m": (N, "m", "agreement tolerance with the NOTES table (2-decimal mm)"),
+        "prototype_elevation_deg": (NL, "deg", "elevations of the prototype table (F13)"),
+        "prototype_thesis_peak_m": (NL, "m", "prototype vector-sum peaks (2-decimal mm)"),
+        "prototype_coupled_peak_m": (NL, "m", "prototype exact peaks (2-decimal mm)"),
+        "ours_at_prototype_thesis_peak_m": (NL, "m", "our vector-sum peaks at those elevations"),
+        "ours_at_prototype_coupled_peak_m": (NL, "m", "our exact peaks at those elevations"),
+        "tolerance_m": (N, "m", "tolerance with the prototype table (its 2-decimal rounding)"),
+        "reference_thesis_peak_m": (
+            NL,
+            "m",
+            "independent NumPy solution in this run (Σ eᵢ n̂ᵢ), same sample grid",
+        ),
+        "reference_coupled_peak_m": (NL, "m", "same, exact constraint (N⁻¹ e)"),
+        "reference_max_rel_difference": (N, "1", "max |ours / independent − 1|, both models"),
         "duration_s": (N, "s", "simulated time"),
     },
 )
-def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
+def coupled_vs_vector_sum(ctx: Context) -> dict:
     st = ctx.settings
     els = tuple(float(e) for e in st.elevations_deg)
     drive = aj.constant_speed_drive(W_410)
     peaks = {}
     for model in ("thesis", "coupled"):
         ps = [
-            aj.thesis_atlas_params(e, rigid_contact=True, rigid_mount=True, vibration_model=model)
+            aj.thesis_atlas_params(
+                e,
+                rigid_contact=True,
+                rigid_mount=True,
+                vibration_model=model,
+                **profile_kw(aj.thesis_atlas_params),
+            )
             for e in els
         ]
         peaks[model] = np.array(
@@ -64,10 +84,25 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
     lmin, lmax = np.minimum(lam_c, lam_d), np.maximum(lam_c, lam_d)
     ratio = peaks["coupled"] / peaks["thesis"]
     i_on = int(np.argmin(np.abs(np.array(els) - ORTHONORMAL_ELEVATION)))
-    notes_el = sorted(NOTES_ITEM_13)
+    notes_el = sorted(TABLE)
     idx = [int(np.argmin(np.abs(np.array(els) - e))) for e in notes_el]
     have = [abs(els[i] - e) < 1e-9 for i, e in zip(idx, notes_el)]
-    tol = 0.01e-3
+    tol = 0.005e-3  # the table is quoted to 2 decimals in mm: ±0.005 mm is its rounding
+    # the independent NumPy solution (exact rigid constraint, closed form of the excitation)
+    # sampled on the same fine-step grid as ours
+    h = st.rigid_dt_s / st.rigid_substeps
+    ref = {
+        model: np.array(
+            [
+                scipy_ref.rigid_excitation_peak(
+                    scipy_ref.atlas_normals(np.radians(e)), W_410, st.t_ch3_s, dt=h, model=model
+                )
+                for e in els
+            ]
+        )
+        for model in ("thesis", "coupled")
+    }
+    ref_dev = float(max(np.max(np.abs(peaks[m] / ref[m] - 1.0)) for m in ("thesis", "coupled")))
     numbers = {
         "elevation_deg": list(els),
         "thesis_peak_m": _fl(peaks["thesis"]),
@@ -79,30 +114,48 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
         "ratio_upper_bound": _fl(np.sqrt(lmax / lmin)),
         "orthonormal_elevation_deg": ORTHONORMAL_ELEVATION,
         "orthonormal_max_rel_difference": float(abs(ratio[i_on] - 1.0)),
-        "notes_elevation_deg": notes_el,
-        "notes_thesis_peak_m": [NOTES_ITEM_13[e][0] for e in notes_el],
-        "notes_coupled_peak_m": [NOTES_ITEM_13[e][1] for e in notes_el],
-        "ours_at_notes_thesis_peak_m": [float(peaks["thesis"][i]) for i in idx],
-        "ours_at_notes_coupled_peak_m": [float(peaks["coupled"][i]) for i in idx],
+        "prototype_elevation_deg": notes_el,
+        "prototype_thesis_peak_m": [TABLE[e][0] for e in notes_el],
+        "prototype_coupled_peak_m": [TABLE[e][1] for e in notes_el],
+        "ours_at_prototype_thesis_peak_m": [float(peaks["thesis"][i]) for i in idx],
+        "ours_at_prototype_coupled_peak_m": [float(peaks["coupled"][i]) for i in idx],
         "tolerance_m": tol,
+        "reference_thesis_peak_m": _fl(ref["thesis"]),
+        "reference_coupled_peak_m": _fl(ref["coupled"]),
+        "reference_max_rel_difference": ref_dev,
         "duration_s": float(st.t_ch3_s),
     }
     dev = [
         max(
-            abs(peaks["thesis"][i] - NOTES_ITEM_13[e][0]),
-            abs(peaks["coupled"][i] - NOTES_ITEM_13[e][1]),
+            abs(peaks["thesis"][i] - TABLE[e][0]),
+            abs(peaks["coupled"][i] - TABLE[e][1]),
         )
         for i, e in zip(idx, notes_el)
     ]
     lb, ub = np.sqrt(lmin / lmax), np.sqrt(lmax / lmin)
     checks = [
         _check(
-            "notes_table",
-            "peaks equal the NOTES item 13 table (20°, 40°, 60°)",
+            "independent_solution",
+            "peaks of both models equal the independent NumPy solution (0.5 ms samples)",
+            ref_dev,
+            0.0,
+            ref_dev <= 2e-4,
+            2e-4,
+            source="independent",
+            # measured 4-5e-5: both sample the closed-form excitation every 0.5 ms, and a peak
+            # sampled h off its crest is low by (ω n h/η)²/2 ≤ 1.8e-4 at ω = 1.2 rad/s
+            basis="sampling error of a peak on the 0.5 ms fine-step grid (≤ 1.8e-4)",
+        ),
+        _check(
+            "prototype_table",
+            "peaks equal the prototype's table (20°, 40°, 60°)",
             _fl(dev),
             0.0,
             all(have) and max(dev) <= tol,
             tol,
+            source="reference",
+            basis="rounding of the quoted 2 decimals in mm",
+            origin=ORIGIN["vector_sum_table"],
         ),
         _check(
             "orthonormal",
@@ -111,6 +164,8 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
             0.0,
             numbers["orthonormal_max_rel_difference"] < 1e-9,
             1e-9,
+            source="independent",
+            basis="float64 rounding: the Gram matrix is the identity at arcsin(1/√3)",
         ),
         _check(
             "bounds",
@@ -118,20 +173,26 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
             _fl(ratio),
             "√(λmin/λmax) ≤ ratio ≤ √(λmax/λmin)",
             bool(np.all((ratio >= lb - 1e-9) & (ratio <= ub + 1e-9))),
+            1e-9,
+            source="independent",
+            basis="float64 rounding at the bounds",
         ),
         _check(
             "placement_dependent",
-            "the error depends on the wheel placement",
+            "the error depends on the wheel placement (spread of coupled/thesis > 5 %)",
             float(np.ptp(ratio)),
             "> 0.05",
             float(np.ptp(ratio)) > 0.05,
+            0.05,
+            source="independent",
+            basis="a 5 % spread, far above the sampling error of the peaks (< 1e-3)",
         ),
     ]
     expl = (
         "The per-contact model (§3.1.2) moves the sphere centre by the vector sum "
         "ΔR = Σᵢ eᵢ n̂ᵢ of the contact-wise responses (n̂ᵢ = −R̂ᵢ). A rigid sphere on rigid "
         "wheels must instead satisfy all three contact constraints n̂ᵢ·ΔR = eᵢ at once, "
-        "ΔR = N⁻¹e, where N has the n̂ᵢ as rows (NOTES item 13). With the Gram matrix G = N Nᵀ, "
+        "ΔR = N⁻¹e, where N has the n̂ᵢ as rows (docs/model.md F13). With the Gram matrix G = N Nᵀ, "
         "|ΔR_sum|² = eᵀGe while |ΔR_exact|² = eᵀG⁻¹e, so the two agree only when G = I, i.e. "
         "for orthonormal contact normals (the orthogonal layout). For the symmetric Atlas "
         "tripod G has the eigenvalue 3 sin²θ for the common mode (all wheels in a gap together, "
@@ -143,8 +204,13 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
         "the horizontal modes are (1.5 cos²θ < 1), and the exact constraint amplifies whatever "
         "part of the excitation falls into the soft mode, so the peak ratio lies between "
         "√(λmin/λmax) and √(λmax/λmin); which way it goes depends on the wheel-phase "
-        "combination that produces the peak. Here the exact peak is larger at most elevations "
-        f"(up to {(ratio.max() - 1) * 100:+.0f} % at {els[int(np.argmax(ratio))]:g}°)"
+        "combination that produces the peak. Here the exact peak is larger at "
+        + pick(
+            np.sum(ratio > 1 + 1e-6) > len(ratio) / 2,
+            "most elevations",
+            f"{int(np.sum(ratio > 1 + 1e-6))} of {len(ratio)} elevations",
+        )
+        + f" (up to {(ratio.max() - 1) * 100:+.0f} % at {els[int(np.argmax(ratio))]:g}°)"
         + (
             f" and smaller at {', '.join(f'{e:g}°' for e, r in zip(els, ratio) if r < 1 - 1e-6)}"
             f" (down to {(ratio.min() - 1) * 100:+.0f} %)"
@@ -159,13 +225,13 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
         numbers,
         "“[...] the radial motion of each contact point is analyzed independent of the other "
         "contact points, and their contributions to the overall translation of the centre of "
-        "the sphere is then vectorially summed” (§3.1.2); NOTES item 13: 0.77/0.66/0.88 mm "
-        "(vector sum) against 0.99/0.73/1.08 mm (exact) at 20°/40°/60°.",
+        "the sphere is then vectorially summed” (§3.1.2).",
         reason=expl,
         assumptions=[
             "Rigid contact and rigid mount, Atlas layout (eq. 2.44 convention) with the "
             "chapter 3/4 wheel (14 rollers, η = 0.4485, r_b = 7.58 cm, R = 1.22 m), "
-            f"ω = (0.1, 1.2, 0.9) rad/s, {st.t_ch3_s:g} s from θ = 0 (as NOTES item 13).",
+            f"ω = (0.1, 1.2, 0.9) rad/s, {st.t_ch3_s:g} s from θ = 0 (as the prototype table, "
+            "docs/model.md F13); printed eq. 3.11 profile (pinned).",
         ],
         arrays={
             "el": np.array(els),
@@ -178,6 +244,6 @@ def issue_7_thesis_vs_coupled(ctx: Context) -> dict:
             f"{e:g}°: {peaks['thesis'][i] * 1e3:.2f}/{peaks['coupled'][i] * 1e3:.2f} mm"
             for e, i in zip(notes_el, idx)
         ),
-        thesis_headline="NOTES: 0.77/0.99, 0.66/0.73, 0.88/1.08 mm",
+        thesis_headline="vector sum (§3.1.2); prototype: 0.77/0.99, 0.66/0.73, 0.88/1.08 mm",
         explanation=expl,
     )
