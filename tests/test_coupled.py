@@ -1,4 +1,4 @@
-"""Coupled 3-D contact vibration model (issue 7, NOTES item 13)."""
+"""Coupled 3-D contact vibration model (docs/model.md F13)."""
 
 import math
 import sys
@@ -67,7 +67,7 @@ def test_rigid_atlas_equals_constraint_solution(elevation_deg):
 
 
 def test_notes_item_13_table_values():
-    """NOTES item 13 (10 s, ω = (0.1, 1.2, 0.9)): exact 0.73 / 0.99 / 1.08 mm at 40/20/60°
+    """docs/model.md F13 (10 s, ω = (0.1, 1.2, 0.9)): exact 0.73 / 0.99 / 1.08 mm at 40/20/60°
     vs vector sum 0.66 / 0.77 / 0.88 mm."""
     run = {}
     for model in ("thesis", "coupled"):

@@ -124,7 +124,7 @@ def test_rigid_peak_grows_with_roundness():
 # ------------------------------------------------------------------ non-rigid sphere
 @pytest.fixture(scope="module")
 def notes_runs():
-    """NOTES prototype case over 2 s for C = 0, 8500, 20000 N s/m (one compile), with the
+    """The thesis case (docs/model.md F14), 2 s, C = 0, 8500, 20000 N s/m (one compile), with the
     printed eq. 3.11 profile that the prototype and the scipy reference use."""
     run = jax.jit(
         lambda p: aj.simulate(
@@ -145,7 +145,7 @@ def test_non_rigid_elastic_part_and_damping(notes_runs):
     for C in el:
         # The elastic part (Δ + δ) is far below the rigid excitation ...
         assert el[C] < 0.4 * rigid_peak
-        # ... while the total sphere-centre displacement follows the wheel shape (NOTES item 7).
+        # ... while the total sphere-centre displacement follows the wheel shape (docs/model.md F7).
         total = float(notes_runs[C].peak_displacement_m)
         assert 0.95 * rigid_peak < total < 1.2 * rigid_peak
     assert el[8500.0] < 0.5 * el[0.0] and el[20000.0] < 0.5 * el[0.0]
@@ -232,7 +232,7 @@ def test_time_step_convergence():
     dts = [4e-4, 2e-4, 1e-4]
     errs = [np.linalg.norm(final(h, 10) - ref_state) for h in dts]
     slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
-    # FOH is second order for smooth inputs (theory 2); STYLE.md accepts ±0.9 of theory, and
+    # FOH is second order for smooth inputs (theory 2); docs/model.md F15 accepts ±0.9, and
     # the kinks at the roller gaps keep the measured slope near 1.5 over this dt range.
     assert slope > 1.1
 
@@ -271,7 +271,7 @@ def test_modal_frequencies_match_eq_4_9_and_free_response():
     f_pr = aj.natural_frequencies_eq_4_9(K, k, Kp, 5.0, 0.25, "printed")[0]
     f_ph = aj.natural_frequencies_eq_4_9(K, k, Kp, 5.0, 0.25, "physical")[0]
     f_0 = aj.natural_frequencies_eq_4_9(K, k, 0.0, 5.0, 0.25)[0]
-    assert float(f_pr) < float(f_0) < float(f_ph)  # NOTES item 5: the printed sign lowers it
+    assert float(f_pr) < float(f_0) < float(f_ph)  # docs/model.md F5: the printed sign lowers it
     # Free response: FFT peak of the undamped sphere displacement at the lower frequency.
     p = aj.thesis_orthogonal_params(mount_damping=0.0)
     lm = build_linear_model(p)
@@ -393,7 +393,7 @@ def test_gradient_finite_at_rest_and_t0():
             + 1e-3 * r.required_preload_n
         )
 
-    # zero speeds: no excitation, ΔR ≡ 0 at every step (the NaN trap of NOTES)
+    # zero speeds: no excitation, ΔR ≡ 0 at every step (the NaN trap of docs/model.md F17)
     g0 = jax.grad(f, argnums=(0, 1))(0.7, jnp.zeros(3))
     assert all(np.all(np.isfinite(x)) for x in g0)
     # (finite-difference agreement w.r.t. placement at speed: tests/test_coupled.py)
@@ -656,7 +656,7 @@ def test_state_space_is_stable_for_default_parameters():
 
 # ------------------------------------------------------------------ printed forcing (eq. 3.3)
 def test_printed_eq_3_3_forcing_reproduces_notes_prototype():
-    """NOTES' prototype peak (0.7172 mm, C = 8500) is the printed eq. 3.41 forcing −M_s r̈_w with
+    """The prototype's peak (F14; 0.7172 mm, C = 8500) is the printed eq. 3.41 forcing −M_s r̈_w with
     r̈_w from eq. 3.3, which drops the impulses at the gap edges; the kinematic (default) form
     keeps them and gives 0.7140 mm with a 3× larger elastic part."""
     p33 = aj.thesis_orthogonal_params(contact_damping=8500.0, excitation_form="eq_3_3")

@@ -3,7 +3,7 @@ plots and a JSON summary.
 
 Without arguments it runs the thesis' orthogonal verification case (§3.2.1) with
 K = 188 208 N/m and C = 8 500 N·s/m at constant wheel speeds ω = (0.1, 1.2, 0.3) rad/s
-for 10 s (thesis Fig. 3.12, the NOTES prototype case). `--preset` picks another built-in
+for 10 s (thesis Fig. 3.12, docs/model.md F14). `--preset` picks another built-in
 case, `--config` a TOML file in the schema of docs/config.md (merged onto the preset).
 
 Progress (tqdm, on stderr, only on a terminal): one bar over the phases (build the model,

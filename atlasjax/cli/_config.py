@@ -122,10 +122,10 @@ PLATFORM_SPEC = (
         "contact damping Cᵢ (eq. 3.41); the thesis uses 0, 8500 and 20000", "nonneg",
         "contact_damping", "contact_damping"),
     Key("mount_stiffness_n_per_m", "wheel", "N/m", "200000.0",
-        "wheel mount stiffness kᵢ (eq. 3.42; not in the thesis, NOTES item 9); ignored when "
+        "wheel mount stiffness kᵢ (eq. 3.42; not in the thesis, docs/model.md F9); ignored when "
         "`rigid_mount`", "nonneg", "mount_stiffness", "mount_stiffness"),
     Key("mount_damping_n_s_per_m", "wheel", "N s/m", "50.0",
-        "wheel mount damping cᵢ (eq. 3.42; NOTES item 9)", "nonneg", "mount_damping",
+        "wheel mount damping cᵢ (eq. 3.42; docs/model.md F9)", "nonneg", "mount_damping",
         "mount_damping"),
     Key("closure_stiffness_n_per_m", "wheel", "N/m", "0.0",
         "kinematic closure stiffness K'ᵢ along each contact normal (eq. 3.41)", "nonneg",
@@ -151,21 +151,21 @@ PLATFORM_SPEC = (
         "external preload force F_ext on the sphere, inertial frame (eq. 3.37)", "finite",
         "preload", "preload"),
     Key("sign_sharpness_rad_s", "scalar", "rad/s", "0.001",
-        "width of the smooth sign functions of eqs. 3.20/3.25 (NOTES item 10)", "pos",
+        "width of the smooth sign functions of eqs. 3.20/3.25 (docs/model.md F10)", "pos",
         "sign_sharpness", "sign_sharpness"),
     Key("rigid_contact", "bool", "-", "false",
-        "rigid sphere: exact constraint δᵢ ≡ 0 instead of Kᵢ, Cᵢ (NOTES item 6)",
+        "rigid sphere: exact constraint δᵢ ≡ 0 instead of Kᵢ, Cᵢ (docs/model.md F6)",
         target="rigid_contact", field="rigid_contact"),
     Key("rigid_mount", "bool", "-", "false",
         "rigid wheel mounts: exact constraint Δᵢ ≡ 0 instead of kᵢ, cᵢ",
         target="rigid_mount", field="rigid_mount"),
     Key("closure_sign", "choice", "-", '"physical"',
         'sign of K\' in eq. 3.41: "physical" (+K\', restoring) or "printed" (−K\', as '
-        "printed; NOTES item 5)", target="closure_sign", field="closure_sign",
+        "printed; docs/model.md F5)", target="closure_sign", field="closure_sign",
         choices=CLOSURE_SIGNS),
     Key("vibration_model", "choice", "-", '"thesis"',
         '"thesis" (independent per-contact 1-D models, §3.1.2) or "coupled" (3-D sphere '
-        "centre, exact for any layout, NOTES item 13)", target="vibration_model",
+        "centre, exact for any layout, docs/model.md F13)", target="vibration_model",
         field="vibration_model", choices=VIBRATION_MODELS),
 )  # fmt: skip
 
@@ -174,7 +174,7 @@ if hasattr(_params, "EXCITATION_FORMS"):  # static field added with the eq. 3.3 
         Key("excitation_form", "choice", "-", '"kinematic"',
             '"kinematic" (contact spring acts on s − Δ − e, exact for the kinked printed '
             'profile) or "eq_3_3" (printed eq. 3.41 forcing −M_s r̈_w with r̈_w from eq. 3.3, '
-            "no impulses at the gap edges; NOTES item 4; thesis model only)",
+            "no impulses at the gap edges; docs/model.md F4; thesis model only)",
             target="excitation_form", field="excitation_form",
             choices=_params.EXCITATION_FORMS),
     )  # fmt: skip
@@ -199,7 +199,7 @@ SHAPE_SPEC = (
     Key("base_radius_m", "wheel", "m", "the layout's wheel radii",
         "maximal wheel radius r_b (eq. 3.6)", "pos"),
     Key("roller_radius_m", "wheel", "m", "0.009",
-        "mecanum wheels only: roller radius r_r (eq. 4.1; an assumption, NOTES item 8)",
+        "mecanum wheels only: roller radius r_r (eq. 4.1; an assumption, docs/model.md F8)",
         "pos"),
 )  # fmt: skip
 
