@@ -293,7 +293,7 @@ def test_dense_output_and_layout():
 
 
 def test_prototype_case_one_second():
-    """NOTES prototype case: peak of the total ΔR ≈ 0.7 mm (NOTES: 0.7172 mm over 10 s)."""
+    """Thesis vibration case: total peak ≈ 0.7 mm (prototype 0.7172 mm, 10 s; docs/model.md F14)."""
     N = ref.orthogonal_normals()
     res = ref.simulate_reference(N, W_PROTO, 1.0, method="LSODA", **PROTO)
     assert res["success"]
@@ -314,7 +314,7 @@ def test_prototype_case_one_second():
 @pytest.mark.parametrize("method", ["LSODA", "Radau", "RK45"])
 def test_prototype_case_ten_seconds(method):
     N = ref.orthogonal_normals()
-    # RK45 at the NOTES tolerances; plain Radau at rtol 1e-9 / atol 1e-12 stops at a kink
+    # RK45 at the prototype's tolerances (F11); plain Radau at rtol 1e-9/atol 1e-12 stops at a kink
     # ("step size less than spacing between numbers") near t = 6.15 s, so split there.
     kw = {
         "LSODA": {},
