@@ -1,4 +1,4 @@
-"""Kinematics case (issue 2): Jacobian, slip indicator and ξ for many random layouts.
+"""Kinematics case: Jacobian, slip indicator and ξ for many random layouts.
 
 Random 4-wheel layouts (redundant, so the least-squares Jacobian of eq. 2.31 and a non-zero
 slip indicator, eq. 2.36, are exercised) with random wheel speeds. Three implementations
@@ -109,10 +109,11 @@ def run(quick: bool) -> list[Case]:
     return [
         Case(
             "kinematics",
-            "J+slip+xi vs NumPy loop",
+            "J+slip+xi vs NumPy loop (loop extrapolated)",
             size,
             f"jax {fmt_s(t_jax.run_s)}",
-            f"loop {fmt_s(t_loop)} (from {n_loop} layouts x{n // n_loop})",
+            f"loop {fmt_s(t_loop)} extrapolated (measured {fmt_s(t_loop_sub)} on {n_loop} "
+            f"layouts, x{n // n_loop})",
             t_loop / t_jax.run_s,
             100.0,
             note=note + "; loop time extrapolated linearly",

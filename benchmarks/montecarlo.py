@@ -1,4 +1,4 @@
-"""Monte Carlo cases (issue 6): throughput of the default study, and 1 → 2 device scaling.
+"""Monte Carlo cases: throughput of the default study, and 1 → 2 device scaling.
 
 The study is the built-in default (`atlasjax montecarlo`): the Atlas demonstrator, coupled
 model, 1 s simulated per sample, eleven toleranced parameters. Sensitivities are off (they

@@ -1,14 +1,21 @@
-"""Simulation cases (issues 3 and 7) on the NOTES prototype scenario, plus the FLOP limit.
+"""Simulation cases on the thesis' vibration case (Figs. 3.11-3.13), plus the FLOP limit.
 
-Scenario: orthogonal layout, per-contact ("thesis") model, ω = (0.1, 1.2, 0.3) rad/s,
+Scenario ("10-s thesis case"): orthogonal layout, per-contact ("thesis") model, printed
+eq. 3.11 wheel profile (pinned: `profile="thesis"`), ω = (0.1, 1.2, 0.3) rad/s,
 K = 188 208 N/m, C = 8500 N s/m, k = 2·10⁵ N/m, c = 50 N s/m, M_s = 5 kg, m = 0.25 kg,
 η = 0.4485, 14 rollers, 10 s simulated (1 s in quick mode, for both sides).
+
+Single-simulation baseline: the fastest of scipy's stiff solvers (LSODA, BDF, Radau over
+rtol 1e-3 ... 1e-8) and the NumPy exact discretisation whose total and elastic peaks are
+within `MATCH` of a converged reference; atlasjax runs at the largest step whose peaks are
+within `MATCH` too. RK45 at the old tolerances stays as an informative row.
 """
 
 from __future__ import annotations
 
 import math
 import sys
+import time
 from pathlib import Path
 
 import equinox as eqx
@@ -19,12 +26,26 @@ import optax
 
 import atlasjax as aj
 
-from ._common import Case, Prepared, compile_and_time, fmt_s, interleave
+from ._common import Case, Prepared, Timing, compile_and_time, fmt_s, interleave
 
 W = (0.1, 1.2, 0.3)
 PROTO = dict(M_s=5.0, m=0.25, K=188208.0, C=8500.0, k=2.0e5, c=50.0)
-#: atlasjax steps tried, coarsest first, until the peak matches scipy to 0.1 %
-STEPS = ((1e-3, 10), (2.5e-4, 40), (1e-4, 100))
+#: matched accuracy: total and elastic peak within this relative difference of the
+#: converged reference (the exact solution sampled every `REF_DT`)
+MATCH = 1e-4
+#: sampling step of the converged reference: the elastic peak sampled every 1e-4 s differs
+#: from the 2e-5 s one by 3.5e-5 and the 2e-5 s one from 1e-5 s by < 1e-6 (measured)
+REF_DT = 2e-5
+#: sampling step of the scipy solutions (t_eval) and of the NumPy exact discretisation
+HOST_DT = 1e-4
+#: scipy solvers and tolerances tried for the baseline (atol = rtol x 1e-6 m: the peaks
+#: are ~1e-4 m (elastic) and ~1e-3 m (total))
+SOLVERS = ("LSODA", "BDF", "Radau")
+RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+#: atlasjax (dt, substeps) tried, coarsest fine step first; the largest that matches is used
+STEPS = ((1e-3, 10), (5e-4, 10), (2.5e-4, 10), (1e-4, 10), (1e-4, 40), (5e-5, 50))
+#: repetitions of each side of the single-simulation ratio (interleaved, minimum of N)
+REPEATS = 5
 BATCH = 1024
 #: the batch is evaluated as a vmap over chunks of this many members (`jax.lax.map` with
 #: `batch_size`): intermediates of 128 members stay in cache; one vmap over all 1024 is
@@ -33,16 +54,71 @@ BATCH_CHUNK = 128
 
 
 def prototype_params(vibration_model="thesis"):
-    return aj.thesis_orthogonal_params(contact_damping=PROTO["C"], vibration_model=vibration_model)
+    """The 10-s thesis case, with the printed eq. 3.11 profile pinned."""
+    from atlasjax._reproduce._common import profile_kw
+
+    return aj.thesis_orthogonal_params(
+        contact_damping=PROTO["C"],
+        vibration_model=vibration_model,
+        **profile_kw(aj.thesis_orthogonal_params),
+    )
 
 
 def _scipy_reference():
-    tests = Path(__file__).resolve().parents[1] / "tests"
-    if str(tests) not in sys.path:
-        sys.path.insert(0, str(tests))
-    import reference_scipy
+    from atlasjax._reproduce import _scipy_reference
 
-    return reference_scipy
+    return _scipy_reference
+
+
+def _rel(got, want):
+    return abs(got / want - 1.0)
+
+
+def host_baselines(rs, t1: float, ref_peaks) -> list[dict]:
+    """One run of every scipy solver x rtol and of the NumPy exact discretisation: time,
+    peaks, and whether both peaks match `ref_peaks` to `MATCH` (the selection sweep)."""
+    N = rs.orthogonal_normals()
+    rows = []
+
+    def add(name, rtol, fn):
+        t = time.perf_counter()
+        out = fn()
+        wall = time.perf_counter() - t
+        ok = bool(out.get("success", True)) and np.isfinite(out["peak_abs_m"])
+        d_t = _rel(out["peak_abs_m"], ref_peaks[0]) if ok else float("inf")
+        d_e = _rel(out["peak_elastic_m"], ref_peaks[1]) if ok else float("inf")
+        rows.append(
+            dict(
+                solver=name,
+                rtol=rtol,
+                wall_s=wall,
+                peak_m=float(out["peak_abs_m"]),
+                peak_elastic_m=float(out["peak_elastic_m"]),
+                rel_total=d_t,
+                rel_elastic=d_e,
+                matched=bool(d_t <= MATCH and d_e <= MATCH),
+                call=fn,
+            )
+        )
+
+    for method in SOLVERS:
+        for rtol in RTOLS:
+
+            def f(method=method, rtol=rtol):
+                return rs.simulate_reference(
+                    N, np.asarray(W), t1, model="thesis", method=method, rtol=rtol,
+                    atol=rtol * 1e-6, dt_eval=HOST_DT, **PROTO,
+                )  # fmt: skip
+
+            add(method, rtol, f)
+            if rows[-1]["matched"]:
+                break  # tighter tolerances of this solver only cost more
+
+    def exact():
+        return rs.simulate_exact(N, np.asarray(W), t1, model="thesis", dt_eval=HOST_DT, **PROTO)
+
+    add("NumPy exact discretisation", None, exact)
+    return rows
 
 
 def member_fn(p0, t1, dt, substeps):
@@ -142,7 +218,7 @@ def whole_machine_batch(t1, dt, substeps, processes=None, timeout_s=600.0) -> di
 
 
 def _whole_machine_case(dist, outb, t_one, horizon) -> Case:
-    name = f"batch of {BATCH} differing members, per member: whole machine"
+    name = f"batch of {BATCH} differing members, per member: whole machine (information)"
     if "error" in dist:
         return Case(
             "simulation",
@@ -151,7 +227,7 @@ def _whole_machine_case(dist, outb, t_one, horizon) -> Case:
             "not run",
             f"single {fmt_s(t_one)}",
             None,
-            5.0,
+            None,
             note=f"the multi-process batch did not run: {dist['error']}",
         )
     per = dist["run_s"] / dist["members"]
@@ -167,9 +243,10 @@ def _whole_machine_case(dist, outb, t_one, horizon) -> Case:
         f"{fmt_s(per)}/member ({fmt_s(dist['run_s'])} total)",
         f"single {fmt_s(t_one)}",
         t_one / per,
-        5.0,
-        note=f"one process per core; the single simulation is sequential in time and runs on "
-        f"one; timed from a barrier of all processes to the last one's shard; same peaks as "
+        None,
+        note=f"information (the target is read per core, next row): per core "
+        f"{t_one / (per * dist['processes']):.2f}x; one process per core; "
+        f"timed from a barrier of all processes to the last one's shard; same peaks as "
         f"the one-process batch: {same}; compile {dist['compile_s']:.1f} s per process",
         extra=dict(
             batch_s=dist["run_s"],
@@ -192,51 +269,110 @@ def run(quick: bool, results: dict) -> list[Case]:
     horizon = f"{t1:g} s simulated" + (" (quick: 1 s both sides)" if quick else "")
     cases = []
     rs = _scipy_reference()
-    # ---------------------------------------------------------------- scipy reference
-    ref = rs.simulate_reference(
-        rs.orthogonal_normals(),
-        np.asarray(W),
-        t1,
-        model="thesis",
-        method="RK45",
-        rtol=1e-6,
-        atol=1e-9,
-        **PROTO,
-    )
-    t_scipy = ref["wall_s"]
-    peak_ref = ref["peak_abs_m"]
+    # ---------------------------------------------------------------- converged reference
+    N_orth = rs.orthogonal_normals()
+    conv = rs.simulate_exact(N_orth, np.asarray(W), t1, model="thesis", dt_eval=REF_DT, **PROTO)
+    ref_peaks = (conv["peak_abs_m"], conv["peak_elastic_m"])
+    # ---------------------------------------------------------------- atlasjax step: the
+    # largest dt whose total and elastic peaks are within MATCH of the converged reference
     theta0 = jnp.array([0.0, 0.0, 0.4485, 0.0])
     p0 = prototype_params("thesis")
+    tried = []
     for dt, sub in STEPS:
         member = member_fn(p0, t1, dt, sub)
         single = Prepared(lambda th: _peak(member(th)), theta0)
-        (t_single,) = interleave([single], rounds=5)
+        single.run()
         out = single.out
-        rel = abs(float(out[0]) - peak_ref) / peak_ref
-        if rel <= 1e-3:
+        d_t, d_e = _rel(float(out[0]), ref_peaks[0]), _rel(float(out[1]), ref_peaks[1])
+        tried.append(dict(dt=dt, substeps=sub, rel_total=d_t, rel_elastic=d_e))
+        if d_t <= MATCH and d_e <= MATCH:
             break
+    matched_jax = d_t <= MATCH and d_e <= MATCH
     results["steps"] = dict(dt=dt, substeps=sub, num_steps=int(round(t1 / dt)))
+    # ---------------------------------------------------------------- host baselines
+    sweep = host_baselines(rs, t1, ref_peaks)
+    matched = [r for r in sweep if r["matched"]]
+    best = min(matched or sweep, key=lambda r: r["wall_s"])
+    exact = next(r for r in sweep if r["solver"].startswith("NumPy"))
+    # the same repetitions and statistic on both sides: REPEATS calls each, interleaved
+    # (jax, baseline, jax, baseline, ...), minimum of each
+    t_j, t_b, t_x = [], [], []
+    reps = REPEATS if not quick else 3
+    for _ in range(reps):
+        t_j.append(single.run())
+        t0 = time.perf_counter()
+        best["call"]()
+        t_b.append(time.perf_counter() - t0)
+        if exact is not best:
+            t0 = time.perf_counter()
+            exact["call"]()
+            t_x.append(time.perf_counter() - t0)
+    t_single = Timing(single.compile_s, min(t_j), t_j)
+    t_best = min(t_b)
+    t_exact = min(t_x) if t_x else t_best
+
+    def label(r):
+        return r["solver"] + ("" if r["rtol"] is None else f" rtol {r['rtol']:g}")
+
+    table = "; ".join(
+        f"{label(r)}: {fmt_s(r['wall_s'])}, d {r['rel_total']:.1e}/{r['rel_elastic']:.1e}"
+        + (" (matched)" if r["matched"] else "")
+        for r in sweep
+    )
+    results["baseline_sweep"] = [{k: v for k, v in r.items() if k != "call"} for r in sweep]
     cases.append(
         Case(
             "simulation",
-            "single sim vs scipy RK45",
-            horizon,
-            f"jax {fmt_s(t_single.run_s)} (dt={dt:g}, {sub} substeps)",
-            f"scipy {fmt_s(t_scipy)} ({ref['nfev']} fev, rtol 1e-6/atol 1e-9)",
-            t_scipy / t_single.run_s,
+            "single sim vs fastest matched scipy/NumPy",
+            horizon + f"; matched: total and elastic peak within {MATCH:g} of the converged "
+            "reference (exact, sampled every 2e-5 s)",
+            f"jax {fmt_s(t_single.run_s)} (dt={dt:g}, {sub} substeps; compile "
+            f"{t_single.compile_s:.1f} s)",
+            f"{label(best)} {fmt_s(t_best)}",
+            t_best / t_single.run_s,
             1000.0,
-            note=f"peaks {float(out[0]) * 1e3:.5f} / {peak_ref * 1e3:.5f} mm, rel. diff {rel:.1e}"
-            + (" (matched <= 0.1 %)" if rel <= 1e-3 else " (NOT matched)"),
+            note=f"min of {reps} interleaved calls each side; jax peaks differ by "
+            f"{d_t:.1e} (total) / {d_e:.1e} (elastic)"
+            + ("" if matched_jax else " (NOT matched at the finest step tried)")
+            + f"; NumPy exact discretisation {fmt_s(t_exact)} "
+            f"({t_exact / t_single.run_s:.0f}x); sweep (one call each): {table}",
             extra=dict(
                 jax_s=t_single.run_s,
-                scipy_s=t_scipy,
+                jax_runs_s=t_j,
+                baseline_s=t_best,
+                baseline_runs_s=t_b,
+                baseline=best["solver"],
+                baseline_rtol=best["rtol"],
+                exact_numpy_s=t_exact,
                 compile_s=t_single.compile_s,
-                peak_jax_m=float(out[0]),
-                peak_scipy_m=peak_ref,
-                rel_diff=rel,
                 dt=dt,
                 substeps=sub,
+                steps_tried=tried,
+                jax_rel_total=d_t,
+                jax_rel_elastic=d_e,
+                reference_peak_m=ref_peaks[0],
+                reference_peak_elastic_m=ref_peaks[1],
+                sweep=results["baseline_sweep"],
             ),
+        )
+    )
+    # ---------------------------------------------------------------- RK45 (information)
+    rk = rs.simulate_reference(
+        N_orth, np.asarray(W), t1, model="thesis", method="RK45", rtol=1e-6, atol=1e-9, **PROTO
+    )
+    cases.append(
+        Case(
+            "simulation",
+            "single sim vs scipy RK45 (information)",
+            horizon + "; RK45 rtol 1e-6 / atol 1e-9, one call (explicit: limited by stiffness)",
+            f"jax {fmt_s(t_single.run_s)}",
+            f"RK45 {fmt_s(rk['wall_s'])} ({rk['nfev']} fev)",
+            rk["wall_s"] / t_single.run_s,
+            None,
+            note=f"RK45 peaks differ by {_rel(rk['peak_abs_m'], ref_peaks[0]):.1e} / "
+            f"{_rel(rk['peak_elastic_m'], ref_peaks[1]):.1e} from the converged reference; "
+            f"RK45 / {best['solver']} = {rk['wall_s'] / t_best:.1f}",
+            extra=dict(rk45_s=rk["wall_s"], jax_s=t_single.run_s, nfev=rk["nfev"]),
         )
     )
 
@@ -266,13 +402,16 @@ def run(quick: bool, results: dict) -> list[Case]:
     cases.append(
         Case(
             "simulation",
-            f"batch of {BATCH} differing members, per member: one process",
-            horizon + f"; vmap in chunks of {BATCH_CHUNK} (lax.map batch_size), one core",
-            f"{fmt_s(per_member)}/member ({fmt_s(t_batch.run_s)} total)",
-            f"single {fmt_s(t_one)}",
+            f"batch of {BATCH} differing members, per core: members per core-second / single "
+            "simulations per core-second",
+            horizon + f"; one process, one core: vmap in chunks of {BATCH_CHUNK} "
+            "(lax.map batch_size)",
+            f"{1 / per_member:.0f} members/core-s ({fmt_s(t_batch.run_s)} total)",
+            f"{1 / t_one:.0f} sims/core-s (single {fmt_s(t_one)})",
             t_one / per_member,
-            None,
-            note="per core (the target applies to the machine, row above); "
+            5.0,
+            note="the batching target, read per core (a single simulation is sequential in "
+            "time and runs on one core); "
             f"K, C, k, eta differ per member (peak spread {spread:.0%}); "
             f"{int(np.sum(np.asarray(outb[2]) != 0))} failed; single timed in alternation; "
             f"one vmap over all {BATCH}: {fmt_s(t_flat.run_s / BATCH)}/member "
@@ -383,10 +522,10 @@ def run(quick: bool, results: dict) -> list[Case]:
     def vibration_terms(res):
         return res.smooth_peak_displacement_m / 1e-3 + res.smooth_peak_elastic_m / 1e-5
 
-    def vibration_objective(x):  # issue 7: the vibration the placement optimiser minimises
+    def vibration_objective(x):  # the vibration the placement optimiser minimises
         return vibration_terms(placement_result(x))
 
-    def preload_objective(x):  # issue 3: the same plus the required preload (one simulation)
+    def preload_objective(x):  # the same plus the required preload (one simulation)
         res = placement_result(x)
         return vibration_terms(res) + 1e-3 * res.required_preload_n
 
