@@ -16,7 +16,7 @@ simulator exploits that:
   history is saved once per macro step only when asked.
 
 A tight-tolerance monolithic diffrax solve of the same equations (`_reference.py`) and an
-independent scipy implementation (tests/reference_scipy.py) cross-check this path.
+independent scipy implementation (atlasjax/_reproduce/_scipy_reference.py) cross-check this path.
 """
 
 from __future__ import annotations
