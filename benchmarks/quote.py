@@ -22,7 +22,41 @@ FILES = (ROOT / "README.md", ROOT / "benchmarks" / "README.md")
 def _ratio(c) -> str:
     if c["ratio"] is None:
         return c["ours"] if c["unit"] == "s" else "-"
+    if c["unit"] != "x":
+        return f"{c['ratio']:.4g} {c['unit']}"
     return f"{c['ratio']:.3g}×"
+
+
+def _sweep(run: dict) -> list[str]:
+    """The single-simulation baseline sweep of the run, one line per solver and rtol."""
+    rows = [c for c in run["cases"] if c["extra"].get("sweep")]
+    if not rows:
+        return []
+    x = rows[0]["extra"]
+    out = [
+        "",
+        f"Single-simulation baseline sweep (one call each; matched = total and elastic peak "
+        f"within 1e-4 of the converged reference); atlasjax dt = {x['dt']:g} s, "
+        f"{x['substeps']} substeps, peaks within {x['jax_rel_total']:.1e} / "
+        f"{x['jax_rel_elastic']:.1e}, compile {x['compile_s']:.1f} s; timed side: "
+        f"{x['baseline']} (min of {len(x['baseline_runs_s'])} interleaved calls):",
+        "",
+        "| solver | rtol | time | total peak diff | elastic peak diff | matched |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in x["sweep"]:
+        rtol = "-" if r["rtol"] is None else f"{r['rtol']:g}"
+        out.append(
+            f"| {r['solver']} | {rtol} | {r['wall_s']:.3g} s | {r['rel_total']:.1e} | "
+            f"{r['rel_elastic']:.1e} | {'yes' if r['matched'] else 'no'} |"
+        )
+    tried = "; ".join(
+        f"dt {t['dt']:g} s / {t['substeps']} substeps: {t['rel_total']:.1e} / "
+        f"{t['rel_elastic']:.1e}"
+        for t in x["steps_tried"]
+    )
+    out += ["", f"atlasjax steps tried (total / elastic peak difference): {tried}."]
+    return out
 
 
 def render(run: dict, source: str = "benchmarks/latest.json") -> str:
@@ -44,7 +78,7 @@ def render(run: dict, source: str = "benchmarks/latest.json") -> str:
         ours = "" if c["unit"] == "s" else c["ours"]
         cells = (c["name"], _ratio(c), target + verdict, ours, c["baseline"])
         lines.append("| " + " | ".join(str(x).replace("|", "\\|") for x in cells) + " |")
-    return "\n".join(lines)
+    return "\n".join(lines + _sweep(run))
 
 
 def replace_block(text: str, block: str) -> str:
