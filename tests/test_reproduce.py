@@ -316,11 +316,10 @@ def test_rigid_displacement_matches_the_independent_closed_form(report):
     n = numbers(report[1], "fig_3_6_3_9_rigid_displacement")
     for eta, peak in zip(n["eta"], n["peak_displacement_m"]):
         exact = ref.rigid_excitation_peak(
-            ref.orthogonal_normals(), (0.1, 1.2, 0.3), n["duration_s"], dt=5e-4, eta=eta
+            ref.orthogonal_normals(), (0.1, 1.2, 0.3), n["duration_s"], dt=1e-3, eta=eta
         )
-        # both sample the closed-form profile every 0.5 ms (rigid step 1 ms, 2 substeps);
-        # sampling error of a crest ≤ (ω n h/η)²/2 ≈ 2e-4 at ω = 1.2 rad/s, η = 0.3
-        assert peak == pytest.approx(exact, rel=2e-4)
+        # both evaluate the closed-form profile at the same times (every dt = 1 ms): float64
+        assert peak == pytest.approx(exact, rel=1e-9)
     assert all(c["agree"] for c in _checks(report[1], "fig_3_6_3_9_rigid_displacement").values())
 
 
@@ -354,7 +353,7 @@ def test_coupled_vs_vector_sum_against_reference_and_prototype(report):
     n = numbers(report[1], "coupled_vs_vector_sum")
     c = _checks(report[1], "coupled_vs_vector_sum")
     assert all(x["agree"] for x in c.values()), c
-    assert n["reference_max_rel_difference"] < 2e-4  # 0.5 ms sampling of the crests
+    assert n["reference_max_rel_difference"] < 1e-9  # same sample times: float64 rounding
     # the prototype's table, quoted to 2 decimals in mm (±0.005 mm)
     np.testing.assert_allclose(
         n["ours_at_prototype_thesis_peak_m"], n["prototype_thesis_peak_m"], atol=0.005e-3

@@ -527,19 +527,19 @@ def fig_3_11_3_13_non_rigid(ctx: Context) -> dict:
 # exact solution (10 s, C = 0 / 8500 / 20000 N s/m, largest over the three). Each tolerance
 # is about 2x the largest error measured at that step (docs/reproduction.md, "Tolerances").
 NONRIGID_TOLERANCE = {
-    # fine step [s] -> (total, elastic) relative tolerance, about 2x the measured error
-    1e-4: (1e-3, 7e-3),  # quick mode (dt = 1 ms, 10 substeps): measured 5.1e-4, 3.5e-3
-    6.25e-5: (2e-5, 5e-4),  # full mode (dt = 0.25 ms, 4 substeps): measured 9.7e-6, 2.5e-4
+    # vibration step dt [s] -> (total, elastic) relative tolerance, about 2x the measured error
+    1e-3: (1e-3, 7e-3),  # quick mode (10 substeps per macro step): measured 5.1e-4, 3.5e-3
+    2.5e-4: (2e-5, 5e-4),  # full mode (4 substeps per macro step): measured 9.7e-6, 2.5e-4
 }
-#: rigid-mount runs at the sweep step (1 ms, 10 substeps) in both modes: measured 3.2e-3
+#: rigid-mount runs at the sweep step (dt = 1 ms, 10 substeps) in both modes: measured 3.2e-3
 RIGID_MOUNT_TOLERANCE = 7e-3
 
 
 def nonrigid_tolerance(st) -> tuple:
-    h = st.nonrigid_dt_s / st.nonrigid_substeps
+    h = st.nonrigid_dt_s
     fine = min(NONRIGID_TOLERANCE, key=lambda k: abs(math.log(k / h)))
     if abs(math.log(fine / h)) > 1e-6:
-        raise ValueError(f"no measured tolerance for the fine step {h:g} s")
+        raise ValueError(f"no measured tolerance for the vibration step dt = {h:g} s")
     return NONRIGID_TOLERANCE[fine]
 
 
@@ -551,8 +551,8 @@ def nonrigid_checks(n, st) -> list:
     tol_t, tol_e = nonrigid_tolerance(st)
     d_t, d_e = np.array(n["total_rel_difference"]), np.array(n["elastic_rel_difference"])
     el_m, ref_rm = n["rigid_mount_elastic_peak_m"][1], n["reference_rigid_mount_elastic_peak_m"]
-    h = st.nonrigid_dt_s / st.nonrigid_substeps
-    basis = f"about 2x the measured discretisation error of the fast path at fine step {h:g} s"
+    h = st.nonrigid_dt_s
+    basis = f"about 2x the measured discretisation error of the fast path at dt = {h:g} s"
     tot_p, el_pm = n["eq_3_3_total_peak_m"], n["eq_3_3_rigid_mount_elastic_peak_m"]
     have_p = tot_p is not None
     q_orders = (

@@ -89,8 +89,8 @@ def coupled_vs_vector_sum(ctx: Context) -> dict:
     have = [abs(els[i] - e) < 1e-9 for i, e in zip(idx, notes_el)]
     tol = 0.005e-3  # the table is quoted to 2 decimals in mm: ±0.005 mm is its rounding
     # the independent NumPy solution (exact rigid constraint, closed form of the excitation)
-    # sampled on the same fine-step grid as ours
-    h = st.rigid_dt_s / st.rigid_substeps
+    # sampled at the same times as ours (every vibration step dt)
+    h = st.rigid_dt_s
     ref = {
         model: np.array(
             [
@@ -136,15 +136,14 @@ def coupled_vs_vector_sum(ctx: Context) -> dict:
     checks = [
         _check(
             "independent_solution",
-            "peaks of both models equal the independent NumPy solution (0.5 ms samples)",
+            "peaks of both models equal the independent NumPy solution (same sample times)",
             ref_dev,
             0.0,
-            ref_dev <= 2e-4,
-            2e-4,
+            ref_dev <= 1e-9,
+            1e-9,
             source="independent",
-            # measured 4-5e-5: both sample the closed-form excitation every 0.5 ms, and a peak
-            # sampled h off its crest is low by (ω n h/η)²/2 ≤ 1.8e-4 at ω = 1.2 rad/s
-            basis="sampling error of a peak on the 0.5 ms fine-step grid (≤ 1.8e-4)",
+            # measured 7e-14: both evaluate the closed-form excitation at the same times
+            basis="float64 rounding (same sample times, measured 7e-14)",
         ),
         _check(
             "prototype_table",
