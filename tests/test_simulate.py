@@ -314,9 +314,15 @@ def test_normal_forces_eq_3_46_and_preload_eq_3_45():
 
 def test_kinetic_slip_margin_and_required_preload():
     lay = aj.presets.atlas(math.radians(40.0), sphere_radius=1.22, wheel_radius=0.0758)
-    base = dict(gravity=(0.0, 0.0, -9.81), contact_damping=8500.0)
+    # the printed profile, whose slope jumps at the gap edges (docs/model.md F4)
+    printed = aj.WheelShape.standard(14.0, 0.4485, 0.0758, profile="thesis", num_wheels=3)
+    base = dict(shape=printed, gravity=(0.0, 0.0, -9.81), contact_damping=8500.0)
     d = aj.constant_speed_drive([0.1, 1.2, 0.9])
     r_light = _sim(aj.make_params(lay, **base), d, 0.5, save_history=False)
+    # the roller-level envelope has no slope jump at the edges (only at the gap centre): the
+    # same weight keeps every contact within its friction limit on this run
+    r_geo = _sim(aj.make_params(lay, **{**base, "shape": None}), d, 0.5, save_history=False)
+    assert float(r_geo.min_slip_margin_n) > 0 > float(r_light.min_slip_margin_n)
     # Static normal forces carry the sphere weight: Σ Nᵢ R̂ᵢ = M_s g (eq. 3.37 at rest).
     N0 = np.asarray(r_light.static_normal_forces_n)
     np.testing.assert_allclose(N0, 5.0 * 9.81 / (3 * math.sin(math.radians(40))), rtol=1e-12)
@@ -426,7 +432,10 @@ def test_checkpoint_modes_and_forward_mode_agree_with_reverse(model):
     assert np.isfinite(g[True]) and abs(g[True]) > 1e-6
     assert g[False] == pytest.approx(g[True], rel=1e-10)
     assert g["auto"] == pytest.approx(g[True], rel=1e-10)
-    assert fwd == pytest.approx(g[True], rel=1e-10)
+    # forward and reverse mode accumulate the same derivative in different orders: measured
+    # ~2e-12 absolute with both profiles, i.e. 2e-11 relative for the printed profile and
+    # 2.4e-10 for the geometric default, whose gradient is 7x smaller; 1e-9 keeps a 4x margin
+    assert fwd == pytest.approx(g[True], rel=1e-9)
     # the "auto" choice: residuals stored for this short run, remat for very long ones
     jaxpr = str(jax.make_jaxpr(jax.grad(lambda x: f(x, "auto")))(x0))
     assert "checkpoint" not in jaxpr and "remat" not in jaxpr
@@ -527,11 +536,12 @@ def test_members_last_profile_matches_profile_value_rate(profile):
         assert float(jnp.max(jnp.abs(got[0]))) == 0.0
 
 
-def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs():
+@pytest.mark.parametrize("profile, trig", [("thesis", "f64[11,6]"), ("geometric", "f64[11,3]")])
+def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs(profile, trig):
     """Forward `vmap` over members that differ in η and K runs the profile members-last
-    (no `sin` left in the batched program) and gives the per-member results; forward-mode
-    derivatives under `vmap` take the JVP rule and match too."""
-    base = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    (no `sin`/`cos` left in the batched program) and gives the per-member results;
+    forward-mode derivatives under `vmap` take the JVP rule and match too."""
+    base = aj.thesis_orthogonal_params(contact_damping=8500.0, profile=profile)
     d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
 
     def run(x):
@@ -549,10 +559,14 @@ def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs():
     batched = jax.jit(jax.vmap(run))(xs)
     single = jnp.stack([jax.jit(run)(x) for x in xs])
     np.testing.assert_allclose(batched, single, rtol=1e-12, atol=1e-18)
-    # the fine points' sine: (K+1, 2 wheels) per member; none of it left in the batch
-    assert ":f64[11,6] = sin" in str(jax.make_jaxpr(run)(xs[0]))
+    # the fine points' sine per member: (K+1, 2 wheels) for the sine profiles (value and
+    # slope), (K+1, wheels) for the geometric envelope; none of it left in the batch
+    assert f":{trig} = sin" in str(jax.make_jaxpr(run)(xs[0]))
     batched_jaxpr = str(jax.make_jaxpr(jax.vmap(run))(xs))
-    assert ":f64[4,11,6] = sin" not in batched_jaxpr and ":f64[11,6,4] = sin" not in batched_jaxpr
+    rows, cols = trig[4:-1].split(",")
+    for fn in ("sin", "cos"):
+        assert f":f64[4,{rows},{cols}] = {fn}" not in batched_jaxpr
+        assert f":f64[{rows},{cols},4] = {fn}" not in batched_jaxpr
     jb = jax.jit(jax.vmap(jax.jacfwd(run)))(xs)
     js = jnp.stack([jax.jit(jax.jacfwd(run))(x) for x in xs])
     np.testing.assert_allclose(jb, js, rtol=1e-10, atol=1e-16)
@@ -659,8 +673,10 @@ def test_printed_eq_3_3_forcing_reproduces_notes_prototype():
     """The prototype's peak (F14; 0.7172 mm, C = 8500) is the printed eq. 3.41 forcing −M_s r̈_w with
     r̈_w from eq. 3.3, which drops the impulses at the gap edges; the kinematic (default) form
     keeps them and gives 0.7140 mm with a 3× larger elastic part."""
-    p33 = aj.thesis_orthogonal_params(contact_damping=8500.0, excitation_form="eq_3_3")
-    pk = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    p33 = aj.thesis_orthogonal_params(
+        contact_damping=8500.0, excitation_form="eq_3_3", profile="thesis"
+    )
+    pk = aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis")
     d = aj.constant_speed_drive(W_NOTES)
     r33 = _sim(p33, d, 10.0, dt=2.5e-4, substeps=40, save_history=False)
     rk = _sim(pk, d, 10.0, dt=2.5e-4, substeps=40, save_history=False)
