@@ -551,3 +551,34 @@ def test_full_mode_non_rigid_within_its_measured_tolerance(tmp_path):
     assert n["eq_3_3_total_peak_m"][1] == pytest.approx(0.7172e-3, rel=1e-4)
     # the kinematic (default) form keeps the gap-edge impulses: a larger elastic part
     assert n["elastic_peak_m"][1] > 2 * n["eq_3_3_elastic_peak_m"][1]
+
+
+# ---------------------------------------------------------------- roller geometry
+def test_roller_geometry_item(report):
+    """The printed profile against the roller-level envelope (docs/model.md F19)."""
+    rec = report[1]["items"]["roller_geometry_vs_printed_profile"]
+    n = rec["numbers"]
+    # the envelope's cusp is eq. 3.6's depth (two formulas, float64 rounding)
+    assert n["cusp_depth_m"] == pytest.approx(n["gap_depth_eq_3_6_m"], rel=1e-12)
+    assert n["gap_depth_eq_3_6_m"] == pytest.approx(4.0733833e-4, rel=1e-6)
+    # rollers never lift the sphere above r_b; the printed bump does, by Δr
+    assert n["max_excursion_above_rim_m"] <= 0.0
+    assert n["printed_bump_m"] == pytest.approx(n["gap_depth_eq_3_6_m"], rel=1e-6)
+    # the cusp slope is ≈ 2/π of the printed k Δr (small-angle closed forms; the gap half
+    # angle 0.1 rad makes the exact ratio differ from 2/π by ~(θ_s/2)² ≈ 1 %)
+    ratio = n["slope_geometric_m_per_rad"] / n["slope_printed_m_per_rad"]
+    assert ratio == pytest.approx(2 / np.pi, rel=0.02)
+    # rigid Atlas 40° (measured 1.65-2.55×): the printed profile moves the sphere far more
+    assert min(n["atlas_p2p_ratio"]) > 1.4
+    assert n["atlas_peak_printed_m"] > 1.2 * n["atlas_peak_geometric_m"]
+    # Fig. 3.10's trend holds with the envelope, which stays below the printed peaks
+    pg, pp = np.array(n["peak_geometric_m"]), np.array(n["peak_printed_m"])
+    assert pg[0] == 0.0 and np.all(np.diff(pg) > 0)
+    assert np.all(pg[1:-1] < pp[1:-1])
+    checks = {c["id"]: (c["source"], c["agree"]) for c in rec["checks"]}
+    assert checks == {
+        "cusp_depth_is_eq_3_6": ("independent", True),
+        "envelope_never_above_rim": ("identity", True),
+        "monotonic_in_eta_with_the_envelope": ("thesis", True),
+    }
+    assert "holds with the envelope" in rec["explanation"]

@@ -357,6 +357,31 @@ def _peak_vs_eta(r, out, dpi):
     return [_save(fig, out, "fig3_10_peak_vs_eta.png", cap, dpi, note)]
 
 
+def _roller_geometry(r, out, dpi):
+    a = r["arrays"]
+    fig, ax = _fig(1, 2, width=8.0, height=2.5)
+    ax[0, 0].plot(np.degrees(a["phi"]), a["e_geometric"] * 1e3, color=C_STD, label="envelope")
+    ax[0, 0].plot(
+        np.degrees(a["phi"]), a["e_printed"] * 1e3, "--", color=C_THESIS, label="printed eq. 3.11"
+    )
+    ax[0, 0].axhline(0.0, color="k", lw=0.6)
+    ax[0, 0].set_xlabel("local wheel angle φ [deg]")
+    ax[0, 0].set_ylabel("r_w − r_b [mm]")
+    ax[0, 0].legend()
+    ax[0, 1].plot(a["eta"], _mm(a["peak_geometric"]), "o-", color=C_STD, label="envelope")
+    ax[0, 1].plot(a["eta"], _mm(a["peak_printed"]), "s--", color=C_THESIS, label="printed")
+    ax[0, 1].set_xlabel("roundness ratio η [-]")
+    ax[0, 1].set_ylabel("max |ΔR| [mm]")
+    ax[0, 1].legend()
+    cap = (
+        "Roller gaps: the roller-level contact envelope (default) against the printed eq. 3.11 "
+        "over one roller pitch (left, η = 0.4485), and Fig. 3.10's peak against η with each "
+        "(right, rigid orthogonal case)."
+    )
+    note = "ω = (0.1, 1.2, 0.3) rad/s, 14 rollers, r_b = 7.58 cm, R = 1.22 m; docs/model.md F19."
+    return [_save(fig, out, "roller_geometry.png", cap, dpi, note)]
+
+
 def _non_rigid(r, out, dpi):
     a, n = r["arrays"], r["numbers"]
     res = []
@@ -743,6 +768,7 @@ RENDERERS = {
     "fig_3_3_3_5_perfect_world": _perfect_world,
     "fig_3_6_3_9_rigid_displacement": _rigid_displacement,
     "fig_3_10_peak_vs_eta": _peak_vs_eta,
+    "roller_geometry_vs_printed_profile": _roller_geometry,
     "fig_3_11_3_13_non_rigid": _non_rigid,
     "coupled_vs_vector_sum": _coupled_vs_vector_sum,
     "fig_4_4_4_6_excitation": _excitation,

@@ -21,7 +21,7 @@ parameter sweeps in fixed-size chunks.
 
 from __future__ import annotations
 
-from . import _chapter2, _chapter3, _chapter4, _coupled  # noqa: F401  (register the items)
+from . import _chapter2, _chapter3, _chapter4, _coupled, _roller_geometry  # noqa: F401
 from ._common import ITEMS, Context, ItemSpec, Settings, SimRunner, settings
 
 __all__ = ["ITEMS", "ITEM_ORDER", "Context", "ItemSpec", "Settings", "SimRunner", "settings"]
@@ -35,6 +35,7 @@ ITEM_ORDER = (
     "fig_3_3_3_5_perfect_world",
     "fig_3_6_3_9_rigid_displacement",
     "fig_3_10_peak_vs_eta",
+    "roller_geometry_vs_printed_profile",
     "fig_3_11_3_13_non_rigid",
     "coupled_vs_vector_sum",
     "fig_4_4_4_6_excitation",
