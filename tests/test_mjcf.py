@@ -171,3 +171,31 @@ def test_cli_export_mjcf(tmp_path, capsys):
     assert model.nu == 3 and model.npair == 42
     assert main(["export-mjcf", "--timestep", "1e-3", "--out", str(out)]) == 2
     assert "--contact-timeconst" in capsys.readouterr().err
+
+
+def test_compliant_mounts_are_pre_tensioned_springs():
+    """rigid_mount=False: each hub slides along its contact normal on the mount spring kᵢ,
+    damper cᵢ, pre-tensioned so that under the model's load the hubs stay at their nominal
+    positions; a push on the sphere then deflects the mounts by ΔN/k."""
+    p = aj.thesis_atlas_params(mount_stiffness=[2e5, 3e5, 4e5], mount_damping=50.0)
+    assert not p.rigid_mount
+    model, info = _load(p, compliant_mounts=True)
+    data = mujoco.MjData(model)
+    for i in range(3):
+        j = model.joint(f"wheel{i}_mount")
+        assert j.type[0] == mujoco.mjtJoint.mjJNT_SLIDE
+        np.testing.assert_allclose(j.axis, np.asarray(p.layout.contact_dirs)[i], atol=1e-12)
+        assert model.jnt_stiffness[j.id] == [2e5, 3e5, 4e5][i]
+        assert model.dof_damping[model.jnt_dofadr[j.id]] == 50.0
+        data.qpos[model.jnt_qposadr[model.joint(f"wheel{i}_hinge").id]] = info.reference_angles[i]
+    mounts = [model.jnt_qposadr[model.joint(f"wheel{i}_mount").id] for i in range(3)]
+    for _ in range(2500):  # 0.5 s: the mounts' damped transient dies out
+        mujoco.mj_step(model, data)
+    # the static deflection is pre-tensioned away (up to the contact penetration, < 1 µm)
+    assert np.max(np.abs(data.qpos[mounts])) < 1e-6
+    assert np.linalg.norm(data.qpos[:3]) < 2e-6
+    # by default (and for the validation's rigid-mount Atlas cases) the hubs are fixed
+    rigid, _ = _load(p)
+    assert all(rigid.joint(j).type[0] != mujoco.mjtJoint.mjJNT_SLIDE for j in range(rigid.njnt))
+    with pytest.raises(ValueError, match="compliant_mounts"):
+        aj.to_mjcf(aj.thesis_atlas_params(rigid_mount=True), compliant_mounts=True)

@@ -60,6 +60,15 @@ centre of mass `com_offset`). Each wheel: `wheel_masses` split into the hub and 
 its axis); the hub inertia about the axle is set so that the wheel's total is
 `wheel_inertias`. Roller hinges have no damping, armature or friction loss.
 
+**Mounts.** By default the hubs are fixed to the world (the platform). With
+`compliant_mounts=True` (for parameters with `rigid_mount=False`) each hub, with its rollers
+(the wheel mass mᵢ), slides along its contact normal on a linear spring-damper of the mount
+stiffness kᵢ and damping cᵢ (`mount_stiffness`, `mount_damping`; the mount of eq. 3.42),
+pre-tensioned (`springref` = −N⁰ᵢ/kᵢ, N⁰ the static normal forces of `static_normal_forces`
+under the model's load F below) so that the static equilibrium has the hubs at their nominal
+positions. The wheels are compensated for gravity (`gravcomp`): the sphere load is folded
+into the model's gravity (below), and the thesis' mounts carry no wheel weight.
+
 **Load.** MJCF has no constant body force, so the sphere load F = `preload` + M_s `gravity`
 is folded into the model's gravity, g_mj = `gravity` + `preload`/M_s (exact for the sphere
 when `com_offset` = 0; the hubs and rollers hang on fixed hinges with their centres of mass
@@ -73,8 +82,11 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import equinox as eqx
+import jax.numpy as jnp
 import numpy as np
 
+from .._dynamics import static_normal_forces
 from .._params import PlatformParams
 
 #: Default sphere load when both `gravity` and `preload` are zero [m/s²].
@@ -226,6 +238,20 @@ def _build(params: PlatformParams, opts: dict):
         params.sphere_mass
     )
 
+    compliant = bool(opts["compliant_mounts"])
+    if compliant and params.rigid_mount:
+        raise ValueError("`compliant_mounts` needs parameters with rigid_mount=False.")
+    if compliant:
+        # static normal forces under the model's own load F (the default load included)
+        loaded = eqx.tree_at(
+            lambda p: (p.preload, p.gravity), params, (jnp.asarray(F), jnp.zeros(3))
+        )
+        N0 = _np(static_normal_forces(loaded))
+        k_m, c_m = _np(params.mount_stiffness), _np(params.mount_damping)
+        if np.any(k_m <= 0.0):
+            raise ValueError(
+                "`mount_stiffness` must be positive for a compliant mount (rigid_mount=False)."
+            )
     assets, bodies, pairs, acts = [], [], [], []
     info = {k: [] for k in MjcfInfo._fields}
     mesh_cache = {}
@@ -318,8 +344,17 @@ def _build(params: PlatformParams, opts: dict):
         I_hub = max(I_hub, 0.05 * float(params.wheel_inertias[i]))
         m_hub = m_w - n_roll * m_r
         wname = f"wheel{i}"
+        mount = []
+        if compliant:
+            mount = [
+                f'      <joint name="{wname}_mount" type="slide" axis="{_fmt(Rh[i])}" '
+                f'stiffness="{float(k_m[i]):.17g}" damping="{float(c_m[i]):.17g}" '
+                f'springref="{-float(N0[i]) / float(k_m[i]):.17g}"/>'
+            ]
+        grav = ' gravcomp="1"' if compliant else ""
         lines = [
-            f'    <body name="{wname}" pos="{_fmt(hub)}">',
+            f'    <body name="{wname}" pos="{_fmt(hub)}"{grav}>',
+            *mount,
             f'      <joint name="{wname}_hinge" type="hinge" axis="{_fmt(h)}" damping="0"/>',
             f'      <inertial pos="0 0 0" mass="{m_hub:.17g}" '
             f'diaginertia="{_fmt([I_hub, I_hub, I_hub])}"/>',
@@ -342,7 +377,7 @@ def _build(params: PlatformParams, opts: dict):
                 rname = f"{wname}_race{race}_roller{k}"
                 lines += [
                     f'      <body name="{rname}" pos="{_fmt(centre)}" '
-                    f'quat="{_fmt(_quat_from_matrix(rot))}">',
+                    f'quat="{_fmt(_quat_from_matrix(rot))}"{grav}>',
                     f'        <joint name="{rname}_hinge" type="hinge" axis="0 0 1" damping="0" '
                     'armature="0" frictionloss="0"/>',
                     f'        <inertial pos="0 0 0" mass="{m_r:.17g}" '
@@ -464,6 +499,7 @@ def _options(**kw) -> dict:
         roller_mass_fraction=0.05,
         dual_race_gap=0.4,
         noslip_iterations=0,
+        compliant_mounts=False,
         iterations=100,
         tolerance=1e-10,
         ccd_tolerance=1e-10,
@@ -505,6 +541,7 @@ def to_mjcf(
     dual_race_gap: float = 0.4,
     impratio: float = 1.0,
     noslip_iterations: int = 0,
+    compliant_mounts: bool = False,
 ) -> str:
     """A roller-level MuJoCo model (MJCF text) of the platform `params` (see the module
     docstring for the geometry, contact, drive, mass and load conventions).
@@ -527,6 +564,8 @@ def to_mjcf(
     - `dual_race_gap`: uncovered share of each race's pitch on dual-race wheels.
     - `impratio`, `noslip_iterations`: MuJoCo friction options (1 and 0: plain soft
       friction; the validation measures the creep this leaves).
+    - `compliant_mounts`: hubs on pre-tensioned slide joints with the mount springs and
+      dampers of `params` (needs `rigid_mount=False`); default: hubs fixed.
 
     **Returns:**
 
@@ -550,6 +589,7 @@ def to_mjcf(
         dual_race_gap=dual_race_gap,
         impratio=impratio,
         noslip_iterations=noslip_iterations,
+        compliant_mounts=compliant_mounts,
     )
     return _build(params, opts)[0]
 

@@ -9,11 +9,14 @@ to slip.
 atlasjax side: `vibration_model="coupled"` with `rigid_mount=True` (MuJoCo's hubs are fixed)
 and, for three wheels, `rigid_contact=True`: the exact constraint ΔR = [R̂]⁻ᵀ (r_b − r_w),
 the limit MuJoCo's stiff contact converges to (its penetration tracks the geometry with a
-time constant τ, see docs/validation.md). Four contacts over-constrain the sphere centre,
-so that case uses elastic contacts of MuJoCo's own static stiffness (measured on the same
-model: normal force / penetration) with critical damping; both models are then stiff
-enough to be quasi-static, where each contact is a spring of equal stiffness and the
-sphere centre is the least-squares fit of the four contact constraints.
+time constant τ, see docs/validation.md). Four stiff contacts over-constrain the sphere
+centre: on stiff push-only contacts the sphere rocks on two or three wheels (the contacts
+disagree by up to the gap depth), which no linear model describes. The four-wheel case
+therefore mounts the wheels compliantly, as the thesis' model does (eq. 3.42: each wheel on
+a spring-damper k, c along its contact normal; MuJoCo: a pre-tensioned slide joint per hub),
+with stiff (rigid) contacts and a preload that keeps every contact in compression
+(N⁰ ≈ 310 N per wheel against k Δr ≈ 80 N of contact disagreement); atlasjax runs the same
+coupled model with `rigid_contact=True`, `rigid_mount=False`.
 """
 
 from __future__ import annotations
@@ -34,6 +37,8 @@ SPEED_SETS = {
 }
 STANDARD_PROFILES = ("geometric", "thesis", "half_sine")
 RIGID = dict(vibration_model="coupled", rigid_contact=True, rigid_mount=True)
+#: preload of the four-wheel case [N], along Σ R̂ᵢ: ≈ 310 N per wheel at 40°
+FOUR_WHEEL_PRELOAD_N = 800.0
 
 
 @dataclass
@@ -124,18 +129,28 @@ def build_cases(quick: bool) -> list[Case]:
         )
     )
     lay4 = four_wheel_layout()
-    base4 = make_params(lay4, sphere_mass=5.0, vibration_model="coupled", rigid_mount=True)
+    u = np.sum(np.asarray(lay4.contact_dirs), 0)
+    u /= np.linalg.norm(u)
+    base4 = make_params(
+        lay4,
+        sphere_mass=5.0,
+        vibration_model="coupled",
+        rigid_contact=True,
+        rigid_mount=False,
+        preload=tuple(FOUR_WHEEL_PRELOAD_N * u),
+    )
     Om = np.array([0.03, -0.05, 0.09])
     w4 = np.asarray(inverse_kinematics(lay4, Om))
     cases.append(
         Case(
             "four_wheel_40",
-            "four standard wheels at 40° (tilts 0°/20°), elastic contacts of MuJoCo's "
-            f"stiffness, ω = J⁻¹ Ω for Ω = {tuple(Om)} rad/s",
+            "four standard wheels at 40° (tilts 0°/20°) on compliant mounts (k = 2·10⁵ N/m, "
+            f"c = 50 N s/m), {FOUR_WHEEL_PRELOAD_N:g} N preload, ω = J⁻¹ Ω for Ω = "
+            f"{tuple(Om)} rad/s",
             base4,
             w4,
             ("geometric",) if "geometric" in profiles else profiles[:1],
-            elastic=True,
+            extra={"compliant_mounts": True},
         )
     )
     return cases

@@ -86,6 +86,12 @@ def run_mujoco(
     for _ in range(int(round(settle_s / dt))):
         mujoco.mj_step(model, data)
     eq = data.qpos[:3].copy()
+    mounts = [
+        int(model.jnt_qposadr[model.joint(f"wheel{i}_mount").id])
+        for i in range(n)
+        if mjcf_options.get("compliant_mounts", False)
+    ]
+    eq_mounts = data.qpos[mounts].copy()
     pen = np.zeros(n)
     for c in range(data.ncon):
         name = model.geom(data.contact[c].geom2).name
@@ -94,6 +100,7 @@ def run_mujoco(
     # driven run: rigid-kinematics initial velocities
     mujoco.mj_resetData(model, data)
     data.qpos[:3] = eq
+    data.qpos[mounts] = eq_mounts  # compliant mounts: their settled static deflection
     for i, (qa, _) in enumerate(hubs):
         data.qpos[qa] = info.reference_angles[i]
     Om = np.asarray(jacobian(lay), dtype=float) @ w

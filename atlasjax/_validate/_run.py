@@ -44,9 +44,14 @@ def run_cases(quick: bool, progress=None) -> dict:
     results, traces, verdicts = {}, {}, []
     for case in cases:
         t0 = time.perf_counter()
-        info = mjcf_info(case.params, timestep=MJ_DT, contact_timeconst=MJ_TAU)
+        info = mjcf_info(case.params, timestep=MJ_DT, contact_timeconst=MJ_TAU, **case.extra)
         mj = run_mujoco(
-            case.params, case.wheel_speeds, t_end, timestep=MJ_DT, contact_timeconst=MJ_TAU
+            case.params,
+            case.wheel_speeds,
+            t_end,
+            timestep=MJ_DT,
+            contact_timeconst=MJ_TAU,
+            **case.extra,
         )
         J_w = None
         entry = {
