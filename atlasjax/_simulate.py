@@ -143,11 +143,6 @@ class Peaks(eqx.Module):
     required_normal: Array  # (wheels,) max_t (N_min − ΔN) [N]
     max_abs_dN: Array  # (wheels,) max_t |ΔN| [N]
     count: Array
-    sum_rate: Array  # (3,) Σ Ω_rolling over macro steps [rad/s]
-    sum_rate_kin: Array  # (3,) Σ J ω over macro steps [rad/s]
-    max_rate_dev: Array  # max_k |Ω_rolling − J ω| / |J ω|
-    min_rate_ratio: Array  # min_k |Ω_rolling| / |J ω|
-    max_rate_ratio: Array  # max_k |Ω_rolling| / |J ω|
 
 
 class Trajectory(eqx.Module):
@@ -176,7 +171,8 @@ class Trajectory(eqx.Module):
 class SimulationResult(eqx.Module):
     """What `simulate` returns. Units: SI. `status` 0 = ok (see `SIM_STATUS_MESSAGES`).
 
-    Rotation-rate fields, from the macro-step samples of `Omega_rolling` (see `Trajectory`):
+    Rotation-rate fields, from the macro-step samples of `Omega_rolling` (see `Trajectory`;
+    NaN without `save_history`, since the rolling rate is evaluated with the history only):
     `mean_rolling_rate` and `mean_kinematic_rate` (3,) [rad/s], the time means of Ω_rolling
     and of J ω; `mean_rate_error` = |mean Ω_rolling − mean J ω| / |mean J ω| (a fraction; the
     mean rate loss of the gaps); `rate_ripple_peak` = max_t |Ω_rolling − J ω| / |J ω| and
@@ -426,11 +422,6 @@ def simulate(
         jnp.full((n,), -jnp.inf),
         zeros_n,
         jnp.asarray(0.0),
-        jnp.zeros(3),
-        jnp.zeros(3),
-        jnp.asarray(0.0),
-        jnp.asarray(jnp.inf),
-        jnp.asarray(-jnp.inf),
     )
 
     def update_stats(st, dR, el, dN, Nmin):
@@ -448,35 +439,6 @@ def simulate(
             jnp.maximum(st.required_normal, jnp.max(Nmin - dN, 0)),
             jnp.maximum(st.max_abs_dN, jnp.max(jnp.abs(dN), 0)),
             st.count + r2.shape[0],
-            st.sum_rate,
-            st.sum_rate_kin,
-            st.max_rate_dev,
-            st.min_rate_ratio,
-            st.max_rate_ratio,
-        )
-
-    def update_rate_stats(st, Om_roll, Om_kin):
-        kin = safe_norm(Om_kin)
-        moving = kin > 0.0
-        den = jnp.where(moving, kin, 1.0)
-        dev = jnp.where(moving, safe_norm(Om_roll - Om_kin) / den, 0.0)
-        ratio = jnp.where(moving, safe_norm(Om_roll) / den, 1.0)
-        return eqx.tree_at(
-            lambda p: (
-                p.sum_rate,
-                p.sum_rate_kin,
-                p.max_rate_dev,
-                p.min_rate_ratio,
-                p.max_rate_ratio,
-            ),
-            st,
-            (
-                st.sum_rate + Om_roll,
-                st.sum_rate_kin + Om_kin,
-                jnp.maximum(st.max_rate_dev, dev),
-                jnp.minimum(st.min_rate_ratio, ratio),
-                jnp.maximum(st.max_rate_ratio, ratio),
-            ),
         )
 
     # fine-step fractions s_j = j/K, j = 0..K, of the macro step and the Hermite basis
@@ -544,11 +506,6 @@ def simulate(
         dR, el, dN = Y[:, :3], Y[:, 3:6], Y[:, 6:]
         u1 = jnp.concatenate([ev[-1, :n], a1] + ([rdd[-1]] if rdd_input else []))
         stats1 = update_stats(stats, dR, el, dN, Nmin)
-        # the rolling rate at the macro-step end: X = Z + W1 u there (as Xf below)
-        X1 = Z1 + W1 @ u1 if nz else Z1
-        v_c = (Cv @ X1 if nz else 0.0) + Dv @ ev[-1, n:]
-        Om_roll1 = Om1 + rate_correction(th1, w1, v_c)
-        stats1 = update_rate_stats(stats1, Om_roll1, Om1)
         if progress is not None:
             done = k + 1.0
             report = (jnp.mod(done, every) == 0) | (done == n_macro)
@@ -561,6 +518,12 @@ def simulate(
                 done,
             )
         if save_history:
+            # the rolling rate at the macro-step end: X = Z + W1 u there (as Xf below). Only
+            # with the history: a running statistic of it in the scan cost +65 % on the 10-s
+            # benchmark (small per-step ops at 4000 macro steps)
+            X1 = Z1 + W1 @ u1 if nz else Z1
+            v_c = (Cv @ X1 if nz else 0.0) + Dv @ ev[-1, n:]
+            Om_roll1 = Om1 + rate_correction(th1, w1, v_c)
             Ntot = N0 + dN[-1]
             margin = params.friction * (Ntot - minimum_normal_forces(params, lam1))
             rec = (t_next, q1, Om1, Om_roll1, th1, w1, Rl1, Vl1, dR[-1], el[-1], Ntot, lam1, margin)
@@ -618,14 +581,7 @@ def simulate(
         cat = [jnp.concatenate([jnp.asarray(f)[None], h], 0) for f, h in zip(first, hist)]
         traj = Trajectory(*cat)
     count = stats.count
-    mean_roll = stats.sum_rate / n_macro
-    mean_kin = stats.sum_rate_kin / n_macro
-    kin_norm = safe_norm(mean_kin)
-    mean_rate_error = jnp.where(
-        kin_norm > 0.0,
-        safe_norm(mean_roll - mean_kin) / jnp.where(kin_norm > 0, kin_norm, 1.0),
-        0.0,
-    )
+    rates = _rate_statistics(traj) if save_history else _no_rate_statistics()
     smooth = scale * _safe_root(stats.sum_p / count, smooth_p)
     smooth_el = scale * _safe_root(stats.sum_p_elastic / count, smooth_p)
     req = stats.required_normal
@@ -652,14 +608,46 @@ def simulate(
         final_Omega=mf.Om,
         final_wheel_angles=mf.th,
         final_state=Xf,
-        mean_rolling_rate=mean_roll,
-        mean_kinematic_rate=mean_kin,
-        mean_rate_error=mean_rate_error,
-        rate_ripple_peak=stats.max_rate_dev,
-        rate_ripple_p2p=stats.max_rate_ratio - stats.min_rate_ratio,
+        **rates,
         num_steps=n_macro * substeps,
         num_macro_steps=n_macro,
         status=status.astype(jnp.int32),
+    )
+
+
+def _rate_statistics(traj) -> dict:
+    """Mean rolling and kinematic rates, mean-rate error and ripple from the macro-step
+    samples k = 1..n of the history (see `SimulationResult`)."""
+    Om_roll, Om_kin = traj.Omega_rolling[1:], traj.Omega[1:]
+    mean_roll, mean_kin = jnp.mean(Om_roll, 0), jnp.mean(Om_kin, 0)
+    kin = jax.vmap(safe_norm)(Om_kin)
+    moving = kin > 0.0
+    den = jnp.where(moving, kin, 1.0)
+    dev = jnp.where(moving, jax.vmap(safe_norm)(Om_roll - Om_kin) / den, 0.0)
+    ratio = jnp.where(moving, jax.vmap(safe_norm)(Om_roll) / den, 1.0)
+    kin_norm = safe_norm(mean_kin)
+    err = jnp.where(
+        kin_norm > 0.0,
+        safe_norm(mean_roll - mean_kin) / jnp.where(kin_norm > 0, kin_norm, 1.0),
+        0.0,
+    )
+    return dict(
+        mean_rolling_rate=mean_roll,
+        mean_kinematic_rate=mean_kin,
+        mean_rate_error=err,
+        rate_ripple_peak=jnp.max(dev),
+        rate_ripple_p2p=jnp.max(ratio) - jnp.min(ratio),
+    )
+
+
+def _no_rate_statistics() -> dict:
+    nan = jnp.asarray(jnp.nan)
+    return dict(
+        mean_rolling_rate=jnp.full(3, jnp.nan),
+        mean_kinematic_rate=jnp.full(3, jnp.nan),
+        mean_rate_error=nan,
+        rate_ripple_peak=nan,
+        rate_ripple_p2p=nan,
     )
 
 

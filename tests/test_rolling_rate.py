@@ -112,10 +112,15 @@ def test_rolling_radius_of_the_sine_profiles_is_the_contact_radius():
 def test_rolling_rate_is_differentiable():
     def ripple(eta):
         p = _rigid(eta=eta)
-        res = aj.simulate(
-            p, aj.constant_speed_drive(SPEEDS), 0.1, dt=1e-4, substeps=5, save_history=False
-        )
+        res = aj.simulate(p, aj.constant_speed_drive(SPEEDS), 0.1, dt=1e-4, substeps=5)
         return res.mean_rate_error
 
     g = jax.grad(ripple)(0.4485)
     assert bool(jnp.isfinite(g)) and float(g) != 0.0
+
+
+def test_rate_statistics_need_the_history():
+    """Without the history the rolling rate is not evaluated (it would cost the hot loop
+    small per-step work): the fields are NaN, not a plausible 0."""
+    res = aj.simulate(_rigid(), aj.constant_speed_drive(SPEEDS), 0.05, save_history=False)
+    assert np.isnan(float(res.mean_rate_error)) and np.all(np.isnan(res.mean_rolling_rate))
