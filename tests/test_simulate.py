@@ -536,7 +536,16 @@ def test_members_last_profile_matches_profile_value_rate(profile):
         assert float(jnp.max(jnp.abs(got[0]))) == 0.0
 
 
-@pytest.mark.parametrize("profile, trig", [("thesis", "f64[11,6]"), ("geometric", "f64[11,3]")])
+@pytest.mark.parametrize(
+    "profile, trig",
+    [
+        # the printed profile's members-last kernel is checked element by element in the
+        # default run (test_members_last_profile_matches_profile_value_rate); this end-to-end
+        # check (~45 s of compiles) runs by default on the default profile only
+        pytest.param("thesis", "f64[11,6]", marks=pytest.mark.slow),
+        ("geometric", "f64[11,3]"),
+    ],
+)
 def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs(profile, trig):
     """Forward `vmap` over members that differ in η and K runs the profile members-last
     (no `sin`/`cos` left in the batched program) and gives the per-member results;
