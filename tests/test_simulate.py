@@ -17,7 +17,7 @@ from atlasjax._vibration import build_linear_model, mechanical_energy, state_spa
 sys.path.insert(0, str(Path(__file__).parent))
 import reference_scipy as ref  # noqa: E402
 
-W_NOTES = (0.1, 1.2, 0.3)
+W_PROTOTYPE = (0.1, 1.2, 0.3)
 
 
 def _sim(params, drive, t1, **kw):
@@ -78,7 +78,7 @@ def test_torque_drive_work_equals_kinetic_energy():
 # ------------------------------------------------------------------ imperfect, rigid
 def test_rigid_displacement_equals_excitation_and_frequency():
     p = aj.thesis_orthogonal_params(rigid_contact=True, rigid_mount=True)
-    w = jnp.array(W_NOTES) * 10  # faster, so a short run holds many roller passes
+    w = jnp.array(W_PROTOTYPE) * 10  # faster, so a short run holds many roller passes
     res = _sim(p, aj.constant_speed_drive(w), 6.0, dt=1e-3, substeps=1)
     tr = res.trajectory
     e = jax.vmap(lambda th: aj.excitation(p.shape, th, 1.22))(tr.wheel_angles)
@@ -111,7 +111,7 @@ def test_rigid_peak_grows_with_roundness():
         peaks.append(
             float(
                 _sim(
-                    p, aj.constant_speed_drive(W_NOTES), 3.0, save_history=False
+                    p, aj.constant_speed_drive(W_PROTOTYPE), 3.0, save_history=False
                 ).peak_displacement_m
             )
         )
@@ -123,42 +123,42 @@ def test_rigid_peak_grows_with_roundness():
 
 # ------------------------------------------------------------------ non-rigid sphere
 @pytest.fixture(scope="module")
-def notes_runs():
+def prototype_runs():
     """The thesis case (docs/model.md F14), 2 s, C = 0, 8500, 20000 N s/m (one compile), with the
     printed eq. 3.11 profile that the prototype and the scipy reference use."""
     run = jax.jit(
         lambda p: aj.simulate(
-            p, aj.constant_speed_drive(W_NOTES), 2.0, dt=1e-3, substeps=10, save_history=False
+            p, aj.constant_speed_drive(W_PROTOTYPE), 2.0, dt=1e-3, substeps=10, save_history=False
         )
     )
     out = {}
     for C in (0.0, 8500.0, 20000.0):
         out[C] = run(aj.thesis_orthogonal_params(contact_damping=C, profile="thesis"))
     rigid = aj.thesis_orthogonal_params(rigid_contact=True, rigid_mount=True, profile="thesis")
-    out["rigid"] = _sim(rigid, aj.constant_speed_drive(W_NOTES), 2.0, save_history=False)
+    out["rigid"] = _sim(rigid, aj.constant_speed_drive(W_PROTOTYPE), 2.0, save_history=False)
     return out
 
 
-def test_non_rigid_elastic_part_and_damping(notes_runs):
-    rigid_peak = float(notes_runs["rigid"].peak_displacement_m)
-    el = {C: float(notes_runs[C].peak_elastic_displacement_m) for C in (0.0, 8500.0, 20000.0)}
+def test_non_rigid_elastic_part_and_damping(prototype_runs):
+    rigid_peak = float(prototype_runs["rigid"].peak_displacement_m)
+    el = {C: float(prototype_runs[C].peak_elastic_displacement_m) for C in (0.0, 8500.0, 20000.0)}
     for C in el:
         # The elastic part (Δ + δ) is far below the rigid excitation ...
         assert el[C] < 0.4 * rigid_peak
         # ... while the total sphere-centre displacement follows the wheel shape (docs/model.md F7).
-        total = float(notes_runs[C].peak_displacement_m)
+        total = float(prototype_runs[C].peak_displacement_m)
         assert 0.95 * rigid_peak < total < 1.2 * rigid_peak
     assert el[8500.0] < 0.5 * el[0.0] and el[20000.0] < 0.5 * el[0.0]
     # Figures measured here (2 s): C=0: 0.254 mm, 8500: 0.076 mm, 20000: 0.079 mm elastic.
     assert el[8500.0] == pytest.approx(7.6e-5, rel=0.05)
 
 
-def test_agrees_with_independent_scipy_reference(notes_runs):
+def test_agrees_with_independent_scipy_reference(prototype_runs):
     """Full model vs tests/reference_scipy.py (numpy/scipy, written separately): ≤ 0.1 %."""
     for C in (0.0, 8500.0):
         r = ref.simulate_exact(
             ref.orthogonal_normals(),
-            np.array(W_NOTES),
+            np.array(W_PROTOTYPE),
             2.0,
             model="thesis",
             M_s=5.0,
@@ -168,9 +168,9 @@ def test_agrees_with_independent_scipy_reference(notes_runs):
             k=2e5,
             c=50.0,
         )
-        ours = float(notes_runs[C].peak_displacement_m)
+        ours = float(prototype_runs[C].peak_displacement_m)
         assert ours == pytest.approx(r["peak_abs_m"], rel=1e-3)
-        assert float(notes_runs[C].peak_elastic_displacement_m) == pytest.approx(
+        assert float(prototype_runs[C].peak_elastic_displacement_m) == pytest.approx(
             r["peak_elastic_m"], rel=1e-2
         )
 
@@ -179,12 +179,12 @@ def test_agrees_with_scipy_rk45_short():
     p = aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis")
     ours = float(
         _sim(
-            p, aj.constant_speed_drive(W_NOTES), 0.6, dt=2.5e-4, substeps=40, save_history=False
+            p, aj.constant_speed_drive(W_PROTOTYPE), 0.6, dt=2.5e-4, substeps=40, save_history=False
         ).peak_displacement_m
     )
     r = ref.simulate_reference(
         ref.orthogonal_normals(),
-        np.array(W_NOTES),
+        np.array(W_PROTOTYPE),
         0.6,
         model="thesis",
         M_s=5.0,
@@ -203,7 +203,7 @@ def test_agrees_with_scipy_rk45_short():
 def test_fast_path_vs_diffrax_reference():
     p = aj.thesis_orthogonal_params(contact_damping=8500.0)
     t1 = 0.4
-    w = jnp.array(W_NOTES) * 3
+    w = jnp.array(W_PROTOTYPE) * 3
     d = aj.constant_speed_drive(w)
     # Same sampling grid on both sides (the peak is a max over samples).
     fast = _sim(p, d, t1, dt=1e-4, substeps=100, save_history=False)
@@ -222,7 +222,7 @@ def test_fast_path_vs_diffrax_reference():
 def test_time_step_convergence():
     """The exact discretisation converges in dt: error against dt on log axes (order ≥ 1.5)."""
     p = aj.thesis_orthogonal_params(contact_damping=8500.0)
-    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
+    d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE) * 4)
 
     def final(dt, sub):
         r = aj.simulate(p, d, 0.5, dt=dt, substeps=sub, save_history=False)
@@ -346,7 +346,7 @@ def test_kinetic_slip_margin_and_required_preload():
 # ------------------------------------------------------------------ gradients
 def _peak_fn(field, t1=0.5):
     base = aj.thesis_orthogonal_params(contact_damping=8500.0)
-    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
+    d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE) * 4)
 
     def f(x):
         if field == "eta":
@@ -419,7 +419,7 @@ def test_checkpoint_modes_and_forward_mode_agree_with_reverse(model):
     choice for short runs) and forward mode (the LTI recurrence's custom JVP) give the
     same derivative."""
     base = aj.thesis_orthogonal_params(contact_damping=8500.0, vibration_model=model)
-    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
+    d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE) * 4)
 
     def f(x, checkpoint):
         p = eqx.tree_at(lambda q: q.contact_stiffness, base, jnp.exp(x) * jnp.ones(3))
@@ -551,7 +551,7 @@ def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs(profile,
     (no `sin`/`cos` left in the batched program) and gives the per-member results;
     forward-mode derivatives under `vmap` take the JVP rule and match too."""
     base = aj.thesis_orthogonal_params(contact_damping=8500.0, profile=profile)
-    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4)
+    d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE) * 4)
 
     def run(x):
         p = eqx.tree_at(
@@ -583,7 +583,7 @@ def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs(profile,
 
 def test_progress_callback_reports_macro_steps_without_changing_results():
     p = aj.thesis_orthogonal_params(contact_damping=8500.0)
-    d = aj.constant_speed_drive(W_NOTES)
+    d = aj.constant_speed_drive(W_PROTOTYPE)
     calls = []
     r = _sim(
         p, d, 0.5, save_history=False, progress=lambda done, total: calls.append((done, total))
@@ -604,7 +604,7 @@ def test_progress_callback_reports_macro_steps_without_changing_results():
 def test_bad_member_does_not_kill_batch():
     base = aj.thesis_orthogonal_params(contact_damping=8500.0)
     Ks = jnp.array([188208.0, jnp.nan, 1.5e5])
-    d = aj.constant_speed_drive(W_NOTES)
+    d = aj.constant_speed_drive(W_PROTOTYPE)
 
     def run(K):
         p = eqx.tree_at(lambda q: q.contact_stiffness, base, K * jnp.ones(3))
@@ -619,14 +619,16 @@ def test_bad_member_does_not_kill_batch():
 
 def test_printed_closure_sign_can_be_unstable_and_is_reported():
     p = aj.thesis_orthogonal_params(closure_stiffness=5e6, closure_sign="printed")
-    r = _sim(p, aj.constant_speed_drive(W_NOTES), 0.1, save_history=False)
+    r = _sim(p, aj.constant_speed_drive(W_PROTOTYPE), 0.1, save_history=False)
     assert int(r.status) in (1, 2)
     p_ok = aj.thesis_orthogonal_params(closure_stiffness=5e6, closure_sign="physical")
-    assert int(_sim(p_ok, aj.constant_speed_drive(W_NOTES), 0.1, save_history=False).status) == 0
+    assert (
+        int(_sim(p_ok, aj.constant_speed_drive(W_PROTOTYPE), 0.1, save_history=False).status) == 0
+    )
 
 
 def test_no_retrace_on_new_parameter_values():
-    d = aj.constant_speed_drive(W_NOTES)
+    d = aj.constant_speed_drive(W_PROTOTYPE)
 
     @jax.jit
     @eqx.debug.assert_max_traces(max_traces=1)
@@ -651,7 +653,7 @@ def test_bad_input_errors_name_the_field():
     with pytest.raises(ValueError, match="num_rollers"):
         aj.WheelShape.standard(0.0, 0.4, 0.07)
     p = aj.thesis_orthogonal_params()
-    d = aj.constant_speed_drive(W_NOTES)
+    d = aj.constant_speed_drive(W_PROTOTYPE)
     with pytest.raises(ValueError, match="time span"):
         aj.simulate(p, d, 0.0)
     with pytest.raises(ValueError, match="time span"):
@@ -686,7 +688,7 @@ def test_printed_eq_3_3_forcing_reproduces_notes_prototype():
         contact_damping=8500.0, excitation_form="eq_3_3", profile="thesis"
     )
     pk = aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis")
-    d = aj.constant_speed_drive(W_NOTES)
+    d = aj.constant_speed_drive(W_PROTOTYPE)
     r33 = _sim(p33, d, 10.0, dt=2.5e-4, substeps=40, save_history=False)
     rk = _sim(pk, d, 10.0, dt=2.5e-4, substeps=40, save_history=False)
     assert float(r33.peak_displacement_m) == pytest.approx(0.7172e-3, abs=5e-8)
@@ -702,7 +704,9 @@ def test_printed_and_kinematic_forcing_agree_for_smooth_profile():
     """
     lay = aj.presets.orthogonal(sphere_radius=1.22, wheel_radius=0.0758)
     shape = aj.WheelShape.mecanum(16.0, 9e-3, 0.0758)
-    d = aj.constant_speed_drive(jnp.array(W_NOTES) * 4, wheel_angles0=jnp.full((3,), math.pi / 32))
+    d = aj.constant_speed_drive(
+        jnp.array(W_PROTOTYPE) * 4, wheel_angles0=jnp.full((3,), math.pi / 32)
+    )
     peaks = []
     for form in ("kinematic", "eq_3_3"):
         p = aj.make_params(lay, shape, contact_damping=8500.0, excitation_form=form)
