@@ -401,15 +401,17 @@ def simulate(
     )
     # rolling rate (eqs. 2.8-2.9 with the effective rolling radius and a moving centre):
     # R aᵢ·Ω = r_eff,ᵢ ωᵢ − dᵢ·Ṙ_c with dᵢ = v̂ᵢ − cot αᵢ (R̂ᵢ × v̂ᵢ), so Ω = J ω + ΔΩ
-    Cv, Dv = velocity_maps(model)
-    d_rows = rolling_directions(lay)
-    r_base = params.shape.base_radius
+    # (evaluated with the history only: nothing of it is traced into a batch or objective)
+    if save_history:
+        Cv, Dv = velocity_maps(model)
+        d_rows = rolling_directions(lay)
+        r_base = params.shape.base_radius
 
-    def rate_correction(th_, w_, v_c):
-        r_eff = rolling_radius(params.shape.form, prof, th_, r_base)
-        return maps.J @ (((r_eff - r_base) * w_ - d_rows @ v_c) / lay.wheel_radii)
+        def rate_correction(th_, w_, v_c):
+            r_eff = rolling_radius(params.shape.form, prof, th_, r_base)
+            return maps.J @ (((r_eff - r_base) * w_ - d_rows @ v_c) / lay.wheel_radii)
 
-    v_c0 = (Cv @ X_init if nz else 0.0) + Dv @ (de0 * w0)
+        v_c0 = (Cv @ X_init if nz else 0.0) + Dv @ (de0 * w0)
     # (the r̈ entry is a placeholder: every macro step restarts from its own r̈, see below)
     u_init = jnp.concatenate([e0, a0] + ([jnp.zeros(n)] if rdd_input else []))
     zeros_n = jnp.zeros(n)
