@@ -85,6 +85,7 @@ from ._vibration import LinearModel as LinearModel  # noqa: E402
 from ._vibration import build_linear_model as build_linear_model
 from ._vibration import modal_analysis as modal_analysis
 from ._vibration import natural_frequencies_eq_4_9 as natural_frequencies_eq_4_9
+from ._vibration import rolling_added_mass as rolling_added_mass
 from ._wheel_shape import WheelShape as WheelShape  # noqa: E402
 from ._wheel_shape import excitation as excitation
 from ._wheel_shape import gap_depth as gap_depth

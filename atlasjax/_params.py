@@ -49,7 +49,9 @@ class PlatformParams(eqx.Module):
       `excitation_form` ("kinematic" default: the contact spring acts on s − Δ − e, exact for
       the kinked printed profile; or "eq_3_3": the printed eq. 3.41 forcing −M_s r̈_w with r̈_w
       from eq. 3.3, which drops the impulses at the roller-gap edges, docs/model.md F4; thesis
-      per-contact model only).
+      per-contact model only); `rolling_inertia` (coupled model only, default off): add the
+      rolling added mass of the no-slip contacts to the sphere-centre block of the mass
+      matrix (`rolling_added_mass`, docs/model.md F20).
     """
 
     layout: Layout
@@ -78,6 +80,7 @@ class PlatformParams(eqx.Module):
     closure_sign: str = eqx.field(static=True, default="physical")
     vibration_model: str = eqx.field(static=True, default="thesis")
     excitation_form: str = eqx.field(static=True, default="kinematic")
+    rolling_inertia: bool = eqx.field(static=True, default=False)
 
     def __check_init__(self):
         n = self.layout.num_wheels
@@ -88,6 +91,11 @@ class PlatformParams(eqx.Module):
             raise ValueError(
                 "`excitation_form` 'eq_3_3' exists for the thesis per-contact model "
                 "only (vibration_model='thesis')."
+            )
+        if self.rolling_inertia and self.vibration_model != "coupled":
+            raise ValueError(
+                "`rolling_inertia` needs the 3-D sphere-centre coordinates of "
+                "vibration_model='coupled' (the per-contact model has no lateral motion)."
             )
         if self.shape.num_wheels != n:
             raise ValueError(f"`shape` describes {self.shape.num_wheels} wheels, layout has {n}.")
@@ -170,6 +178,7 @@ def make_params(
     closure_sign="physical",
     vibration_model="thesis",
     excitation_form="kinematic",
+    rolling_inertia=False,
 ) -> PlatformParams:
     """Build `PlatformParams`, broadcasting scalars over wheels.
 
@@ -214,6 +223,7 @@ def make_params(
         closure_sign=closure_sign,
         vibration_model=vibration_model,
         excitation_form=excitation_form,
+        rolling_inertia=bool(rolling_inertia),
     )
 
 

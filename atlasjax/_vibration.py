@@ -35,6 +35,7 @@ import jax
 import jax.numpy as jnp
 
 from ._custom_types import Array, Float
+from ._kinematics import constraint_rows, least_squares_solve, rolling_directions
 from ._params import PlatformParams
 
 
@@ -73,6 +74,25 @@ def closure_sign_value(params: PlatformParams) -> float:
     return 1.0 if params.closure_sign == "physical" else -1.0
 
 
+def rolling_added_mass(params: PlatformParams) -> Float[Array, "3 3"]:
+    """The sphere's rotational inertia seen by its centre's motion, M_add = Lᵀ [I_s] L [kg].
+
+    The wheels roll without slip along dᵢ (`rolling_directions`), so a sphere centre moving
+    with Ṙ_c relative to wheels at fixed speeds must turn by ΔΩ = L Ṙ_c: the no-slip rows
+    R aᵢ·Ω = rᵢ ωᵢ − dᵢ·Ṙ_c (eq. 2.118 with a moving centre) give R [A] L = −[D], solved in the
+    least-squares sense (exact for three wheels; for more, exact when the internal friction
+    mode exerts no net force, docs/model.md F20). The rotational kinetic energy
+    ½ ΔΩᵀ [I_s] ΔΩ then adds Lᵀ [I_s] L to the translational mass M_s 𝟙 of eq. 3.41. The
+    thesis' model (and this library's by default) omits it; [I_s] is taken at the reference
+    attitude (the body frame), exact for the isotropic shell.
+    """
+    lay = params.layout
+    A = constraint_rows(lay)
+    Dm = rolling_directions(lay)
+    L, _ = least_squares_solve(A, -Dm / lay.sphere_radius)
+    return L.T @ params.sphere_inertia @ L
+
+
 def build_linear_model(params: PlatformParams) -> LinearModel:
     """Assemble the (reduced) linear vibration model for `params.vibration_model`."""
     lay = params.layout
@@ -101,6 +121,8 @@ def build_linear_model(params: PlatformParams) -> LinearModel:
         Gm = jnp.concatenate([jnp.zeros((n, 3)), eye], 1)
         H = jnp.concatenate([jnp.eye(3), jnp.zeros((3, n))], 1)
         Mfull = jnp.diag(jnp.concatenate([jnp.full((3,), Ms), m]))
+        if params.rolling_inertia:
+            Mfull = Mfull.at[:3, :3].add(rolling_added_mass(params))
         ax = params.closure_axis / jnp.sqrt(jnp.sum(params.closure_axis**2))
         Ku = sig * (nrm.T @ (Kp[:, None] * nrm) + params.closure_axis_stiffness * jnp.outer(ax, ax))
         Kc = jnp.zeros((3 + n, 3 + n)).at[:3, :3].set(Ku)

@@ -73,3 +73,27 @@ def test_verdict_sentence_follows_the_number():
     assert "+1.2 %" in s and "meets" in s and "NOT" not in s
     assert "-3.2 %" in t and "does NOT meet" in t
     assert not verdict("peak", float("nan"), 3.0)[0]
+
+
+def test_four_wheels_need_the_rolling_inertia():
+    """Four wheels on compliant mounts (the validation case, 1 s): with the rolling added
+    mass atlasjax meets the displacement targets against MuJoCo; without it the lateral
+    peak-to-peak falls short by more than the target (docs/model.md F20)."""
+    from atlasjax._validate._cases import NO_ROLLING_INERTIA, build_cases
+
+    case = next(c for c in build_cases(quick=True) if c.name.startswith("four"))
+    t_end = 1.0
+    info = mjcf_info(case.params, timestep=DT, **case.extra)
+    mj = run_mujoco(case.params, case.wheel_speeds, t_end, timestep=DT, **case.extra)
+    errs = {}
+    for prof in ("geometric", NO_ROLLING_INERTIA):
+        res = run_atlasjax(
+            with_profile(case.params, prof), case.wheel_speeds, info.reference_angles, t_end, DT
+        )
+        c = compare(mj.t, mj.position + res.displacement[0], res.t, res.displacement)
+        errs[prof] = (c["peak_error_pct"], c["p2p_worst_error_pct"])
+    peak, p2p = errs["geometric"]
+    assert abs(peak) <= TARGETS["peak_displacement_error_pct"]
+    assert abs(p2p) <= TARGETS["p2p_displacement_error_pct"]
+    assert abs(errs[NO_ROLLING_INERTIA][1]) > TARGETS["p2p_displacement_error_pct"]
+    assert abs(errs[NO_ROLLING_INERTIA][1]) > 2.0 * abs(p2p)

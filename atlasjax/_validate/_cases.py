@@ -15,8 +15,21 @@ disagree by up to the gap depth), which no linear model describes. The four-whee
 therefore mounts the wheels compliantly, as the thesis' model does (eq. 3.42: each wheel on
 a spring-damper k, c along its contact normal; MuJoCo: a pre-tensioned slide joint per hub),
 with stiff (rigid) contacts and a preload that keeps every contact in compression
-(N⁰ ≈ 310 N per wheel against k Δr ≈ 80 N of contact disagreement); atlasjax runs the same
-coupled model with `rigid_contact=True`, `rigid_mount=False`.
+(N⁰ ≈ 156 N per wheel against k Δr ≈ 80 N of contact disagreement); atlasjax runs the same
+coupled model with `rigid_contact=True`, `rigid_mount=False` and `rolling_inertia=True` (a
+sphere centre that moves while the wheels roll without slip must turn, so its rotational
+inertia adds to its mass, docs/model.md F20).
+
+The four-wheel layout is symmetric (azimuths 0/90/180/270°, equal tilts), so that its
+internal friction mode (the wheel-force combination f with Σ fᵢ R̂ᵢ × dᵢ = 0) exerts no net
+force on the sphere centre (g = Σ fᵢ dᵢ = 0): the wheels then fight each other through
+friction when their effective radii differ, but that fight does not move the centre. For a
+layout with g ≠ 0 the centre's motion along g is set by how the contacts creep or slip,
+which no rolling model describes (docs/validation.md). The mount damping (300 N s/m: the
+sphere's mount modes at 21 Hz lateral and 39 Hz vertical have damping ratios 0.10 and 0.19)
+keeps them from ringing: at the thesis' 50 N s/m (ratios 0.017 and 0.031) the response to
+each cusp impact rings for tens of periods and depends on damping details that neither model
+claims to know.
 """
 
 from __future__ import annotations
@@ -36,9 +49,13 @@ SPEED_SETS = {
     "s3": (0.8 * math.pi / 2.0, -0.8, 0.8 * math.sqrt(2.0)),
 }
 STANDARD_PROFILES = ("geometric", "thesis", "half_sine")
+#: the geometric profile with `rolling_inertia=False` (shows what the rolling added mass does)
+NO_ROLLING_INERTIA = "geometric_no_rolling_inertia"
 RIGID = dict(vibration_model="coupled", rigid_contact=True, rigid_mount=True)
-#: preload of the four-wheel case [N], along Σ R̂ᵢ: ≈ 310 N per wheel at 40°
-FOUR_WHEEL_PRELOAD_N = 800.0
+#: preload of the four-wheel case [N], along Σ R̂ᵢ: ≈ 156 N per wheel at 40°
+FOUR_WHEEL_PRELOAD_N = 400.0
+#: mount damping of the four-wheel case [N s/m] (k = 2·10⁵ N/m, the library default)
+FOUR_WHEEL_MOUNT_DAMPING = 300.0
 
 
 @dataclass
@@ -71,6 +88,10 @@ def with_profile(params: PlatformParams, profile: str) -> PlatformParams:
     """`params` with its standard wheels' profile replaced (Mecanum shapes unchanged)."""
     import equinox as eqx
 
+    if profile == NO_ROLLING_INERTIA:
+        import dataclasses
+
+        return dataclasses.replace(with_profile(params, "geometric"), rolling_inertia=False)
     sh = params.shape
     if sh.kind == "mecanum" or sh.profile == profile:
         return params
@@ -87,12 +108,13 @@ def with_profile(params: PlatformParams, profile: str) -> PlatformParams:
 
 
 def four_wheel_layout() -> Layout:
-    """Four standard wheels at 90° azimuth steps, 40° below the equator, actuation tilts
-    0°/20° alternating (a non-singular, over-actuated layout)."""
+    """Four standard wheels at 90° azimuth steps, 40° below the equator, actuation tilt 0°
+    (a non-singular, over-actuated layout whose internal friction mode exerts no net force on
+    the sphere centre, see the module docstring)."""
     return Layout.from_angles(
         np.radians([0.0, 90.0, 180.0, 270.0]),
         np.full(4, -math.radians(40.0)),
-        np.radians([0.0, 20.0, 0.0, 20.0]),
+        np.zeros(4),
         sphere_radius=1.22,
         wheel_radii=0.0758,
     )
@@ -137,6 +159,8 @@ def build_cases(quick: bool) -> list[Case]:
         vibration_model="coupled",
         rigid_contact=True,
         rigid_mount=False,
+        rolling_inertia=True,
+        mount_damping=FOUR_WHEEL_MOUNT_DAMPING,
         preload=tuple(FOUR_WHEEL_PRELOAD_N * u),
     )
     Om = np.array([0.03, -0.05, 0.09])
@@ -144,12 +168,13 @@ def build_cases(quick: bool) -> list[Case]:
     cases.append(
         Case(
             "four_wheel_40",
-            "four standard wheels at 40° (tilts 0°/20°) on compliant mounts (k = 2·10⁵ N/m, "
-            f"c = 50 N s/m), {FOUR_WHEEL_PRELOAD_N:g} N preload, ω = J⁻¹ Ω for Ω = "
-            f"{tuple(Om)} rad/s",
+            "four standard wheels at 40° (tilt 0°) on compliant mounts (k = 2·10⁵ N/m, "
+            f"c = {FOUR_WHEEL_MOUNT_DAMPING:g} N s/m), {FOUR_WHEEL_PRELOAD_N:g} N preload, "
+            "rolling inertia, ω = J⁻¹ Ω for Ω = "
+            f"{_fmt_speeds(Om)} rad/s",
             base4,
             w4,
-            ("geometric",) if "geometric" in profiles else profiles[:1],
+            (("geometric", NO_ROLLING_INERTIA) if "geometric" in profiles else profiles[:1]),
             extra={"compliant_mounts": True},
         )
     )

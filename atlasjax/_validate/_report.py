@@ -115,9 +115,11 @@ def write_report(out: Path, summary: dict, plots: list[str], conv_plot: str | No
         "",
         "MuJoCo model: `atlasjax export-mjcf` (roller-level: free sphere, velocity-driven hubs, "
         "passive barrel rollers as convex meshes, Mecanum rollers as cylinders, explicit "
-        "sphere-roller contacts). atlasjax: coupled model, rigid mount, rigid contact "
-        "(three wheels: ΔR = [R̂]⁻ᵀ (r_b − r_w)) or elastic contacts of MuJoCo's measured "
-        "static stiffness (four wheels). The sphere rate of atlasjax is "
+        "sphere-roller contacts). atlasjax: coupled model with rigid contacts; three wheels on "
+        "rigid mounts (ΔR = [R̂]⁻ᵀ (r_b − r_w)), four wheels on the compliant mounts of "
+        "MuJoCo's slide joints, with the rolling added mass (`rolling_inertia=True`; the "
+        "variant `geometric_no_rolling_inertia` shows the model without it, no target). "
+        "The sphere rate of atlasjax is "
         + (
             "the rolling rate `Trajectory.Omega_rolling`."
             if summary.get("rolling_rate")
