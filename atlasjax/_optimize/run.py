@@ -149,6 +149,11 @@ class Problem:
         """Batched (starts, size) loss, aux and gradient (jitted, compiled once per batch)."""
         return self._vg(jnp.atleast_2d(X), jnp.asarray(coeffs))
 
+    def step_coefficients(self, coeffs, step: int):
+        """The coefficients used at optimiser step `step` (the same at every step here; a
+        robust problem carries its sample epoch in them)."""
+        return coeffs
+
     def unit_coefficients(self, term=None, penalty_on=True):
         """Coefficients selecting one raw term (value, not sense-signed), or all with 1."""
         c = np.zeros(len(self.term_names) + 1)
@@ -442,7 +447,8 @@ def optimize(
         bar = tqdm(total=total_steps, initial=step, desc="optimize", leave=True, dynamic_ncols=True)
     try:
         while step < stop_at and active.any():
-            (f, aux), g = _call(problem, X, coeffs)
+            coeffs_k = problem.step_coefficients(coeffs, step)
+            (f, aux), g = _call(problem, X, coeffs_k)
             g = g * gmask
             f_np, g_np = np.asarray(f), np.asarray(g)
             if not (np.all(np.isfinite(f_np[active])) and np.all(np.isfinite(g_np[active]))):
@@ -463,7 +469,7 @@ def optimize(
             stall_new = np.where(rel < config.ftol, stall + 1, 0)
             conv = (gn < config.gtol) | (stall_new >= config.patience)
             now_active = active & ~conv
-            X_new, state_new = update(X, state, g, f, jnp.asarray(now_active), coeffs)
+            X_new, state_new = update(X, state, g, f, jnp.asarray(now_active), coeffs_k)
             jax.block_until_ready(X_new)
             # commit the step as a whole (an interrupt leaves a consistent state to save)
             for k, v in zip(
@@ -498,6 +504,7 @@ def optimize(
             bar.close()
 
     # ---- final evaluation at the last iterates: the best over all evaluated points
+    coeffs = problem.step_coefficients(coeffs, max(step - 1, 0))
     (f, aux), g = _call(problem, X, coeffs)
     f_np = np.asarray(f)
     aux = _np_tree(aux)
