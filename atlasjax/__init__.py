@@ -120,3 +120,7 @@ from ._optimize.run import OptimizeResult as OptimizeResult
 from ._optimize.run import Problem as LayoutProblem
 from ._optimize.run import load_checkpoint as load_checkpoint
 from ._optimize.run import optimize as optimize
+from ._robust.problem import ChanceConstraint as ChanceConstraint
+from ._robust.problem import RobustProblem as RobustProblem
+from ._robust.problem import RobustSpec as RobustSpec
+from ._robust.problem import evaluate_design as evaluate_robust_design

@@ -13,9 +13,10 @@ common random numbers: sample i of epoch e draws from `fold_in(fold_in(key, e), 
 `UncertaintyModel.draw`, independent of the design, of the chunking and of the number of
 starts; the epoch is fixed for the whole run (`resample_every = 0`, sample-average
 approximation) or advances every `resample_every` steps. Samples are evaluated in chunks
-(`lax.map` over `jax.checkpoint`ed vmaps), so the memory of a gradient grows with the chunk,
-not with S. Chance constraints P(vₖ < c) ≤ α enter through the smooth probability
-P_h (`risk.smooth_probability_below`) as ρ_c Σ max(0, P_h − α)² / α².
+(`lax.map` over vmaps), and the gradient is assembled by the chain rule from per-part
+gradients, chunk by chunk, so its memory grows with the chunk, not with S. Chance
+constraints P(vₖ < c) ≤ α enter through the smooth probability P_h
+(`risk.smooth_probability_below`) as ρ_c Σ max(0, P_h − α)² / α².
 
 Because the optimiser loop, its checkpoints and resume are the nominal ones (`optimize`),
 a robust run is resumable exactly like a nominal one; the fingerprint covers the spreads and
@@ -183,6 +184,7 @@ class RobustProblem(Problem):
         self._num_chunks = -(-S // C)
         self._key = jax.random.key(int(spec.seed))
         super().__init__(problem.space, problem.objective, problem.constraints)
+        self._vg = jax.jit(jax.vmap(self._value_and_grad, in_axes=(0, None)))
 
     # ---- coefficients: the nominal ones, then the sample epoch
     def unit_coefficients(self, term=None, penalty_on=True):
@@ -212,12 +214,7 @@ class RobustProblem(Problem):
         pad = nch * C - num
         Up = jnp.concatenate([U, jnp.broadcast_to(U[:1], (pad,) + U.shape[1:])], 0)
 
-        def one(u):
-            p = apply_deviations(params, self.model.spreads, self.model.deviations(u))
-            vals, _ = self.objective.evaluate(p)
-            return jnp.stack([vals[k] for k in self.term_names])
-
-        chunk = jax.checkpoint(jax.vmap(one))
+        chunk = jax.vmap(lambda u: self._one(params, u))
         V = jax.lax.map(chunk, Up.reshape((nch, C) + U.shape[1:]))
         return V.reshape((nch * C, -1))[:num]
 
@@ -233,16 +230,24 @@ class RobustProblem(Problem):
             out.append(s * _apply_measure(measure, beta, k, s * V[:, j], w, self.spec.width))
         return out
 
-    def loss(self, x, coeffs):
+    def _one(self, params, u):
+        """The term values (terms,) of one part: variates u applied to `params`."""
+        p = apply_deviations(params, self.model.spreads, self.model.deviations(u))
+        vals, _ = self.objective.evaluate(p)
+        return jnp.stack([vals[k] for k in self.term_names])
+
+    def _aggregate(self, V, x, coeffs):
+        """The loss and its aux from the sample values V (num, terms) and the design x (the
+        nominal terms, the constraint penalty)."""
         params = self.space.to_params(x)
-        epoch = jnp.asarray(coeffs[-1]).astype(jnp.uint32)
         c = coeffs[:-1]
-        U = self.variates(epoch)
-        V = self.sample_terms(params, U)
         w = jnp.ones(V.shape[0], V.dtype)
         nom_vals, diag = self.objective.evaluate(params)
+        diag = dict(diag)
         rob = self.robust_terms(V, w)
-        terms = jnp.stack([nom_vals[k] if r is None else r for k, r in zip(self.term_names, rob)])
+        terms = jnp.stack(
+            [nom_vals[k] if r is None else r for k, r in zip(self.term_names, rob)]
+        )
         pen, worst = penalty(params, self.constraints)
         chance = jnp.asarray(0.0)
         for cc in self.spec.chance:
@@ -253,10 +258,8 @@ class RobustProblem(Problem):
             )
             alpha = float(cc.max_probability)
             chance = chance + self.spec.chance_weight * jnp.maximum(p - alpha, 0.0) ** 2 / alpha**2
-            diag = dict(diag)
             diag[f"chance_{cc.term}_smooth_probability"] = p
             diag[f"chance_{cc.term}_sample_probability"] = jnp.mean(v < cc.threshold)
-        diag = dict(diag)
         for j, k in enumerate(self.term_names):
             diag[f"nominal_{k}"] = nom_vals[k]
             diag[f"sample_mean_{k}"] = jnp.mean(V[:, j])
@@ -267,6 +270,44 @@ class RobustProblem(Problem):
             "diagnostics": diag,
             "violations": worst,
         }
+
+    def loss(self, x, coeffs):
+        epoch = jnp.asarray(coeffs[-1]).astype(jnp.uint32)
+        V = self.sample_terms(self.space.to_params(x), self.variates(epoch))
+        return self._aggregate(V, x, coeffs)
+
+    def _value_and_grad(self, x, coeffs):
+        """`value_and_grad(loss)` by the chain rule through the samples: the loss's gradient
+        with respect to the sample values, then one vmapped per-part gradient of the
+        weighted terms Σₖ ∂loss/∂Vᵢₖ Vᵢₖ(x) per chunk. (Reverse mode through a vmap over
+        parts of the simulator is avoided on purpose: per-part gradients are what the
+        nominal optimiser already batches, and they keep memory per chunk.)"""
+        epoch = jnp.asarray(coeffs[-1]).astype(jnp.uint32)
+        U = self.variates(epoch)
+        params = self.space.to_params(x)
+        V = jax.lax.stop_gradient(self.sample_terms(params, U))
+        (total, aux), (gV, gx) = jax.value_and_grad(
+            self._aggregate, argnums=(0, 1), has_aux=True
+        )(V, x, coeffs)
+        C = self._chunk
+        nch = -(-U.shape[0] // C)
+        pad = nch * C - U.shape[0]
+        Up = jnp.concatenate([U, jnp.broadcast_to(U[:1], (pad,) + U.shape[1:])], 0)
+        gVp = jnp.concatenate([gV, jnp.zeros((pad, gV.shape[1]), gV.dtype)], 0)
+
+        def weighted(xx, u, gv):
+            return jnp.sum(gv * self._one(self.space.to_params(xx), u))
+
+        per_part = jax.vmap(jax.grad(weighted), in_axes=(None, 0, 0))
+
+        def chunk(args):
+            return jnp.sum(per_part(x, *args), 0)
+
+        gs = jax.lax.map(
+            chunk,
+            (Up.reshape((nch, C) + U.shape[1:]), gVp.reshape((nch, C) + gV.shape[1:])),
+        )
+        return (total, aux), gx + jnp.sum(gs, 0)
 
     def fingerprint(self, config, weights=None) -> str:
         base = super().fingerprint(config, weights)
@@ -287,7 +328,9 @@ def evaluate_design(problem: RobustProblem, x, num_samples, *, seed, chunk_size=
     """
     params = problem.space.to_params(jnp.asarray(x))
     U = problem.variates(0, num_samples, key=jax.random.key(int(seed)))
-    f = jax.jit(lambda p, u: problem.sample_terms(p, u, chunk_size))
-    V = np.asarray(f(params, U))
+    cache = problem.__dict__.setdefault("_evaluate_cache", {})
+    if chunk_size not in cache:  # one compilation per problem and chunk size
+        cache[chunk_size] = jax.jit(lambda p, u: problem.sample_terms(p, u, chunk_size))
+    V = np.asarray(cache[chunk_size](params, U))
     nom, _ = problem.objective.evaluate(params)
     return problem.term_names, V, {k: float(v) for k, v in nom.items()}
