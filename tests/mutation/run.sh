@@ -23,9 +23,9 @@ WORK=${MUTATION_WORKDIR:-/tmp/atlasjax-mutation}/$MOD
 
 case "$MOD" in
   _metrics)    TESTS="tests/test_unequal_wheels.py" ;;
-  _contact)    TESTS="tests/test_contact.py tests/test_resisting_torques.py" ;;
-  _kinematics) TESTS="tests/test_kinematics.py tests/test_unequal_wheels.py" ;;
-  _dynamics)   TESTS="tests/test_motion_dynamics.py tests/test_resisting_torques.py tests/test_unequal_wheels.py" ;;
+  _contact)    TESTS="tests/test_contact.py tests/test_resisting_torques.py tests/test_contact_batching.py" ;;
+  _kinematics) TESTS="tests/test_kinematics.py tests/test_unequal_wheels.py tests/test_kinematics_conditions.py" ;;
+  _dynamics)   TESTS="tests/test_motion_dynamics.py tests/test_resisting_torques.py tests/test_unequal_wheels.py tests/test_dynamics_references.py" ;;
   _wheel_shape) TESTS="tests/test_wheel_shape.py tests/test_unequal_wheels.py" ;;
   _montecarlo) TESTS="tests/test_tolerance_model.py tests/test_montecarlo.py" ;;
   _vibration)  TESTS="tests/test_coupled.py tests/test_rolling_inertia.py tests/test_reference_scipy.py" ;;
