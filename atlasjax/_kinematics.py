@@ -76,8 +76,8 @@ def _gram_measure(G):
     matrix (= |det A| / rms-row-norm³ for n = 3); smooth, no SVD."""
     tr = jnp.trace(G) / 3.0
     det = jnp.linalg.det(G)
-    pos = det > 0
-    return jnp.where(pos, jnp.sqrt(jnp.where(pos, det, 1.0)), 0.0) / tr**1.5
+    pos = (det > 0) & (tr > 0)  # a zero matrix (no rows, zero weights) is singular: 0, not 0/0
+    return jnp.where(pos, jnp.sqrt(jnp.where(pos, det, 1.0)) / jnp.where(pos, tr, 1.0) ** 1.5, 0.0)
 
 
 def least_squares_solve(rows, rhs, weights=None):

@@ -200,3 +200,14 @@ def test_safe_ratio_threshold_is_relative(den, kept):
     ref = _np_safe_ratio(num, den)
     assert np.count_nonzero(ref) == kept
     np.testing.assert_allclose(K.safe_ratio(jnp.asarray(num), jnp.asarray(den)), ref, rtol=1e-15)
+
+
+def test_a_zero_gram_matrix_is_singular():
+    """No rows (or zero weights) give no information about Ω: singular, not NaN / ok."""
+    from atlasjax._kinematics import _gram_measure, least_squares_solve
+
+    assert float(_gram_measure(jnp.zeros((3, 3)))) == 0.0
+    _, singular = least_squares_solve(jnp.zeros((3, 3)), jnp.ones(3))
+    assert bool(singular)
+    _, singular = least_squares_solve(jnp.eye(3), jnp.ones(3), weights=jnp.zeros(3))
+    assert bool(singular)
