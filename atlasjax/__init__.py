@@ -95,27 +95,35 @@ from ._wheel_shape import radius_profile as radius_profile
 
 __version__ = "0.1.0"
 
-from ._montecarlo import PARAMETER_PATHS as PARAMETER_PATHS
-from ._montecarlo import ParameterSpread as ParameterSpread
-from ._montecarlo import SampleResult as SampleResult
-from ._montecarlo import Scenario as MonteCarloScenario
-from ._montecarlo import UncertaintyModel as UncertaintyModel
-from ._montecarlo import evaluate_batch as montecarlo_evaluate_batch
-from ._montecarlo import make_spread as make_spread
-from ._montecarlo import nominal_sensitivities as nominal_sensitivities
-from ._montecarlo_run import MonteCarloConfig as MonteCarloConfig
-from ._montecarlo_run import MonteCarloResult as MonteCarloResult
-from ._montecarlo_run import StopRun as StopRun
-from ._montecarlo_run import run_montecarlo as run_montecarlo
+from ._config.montecarlo import config_from_dict as montecarlo_config_from_dict
+from ._config.montecarlo import default_config as default_montecarlo_config
+from ._config.optimize import build_study as build_optimize_study
+from ._errors import ConfigError as ConfigError
+from ._montecarlo.model import PARAMETER_PATHS as PARAMETER_PATHS
+from ._montecarlo.model import ParameterSpread as ParameterSpread
+from ._montecarlo.model import SampleResult as SampleResult
+from ._montecarlo.model import Scenario as MonteCarloScenario
+from ._montecarlo.model import UncertaintyModel as UncertaintyModel
+from ._montecarlo.model import evaluate_batch as montecarlo_evaluate_batch
+from ._montecarlo.model import make_spread as make_spread
+from ._montecarlo.model import nominal_sensitivities as nominal_sensitivities
+from ._montecarlo.run import MonteCarloConfig as MonteCarloConfig
+from ._montecarlo.run import MonteCarloResult as MonteCarloResult
+from ._montecarlo.run import StopRun as StopRun
+from ._montecarlo.run import run_montecarlo as run_montecarlo
 from ._optimize.constraints import Constraints as Constraints
 from ._optimize.constraints import check_feasible as check_feasible
 from ._optimize.constraints import min_separation_angle as min_separation_angle
 from ._optimize.design import DesignSpace as DesignSpace
 from ._optimize.objectives import DutyCycle as DutyCycle
 from ._optimize.objectives import Objective as Objective
+from ._optimize.objectives import phase_samples as phase_samples
+from ._optimize.objectives import vibration_term as vibration_term
+from ._optimize.objectives import xi_term as xi_term
 from ._optimize.run import NonFiniteObjectiveError as NonFiniteObjectiveError
 from ._optimize.run import OptimizeConfig as OptimizeConfig
 from ._optimize.run import OptimizeResult as OptimizeResult
 from ._optimize.run import Problem as LayoutProblem
 from ._optimize.run import load_checkpoint as load_checkpoint
 from ._optimize.run import optimize as optimize
+from ._optimize.run import write_history_csv as write_history_csv

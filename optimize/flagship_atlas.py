@@ -24,12 +24,10 @@ def validate(out: Path) -> dict:
     import jax.numpy as jnp
 
     import atlasjax as aj
-    from atlasjax._optimize.objectives import phase_samples
-    from atlasjax.cli._cmd_optimize import build_study, merge_config
 
     cfg = json.loads((out / "config_used.json").read_text())
     result = json.loads((out / "result.json").read_text())
-    problem, _ = build_study(merge_config(cfg))
+    problem, _ = aj.build_optimize_study(cfg)
     space = problem.space
     designs = {
         "before": space.to_params(jnp.asarray(result["design_vector"]["before"])),
@@ -39,7 +37,7 @@ def validate(out: Path) -> dict:
     dirs = rng.standard_normal((6, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     omegas = np.concatenate([[[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], dirs])
-    phases = jnp.asarray(phase_samples(32, 3))
+    phases = jnp.asarray(aj.phase_samples(32, 3))
 
     def peaks(params, Om):
         pitch = 2 * jnp.pi / params.shape.num_rollers

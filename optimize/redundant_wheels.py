@@ -26,10 +26,6 @@ import jax.numpy as jnp
 import numpy as np
 
 import atlasjax as aj
-from atlasjax._optimize.constraints import Constraints
-from atlasjax._optimize.design import DesignSpace
-from atlasjax._optimize.objectives import DutyCycle, Objective
-from atlasjax._optimize.run import OptimizeConfig, Problem, optimize, write_history_csv
 
 
 def ring(n=4, elevation_deg=40.0):
@@ -51,17 +47,17 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     params = ring(4)
-    duty = DutyCycle.default(4, num_speed_errors=16, speed_error=0.01)
-    space = DesignSpace(
+    duty = aj.DutyCycle.default(4, num_speed_errors=16, speed_error=0.01)
+    space = aj.DesignSpace(
         params,
         free={"elevation": "all", "tilt": "all", "azimuth": [1, 2, 3]},
         bounds={"elevation": (math.radians(5.0), math.radians(80.0))},
     )
-    objective = Objective({"slip": 1.0, "isotropy": 0.5, "xi": 0.5}, duty)
-    problem = Problem(space, objective, Constraints(sigma_min=0.2))
-    cfg = OptimizeConfig(steps=args.steps, learning_rate=0.05, num_starts=args.starts, seed=0)
-    res = optimize(problem, cfg, out_dir=out, progress=True)
-    write_history_csv(res, out / "history.csv")
+    objective = aj.Objective({"slip": 1.0, "isotropy": 0.5, "xi": 0.5}, duty)
+    problem = aj.LayoutProblem(space, objective, aj.Constraints(sigma_min=0.2))
+    cfg = aj.OptimizeConfig(steps=args.steps, learning_rate=0.05, num_starts=args.starts, seed=0)
+    res = aj.optimize(problem, cfg, out_dir=out, progress=True)
+    aj.write_history_csv(res, out / "history.csv")
     x0 = space.initial_vector()
     summary = {
         "terms_before": res.terms_before,

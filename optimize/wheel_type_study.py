@@ -30,10 +30,6 @@ import jax
 import jax.numpy as jnp
 
 import atlasjax as aj
-from atlasjax._optimize.constraints import Constraints
-from atlasjax._optimize.design import DesignSpace
-from atlasjax._optimize.objectives import DutyCycle, Objective, vibration_term, xi_term
-from atlasjax._optimize.run import OptimizeConfig, Problem, optimize
 
 ALPHAS = (90.0, 75.0, 60.0, 45.0)
 ETAS = (0.1, 0.2, 0.3, 0.4485, 0.6)
@@ -47,8 +43,8 @@ def standard(alpha_deg, eta):
 def sweep(duty):
     @jax.jit
     def metrics(p):
-        xi, dx = xi_term(p, duty)
-        vib, dv = vibration_term(p, duty)
+        xi, dx = aj.xi_term(p, duty)
+        vib, dv = aj.vibration_term(p, duty)
         return xi, dx["xi_mean"], vib, dv["vibration_true_peak"]
 
     rows = []
@@ -90,7 +86,7 @@ def sweep(duty):
 
 def pareto(duty, steps):
     base = standard(75.0, 0.4485)
-    space = DesignSpace(
+    space = aj.DesignSpace(
         base,
         free={"roller_angle": "tied", "roundness": "tied"},
         bounds={
@@ -98,12 +94,12 @@ def pareto(duty, steps):
             "roundness": (0.05, 0.95),
         },
     )
-    objective = Objective({"vibration": 1.0, "xi": 1.0}, duty, options={"xi": {"mode": "mean"}})
-    problem = Problem(space, objective, Constraints())
-    cfg = OptimizeConfig(steps=steps, learning_rate=0.2)
+    objective = aj.Objective({"vibration": 1.0, "xi": 1.0}, duty, options={"xi": {"mode": "mean"}})
+    problem = aj.LayoutProblem(space, objective, aj.Constraints())
+    cfg = aj.OptimizeConfig(steps=steps, learning_rate=0.2)
     front = []
     for wv in (0.2, 1.0, 5.0):
-        res = optimize(problem, cfg, weights={"vibration": wv, "xi": 1.0})
+        res = aj.optimize(problem, cfg, weights={"vibration": wv, "xi": 1.0})
         d = space.describe(res.x)
         front.append(
             {
@@ -134,7 +130,7 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    duty = DutyCycle.default(3, num_phases=8, t1=0.25)
+    duty = aj.DutyCycle.default(3, num_phases=8, t1=0.25)
     result = {}
     if not args.no_sweep:
         result["sweep"] = sweep(duty)

@@ -1,5 +1,5 @@
 """Command-line tests: `atlasjax kinematics` and `atlasjax simulate`, run in-process through
-`atlasjax.cli.main`, plus the TOML config schema (atlasjax/cli/_config.py, docs/config.md).
+`atlasjax.cli.main`, plus the TOML config schema (atlasjax/_config/, docs/config.md).
 
 Simulations are short (0.5 s, a few compiles in all); everything else avoids compiling.
 """
@@ -21,9 +21,8 @@ import numpy as np
 import pytest
 
 import atlasjax as aj
-from atlasjax.cli import main
-from atlasjax.cli._cmd_simulate import thesis_figures
-from atlasjax.cli._config import (
+from atlasjax._config.layout import LAYOUT_KEYS, WHEEL_KEYS
+from atlasjax._config.platform import (
     DRIVE_SPEC,
     PLATFORM_SPEC,
     RUN_SPEC,
@@ -33,7 +32,8 @@ from atlasjax.cli._config import (
     load_simulation_config,
     simulation_config_from_dict,
 )
-from atlasjax.cli._layout_io import LAYOUT_KEYS, WHEEL_KEYS
+from atlasjax.cli import main
+from atlasjax.cli._cmd_simulate import thesis_figures
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

@@ -22,10 +22,11 @@ import numpy as np
 import pytest
 
 import atlasjax as aj
-from atlasjax import _montecarlo as mc
-from atlasjax import _montecarlo_run as mr
+from atlasjax._config import montecarlo as mcfg
+from atlasjax._errors import ConfigError
+from atlasjax._montecarlo import model as mc
+from atlasjax._montecarlo import run as mr
 from atlasjax.cli import main as cli_main
-from atlasjax.cli._layout_io import ConfigError
 
 REPO = Path(__file__).resolve().parents[1]
 SAMPLES = 22  # not a multiple of the chunk: the last chunk is padded
@@ -34,7 +35,7 @@ CHUNK = 8
 
 def study_dict(**sections) -> dict:
     """The built-in default study, shortened: 0.05 s simulated, 22 samples, chunk 8."""
-    d = copy.deepcopy(mr.default_config_dict())
+    d = copy.deepcopy(mcfg.default_config_dict())
     d["montecarlo"].update(samples=SAMPLES, chunk_size=CHUNK, sensitivities=False, seed=7)
     d["simulation"].update(t1=0.05)
     for name, table in sections.items():
@@ -47,11 +48,12 @@ import json, sys
 import numpy as np
 import jax
 import atlasjax as aj
-from atlasjax import _montecarlo_run as mr
+from atlasjax._montecarlo import run as mr
+from atlasjax._config import montecarlo as mcfg
 cfg = json.load(open(sys.argv[1]))
 out = {"device_count": jax.device_count()}
 for chunk in (6, 8):   # 6 is padded to 8 = 2 samples per device
-    res = mr.run_montecarlo(mr.config_from_dict(cfg, chunk_size=chunk), None, progress=False)
+    res = mr.run_montecarlo(mcfg.config_from_dict(cfg, chunk_size=chunk), None, progress=False)
     np.savez(sys.argv[2] + f"_{chunk}.npz", index=res.index, variates=res.variates,
              values=res.values, metrics=res.metrics, status=res.status)
     out[f"padded_{chunk}"] = res.summary["timing"]["padded_chunk"]
@@ -87,7 +89,7 @@ def four_device_child(tmp_path_factory):
 @pytest.fixture(scope="module")
 def reference_run():
     """The uninterrupted single-device run of the shortened default study."""
-    return mr.run_montecarlo(mr.config_from_dict(study_dict()), None, progress=False)
+    return mr.run_montecarlo(mcfg.config_from_dict(study_dict()), None, progress=False)
 
 
 def test_four_devices_equal_single_device(four_device_child, reference_run):
@@ -118,7 +120,7 @@ def test_four_devices_equal_single_device(four_device_child, reference_run):
 
 
 def test_resume_after_interruption(tmp_path, reference_run):
-    config = mr.config_from_dict(study_dict())
+    config = mcfg.config_from_dict(study_dict())
     out = tmp_path / "run"
     seen = []
 
@@ -149,7 +151,7 @@ def test_resume_after_interruption(tmp_path, reference_run):
     again = mr.run_montecarlo(config, out, resume=True, progress=False, write_files=False)
     assert again.summary["timing"]["evaluated"] == 0
     np.testing.assert_array_equal(again.metrics, reference_run.metrics)
-    other = mr.config_from_dict(study_dict(montecarlo={"seed": 8}))
+    other = mcfg.config_from_dict(study_dict(montecarlo={"seed": 8}))
     with pytest.raises(ConfigError, match="different study"):
         mr.run_montecarlo(other, out, resume=True, progress=False)
 
@@ -162,7 +164,7 @@ def test_deterministic_regardless_of_chunk_size(reference_run):
     """The draws depend on (seed, sample index) only: a kinematics-only run with chunk 7
     draws exactly the samples of the simulation run with chunk 8 (another program, another
     batch shape) and gives the same kinematic metrics."""
-    config = mr.config_from_dict(kinematic_study(), chunk_size=7)
+    config = mcfg.config_from_dict(kinematic_study(), chunk_size=7)
     run = mr.run_montecarlo(config, None, progress=False)
     ref = reference_run
     np.testing.assert_array_equal(run.variates, ref.variates)
@@ -172,12 +174,12 @@ def test_deterministic_regardless_of_chunk_size(reference_run):
     np.testing.assert_allclose(run.metrics, ref.metrics[:, :k], rtol=1e-13, atol=1e-18)
     # the first samples of a longer run are the same samples
     longer = mr.run_montecarlo(
-        mr.config_from_dict(kinematic_study(), chunk_size=7, samples=30), None, progress=False
+        mcfg.config_from_dict(kinematic_study(), chunk_size=7, samples=30), None, progress=False
     )
     np.testing.assert_array_equal(longer.variates[:SAMPLES], ref.variates)
     # another seed, other samples
     other = mr.run_montecarlo(
-        mr.config_from_dict(kinematic_study(), chunk_size=7, seed=8), None, progress=False
+        mcfg.config_from_dict(kinematic_study(), chunk_size=7, seed=8), None, progress=False
     )
     assert not np.any(other.variates == ref.variates)
 
@@ -188,7 +190,7 @@ def test_zero_tolerance_gives_the_nominal(reference_run):
         for k in ("absolute", "relative_pct"):
             if k in spec:
                 spec[k] = 0.0
-    config = mr.config_from_dict(d)
+    config = mcfg.config_from_dict(d)
     res = mr.run_montecarlo(config, None, progress=False)
     nominal = config.model.nominal
     np.testing.assert_array_equal(res.values, np.broadcast_to(res.values[0], res.values.shape))
@@ -239,7 +241,7 @@ def test_gradient_predicted_std_matches_sampled_std_for_a_linear_metric():
         "friction": {"distribution": "uniform", "relative_pct": 10.0},
         "roundness": {"distribution": "truncated_normal", "absolute": 0.02, "truncate": 1.5},
     }
-    config = mr.config_from_dict(d)
+    config = mcfg.config_from_dict(d)
     res = mr.run_montecarlo(config, None, progress=False)
     s = res.summary
     name = "min_static_normal_force_n"
@@ -281,7 +283,7 @@ def test_redundant_layout_slip_indicator():
         "simulation": {"enabled": False},
         "parameters": {"placement_tilt_deg": {"distribution": "normal", "absolute": 1.0}},
     }
-    res = mr.run_montecarlo(mr.config_from_dict(d), None, progress=False)
+    res = mr.run_montecarlo(mcfg.config_from_dict(d), None, progress=False)
     s = res.summary
     assert s["nominal"]["metrics"]["slip_indicator"] == pytest.approx(0.52, abs=0.005)
     S = res.metric("slip_indicator")
@@ -294,7 +296,7 @@ def test_failing_members_are_counted_and_reported():
     # 100 % spread of the contact stiffness: some members get K < 0, an unstable model
     d = study_dict(montecarlo={"samples": 16})
     d["parameters"]["contact_stiffness"]["relative_pct"] = 100.0
-    res = mr.run_montecarlo(mr.config_from_dict(d), None, progress=False)
+    res = mr.run_montecarlo(mcfg.config_from_dict(d), None, progress=False)
     assert res.complete and len(res.index) == 16
     K = res.values[:, [res.parameter_names.index(f"contact_stiffness[{i}]") for i in range(3)]]
     negative = np.any(K < 0, axis=1)
@@ -345,7 +347,7 @@ def test_cli_outputs(tmp_path, capsys):
 def test_simulation_sensitivities_match_finite_differences():
     """Gradient sensitivities through the simulator (forward mode) against central
     differences of the same metrics, for η of wheel 2 and the latitude of wheel 1."""
-    config = mr.config_from_dict(study_dict(montecarlo={"sensitivities": True}))
+    config = mcfg.config_from_dict(study_dict(montecarlo={"sensitivities": True}))
     res = mr.run_montecarlo(config, None, progress=False)
     s = res.summary
     assert s["nominal"]["status"] == 0
@@ -412,8 +414,8 @@ def test_two_processes_equal_one_process(tmp_path):
 
 def test_example_file_is_the_builtin_default():
     ex = tomllib.loads((REPO / "examples" / "montecarlo_atlas.toml").read_text())
-    assert mr.fingerprint(mr.config_from_dict(ex)) == mr.fingerprint(mr.default_config())
-    c = mr.default_config()
+    assert mr.fingerprint(mcfg.config_from_dict(ex)) == mr.fingerprint(mcfg.default_config())
+    c = mcfg.default_config()
     # the documented nominal: thesis_atlas_params(vibration_model="coupled", C = 8500)
     nominal = aj.thesis_atlas_params(vibration_model="coupled", contact_damping=8500.0)
     la, ta = jax.tree_util.tree_flatten(c.model.nominal)
@@ -421,7 +423,7 @@ def test_example_file_is_the_builtin_default():
     assert ta == tb
     for x, y in zip(la, lb):
         np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-15, atol=1e-15)
-    assert c.samples == mr.config_from_dict(ex).samples
+    assert c.samples == mcfg.config_from_dict(ex).samples
     paths = {s.path for s in c.model.spreads}
     assert {"placement_latitude_deg", "contact_stiffness", "roundness", "com_offset"} <= paths
 
@@ -447,7 +449,7 @@ def test_bad_config_names_the_field(mutate, match):
     d = study_dict()
     mutate(d)
     with pytest.raises(ConfigError, match=match):
-        mr.config_from_dict(d)
+        mcfg.config_from_dict(d)
 
 
 def test_spearman_matches_definition():

@@ -360,7 +360,7 @@ def _reduced_flagship_all_kinds():
     """The flagship study reduced (6 directions, 2 phases, 0.05 s runs) with every kind free
     and tied: its one compiled loss serves the gradient checks of the simulator term and,
     masked to the flagship's own variables, the improvement test."""
-    from atlasjax.cli._cmd_optimize import build_study, merge_config
+    from atlasjax._config.optimize import build_study, merge_config
 
     cfg = merge_config({**REDUCED_FLAGSHIP, "variables": {k: "tied" for k in KINDS}})
     return build_study(cfg)
@@ -520,8 +520,8 @@ def test_term_structural_errors():
 def test_example_config_is_the_flagship():
     from pathlib import Path
 
-    from atlasjax.cli._cmd_optimize import FLAGSHIP, merge_config
-    from atlasjax.cli._layout_io import load_toml
+    from atlasjax._config.layout import load_toml
+    from atlasjax._config.optimize import FLAGSHIP, merge_config
 
     path = Path(__file__).parents[1] / "examples" / "optimize_flagship.toml"
     assert merge_config(load_toml(path)) == merge_config(None) == FLAGSHIP
@@ -630,7 +630,7 @@ def test_cli_flagship_reduced_with_plots_and_resume(tmp_path):
 
 
 def test_plots_and_report_from_synthetic_traces(tmp_path):
-    from atlasjax.cli._cmd_optimize import report_markdown, result_dict, write_plots
+    from atlasjax._optimize.report import report_markdown, result_dict, write_plots
 
     prob = _iso_problem()
     res = optimize(prob, OptimizeConfig(steps=5))

@@ -34,9 +34,10 @@ import pytest
 import scipy.stats as st
 
 import atlasjax as aj
-from atlasjax import _montecarlo as mc
-from atlasjax import _montecarlo_run as mr
-from atlasjax.cli._layout_io import load_toml
+from atlasjax._config import montecarlo as mcfg
+from atlasjax._config.layout import load_toml
+from atlasjax._montecarlo import model as mc
+from atlasjax._montecarlo import run as mr
 
 SEED = 11
 N = 3000  # samples per study: 3000-9000 draws per parameter
@@ -162,7 +163,7 @@ def load_study(tmp_path, distribution, **kw) -> mr.MonteCarloConfig:
     """Write the TOML file and read it back as `atlasjax montecarlo --config` does."""
     f = tmp_path / f"study_{distribution}.toml"
     f.write_text(study_toml(distribution, **kw))
-    return mr.config_from_dict(load_toml(f))
+    return mcfg.config_from_dict(load_toml(f))
 
 
 def law(distribution):
@@ -406,7 +407,7 @@ def test_gradient_contributions_add_up_to_the_sampled_std(tmp_path, distribution
     cfg["montecarlo"]["chunk_size"] = 1000
     f.write_text(text)
     assert load_toml(f) == tomllib.loads(text)  # the command's reader, same dict
-    config = mr.config_from_dict(copy.deepcopy(cfg))
+    config = mcfg.config_from_dict(copy.deepcopy(cfg))
     res = mr.run_montecarlo(config, None, progress=False)
     s = res.summary
     name = "min_static_normal_force_n"

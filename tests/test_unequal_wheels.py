@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 import atlasjax as aj
-from atlasjax import _montecarlo as mc
 from atlasjax import _simulate as sim
+from atlasjax._montecarlo import model as mc
 
 RTOL = 1e-10  # see the module docstring
 R_SPHERE = 1.22

@@ -23,7 +23,7 @@ from tqdm.auto import tqdm
 
 import atlasjax as aj
 
-from ..cli._output import to_jsonable
+from .._io.output import to_jsonable
 from . import figures
 from ._common import SOURCES
 from .items import ITEM_ORDER, ITEMS, Context

@@ -13,7 +13,7 @@ from ._compare import verdict as verdict
 def run_validation(out, *, quick: bool = False, progress=None) -> dict:
     """Run every case and the convergence sweep, write report.md, summary.json and PNGs
     into `out`. **Returns:** the summary dict (also written as summary.json)."""
-    from ..cli._output import dump_json
+    from .._io.output import dump_json
     from ._report import convergence_plot, write_plots, write_report
     from ._run import convergence, run_cases
 

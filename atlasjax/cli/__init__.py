@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from ._layout_io import ConfigError
+from .._errors import ConfigError
 
 #: Preferred order of subcommands in `atlasjax --help`; others follow alphabetically.
 ORDER = ["optimize", "kinematics", "simulate", "montecarlo", "reproduce", "export_mjcf", "validate"]

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._config.platform import load_simulation_config
+from .._errors import ConfigError
 from .._export.mjcf import to_mjcf_with_info
 from .._params import thesis_atlas_params
-from ._config import load_simulation_config
-from ._layout_io import ConfigError
 from ._output import dump_json
 
 

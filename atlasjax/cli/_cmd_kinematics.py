@@ -8,8 +8,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _kinematics as K
+from .._config.layout import layout_from_dict, load_toml, preset_layout
+from .._errors import ConfigError
 from .._metrics import transfer_ratio, transmission_effectiveness
-from ._layout_io import ConfigError, layout_from_dict, load_toml, preset_layout
 from ._output import dump_json, format_matrix, parse_float_list
 
 

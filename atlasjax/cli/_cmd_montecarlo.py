@@ -6,8 +6,10 @@ import math
 import os
 import sys
 
-from .._montecarlo_run import config_from_dict, default_config_dict, run_montecarlo
-from ._layout_io import ConfigError, load_toml
+from .._config.layout import load_toml
+from .._config.montecarlo import config_from_dict, default_config_dict
+from .._errors import ConfigError
+from .._montecarlo.run import run_montecarlo
 from ._output import dump_json, ensure_dir
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from ._layout_io import ConfigError
+from .._errors import ConfigError
 
 
 def register(sub):

@@ -29,14 +29,14 @@ import jax
 import numpy as np
 from tqdm import tqdm
 
+from .._config.platform import SIM_PRESETS, dumps_toml, load_simulation_config
+from .._errors import ConfigError
 from .._kinematics import no_slip_condition
 from .._kinematics import status_message as kinematic_status_message
 from .._presets import orthogonal
 from .._simulate import STATUS_NONFINITE, simulate
 from .._simulate import status_message as simulation_status_message
 from .._vibration import modal_analysis
-from ._config import SIM_PRESETS, dumps_toml, load_simulation_config
-from ._layout_io import ConfigError
 from ._output import dump_json, ensure_dir
 
 EXIT_SIMULATION_FAILED = 3
@@ -309,7 +309,7 @@ def run(args) -> int:
         elif not finite:
             plots_note = "skipped: the trajectory is not finite"
         else:
-            from ._plots import write_simulation_plots
+            from .._io.plots import write_simulation_plots
 
             figures = write_simulation_plots(out, traj, figure_refs=refs, label=cfg.title)
         H = rs.dt_s * rs.substeps

@@ -20,7 +20,7 @@ FAULTS = [
     # id, file, old, new, tests, -k
     (
         "placement-unit",
-        "atlasjax/_montecarlo.py",
+        "atlasjax/_montecarlo/model.py",
         "place[path] = jnp.radians(d)",
         "place[path] = d",
         "tests/test_tolerance_model.py",
@@ -28,7 +28,7 @@ FAULTS = [
     ),
     (
         "placement-nominal-deg",
-        "atlasjax/_montecarlo.py",
+        "atlasjax/_montecarlo/model.py",
         "        v = jnp.degrees(v)\n",
         "",
         "tests/test_tolerance_model.py",
@@ -36,7 +36,7 @@ FAULTS = [
     ),
     (
         "uniform-variate-std",
-        "atlasjax/_montecarlo.py",
+        "atlasjax/_montecarlo/model.py",
         "jnp.asarray(1.0 / math.sqrt(3.0), self.scale.dtype)",
         "jnp.asarray(1.0 / 3.0, self.scale.dtype)",
         "tests/test_tolerance_model.py",
@@ -44,7 +44,7 @@ FAULTS = [
     ),
     (
         "truncnorm-variate-std",
-        "atlasjax/_montecarlo.py",
+        "atlasjax/_montecarlo/model.py",
         "        return truncated_normal_std(self.truncate)",
         "        return jnp.ones((), self.scale.dtype)",
         "tests/test_tolerance_model.py",
@@ -52,7 +52,7 @@ FAULTS = [
     ),
     (
         "truncation-dropped",
-        "atlasjax/_montecarlo.py",
+        "atlasjax/_montecarlo/model.py",
         "v * jax.scipy.special.erf(c / math.sqrt(2))",
         "v",
         "tests/test_tolerance_model.py",
@@ -60,7 +60,7 @@ FAULTS = [
     ),
     (
         "relative-uses-mean-nominal",
-        "atlasjax/_montecarlo.py",
+        "atlasjax/_montecarlo/model.py",
         "scale = tol / 100.0 * np.abs(nom)",
         "scale = tol / 100.0 * np.mean(np.abs(nom))",
         "tests/test_tolerance_model.py",
@@ -68,7 +68,7 @@ FAULTS = [
     ),
     (
         "inertia-scale-factor",
-        "atlasjax/_montecarlo.py",
+        "atlasjax/_montecarlo/model.py",
         "p.sphere_inertia * (1.0 + d[0])",
         "p.sphere_inertia * (1.0 + 2.0 * d[0])",
         "tests/test_tolerance_model.py",

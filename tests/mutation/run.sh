@@ -20,7 +20,7 @@ case "$MOD" in
   _kinematics) TESTS="tests/test_kinematics.py tests/test_unequal_wheels.py" ;;
   _dynamics)   TESTS="tests/test_motion_dynamics.py tests/test_resisting_torques.py tests/test_unequal_wheels.py" ;;
   _wheel_shape) TESTS="tests/test_wheel_shape.py tests/test_unequal_wheels.py" ;;
-  _montecarlo) TESTS="tests/test_tolerance_model.py tests/test_montecarlo.py" ;;
+  _montecarlo/model) TESTS="tests/test_tolerance_model.py tests/test_montecarlo.py" ;;
   *) echo "no test mapping for $MOD (edit tests/mutation/run.sh)" >&2; exit 2 ;;
 esac
 

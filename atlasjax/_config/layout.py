@@ -30,6 +30,7 @@ from pathlib import Path
 
 import jax.numpy as jnp
 
+from .._errors import ConfigError
 from .._layout import Layout, contact_frame
 from .._presets import PRESETS, preset
 
@@ -54,10 +55,6 @@ WHEEL_KEYS = {
     "roller_radius_m",
     "rollers_per_race",
 }
-
-
-class ConfigError(ValueError):
-    """A configuration file or command-line value is invalid; the message names the key."""
 
 
 def check_keys(table: dict, allowed: set, where: str) -> None:

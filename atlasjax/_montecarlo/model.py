@@ -24,7 +24,7 @@ Each sample yields the metrics of `metric_names(scenario)`:
 - a status (`STATUS_MESSAGES`): simulation failures, a singular layout, or non-finite values.
 
 Everything here is jit/vmap/grad-safe; execution (chunking, sharding, checkpoints, files) is
-in `_montecarlo_run.py`.
+in `run.py`, `summary.py` and `outputs.py`.
 """
 
 from __future__ import annotations
@@ -37,13 +37,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._custom_types import Array
-from ._dynamics import static_normal_forces
-from ._kinematics import forward_kinematics, jacobian, no_slip_condition, slip_indicator
-from ._layout import contact_frame, layout_angles
-from ._metrics import transmission_effectiveness
-from ._params import PlatformParams
-from ._simulate import constant_speed_drive, simulate
+from .._custom_types import Array
+from .._dynamics import static_normal_forces
+from .._kinematics import forward_kinematics, jacobian, no_slip_condition, slip_indicator
+from .._layout import contact_frame, layout_angles
+from .._metrics import transmission_effectiveness
+from .._params import PlatformParams
+from .._simulate import constant_speed_drive, simulate
 
 DISTRIBUTIONS = ("normal", "uniform", "truncated_normal")
 

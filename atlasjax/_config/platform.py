@@ -9,7 +9,7 @@ schema), so a file only has to say what differs:
 preset = "orthogonal"            # base case (default "orthogonal"); --preset overrides
 title = "my case"                # optional, used in plot titles
 
-[layout]                         # and/or [[wheel]] tables: see atlasjax/cli/_layout_io.py
+[layout]                         # and/or [[wheel]] tables: see atlasjax/_config/layout.py
 preset = "orthogonal"
 
 [wheel_shape]                    # eqs. 3.4-3.11 (standard) or 4.1-4.6 (mecanum)
@@ -60,7 +60,7 @@ from .._params import CLOSURE_SIGNS, VIBRATION_MODELS, PlatformParams, make_para
 from .._schedule import INTERPOLATIONS, Schedule
 from .._simulate import DRIVE_MODES, Drive
 from .._wheel_shape import WheelShape
-from ._layout_io import (
+from .layout import (
     LAYOUT_KEYS,
     WHEEL_KEYS,
     ConfigError,

@@ -1,0 +1,266 @@
+"""The report of an optimisation run: `result_dict` (result.json), the before/after
+vibration traces, the PNG plots and report.md."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+
+def _per_wheel(space, x):
+    import numpy as np
+
+    from .design import ANGLE_KINDS, UNITS
+
+    vals = space.values(x)
+    out = {}
+    for kind, v in vals.items():
+        v = np.asarray(v)
+        if kind in ANGLE_KINDS:
+            out[f"{kind}_deg"] = np.degrees(v)
+        else:
+            unit = {"m": "m", "N/m": "n_per_m", "N s/m": "n_s_per_m", "-": ""}[UNITS[kind]]
+            out[f"{kind}_{unit}" if unit else kind] = v
+    return out
+
+
+def result_dict(problem, res, cfg, timing) -> dict:
+    import numpy as np
+
+    from .design import ANGLE_KINDS
+    from .objectives import SENSE, UNITS
+
+    space = problem.space
+    x0 = np.asarray(space.initial_vector())
+    d0, d1 = space.describe(x0), space.describe(res.x)
+    variables = {}
+    for (name, v0), (kind, _) in zip(d0.items(), space.owners):
+        v1 = d1[name]
+        if kind in ANGLE_KINDS:
+            variables[name] = {"unit": "deg", "before": math.degrees(v0), "after": math.degrees(v1)}
+        else:
+            variables[name] = {"unit": space_unit(kind), "before": v0, "after": v1}
+    terms = {}
+    for i, k in enumerate(res.term_names):
+        b, a = res.terms_before[k], res.terms_after[k]
+        better = (a - b) * SENSE.get(k, 1.0) < 0
+        terms[k] = {
+            "before": b,
+            "after": a,
+            "unit": UNITS.get(k, "-"),
+            "sense": "maximise" if SENSE.get(k, 1.0) < 0 else "minimise",
+            "weight": problem.objective.weights[k],
+            "scale": float(res.scales[i]),
+            "change_pct": 100.0 * (a - b) / abs(b) if b != 0 else None,
+            "improved": bool(better),
+        }
+    f0 = float(np.asarray(res.history["value"])[0, 0]) if len(res.history["value"]) else None
+    return {
+        "study": cfg.get("study", "custom"),
+        "objective": {"before": f0, "after": res.value},
+        "terms": terms,
+        "diagnostics": {
+            k: {"before": res.diagnostics_before[k], "after": res.diagnostics_after.get(k)}
+            for k in res.diagnostics_before
+        },
+        "true_peak_trace_m": timing.get("trace_peaks"),
+        "penalty": {"before": res.penalty_before, "after": res.penalty_after},
+        "violations": {
+            k: {"before": res.violations_before[k], "after": res.violations_after[k]}
+            for k in res.violations_before
+        },
+        "variables": variables,
+        "parameters": {"before": _per_wheel(space, x0), "after": _per_wheel(space, res.x)},
+        "design_vector": {"names": list(space.names), "before": x0, "after": res.x},
+        "num_steps": res.num_steps,
+        "reason": res.reason,
+        "best_start": res.best_start,
+        "converged": res.converged,
+        "timing_s": {k: v for k, v in timing.items() if k != "trace_peaks"},
+        "config": cfg,
+    }
+
+
+def space_unit(kind):
+    from .design import UNITS
+
+    return UNITS[kind]
+
+
+def vibration_traces(problem, res, cfg):
+    """|ΔR|(t) of every vibration motion of the duty cycle, from the duty cycle's second
+    initial phase sample (a generic roller phase; sample 0 has all rollers aligned), for
+    `trace_t1_s`, before and after. One compile (the motions are vmapped)."""
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    from .._kinematics import inverse_kinematics
+    from .._simulate import constant_speed_drive, simulate
+
+    duty = problem.objective.duty
+    t1 = float(cfg["duty_cycle"].get("trace_t1_s", 1.0))
+    k = min(1, duty.vibration_phases.shape[0] - 1)
+    phase = duty.vibration_phases[k]
+
+    def one(params, Om):
+        w = inverse_kinematics(params.layout, Om)
+        th0 = phase * 2.0 * jnp.pi / params.shape.num_rollers
+        r = simulate(
+            params,
+            constant_speed_drive(w, wheel_angles0=th0),
+            t1,
+            dt=duty.dt,
+            substeps=1,
+            save_history=True,
+            smooth_p=duty.smooth_p,
+        )
+        d = r.trajectory.displacement
+        return r.trajectory.ts, jnp.sqrt(jnp.sum(d * d, -1)), r.peak_displacement_m
+
+    trace = jax.jit(jax.vmap(one, in_axes=(None, 0)))
+    space = problem.space
+    p0 = space.to_params(space.initial_vector())
+    out = {}
+    for label, p in (("before", p0), ("after", res.params)):
+        ts, mag, pk = trace(p, duty.vibration_omegas)
+        out[label] = (np.asarray(ts), np.asarray(mag), np.asarray(pk))
+    return out, np.asarray(duty.vibration_omegas), np.asarray(phase)
+
+
+def write_plots(out: Path, problem, res, traces, Om) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    files = []
+    h = res.history
+    steps = np.asarray(h["step"])
+    # -- convergence
+    names = res.term_names
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    axes[0].plot(steps, np.asarray(h["value"])[:, res.best_start], color="k")
+    axes[0].set_xlabel("step")
+    axes[0].set_ylabel("objective (weighted, normalised)")
+    axes[0].set_title("objective")
+    axes[0].grid(alpha=0.3)
+    terms = np.asarray(h["terms"])[:, res.best_start, :]
+    for j, k in enumerate(names):
+        t0 = terms[0, j]
+        axes[1].plot(steps, terms[:, j] / (abs(t0) if t0 != 0 else 1.0), label=k)
+    axes[1].set_xlabel("step")
+    axes[1].set_ylabel("term / |term at start|")
+    axes[1].set_title("objective terms (raw, relative to the start)")
+    axes[1].legend(fontsize=8)
+    axes[1].grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "convergence.png", dpi=110)
+    plt.close(fig)
+    files.append("convergence.png")
+    # -- 3-D layout
+    fig = plt.figure(figsize=(11, 5))
+    space = problem.space
+    for k, (label, p) in enumerate(
+        (("before (demonstrator)", space.to_params(space.initial_vector())), ("after", res.params))
+    ):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        lay = p.layout
+        R = float(lay.sphere_radius)
+        u, v = np.mgrid[0 : 2 * np.pi : 25j, 0 : np.pi : 13j]
+        ax.plot_wireframe(
+            R * np.cos(u) * np.sin(v),
+            R * np.sin(u) * np.sin(v),
+            R * np.cos(v),
+            color="0.75",
+            linewidth=0.5,
+        )
+        C = R * np.asarray(lay.contact_dirs)
+        V = np.asarray(lay.actuation_dirs)
+        ax.scatter(C[:, 0], C[:, 1], C[:, 2], color="C3", s=40, depthshade=False)
+        ax.quiver(C[:, 0], C[:, 1], C[:, 2], V[:, 0], V[:, 1], V[:, 2], length=0.45 * R, color="C0")
+        for i, c in enumerate(C):
+            ax.text(*(1.12 * c), f"{i + 1}", color="C3")
+        ax.set_title(label)
+        ax.set_box_aspect((1, 1, 1))
+        lim = 1.15 * R
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_zlim(-lim, lim)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
+    fig.suptitle("contact points (red) and actuation directions v̂ (blue)")
+    fig.tight_layout()
+    fig.savefig(out / "layout.png", dpi=110)
+    plt.close(fig)
+    files.append("layout.png")
+    # -- vibration traces
+    Oms, phase = Om
+    fig, axes = plt.subplots(len(Oms), 1, figsize=(9, 2.8 * len(Oms)), squeeze=False)
+    for j, ax in enumerate(axes[:, 0]):
+        for label, (ts, mag, pk) in traces.items():
+            ax.plot(ts[j], 1e3 * mag[j], label=f"{label}: true peak {1e3 * pk[j]:.4f} mm", lw=0.8)
+        ax.set_ylabel("|ΔR| [mm]")
+        ax.set_title(
+            f"Ω = ({', '.join(f'{v:g}' for v in Oms[j])}) rad/s, initial phases "
+            f"({', '.join(f'{v:.2f}' for v in phase)}) roller pitch",
+            fontsize=10,
+        )
+        ax.legend(fontsize=8, loc="upper right")
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle("sphere-centre displacement |ΔR|(t), coupled model")
+    fig.tight_layout()
+    fig.savefig(out / "vibration.png", dpi=110)
+    plt.close(fig)
+    files.append("vibration.png")
+    return files
+
+
+def report_markdown(result: dict, files: list[str]) -> str:
+    lines = [f"# atlasjax optimize: {result['study']}", ""]
+    t = result["timing_s"]
+    lines += [
+        f"- steps: {result['num_steps']} ({result['reason']}); best start {result['best_start']}",
+        f"- wall time: {t.get('total', float('nan')):.1f} s (first call, i.e. compile + first "
+        f"evaluation: {t.get('first_call', float('nan')):.1f} s)",
+        f"- objective (weighted, normalised): {result['objective']['before']:.6g} → "
+        f"{result['objective']['after']:.6g}",
+        "",
+        "## Objective terms",
+        "",
+        "| term | sense | weight | before | after | change |",
+        "|---|---|---|---|---|---|",
+    ]
+    for k, v in result["terms"].items():
+        ch = "n/a" if v["change_pct"] is None else f"{v['change_pct']:+.2f} %"
+        lines.append(
+            f"| {k} [{v['unit']}] | {v['sense']} | {v['weight']:g} | {v['before']:.6g} | "
+            f"{v['after']:.6g} | {ch} |"
+        )
+    lines += ["", "## Diagnostics (true extremes)", "", "| quantity | before | after |"]
+    lines.append("|---|---|---|")
+    for k, v in result["diagnostics"].items():
+        lines.append(f"| {k} | {v['before']:.6g} | {v['after']:.6g} |")
+    tp = result.get("true_peak_trace_m")
+    if tp:
+        lines += [
+            "",
+            f"True peak |ΔR| of the vibration traces (vibration.png, longer runs than the "
+            f"objective's): {1e3 * tp['before']:.4f} mm → {1e3 * tp['after']:.4f} mm.",
+        ]
+    lines += ["", "## Design variables", "", "| variable | before | after |", "|---|---|---|"]
+    for k, v in result["variables"].items():
+        lines.append(f"| {k} [{v['unit']}] | {v['before']:.6g} | {v['after']:.6g} |")
+    lines += ["", "## Constraints (worst violation, ≤ 0 feasible)", ""]
+    for k, v in result["violations"].items():
+        lines.append(f"- {k}: {v['before']:.4g} → {v['after']:.4g}")
+    lines += [
+        f"- penalty: {result['penalty']['before']:.4g} → {result['penalty']['after']:.4g}",
+        "",
+        "Files: result.json, history.csv" + "".join(f", {f}" for f in files) + ".",
+        "",
+    ]
+    return "\n".join(lines)
