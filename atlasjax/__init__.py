@@ -98,6 +98,7 @@ __version__ = "0.1.0"
 from ._config.montecarlo import config_from_dict as montecarlo_config_from_dict
 from ._config.montecarlo import default_config as default_montecarlo_config
 from ._config.optimize import build_study as build_optimize_study
+from ._config.platform import load_config as load_config
 from ._errors import ConfigError as ConfigError
 from ._montecarlo.model import PARAMETER_PATHS as PARAMETER_PATHS
 from ._montecarlo.model import ParameterSpread as ParameterSpread
@@ -127,3 +128,5 @@ from ._optimize.run import Problem as LayoutProblem
 from ._optimize.run import load_checkpoint as load_checkpoint
 from ._optimize.run import optimize as optimize
 from ._optimize.run import write_history_csv as write_history_csv
+from ._status import Status as Status
+from ._status import status_message as status_message

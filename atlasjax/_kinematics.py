@@ -24,22 +24,19 @@ import jax.numpy as jnp
 
 from ._custom_types import Array, Float, Int
 from ._layout import Layout
+from ._status import Status
+from ._status import status_message as _status_message
 
 #: Layouts whose scale-free singularity measure falls below this are flagged singular.
 SINGULAR_TOL = 1e-9
-#: Condition numbers above this are flagged ill-conditioned (status 2).
+#: Condition numbers above this are flagged ill-conditioned (`Status.ILL_CONDITIONED`).
 ILL_CONDITIONED = 1e6
 
-STATUS_OK = 0
-STATUS_SINGULAR = 1
-STATUS_ILL_CONDITIONED = 2
-STATUS_NONFINITE = 3
-STATUS_MESSAGES = {
-    STATUS_OK: "ok",
-    STATUS_SINGULAR: "singular: the no-slip condition fails (rows of [A] linearly dependent)",
-    STATUS_ILL_CONDITIONED: "ill-conditioned: near a singularity",
-    STATUS_NONFINITE: "non-finite input or result",
-}
+# the shared status codes (`atlasjax._status.Status`)
+STATUS_OK = int(Status.OK)
+STATUS_SINGULAR = int(Status.SINGULAR)
+STATUS_ILL_CONDITIONED = int(Status.ILL_CONDITIONED)
+STATUS_NONFINITE = int(Status.NONFINITE)
 
 
 def cot(x):
@@ -262,5 +259,5 @@ def no_slip_condition(layout: Layout, rows=None) -> KinematicCondition:
 
 
 def status_message(code) -> str:
-    """Human-readable message for a kinematic status code."""
-    return STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
+    """Human-readable message for a status code (`Status`)."""
+    return _status_message(code)

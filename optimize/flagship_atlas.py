@@ -14,6 +14,7 @@ import argparse
 import json
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -25,9 +26,9 @@ def validate(out: Path) -> dict:
 
     import atlasjax as aj
 
-    cfg = json.loads((out / "config_used.json").read_text())
+    cfg = tomllib.loads((out / "config_used.toml").read_text())
     result = json.loads((out / "result.json").read_text())
-    problem, _ = aj.build_optimize_study(cfg)
+    problem, *_ = aj.build_optimize_study(cfg)
     space = problem.space
     designs = {
         "before": space.to_params(jnp.asarray(result["design_vector"]["before"])),

@@ -3,6 +3,9 @@
 import os
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
+# in-process CLI runs leave the user's persistent compilation cache alone (its own test,
+# tests/test_config.py, runs the CLI in a subprocess with a fresh cache folder)
+os.environ.setdefault("ATLASJAX_NO_COMPILE_CACHE", "1")
 
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402

@@ -21,15 +21,11 @@ import numpy as np
 import pytest
 
 import atlasjax as aj
-from atlasjax._config.layout import LAYOUT_KEYS, WHEEL_KEYS
+from atlasjax._config import schema
 from atlasjax._config.platform import (
-    DRIVE_SPEC,
-    PLATFORM_SPEC,
-    RUN_SPEC,
-    SHAPE_SPEC,
-    SIM_PRESETS,
     dumps_toml,
     load_simulation_config,
+    platform_field,
     simulation_config_from_dict,
 )
 from atlasjax.cli import main
@@ -37,8 +33,10 @@ from atlasjax.cli._cmd_simulate import thesis_figures
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
-DOCS = ROOT / "docs" / "config.md"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+#: What presses the presets' contacts (atlasjax/_config/platform.py).
+PRELOAD = (20.0, 20.0, 20.0)
+GRAVITY = (0.0, 0.0, -9.81)
 
 
 def run_cli(*argv):
@@ -112,7 +110,7 @@ def test_kinematics_orthogonal6_slip_indicator():
 def test_kinematics_mecanum_orthogonal_is_singular_without_nan():
     rep = run_json("kinematics", "--preset", "orthogonal", "--roller-angle", "45")
     assert rep["no_slip_condition"] is False
-    assert rep["status"] == 1
+    assert rep["status"] == aj.Status.SINGULAR == 3  # the shared code of a singular layout
     assert rep["status_message"]
     for key in ("jacobian", "inverse_jacobian", "singular_values"):
         a = np.array(rep[key], dtype=float)  # JSON null (NaN/inf) would become nan here
@@ -271,7 +269,9 @@ def test_simulate_png_files(default_run):
 def test_simulate_config_echo_reloads_to_the_same_case(default_run, allclose):
     out, _ = default_run
     cfg = load_simulation_config(out / "config_used.toml")
-    assert allclose(cfg.params, aj.thesis_orthogonal_params(contact_damping=8500.0))
+    assert allclose(
+        cfg.params, aj.thesis_orthogonal_params(contact_damping=8500.0, preload=PRELOAD)
+    )
     assert allclose(cfg.drive, aj.constant_speed_drive([0.1, 1.2, 0.3]))
     assert cfg.run.t_end_s == 0.5 and cfg.run.dt_s == 2.5e-4 and cfg.run.substeps == 40
 
@@ -374,7 +374,8 @@ def test_example_orthogonal_is_the_thesis_case(allclose):
     cfg = load_simulation_config(EXAMPLES / "simulate_orthogonal.toml")
     # the example reproduces Fig. 3.12, so it pins the printed profile
     assert allclose(
-        cfg.params, aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis")
+        cfg.params,
+        aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis", preload=PRELOAD),
     )
     assert allclose(cfg.drive, aj.constant_speed_drive([0.1, 1.2, 0.3]))
     assert cfg.run.t_end_s == 10.0
@@ -534,53 +535,62 @@ def test_invalid_toml_exit_2(tmp_path, capsys):
 
 
 def test_schema_covers_every_platform_parameter():
+    keys = schema.PlatformTable.keys()
     fields = {f.name for f in dataclasses.fields(aj.PlatformParams)} - {"layout", "shape"}
-    covered = {k.field for k in PLATFORM_SPEC}
+    covered = {platform_field(k) for k in keys}
     assert fields == covered, fields ^ covered
     kwargs = set(inspect.signature(aj.make_params).parameters) - {"layout", "shape"}
-    assert kwargs == {k.target for k in PLATFORM_SPEC}
+    assert kwargs == {schema.strip_unit(k) for k in keys}
     # the wheel-shape table covers every WheelShape field
     shape_fields = {f.name for f in dataclasses.fields(aj.WheelShape)}
-    to_field = {
-        "base_radius_m": "base_radius",
-        "roller_radius_m": "roller_radius",
-        "fillet_radius_m": "fillet_radius",
-    }
-    assert shape_fields == {to_field.get(k.name, k.name) for k in SHAPE_SPEC}
+    assert shape_fields == {schema.strip_unit(k) for k in schema.WheelShapeTable.keys()}
 
 
-def test_docs_list_every_key():
-    text = DOCS.read_text()
-    for spec in (PLATFORM_SPEC, SHAPE_SPEC, DRIVE_SPEC, RUN_SPEC):
-        for k in spec:
-            assert f"| `{k.name}` |" in text, k.name
-            assert k.unit in text
-    for k in LAYOUT_KEYS | WHEEL_KEYS:
-        assert f"| `{k}` |" in text, k
-    for name in SIM_PRESETS:
-        assert f"`{name}`" in text, name
+def test_every_key_carries_its_unit():
+    """A key's unit is its suffix: every dimensional key of every table has one."""
+    unitless = {"friction", "closure_axis", "num_rollers", "roundness", "q0", "substeps"}
+    for name, table in schema.TABLES.items():
+        for key, f in table.model_fields.items():
+            extra = f.json_schema_extra or {}
+            assert f.description and "x-default" in extra, (name, key)
+    assert schema.unit_of("contact_damping_n_s_per_m") == "N s/m"
+    assert schema.unit_of("gravity_m_per_s2") == "m/s²"
+    assert schema.unit_of("t_end_s") == "s" and schema.unit_of("sphere_mass_kg") == "kg"
+    for key in schema.PlatformTable.keys() | schema.RunTable.keys():
+        if key not in unitless and not key.startswith(("rigid", "closure_sign", "vibration")):
+            if key not in ("excitation_form", "smooth_p"):
+                assert schema.unit_of(key) != "-", key
 
 
 @pytest.mark.parametrize(
     "name, expected",
     [
-        ("orthogonal", lambda: aj.thesis_orthogonal_params(contact_damping=8500.0)),
+        (
+            "orthogonal",
+            lambda: aj.thesis_orthogonal_params(contact_damping=8500.0, preload=PRELOAD),
+        ),
         (
             "orthogonal_rigid",
-            lambda: aj.thesis_orthogonal_params(rigid_contact=True, rigid_mount=True),
+            lambda: aj.thesis_orthogonal_params(
+                rigid_contact=True, rigid_mount=True, preload=PRELOAD
+            ),
         ),
         (
             "perfect_world",
-            lambda: aj.thesis_orthogonal_params(eta=0.0, rigid_contact=True, rigid_mount=True),
+            lambda: aj.thesis_orthogonal_params(
+                eta=0.0, rigid_contact=True, rigid_mount=True, preload=PRELOAD
+            ),
         ),
         (
             "atlas",
-            lambda: aj.thesis_atlas_params(vibration_model="coupled", contact_damping=8500.0),
+            lambda: aj.thesis_atlas_params(
+                vibration_model="coupled", contact_damping=8500.0, gravity=GRAVITY
+            ),
         ),
         (
             "atlas_mecanum",
             lambda: aj.thesis_atlas_params(
-                wheel="mecanum", vibration_model="coupled", contact_damping=8500.0
+                wheel="mecanum", vibration_model="coupled", contact_damping=8500.0, gravity=GRAVITY
             ),
         ),
     ],
@@ -608,7 +618,9 @@ def test_preset_drives():
 def test_merge_rules(allclose):
     # [platform] merges key by key onto the base preset
     cfg = simulation_config_from_dict({"platform": {"contact_damping_n_s_per_m": 20000}})
-    assert allclose(cfg.params, aj.thesis_orthogonal_params(contact_damping=20000.0))
+    assert allclose(
+        cfg.params, aj.thesis_orthogonal_params(contact_damping=20000.0, preload=PRELOAD)
+    )
     assert thesis_figures(cfg.params, cfg.drive) == {}  # geometric profile: not Fig. 3.13
     cfg = simulation_config_from_dict(
         {"platform": {"contact_damping_n_s_per_m": 20000}, "wheel_shape": {"profile": "thesis"}}

@@ -37,7 +37,7 @@ def study_dict(**sections) -> dict:
     """The built-in default study, shortened: 0.05 s simulated, 22 samples, chunk 8."""
     d = copy.deepcopy(mcfg.default_config_dict())
     d["montecarlo"].update(samples=SAMPLES, chunk_size=CHUNK, sensitivities=False, seed=7)
-    d["simulation"].update(t1=0.05)
+    d["montecarlo"]["run"].update(t_end_s=0.05)
     for name, table in sections.items():
         d.setdefault(name, {}).update(table)
     return d
@@ -156,8 +156,14 @@ def test_resume_after_interruption(tmp_path, reference_run):
         mr.run_montecarlo(other, out, resume=True, progress=False)
 
 
+def _spreads(d):
+    return d["montecarlo"]["parameters"]
+
+
 def kinematic_study(**sections):
-    return study_dict(simulation={"enabled": False}, **sections)
+    d = study_dict(**sections)
+    d["montecarlo"]["simulate"] = False
+    return d
 
 
 def test_deterministic_regardless_of_chunk_size(reference_run):
@@ -186,7 +192,7 @@ def test_deterministic_regardless_of_chunk_size(reference_run):
 
 def test_zero_tolerance_gives_the_nominal(reference_run):
     d = study_dict()
-    for spec in d["parameters"].values():
+    for spec in d["montecarlo"]["parameters"].values():
         for k in ("absolute", "relative_pct"):
             if k in spec:
                 spec[k] = 0.0
@@ -236,7 +242,7 @@ def test_gradient_predicted_std_matches_sampled_std_for_a_linear_metric():
         montecarlo={"samples": n, "chunk_size": 200, "sensitivities": True},
         platform={"gravity_m_per_s2": [0.0, 0.0, -9.81]},
     )
-    d["parameters"] = {
+    d["montecarlo"]["parameters"] = {
         "sphere_mass": {"distribution": "normal", "relative_pct": 5.0},
         "friction": {"distribution": "uniform", "relative_pct": 10.0},
         "roundness": {"distribution": "truncated_normal", "absolute": 0.02, "truncate": 1.5},
@@ -277,11 +283,16 @@ def test_redundant_layout_slip_indicator():
     thesis' S = 0.52 for ω = (1, 1, 1, 1.5, 1.5, 1.5) (eqs. 2.35-2.36), and placement
     errors spread it."""
     d = {
-        "montecarlo": {"samples": 12, "chunk_size": 12, "seed": 1, "sensitivities": True},
+        "montecarlo": {
+            "samples": 12,
+            "chunk_size": 12,
+            "seed": 1,
+            "sensitivities": True,
+            "simulate": False,
+            "parameters": {"placement_tilt_deg": {"distribution": "normal", "absolute": 1.0}},
+        },
         "layout": {"preset": "orthogonal6"},
-        "drive": {"wheel_speeds": [1.0, 1.0, 1.0, 1.5, 1.5, 1.5]},
-        "simulation": {"enabled": False},
-        "parameters": {"placement_tilt_deg": {"distribution": "normal", "absolute": 1.0}},
+        "drive": {"constant": [1.0, 1.0, 1.0, 1.5, 1.5, 1.5]},
     }
     res = mr.run_montecarlo(mcfg.config_from_dict(d), None, progress=False)
     s = res.summary
@@ -295,7 +306,7 @@ def test_redundant_layout_slip_indicator():
 def test_failing_members_are_counted_and_reported():
     # 100 % spread of the contact stiffness: some members get K < 0, an unstable model
     d = study_dict(montecarlo={"samples": 16})
-    d["parameters"]["contact_stiffness"]["relative_pct"] = 100.0
+    d["montecarlo"]["parameters"]["contact_stiffness"]["relative_pct"] = 100.0
     res = mr.run_montecarlo(mcfg.config_from_dict(d), None, progress=False)
     assert res.complete and len(res.index) == 16
     K = res.values[:, [res.parameter_names.index(f"contact_stiffness[{i}]") for i in range(3)]]
@@ -417,7 +428,9 @@ def test_example_file_is_the_builtin_default():
     assert mr.fingerprint(mcfg.config_from_dict(ex)) == mr.fingerprint(mcfg.default_config())
     c = mcfg.default_config()
     # the documented nominal: thesis_atlas_params(vibration_model="coupled", C = 8500)
-    nominal = aj.thesis_atlas_params(vibration_model="coupled", contact_damping=8500.0)
+    nominal = aj.thesis_atlas_params(
+        vibration_model="coupled", contact_damping=8500.0, gravity=(0.0, 0.0, -9.81)
+    )
     la, ta = jax.tree_util.tree_flatten(c.model.nominal)
     lb, tb = jax.tree_util.tree_flatten(nominal)
     assert ta == tb
@@ -431,18 +444,20 @@ def test_example_file_is_the_builtin_default():
 @pytest.mark.parametrize(
     "mutate, match",
     [
-        (lambda d: d["parameters"].update(bogus={"absolute": 1.0}), "unknown parameter path"),
-        (lambda d: d["parameters"]["friction"].update(colour=1), "unknown key"),
-        (lambda d: d["parameters"]["friction"].update(absolute=0.1), "exactly one"),
-        (lambda d: d["parameters"]["friction"].update(distribution="cauchy"), "distribution"),
+        (lambda d: _spreads(d).update(bogus={"absolute": 1.0}), "unknown parameter path"),
+        (lambda d: _spreads(d)["friction"].update(colour=1), "unknown key"),
+        (lambda d: _spreads(d)["friction"].update(absolute=0.1), "exactly one"),
+        (lambda d: _spreads(d)["friction"].update(distribution="cauchy"), "distribution"),
         (
-            lambda d: d["parameters"].update(com_offset={"relative_pct": 5.0}),
+            lambda d: _spreads(d).update(com_offset={"relative_pct": 5.0}),
             "nominal value is 0",
         ),
-        (lambda d: d["drive"].update(wheel_speeds=[1.0, 2.0]), "wheel_speeds"),
-        (lambda d: d["layout"].update(preset="hexapod"), "preset"),
-        (lambda d: d["platform"].update(contact_damping=1.0), "unknown key"),
-        (lambda d: d["simulation"].update(dt=-1.0), "dt"),
+        (lambda d: d["drive"].update(constant=[1.0, 2.0]), r"\[drive\] `constant`"),
+        (lambda d: d.update(layout={"preset": "hexapod"}), r"\[layout\] `preset`"),
+        (lambda d: d["platform"].update(contact_damping=1.0), r"unknown key.*\[platform\]"),
+        (lambda d: d["montecarlo"]["run"].update(dt_s=-1.0), r"\[montecarlo.run\] `dt_s`"),
+        (lambda d: d["drive"].update(mode="torque"), "constant wheel speeds"),
+        (lambda d: d["montecarlo"].update(samples=0), r"\[montecarlo\] `samples`"),
     ],
 )
 def test_bad_config_names_the_field(mutate, match):
@@ -466,24 +481,7 @@ def test_spearman_matches_definition():
 
 
 def _to_toml(d: dict) -> str:
-    """Tiny TOML writer for the test configs (tables of scalars and lists)."""
+    """The study as a TOML file (the library's writer, nested tables included)."""
+    from atlasjax._config.platform import dumps_toml
 
-    def val(v):
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, str):
-            return json.dumps(v)
-        if isinstance(v, list):
-            return "[" + ", ".join(val(x) for x in v) + "]"
-        return repr(v)
-
-    lines = []
-    for sec, table in d.items():
-        if sec == "parameters":
-            for path, spec in table.items():
-                lines.append(f"[parameters.{path}]")
-                lines += [f"{k} = {val(v)}" for k, v in spec.items()]
-        else:
-            lines.append(f"[{sec}]")
-            lines += [f"{k} = {val(v)}" for k, v in table.items()]
-    return "\n".join(lines) + "\n"
+    return dumps_toml(d)

@@ -344,7 +344,7 @@ def test_gradients_slip_race_and_triple_terms():
 
 REDUCED_FLAGSHIP = {
     "study": "reduced flagship (test)",
-    "duty_cycle": {"directions": 6, "num_phases": 2, "t1_s": 0.05, "trace_t1_s": 0.05},
+    "duty_cycle": {"directions": 6, "num_phases": 2, "t_end_s": 0.05, "trace_t_end_s": 0.05},
     "optimizer": {"steps": 40, "learning_rate": 0.1, "checkpoint_every": 10},
 }
 FLAGSHIP_VARIABLES = (
@@ -360,10 +360,11 @@ def _reduced_flagship_all_kinds():
     """The flagship study reduced (6 directions, 2 phases, 0.05 s runs) with every kind free
     and tied: its one compiled loss serves the gradient checks of the simulator term and,
     masked to the flagship's own variables, the improvement test."""
-    from atlasjax._config.optimize import build_study, merge_config
+    from atlasjax._config.optimize import FLAGSHIP, build_study
 
-    cfg = merge_config({**REDUCED_FLAGSHIP, "variables": {k: "tied" for k in KINDS}})
-    return build_study(cfg)
+    study = {**REDUCED_FLAGSHIP, "variables": {k: "tied" for k in KINDS}}
+    problem, opt, _ = build_study({**FLAGSHIP, "optimize": study})
+    return problem, opt
 
 
 def test_gradient_vibration_and_flagship_terms_every_kind():
@@ -521,53 +522,68 @@ def test_example_config_is_the_flagship():
     from pathlib import Path
 
     from atlasjax._config.layout import load_toml
-    from atlasjax._config.optimize import FLAGSHIP, merge_config
+    from atlasjax._config.optimize import FLAGSHIP, FLAGSHIP_STUDY, merge_study
 
     path = Path(__file__).parents[1] / "examples" / "optimize_flagship.toml"
-    assert merge_config(load_toml(path)) == merge_config(None) == FLAGSHIP
+    file = load_toml(path)
+    assert file == FLAGSHIP
+    assert merge_study(file["optimize"]) == merge_study(None) == FLAGSHIP_STUDY
 
 
 def test_cli_bad_config(tmp_path, capsys):
     from atlasjax.cli import main
 
     bad = tmp_path / "bad.toml"
-    bad.write_text('[variables]\nelevashun = "tied"\n')
+    bad.write_text('[optimize.variables]\nelevashun = "tied"\n')
     assert main(["optimize", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "unknown design variable 'elevashun'" in capsys.readouterr().err
-    bad.write_text("[optimizer]\nstepz = 3\n")
+    bad.write_text("[optimize.optimizer]\nstepz = 3\n")
     assert main(["optimize", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
-    assert "unknown key(s) 'stepz' in [optimizer]" in capsys.readouterr().err
-    bad.write_text("[variables]\nelevation = false\n")
+    assert "unknown key(s) 'stepz' in [optimize.optimizer]" in capsys.readouterr().err
+    bad.write_text('preset = "atlas"\n[optimize.variables]\nelevation = false\n')
     assert main(["optimize", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "nothing to optimise" in capsys.readouterr().err
-    bad.write_text("[constraints]\nsigma_min = 0.95\n")
+    bad.write_text('preset = "atlas"\n[optimize.constraints]\nsigma_min = 0.95\n')
     assert main(["optimize", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "infeasible or contradictory constraint set" in capsys.readouterr().err
 
 
-REDUCED = """
+PLATFORM = """
+preset = "atlas"
+[platform]
+gravity_m_per_s2 = [0.0, 0.0, -9.81]
+"""
+REDUCED = (
+    PLATFORM
+    + """
+[optimize]
 study = "reduced flagship (test)"
-[duty_cycle]
+[optimize.duty_cycle]
 directions = 6
 num_phases = 2
-t1_s = 0.05
-trace_t1_s = 0.05
-[optimizer]
+t_end_s = 0.05
+trace_t_end_s = 0.05
+[optimize.optimizer]
 steps = 40
 learning_rate = 0.1
 checkpoint_every = 10
 """
-CHEAP = """
+)
+CHEAP = (
+    PLATFORM
+    + """
+[optimize]
 study = "kinematic study (test)"
-[objective]
+[optimize.objective]
 isotropy = 1.0
 xi = 1.0
-[duty_cycle]
+[optimize.duty_cycle]
 directions = 6
-[optimizer]
+[optimize.optimizer]
 steps = 20
 checkpoint_every = 10
 """
+)
 
 
 def test_cli_outputs_and_resume(tmp_path, capsys):
@@ -583,7 +599,7 @@ def test_cli_outputs_and_resume(tmp_path, capsys):
     printed = json.loads(capsys.readouterr().out)
     r = json.loads((a / "result.json").read_text())
     assert printed["objective"] == r["objective"]
-    for f in ("history.csv", "report.md", "checkpoint.npz", "checkpoint.json", "config_used.json"):
+    for f in ("history.csv", "report.md", "checkpoint.npz", "checkpoint.json", "config_used.toml"):
         assert (a / f).is_file(), f
     assert r["objective"]["after"] < r["objective"]["before"]
     assert set(r["terms"]) == {"isotropy", "xi"}
@@ -644,7 +660,9 @@ def test_plots_and_report_from_synthetic_traces(tmp_path):
     assert files == ["convergence.png", "layout.png", "vibration.png"]
     for f in files:
         assert (tmp_path / f).stat().st_size > 10_000
-    r = result_dict(prob, res, {"study": "synthetic"}, {"total": 1.0, "first_call": 0.5})
+    r = result_dict(
+        prob, res, {"optimize": {"study": "synthetic"}}, {"total": 1.0, "first_call": 0.5}
+    )
     text = report_markdown(r, files)
     assert "| isotropy [-] | minimise |" in text and "elevation[0,1,2] [deg]" in text
 

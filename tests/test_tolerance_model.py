@@ -111,6 +111,7 @@ def study_toml(distribution: str, spreads=SPREADS, samples=N, preload=PRELOAD) -
         f"seed = {SEED}",
         "chunk_size = 500",
         "sensitivities = false",
+        "simulate = false",
         "",
         "[layout]",
         f"sphere_radius_m = {SPHERE_RADIUS}",
@@ -146,13 +147,10 @@ def study_toml(distribution: str, spreads=SPREADS, samples=N, preload=PRELOAD) -
         f"preload_n = {_toml_value(preload)}",
         "",
         "[drive]",
-        "wheel_speeds = [0.1, 1.2, 0.9]",
-        "",
-        "[simulation]",
-        "enabled = false",
+        "constant = [0.1, 1.2, 0.9]",
     ]
     for path, (spec, _) in spreads.items():
-        lines += ["", f"[parameters.{path}]", f'distribution = "{distribution}"']
+        lines += ["", f"[montecarlo.parameters.{path}]", f'distribution = "{distribution}"']
         if distribution == "truncated_normal":
             lines.append(f"truncate = {TRUNCATE}")
         lines += [f"{k} = {_toml_value(v)}" for k, v in spec.items()]

@@ -1,26 +1,5 @@
-"""TOML schema for layouts (see docs/config.md and examples/layout_atlas.toml).
-
-```toml
-[layout]
-sphere_radius_m = 0.15       # required unless `preset` is given
-preset = "atlas"             # optional: start from a preset (orthogonal, atlas, ...)
-elevation_deg = 40.0         # preset argument (atlas, atlas_demonstrator)
-roller_angle_deg = 90.0      # preset argument (orthogonal, atlas)
-
-[[wheel]]                    # one table per wheel (replaces the preset's wheels)
-azimuth_deg = 0.0            # either angles ...
-latitude_deg = -40.0
-tilt_deg = 0.0
-# contact_dir = [1, 0, 0]    # ... or unit vectors
-# actuation_dir = [0, 1, 0]
-radius_m = 0.025
-roller_angle_deg = 90.0
-race = "single"              # single | dual | triple
-race_offset_m = 0.0
-roller_radius_m = 0.0
-rollers_per_race = 8
-```
-"""
+"""`[layout]` and `[[wheel]]` tables (validated by `schema.LayoutTable`/`WheelTable`) into a
+`Layout`, and back (see docs/config.md and examples/layout_atlas.toml)."""
 
 from __future__ import annotations
 
@@ -33,32 +12,15 @@ import jax.numpy as jnp
 from .._errors import ConfigError
 from .._layout import Layout, contact_frame
 from .._presets import PRESETS, preset
+from .schema import LayoutTable, WheelTable, validate
 
-LAYOUT_KEYS = {
-    "sphere_radius_m",
-    "preset",
-    "elevation_deg",
-    "roller_angle_deg",
-    "convention",
-    "wheel_radius_m",
-}
-WHEEL_KEYS = {
-    "azimuth_deg",
-    "latitude_deg",
-    "tilt_deg",
-    "contact_dir",
-    "actuation_dir",
-    "radius_m",
-    "roller_angle_deg",
-    "race",
-    "race_offset_m",
-    "roller_radius_m",
-    "rollers_per_race",
-}
+LAYOUT_KEYS = LayoutTable.keys()
+WHEEL_KEYS = WheelTable.keys()
 
 
 def check_keys(table: dict, allowed: set, where: str) -> None:
-    unknown = sorted(set(table) - allowed)
+    """Unknown keys of a free-form table (objective terms) as a `ConfigError`."""
+    unknown = sorted(set(table) - set(allowed))
     if unknown:
         raise ConfigError(
             f"unknown key(s) {', '.join(repr(k) for k in unknown)} in [{where}]; "
@@ -85,6 +47,7 @@ def preset_layout(
     sphere_radius_m=None,
     wheel_radius_m=None,
 ) -> Layout:
+    """A built-in layout with the `[layout]` preset arguments (degrees, metres)."""
     if name not in PRESETS:
         raise ConfigError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}.")
     kw = {}
@@ -108,92 +71,62 @@ def preset_layout(
         raise ConfigError(str(e)) from e
 
 
+def _wheel(i: int, w: dict):
+    where = f"[wheel {i + 1}]"
+    if "contact_dir" in w or "actuation_dir" in w:
+        if not ("contact_dir" in w and "actuation_dir" in w):
+            raise ConfigError(f"{where} needs both `contact_dir` and `actuation_dir`.")
+        R, v = w["contact_dir"], w["actuation_dir"]
+    else:
+        missing = [k for k in ("azimuth_deg", "latitude_deg") if k not in w]
+        if missing:
+            raise ConfigError(
+                f"{where} missing {', '.join(missing)} (or give contact_dir and actuation_dir)."
+            )
+        R, v = contact_frame(
+            *(math.radians(w.get(k, 0.0)) for k in ("azimuth_deg", "latitude_deg", "tilt_deg"))
+        )
+    if "radius_m" not in w:
+        raise ConfigError(f"{where} `radius_m` is required.")
+    return [float(x) for x in R], [float(x) for x in v]
+
+
 def layout_from_dict(cfg: dict) -> Layout:
-    """Build a `Layout` from a parsed TOML dict with `[layout]` and optional `[[wheel]]`."""
-    lay = dict(cfg.get("layout", {}))
-    check_keys(lay, LAYOUT_KEYS, "layout")
+    """A `Layout` from a parsed dict with `[layout]` and optional `[[wheel]]` tables."""
+    lay = validate(LayoutTable, cfg.get("layout", {}), ("layout",)).given()
     wheels = cfg.get("wheel", [])
     if not isinstance(wheels, list):
         raise ConfigError("`wheel` must be an array of tables ([[wheel]]).")
+    wheels = [validate(WheelTable, w, ("wheel", i)).given() for i, w in enumerate(wheels)]
     if not wheels:
-        name = lay.get("preset")
-        if name is None:
+        if "preset" not in lay:
             raise ConfigError("[layout] needs `preset` or at least three [[wheel]] tables.")
-        return preset_layout(
-            name,
-            elevation_deg=lay.get("elevation_deg"),
-            roller_angle_deg=lay.get("roller_angle_deg"),
-            convention=lay.get("convention"),
-            sphere_radius_m=lay.get("sphere_radius_m"),
-            wheel_radius_m=lay.get("wheel_radius_m"),
-        )
+        return preset_layout(lay.pop("preset"), **lay)
     if "sphere_radius_m" not in lay:
         raise ConfigError("[layout] `sphere_radius_m` is required with [[wheel]] tables.")
-    Rs, vs, kw = (
-        [],
-        [],
-        {
-            k: []
-            for k in (
-                "wheel_radii",
-                "roller_angles",
-                "race_types",
-                "race_offsets",
-                "roller_radii",
-                "rollers_per_race",
-            )
-        },
-    )
-    for i, w in enumerate(wheels):
-        check_keys(w, WHEEL_KEYS, f"wheel {i + 1}")
-        if "contact_dir" in w or "actuation_dir" in w:
-            if not ("contact_dir" in w and "actuation_dir" in w):
-                raise ConfigError(f"[wheel {i + 1}] needs both `contact_dir` and `actuation_dir`.")
-            for key in ("contact_dir", "actuation_dir"):
-                if len(w[key]) != 3:
-                    raise ConfigError(f"[wheel {i + 1}] `{key}` must have 3 components.")
-            Rs.append([float(x) for x in w["contact_dir"]])
-            vs.append([float(x) for x in w["actuation_dir"]])
-        else:
-            missing = [k for k in ("azimuth_deg", "latitude_deg") if k not in w]
-            if missing:
-                raise ConfigError(
-                    f"[wheel {i + 1}] missing {', '.join(missing)} "
-                    "(or give contact_dir and actuation_dir)."
-                )
-            R, v = contact_frame(
-                math.radians(w["azimuth_deg"]),
-                math.radians(w["latitude_deg"]),
-                math.radians(w.get("tilt_deg", 0.0)),
-            )
-            Rs.append([float(x) for x in R])
-            vs.append([float(x) for x in v])
-        if "radius_m" not in w:
-            raise ConfigError(f"[wheel {i + 1}] `radius_m` is required.")
-        kw["wheel_radii"].append(float(w["radius_m"]))
-        kw["roller_angles"].append(math.radians(float(w.get("roller_angle_deg", 90.0))))
-        kw["race_types"].append(str(w.get("race", "single")))
-        kw["race_offsets"].append(float(w.get("race_offset_m", 0.0)))
-        kw["roller_radii"].append(float(w.get("roller_radius_m", 0.0)))
-        kw["rollers_per_race"].append(float(w.get("rollers_per_race", 8)))
+    frames = [_wheel(i, w) for i, w in enumerate(wheels)]
+
+    def col(name, default, f=float):
+        return [f(w.get(name, default)) for w in wheels]
+
     try:
         return Layout.from_vectors(
-            jnp.array(Rs),
-            jnp.array(vs),
-            sphere_radius=float(lay["sphere_radius_m"]),
-            wheel_radii=jnp.array(kw["wheel_radii"]),
-            roller_angles=jnp.array(kw["roller_angles"]),
-            race_types=tuple(kw["race_types"]),
-            race_offsets=jnp.array(kw["race_offsets"]),
-            roller_radii=jnp.array(kw["roller_radii"]),
-            rollers_per_race=jnp.array(kw["rollers_per_race"]),
+            jnp.array([R for R, _ in frames]),
+            jnp.array([v for _, v in frames]),
+            sphere_radius=lay["sphere_radius_m"],
+            wheel_radii=jnp.array(col("radius_m", 0.0)),
+            roller_angles=jnp.radians(jnp.array(col("roller_angle_deg", 90.0))),
+            race_types=tuple(col("race", "single", str)),
+            race_offsets=jnp.array(col("race_offset_m", 0.0)),
+            roller_radii=jnp.array(col("roller_radius_m", 0.0)),
+            rollers_per_race=jnp.array(col("rollers_per_race", 8.0)),
         )
     except ValueError as e:
         raise ConfigError(f"invalid layout: {e}") from e
 
 
 def layout_to_dict(layout: Layout) -> dict:
-    """JSON/TOML-friendly description of a layout (inverse of `layout_from_dict`)."""
+    """The `[layout]` and `[[wheel]]` tables of a layout (inverse of `layout_from_dict`)."""
     return {
         "layout": {"sphere_radius_m": float(layout.sphere_radius)},
         "wheel": [

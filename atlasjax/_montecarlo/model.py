@@ -21,7 +21,8 @@ Each sample yields the metrics of `metric_names(scenario)`:
 - statics: the smallest static normal force (eq. 3.37 at rest; 0 without gravity or preload);
 - simulation (`simulate`, ch. 3): peak sphere-centre displacement, its elastic part, the
   required preload (eqs. 3.45-3.46), the minimum kinetic-slip margin;
-- a status (`STATUS_MESSAGES`): simulation failures, a singular layout, or non-finite values.
+- a status (`atlasjax._status.Status`): simulation failures, a singular layout, or non-finite
+  values.
 
 Everything here is jit/vmap/grad-safe; execution (chunking, sharding, checkpoints, files) is
 in `run.py`, `summary.py` and `outputs.py`.
@@ -44,21 +45,17 @@ from .._layout import contact_frame, layout_angles
 from .._metrics import transmission_effectiveness
 from .._params import PlatformParams
 from .._simulate import constant_speed_drive, simulate
+from .._status import Status
+from .._status import status_message as _status_message
 
 DISTRIBUTIONS = ("normal", "uniform", "truncated_normal")
 
-STATUS_OK = 0
-STATUS_SIM_NONFINITE = 1
-STATUS_SIM_UNSTABLE = 2
-STATUS_SINGULAR = 3
-STATUS_NONFINITE = 4
-STATUS_MESSAGES = {
-    STATUS_OK: "ok",
-    STATUS_SIM_NONFINITE: "simulation: non-finite state",
-    STATUS_SIM_UNSTABLE: "simulation: unstable vibration model (negative stiffness)",
-    STATUS_SINGULAR: "kinematics: singular layout (the no-slip condition fails)",
-    STATUS_NONFINITE: "non-finite parameter or metric",
-}
+# the shared status codes (`atlasjax._status.Status`); a sample's `sim_status` and
+# `kinematic_status` keep the layer that failed
+STATUS_OK = int(Status.OK)
+STATUS_SIM_NONFINITE = STATUS_NONFINITE = int(Status.NONFINITE)
+STATUS_SIM_UNSTABLE = int(Status.UNSTABLE)
+STATUS_SINGULAR = int(Status.SINGULAR)
 
 KINEMATIC_METRICS = (
     "slip_indicator",
@@ -559,9 +556,11 @@ def nominal_sensitivities(model: UncertaintyModel, scenario: Scenario):
     return m0, st0, G * model.variate_std()[None, :]
 
 
-def status_message(code) -> str:
-    """Human-readable message for a Monte Carlo sample status."""
-    return STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
+def status_message(code, sim_status=0) -> str:
+    """Human-readable message for a Monte Carlo sample status (`Status`), naming the
+    simulation when it is the layer that failed (`sim_status` ≠ 0)."""
+    msg = _status_message(code)
+    return f"simulation: {msg}" if int(sim_status) != 0 and int(code) != 0 else msg
 
 
 def rank(x: np.ndarray) -> np.ndarray:

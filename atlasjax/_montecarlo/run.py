@@ -48,6 +48,8 @@ class MonteCarloConfig:
     - `sensitivities`: compute gradient-based sensitivities at the nominal.
     - `devices`: number of devices to shard each chunk over (None: all devices).
     - `description`: the parsed configuration, echoed in summary.json.
+    - `checks`: the pre-run estimate and the roller-pass resolution (`_config/limits.py`),
+      echoed in summary.json.
     """
 
     model: mc.UncertaintyModel
@@ -58,6 +60,7 @@ class MonteCarloConfig:
     sensitivities: bool = True
     devices: int | None = None
     description: dict = field(default_factory=dict)
+    checks: dict = field(default_factory=dict)
 
 
 _AXIS = "samples"

@@ -51,7 +51,7 @@ def summarize(result: MonteCarloResult, config: MonteCarloConfig, sens, timing) 
         {
             "index": int(result.index[i]),
             "status": int(result.status[i]),
-            "message": mc.status_message(result.status[i]),
+            "message": mc.status_message(result.status[i], result.sim_status[i]),
             "sim_status": int(result.sim_status[i]),
             "kinematic_status": int(result.kinematic_status[i]),
             "parameters": {
@@ -112,6 +112,9 @@ def summarize(result: MonteCarloResult, config: MonteCarloConfig, sens, timing) 
         if sens is not None:
             predicted[name] = _f(np.sqrt(np.sum(sens[2][j] ** 2)))
     return {
+        "contacts": contacts(result, ok),
+        "resolution": config.checks.get("roller_pass", {"status": 0, "message": "not simulated"}),
+        "estimate": {k: v for k, v in config.checks.items() if k != "roller_pass"},
         "samples_requested": int(config.samples),
         "samples_completed": int(n),
         "complete": bool(result.complete),
@@ -141,3 +144,31 @@ def summarize(result: MonteCarloResult, config: MonteCarloConfig, sens, timing) 
         "timing": timing,
         "config": config.description,
     }
+
+
+def contacts(result: MonteCarloResult, ok) -> dict:
+    """Do the samples hold their contacts? In words, from the kinetic-slip margin
+    μᵢNᵢ − |fᵢ| (negative: the sphere slips on a wheel) of the successful samples."""
+    if "min_slip_margin_n" not in result.metric_names:
+        return {"message": "not simulated: the slip margin is not known"}
+    v = result.metric("min_slip_margin_n")[ok]
+    v = v[np.isfinite(v)]
+    if len(v) == 0:
+        return {"message": "no successful sample"}
+    slipping = int(np.sum(v < 0))
+    out = {"slipping": slipping, "samples": int(len(v)), "min_margin_n": _f(np.min(v))}
+    if slipping == 0:
+        out["message"] = (
+            f"every sample holds its contacts (smallest kinetic-slip margin {np.min(v):.4g} N)"
+        )
+        return out
+    need = result.metric("required_preload_n")[ok]
+    need = need[np.isfinite(need)]
+    q = float(np.percentile(need, 95)) if len(need) else math.nan
+    out["message"] = (
+        f"SLIP: {slipping} of {len(v)} samples ({slipping / len(v):.0%}) slip on their wheels "
+        f"(kinetic-slip margin down to {np.min(v):.4g} N); their peak displacements are those of "
+        f"a platform that loses traction. Carry the sphere on the wheels (gravity) or preload "
+        f"it: 95 % of the samples need at most {q:.4g} N along the preload direction"
+    )
+    return out

@@ -56,7 +56,7 @@ def result_dict(problem, res, cfg, timing) -> dict:
         }
     f0 = float(np.asarray(res.history["value"])[0, 0]) if len(res.history["value"]) else None
     return {
-        "study": cfg.get("study", "custom"),
+        "study": cfg.get("optimize", {}).get("study", "custom"),
         "objective": {"before": f0, "after": res.value},
         "terms": terms,
         "diagnostics": {
@@ -90,7 +90,7 @@ def space_unit(kind):
 def vibration_traces(problem, res, cfg):
     """|ΔR|(t) of every vibration motion of the duty cycle, from the duty cycle's second
     initial phase sample (a generic roller phase; sample 0 has all rollers aligned), for
-    `trace_t1_s`, before and after. One compile (the motions are vmapped)."""
+    `trace_t_end_s`, before and after. One compile (the motions are vmapped)."""
     import jax
     import jax.numpy as jnp
     import numpy as np
@@ -99,7 +99,7 @@ def vibration_traces(problem, res, cfg):
     from .._simulate import constant_speed_drive, simulate
 
     duty = problem.objective.duty
-    t1 = float(cfg["duty_cycle"].get("trace_t1_s", 1.0))
+    t1 = float(cfg["optimize"]["duty_cycle"].get("trace_t_end_s", 1.0))
     k = min(1, duty.vibration_phases.shape[0] - 1)
     phase = duty.vibration_phases[k]
 

@@ -9,12 +9,48 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+from pathlib import Path
 
 from .._errors import ConfigError
 
 #: Preferred order of subcommands in `atlasjax --help`; others follow alphabetically.
-ORDER = ["optimize", "kinematics", "simulate", "montecarlo", "reproduce", "export_mjcf", "validate"]
+ORDER = [
+    "optimize",
+    "kinematics",
+    "simulate",
+    "montecarlo",
+    "config",
+    "reproduce",
+    "export_mjcf",
+    "validate",
+]
+#: Compilations shorter than this are not written to the persistent cache.
+CACHE_MIN_COMPILE_S = 0.1
+
+
+def compile_cache_dir() -> Path:
+    """Where the CLI keeps compiled programs: `ATLASJAX_CACHE_DIR`, else
+    `$XDG_CACHE_HOME/atlasjax/jax` (default `~/.cache/atlasjax/jax`)."""
+    if os.environ.get("ATLASJAX_CACHE_DIR"):
+        return Path(os.environ["ATLASJAX_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "atlasjax" / "jax"
+
+
+def enable_compile_cache(off: bool = False) -> Path | None:
+    """Turn on JAX's persistent compilation cache (a second run of a command loads its
+    compiled programs instead of compiling them), unless `off` (`--no-compile-cache`) or
+    the environment variable `ATLASJAX_NO_COMPILE_CACHE` is set to anything but 0."""
+    if off or os.environ.get("ATLASJAX_NO_COMPILE_CACHE", "0") not in ("", "0"):
+        return None
+    import jax
+
+    d = compile_cache_dir()
+    jax.config.update("jax_compilation_cache_dir", str(d))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", CACHE_MIN_COMPILE_S)
+    return d
 
 
 def _subcommand_modules():
@@ -39,6 +75,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for mod in _subcommand_modules():
         importlib.import_module(mod).register(sub)
+    for p in sub.choices.values():
+        p.add_argument(
+            "--no-compile-cache",
+            action="store_true",
+            help="do not use the persistent compilation cache (also: environment variable "
+            "ATLASJAX_NO_COMPILE_CACHE=1; its folder: ATLASJAX_CACHE_DIR, default "
+            "~/.cache/atlasjax/jax)",
+        )
     return parser
 
 
@@ -48,6 +92,8 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
+    if args.command not in ("config",) and not getattr(args, "cache", None):
+        enable_compile_cache(args.no_compile_cache)
     try:
         return int(args.func(args) or 0)
     except ConfigError as e:

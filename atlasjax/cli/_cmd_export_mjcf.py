@@ -2,8 +2,8 @@
 
 Without arguments: the thesis' chapter-4 Atlas platform (40° elevation, standard wheels:
 R = 1.22 m, r_b = 7.58 cm, 14 rollers, η = 0.4485, M_s = 5 kg; `aj.thesis_atlas_params`).
-`--config` takes the same TOML file as `atlasjax simulate` (docs/config.md; its `[drive]`
-and `[run]` tables are read but unused here). The model conventions are those of
+`--config` takes the same TOML file as every command (docs/config.md); only its platform
+tables are used here. The model conventions are those of
 `atlasjax._export.mjcf` (docs/validation.md).
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .._config.platform import load_simulation_config
+from .._config.platform import load_config
 from .._errors import ConfigError
 from .._export.mjcf import to_mjcf_with_info
 from .._params import thesis_atlas_params
@@ -50,7 +50,7 @@ def register(sub):
 
 def run(args) -> int:
     if args.config is not None:
-        params = load_simulation_config(args.config).params
+        params = load_config(args.config).params
         source = args.config
     else:
         params = thesis_atlas_params()

@@ -8,7 +8,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _kinematics as K
-from .._config.layout import layout_from_dict, load_toml, preset_layout
+from .._config.layout import load_toml, preset_layout
+from .._config.platform import resolve
 from .._errors import ConfigError
 from .._metrics import transfer_ratio, transmission_effectiveness
 from ._output import dump_json, format_matrix, parse_float_list
@@ -47,10 +48,13 @@ def register(sub):
         help="wheel speeds ω [rad/s] for Ω, slip and ξ",
     )
     p.add_argument(
+        "--config",
         "--layout",
+        dest="layout",
         default=None,
         metavar="FILE.toml",
-        help="layout file (schema: docs/config.md, example: examples/)",
+        help="config or layout file (schema: docs/config.md; its [layout]/[[wheel]] tables, "
+        "and its [drive] constant speeds unless --wheel-speeds)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -89,7 +93,9 @@ def run(args) -> int:
     if args.layout is not None:
         if args.preset or args.elevation is not None or args.roller_angle is not None:
             raise ConfigError("give either --layout or --preset/--elevation/--roller-angle.")
-        layout = layout_from_dict(load_toml(args.layout))
+        raw = load_toml(args.layout)
+        layout = resolve(raw, source=args.layout).layout
+        drive = raw.get("drive", {})
     else:
         name = args.preset or "atlas"
         elev = args.elevation
@@ -97,6 +103,9 @@ def run(args) -> int:
             elev = 40.0
         layout = preset_layout(name, elevation_deg=elev, roller_angle_deg=args.roller_angle)
     speeds = None
+    if args.layout is not None and args.wheel_speeds is None and "constant" in drive:
+        if drive.get("mode", "speed") == "speed":
+            speeds = [float(v) for v in drive["constant"]]
     if args.wheel_speeds is not None:
         speeds = parse_float_list(args.wheel_speeds, "--wheel-speeds")
         if len(speeds) != layout.num_wheels:

@@ -6,8 +6,8 @@ import math
 import os
 import sys
 
-from .._config.layout import load_toml
 from .._config.montecarlo import config_from_dict, default_config_dict
+from .._config.platform import load_config, resolve
 from .._errors import ConfigError
 from .._montecarlo.run import run_montecarlo
 from ._output import dump_json, ensure_dir
@@ -22,7 +22,13 @@ def register(sub):
         "quantiles, failures and parameter importance. Without --config: the Atlas "
         "demonstrator with the documented default tolerances (docs/montecarlo.md).",
     )
-    p.add_argument("--config", default=None, metavar="FILE.toml", help="study definition")
+    p.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE.toml",
+        help="platform and [montecarlo] study (docs/config.md; without [montecarlo]: the "
+        "default tolerances); --samples, --chunk-size and --seed override it",
+    )
     p.add_argument("--samples", type=int, default=None, metavar="N", help="number of samples")
     p.add_argument(
         "--chunk-size", type=int, default=None, metavar="N", help="samples per vmapped chunk"
@@ -95,7 +101,7 @@ def run(args) -> int:
         # when scipy.linalg is first loaded, i.e. at the first linear solve.
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     _initialize_distributed(args)
-    cfg = load_toml(args.config) if args.config else default_config_dict()
+    cfg = load_config(args.config) if args.config else resolve(default_config_dict())
     config = config_from_dict(cfg, samples=args.samples, chunk_size=args.chunk_size, seed=args.seed)
     out = ensure_dir(args.out)
     res = run_montecarlo(config, out, resume=args.resume, progress=not args.no_progress)
@@ -153,6 +159,9 @@ def _print_table(s):
             f"{m:30s} {_fmt(nom.get(m)):>11s} {_fmt(q.get('5%')):>11s} {_fmt(q.get('50%')):>11s} "
             f"{_fmt(q.get('95%')):>11s} {_fmt(st.get('std')):>11s}  {', '.join(top)}"
         )
+    print(f"contacts: {s['contacts']['message']}")
+    if s.get("resolution", {}).get("status"):
+        print(f"time step: {s['resolution']['message']}")
     f = s["failures"]
     print(f"failed members: {f['count']}" + (f" ({f['fraction']:.2%})" if f["count"] else ""))
     for code, e in f["by_status"].items():

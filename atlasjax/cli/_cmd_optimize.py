@@ -7,37 +7,24 @@ tilt and shared contact stiffness and damping, for the documented duty cycle of
 optimize/README.md, under the collision, rest-on-wheels and σ_min constraints. The same
 study is `examples/optimize_flagship.toml`.
 
-Config tables (TOML; every key optional, unknown keys are an error):
-
-- `[platform]`: `preset` ("thesis_atlas" | "thesis_orthogonal" | "layout", the last taking
-  `[layout]`/`[[wheel]]` tables as in docs/config.md), `elevation_deg`, `wheel`
-  ("standard" | "mecanum"), `eta`, `num_rollers`, `vibration_model`, and physical values
-  with units in the name (`contact_stiffness_n_per_m`, `contact_damping_n_s_per_m`,
-  `mount_stiffness_n_per_m`, `mount_damping_n_s_per_m`, `sphere_mass_kg`,
-  `wheel_mass_kg`, `friction`, `gravity_m_per_s2`, `preload_n`).
-- `[variables]`: kind = "tied" | "all" | [wheel indices] | false (kinds of
-  `atlasjax._optimize.design.KINDS`); replaces the flagship's table.
-- `[ties]`: kind = "all" | [[wheels], ...]; replaces the flagship's table.
-- `[bounds]`: `<kind>_<unit>` = [lo, hi] with unit deg, m, n_per_m, n_s_per_m or none
-  (`roundness`); merged over the flagship's.
-- `[duty_cycle]`, `[constraints]`, `[optimizer]`: merged key by key (see `FLAGSHIP`).
-- `[objective]`: term = weight (replaces the flagship's), `normalise`, and
-  `[objective.options]` term = {option = value}.
+`--config FILE` runs the file's platform (the same tables as every command, merged onto
+its `preset`) with its `[optimize]` section merged over the flagship study (docs/config.md,
+"[optimize]"); `--steps` overrides `[optimize.optimizer] steps`.
 
 Writes to `--out` (default `optimize_out`): `result.json`, `history.csv`,
 `convergence.png`, `layout.png`, `vibration.png`, `report.md`, the checkpoint, and
-`config_used.json`. Exit codes: 0 ok; 2 bad input (message names the key); 3 non-finite
-objective (message names term and variables; the last good checkpoint is kept).
+`config_used.toml` (reloadable with `--config`). Exit codes: 0 ok; 2 bad input (message
+names the key); 3 non-finite objective (message names term and variables; the last good
+checkpoint is kept).
 """
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 
-from .._config.layout import load_toml
-from .._config.optimize import build_study, merge_config
+from .._config.optimize import FLAGSHIP, build_study
+from .._config.platform import dumps_toml, load_config, resolve
 from .._errors import ConfigError
 from ._output import dump_json, ensure_dir
 
@@ -71,13 +58,11 @@ def register(sub):
 
 def run(args) -> int:
     t_start = time.perf_counter()
-    user = load_toml(args.config) if args.config else None
-    cfg = merge_config(user)
-    if args.steps is not None:
-        if args.steps < 1:
-            raise ConfigError(f"`--steps` must be >= 1, got {args.steps}.")
-        cfg["optimizer"]["steps"] = int(args.steps)
-    problem, opt = build_study(cfg)
+    if args.steps is not None and args.steps < 1:
+        raise ConfigError(f"`--steps` must be >= 1, got {args.steps}.")
+    config = load_config(args.config) if args.config else resolve(FLAGSHIP)
+    problem, opt, study = build_study(config, steps=args.steps)
+    cfg = {**config.echo(), "optimize": study}
     import numpy as np
 
     from .._optimize.report import report_markdown, result_dict, vibration_traces, write_plots
@@ -112,7 +97,7 @@ def run(args) -> int:
     timing["total"] = time.perf_counter() - t_start
     result = result_dict(problem, res, cfg, timing)
     dump_json(result, out / "result.json")
-    (out / "config_used.json").write_text(json.dumps(cfg, indent=2) + "\n")
+    (out / "config_used.toml").write_text(dumps_toml(cfg))
     (out / "report.md").write_text(report_markdown(result, files))
     if args.json:
         print(dump_json(result))

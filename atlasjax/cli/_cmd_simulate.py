@@ -29,6 +29,8 @@ import jax
 import numpy as np
 from tqdm import tqdm
 
+from .._config.check import simulation_checks
+from .._config.limits import contacts_verdict, roller_pass
 from .._config.platform import SIM_PRESETS, dumps_toml, load_simulation_config
 from .._errors import ConfigError
 from .._kinematics import no_slip_condition
@@ -274,6 +276,7 @@ def run(args) -> int:
     with tqdm(total=len(phases), desc="simulate", unit="phase", disable=None) as bar:
         bar.set_postfix_str(phases[0])
         cfg = load_simulation_config(args.config, preset=args.preset, t_end=args.t_end)
+        checks = simulation_checks(cfg)  # refuses a run out of reach before compiling
         params, drive, rs = cfg.params, cfg.drive, cfg.run
         bar.update(1)
 
@@ -298,6 +301,11 @@ def run(args) -> int:
         out = ensure_dir(args.out)
         status = int(res.status)
         traj = res.trajectory
+        rp = checks.get("roller_pass") or roller_pass(
+            np.asarray(traj.wheel_speeds), params.shape.num_rollers, rs.dt_s
+        )
+        if status == 0 and rp["status"]:
+            status = rp["status"]  # the vibration result describes dt, not the platform
         cols = timeseries_columns(traj, params.num_wheels)
         csv, npz = write_timeseries(out, cols)
         (out / "config_used.toml").write_text(dumps_toml(cfg.echo()))
@@ -319,7 +327,12 @@ def run(args) -> int:
             "preset": cfg.preset,
             "config_file": cfg.source,
             "status": status,
-            "status_message": simulation_status_message(status),
+            "status_message": rp["message"]
+            if status == rp["status"] and status
+            else simulation_status_message(status),
+            "roller_pass_hz": rp["roller_pass_hz"],
+            "steps_per_roller_pass": rp["steps_per_roller_pass"],
+            "contacts": contacts_verdict(res.min_slip_margin_n, res.required_preload_n),
             "peak_displacement_m": res.peak_displacement_m,
             "peak_elastic_displacement_m": res.peak_elastic_displacement_m,
             "smooth_peak_displacement_m": res.smooth_peak_displacement_m,
@@ -384,6 +397,10 @@ def run(args) -> int:
     return 0
 
 
+def _num(x) -> str:
+    return "nan" if x is None else f"{float(x):.6g}"
+
+
 def _print_summary(s: dict, out: Path) -> None:
     def mm(x):
         x = float(x)
@@ -404,8 +421,9 @@ def _print_summary(s: dict, out: Path) -> None:
         f"ripple peak {s['rate_ripple_peak_percent']:.4g} %, "
         f"peak-to-peak {s['rate_ripple_p2p_percent']:.4g} %"
     )
-    print(f"min kinetic-slip margin:        {float(s['min_slip_margin_n']):.6g} N")
-    print(f"required preload:               {float(s['required_preload_n']):.6g} N")
+    print(f"min kinetic-slip margin:        {_num(s['min_slip_margin_n'])} N")
+    print(f"contacts:                       {s['contacts']}")
+    print(f"required preload:               {_num(s['required_preload_n'])} N")
     print(
         "natural frequencies [Hz]:       "
         + (", ".join(f"{v:.4g}" for v in f) if f.size else "none (rigid)")

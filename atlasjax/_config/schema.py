@@ -1,0 +1,695 @@
+"""The one configuration schema of every command, declared once with pydantic.
+
+A file describes a **platform** (`[layout]`/`[[wheel]]`, `[wheel_shape]`, `[platform]`,
+`[drive]`, `[run]`), merged onto a base `preset`, and optionally **study sections** on top
+(`[optimize]`, `[montecarlo]`). Every key carries its unit in its name (`_kg`, `_m`,
+`_n_per_m`, `_s`, ...; `unit_of`). docs/config.md's key tables and
+docs/atlasjax.schema.json are generated from these classes (`docs/scripts/config_docs.py`).
+
+Why pydantic (v2): the declaration is ordinary typed classes, from which it builds both the
+validator and a JSON Schema that editors use for TOML completion (taplo, VS Code Even
+Better TOML); it is widely used and maintained, and its errors carry the location of the
+bad value, which `config_error` turns into "[table] `key` ..." messages. The physical
+checks (finite, positive, η in [0, 1], ...) are small validators shared by all tables.
+Checks that need the layout (one value per wheel) or several keys at once are made where
+the tables become core objects (`build.py`).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import ValidationInfo as Info
+from pydantic_core import PydanticCustomError
+
+from .._errors import ConfigError
+from .._params import CLOSURE_SIGNS, EXCITATION_FORMS, VIBRATION_MODELS
+from .._schedule import INTERPOLATIONS
+from .._simulate import DRIVE_MODES
+
+#: Unit of a key from its suffix (longest suffix first); keys without one are unitless.
+UNIT_SUFFIXES = (
+    ("_n_s_per_m", "N s/m"),
+    ("_n_per_m", "N/m"),
+    ("_m_per_s2", "m/s²"),
+    ("_rad_s2", "rad/s²"),
+    ("_rad_s", "rad/s"),
+    ("_kg_m2", "kg m²"),
+    ("_kg", "kg"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_pct", "%"),
+    ("_m", "m"),
+    ("_n", "N"),
+    ("_s", "s"),
+)
+
+
+def unit_of(key: str) -> str:
+    return next((u for s, u in UNIT_SUFFIXES if key.endswith(s)), "-")
+
+
+def strip_unit(key: str) -> str:
+    return next((key[: -len(s)] for s, _ in UNIT_SUFFIXES if key.endswith(s)), key)
+
+
+# ------------------------------------------------------------------------- value checks
+def _fail(msg: str):
+    raise PydanticCustomError("value", msg)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, np.ndarray) and v.ndim == 0:
+        return repr(float(v))
+    if isinstance(v, np.ndarray):
+        return np.array2string(v, separator=", ", threshold=20)
+    return repr(v)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _array(v) -> np.ndarray:
+    def ok(x):
+        return _is_number(x) or (isinstance(x, list) and all(ok(y) for y in x))
+
+    if not ok(v):
+        _fail(f"must be a number or a list of numbers, got {v!r}.")
+    try:
+        return np.asarray(v, dtype=float)
+    except ValueError:  # ragged nested lists
+        _fail(f"has rows of different lengths: {v!r}.")
+
+
+CHECKS = {
+    "finite": (lambda a: True, ""),
+    "pos": (lambda a: np.all(a > 0), "must be positive{u}"),
+    "nonneg": (lambda a: np.all(a >= 0), "must be non-negative{u}"),
+    "unit": (lambda a: np.all((a >= 0) & (a <= 1)), "must lie in [0, 1]"),
+    "ge1": (lambda a: np.all(a >= 1), "must be at least 1"),
+}
+
+
+def _checked(a: np.ndarray, check: str, key: str) -> np.ndarray:
+    if not np.all(np.isfinite(a)):
+        _fail(f"must be finite (no NaN or inf), got {_fmt(a)}.")
+    ok, msg = CHECKS[check]
+    if not ok(a):
+        u = unit_of(key)
+        _fail(msg.format(u=f" {u}" if u != "-" else "") + f", got {_fmt(a)}.")
+    return a
+
+
+def _scalar(check):
+    def f(v, info: Info):
+        a = _array(v)
+        if a.ndim != 0:
+            _fail(f"must be a single number, got {v!r}.")
+        return float(_checked(a, check, info.field_name))
+
+    return f
+
+
+def _per_wheel(check):
+    def f(v, info: Info):
+        a = _array(v)
+        if a.ndim > 1:
+            _fail("must be a number or a list with one number per wheel.")
+        return _checked(a, check, info.field_name).tolist()
+
+    return f
+
+
+def _vector(n):
+    def f(v, info: Info):
+        a = _array(v)
+        if a.shape != (n,):
+            _fail(f"must be a list of {n} numbers, got {v!r}.")
+        return _checked(a, "finite", info.field_name).tolist()
+
+    return f
+
+
+def _list(v, info: Info):
+    a = _array(v)
+    if a.ndim != 1 or a.shape[0] == 0:
+        _fail(f"must be a non-empty list of numbers, got {v!r}.")
+    return _checked(a, "finite", info.field_name).tolist()
+
+
+def _rows(v, info: Info):
+    """A list of numbers or of rows (row lengths are checked where the times are known)."""
+    if isinstance(v, list) and v and all(isinstance(r, list) for r in v):
+        return [_checked(_array(r), "finite", info.field_name).tolist() for r in v]
+    return _checked(_array(v), "finite", info.field_name).tolist()
+
+
+def _integer(check):
+    def f(v, info: Info):
+        if isinstance(v, float) and v.is_integer():
+            v = int(v)
+        if not (isinstance(v, int) and not isinstance(v, bool)):
+            _fail(f"must be an integer, got {v!r}.")
+        _checked(np.asarray(float(v)), check, info.field_name)
+        return v
+
+    return f
+
+
+def _inertia(v, info: Info):
+    a = _checked(_array(v), "finite", info.field_name)
+    if a.ndim == 0:
+        a = float(a) * np.eye(3)
+    elif a.shape == (3,):
+        a = np.diag(a)
+    elif a.shape != (3, 3):
+        _fail(f"must be a number, 3 principal values or a 3x3 matrix, got shape {a.shape}.")
+    if not np.allclose(a, a.T, rtol=1e-12, atol=1e-12 * np.max(np.abs(a))):
+        _fail(f"must be symmetric, got {_fmt(a)}.")
+    if np.min(np.linalg.eigvalsh(a)) <= 0:
+        _fail(f"must be positive definite, got {_fmt(a)}.")
+    return v
+
+
+def _strict_bool(v):
+    if not isinstance(v, bool):
+        _fail(f"must be true or false, got {v!r}.")
+    return v
+
+
+def _choice(options):
+    def f(v):
+        if v not in options:
+            _fail(f"must be one of {', '.join(map(repr, options))}, got {v!r}.")
+        return v
+
+    return f
+
+
+def _string(v):
+    if not isinstance(v, str):
+        _fail(f"must be a string, got {v!r}.")
+    return v
+
+
+#: Marks a per-wheel key (one number or one per wheel; its length is checked on build).
+PER_WHEEL = "per-wheel"
+
+
+def Number(check="finite"):  # noqa: N802 (a type factory)
+    return Annotated[float, BeforeValidator(_scalar(check))]
+
+
+def PerWheel(check="finite"):  # noqa: N802
+    return Annotated[float | list[float], BeforeValidator(_per_wheel(check)), PER_WHEEL]
+
+
+def Int(check="finite"):  # noqa: N802
+    return Annotated[int, BeforeValidator(_integer(check))]
+
+
+def Choice(*options):  # noqa: N802
+    return Annotated[Literal[options], BeforeValidator(_choice(options))]
+
+
+Vec3 = Annotated[list[float], BeforeValidator(_vector(3)), Field(min_length=3, max_length=3)]
+Vec4 = Annotated[list[float], BeforeValidator(_vector(4)), Field(min_length=4, max_length=4)]
+NumList = Annotated[list[float], BeforeValidator(_list)]
+Rows = Annotated[list[list[float]] | list[float], BeforeValidator(_rows)]
+Inertia = Annotated[float | list[float] | list[list[float]], BeforeValidator(_inertia)]
+Bool = Annotated[bool, BeforeValidator(_strict_bool)]
+Str = Annotated[str, BeforeValidator(_string)]
+
+
+def key(doc: str, default: str = "-", value=None):
+    """A documented key: `doc` (meaning, thesis equation), `default` as documented (the
+    value a key takes when neither the file nor its preset sets it); `value` is the
+    model's default (None: absent, the builder's default applies)."""
+    return Field(value, description=doc, json_schema_extra={"x-default": default})
+
+
+class Table(BaseModel):
+    """A TOML table: unknown keys are an error that lists the allowed ones."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, v):
+        if not isinstance(v, dict):
+            raise PydanticCustomError("table", "@ must be a table.")
+        unknown = sorted(set(v) - set(cls.model_fields))
+        if unknown:
+            listed = ", ".join(repr(k) for k in unknown)
+            raise PydanticCustomError(
+                "table",
+                f"unknown key(s) {listed} in @; allowed: {', '.join(sorted(cls.model_fields))}.",
+            )
+        return v
+
+    @classmethod
+    def keys(cls) -> set[str]:
+        return set(cls.model_fields)
+
+    def given(self) -> dict:
+        """The keys the file (or its preset) set, validated."""
+        return self.model_dump(exclude_none=True)
+
+
+# ------------------------------------------------------------------------- the platform
+class LayoutTable(Table):
+    """`[layout]`: a built-in layout (no `[[wheel]]` tables) or the sphere of a wheel list."""
+
+    preset: Choice("orthogonal", "atlas", "collinear", "orthogonal6", "atlas_demonstrator") = key(
+        "`orthogonal` (eqs. 2.37-2.43), `atlas` (eqs. 2.44-2.49), `collinear` (eqs. "
+        "2.99-2.100), `orthogonal6` (eqs. 2.101-2.110), `atlas_demonstrator` (dual race, "
+        "§2.2.2); required unless `[[wheel]]` tables are given"
+    )
+    sphere_radius_m: Number("pos") = key(
+        "sphere radius R; required with `[[wheel]]` tables; ignored by `atlas_demonstrator` "
+        "(R = 0.15 m)",
+        "preset's (1.22 orthogonal/atlas, 1.0 collinear/orthogonal6)",
+    )
+    wheel_radius_m: Number("pos") = key(
+        "wheel radius rᵢ of all wheels of a preset; ignored by `atlas_demonstrator`",
+        "preset's (0.0758 orthogonal/atlas, 0.05 collinear/orthogonal6)",
+    )
+    elevation_deg: Number() = key("Atlas elevation θ below the equator (atlas presets only)", "40")
+    roller_angle_deg: Number() = key(
+        "roller angle α of all wheels (orthogonal and atlas presets only): 90 standard, 45 Mecanum",
+        "90",
+    )
+    convention: Choice("2.44", "2.94") = key(
+        'Atlas convention: `"2.44"` (eqs. 2.44-2.47) or `"2.94"` (eqs. 2.94-2.96, '
+        "docs/model.md F1)",
+        '`"2.44"`',
+    )
+
+
+class WheelTable(Table):
+    """`[[wheel]]`: one table per wheel (at least three; they replace the preset's)."""
+
+    azimuth_deg: Number() = key("azimuth of the contact point R̂ᵢ about z", "required\\*")
+    latitude_deg: Number() = key(
+        "latitude of R̂ᵢ (negative below the equator; Atlas elevation θ ⇒ −θ)", "required\\*"
+    )
+    tilt_deg: Number() = key(
+        "actuation direction v̂ᵢ in the tangent plane: 0 = local east, 90 = local north", "0"
+    )
+    contact_dir: Vec3 = key("\\*instead of the angles: unit vector R̂ᵢ (with `actuation_dir`)")
+    actuation_dir: Vec3 = key("unit vector v̂ᵢ ⟂ R̂ᵢ (with `contact_dir`)")
+    radius_m: Number("pos") = key("wheel radius rᵢ", "required")
+    roller_angle_deg: Number() = key("roller angle αᵢ (eq. 2.113)", "90")
+    race: Choice("single", "dual", "triple") = key(
+        "`single`, `dual` or `triple` race", '`"single"`'
+    )
+    race_offset_m: Number("nonneg") = key("distance d between races (eq. 2.59)", "0")
+    roller_radius_m: Number("nonneg") = key("race roller radius r_r (eq. 2.59)", "0")
+    rollers_per_race: Number("ge1") = key("rollers N on one race (a dual-race wheel has 2N)", "8")
+
+
+class WheelShapeTable(Table):
+    """`[wheel_shape]`: eqs. 3.4-3.11 (standard) or 4.1-4.6 (Mecanum)."""
+
+    kind: Choice("standard", "mecanum") = key(
+        '"standard" (eqs. 3.4-3.11) or "mecanum" (45° rollers, eqs. 4.1-4.6)', '"standard"'
+    )
+    profile: Choice("geometric", "thesis", "half_sine") = key(
+        'standard wheels only: "geometric" (contact envelope of barrel rollers on the rim '
+        "circle: the sphere rests on the roller edges in a gap; docs/model.md F19), "
+        '"thesis" (printed eq. 3.11, dip then bump above r_b) or "half_sine" (single sine '
+        "dip)",
+        '"geometric"',
+    )
+    fillet_radius_m: PerWheel("nonneg") = key(
+        'standard wheels, profile "geometric" only: radius of the rounded roller ends '
+        "(0 = sharp ends)",
+        "0",
+    )
+    num_rollers: PerWheel("ge1") = key(
+        "rollers per wheel nᵢ (may be fractional: a design variable)",
+        "14 (standard), 16 (mecanum)",
+    )
+    roundness: PerWheel("unit") = key(
+        "standard wheels only: roundness ratio η = θ_s/(θ_s + θ_b) in [0, 1] (eq. 3.10)",
+        "0.4485",
+    )
+    base_radius_m: PerWheel("pos") = key(
+        "maximal wheel radius r_b (eq. 3.6)", "the layout's wheel radii"
+    )
+    roller_radius_m: PerWheel("pos") = key(
+        "mecanum wheels only: roller radius r_r (eq. 4.1; an assumption, docs/model.md F8)",
+        "0.009",
+    )
+
+
+class PlatformTable(Table):
+    """`[platform]`: every `PlatformParams` field (the `make_params` keyword is the key
+    without its unit suffix; defaults are `make_params`')."""
+
+    sphere_mass_kg: Number("pos") = key("sphere mass M_s (eqs. 3.37, 3.41)", "5.0")
+    platform_mass_kg: Number("nonneg") = key(
+        "linear (XYZ) platform mass M_l, wheels excluded (eq. 3.38)", "5.0"
+    )
+    wheel_mass_kg: PerWheel("pos") = key("wheel masses mᵢ (eqs. 3.38, 3.42)", "0.25")
+    wheel_inertia_kg_m2: PerWheel("pos") = key(
+        "wheel moments of inertia I_wᵢ about the axle (eq. 3.39)", "½ mᵢ rᵢ² (solid disc)"
+    )
+    sphere_inertia_kg_m2: Inertia = key(
+        "sphere inertia tensor [I_s] about the geometric centre, body frame (eq. 3.40): a "
+        "scalar (isotropic), 3 principal values (diagonal) or a symmetric positive-definite "
+        "3x3 matrix",
+        "⅔ M_s R² 𝟙 (thin shell)",
+    )
+    com_offset_m: Vec3 = key(
+        "centre of mass of the sphere relative to its geometric centre, body frame",
+        "[0, 0, 0]",
+    )
+    contact_stiffness_n_per_m: PerWheel("nonneg") = key(
+        "sphere-wheel contact stiffness Kᵢ (eq. 3.41); ignored when `rigid_contact`",
+        "188208.0",
+    )
+    contact_damping_n_s_per_m: PerWheel("nonneg") = key(
+        "contact damping Cᵢ (eq. 3.41); the thesis uses 0, 8500 and 20000", "0.0"
+    )
+    mount_stiffness_n_per_m: PerWheel("nonneg") = key(
+        "wheel mount stiffness kᵢ (eq. 3.42; not in the thesis, docs/model.md F9); ignored "
+        "when `rigid_mount`",
+        "200000.0",
+    )
+    mount_damping_n_s_per_m: PerWheel("nonneg") = key(
+        "wheel mount damping cᵢ (eq. 3.42; docs/model.md F9)", "50.0"
+    )
+    closure_stiffness_n_per_m: PerWheel("nonneg") = key(
+        "kinematic closure stiffness K'ᵢ along each contact normal (eq. 3.41)", "0.0"
+    )
+    closure_axis: Vec3 = key(
+        "direction ĉ of the closure spring of the coupled model (normalised; must be non-zero)",
+        "[0, 0, 1]",
+    )
+    closure_axis_stiffness_n_per_m: Number("nonneg") = key(
+        "stiffness of the closure spring along `closure_axis` (coupled model only)", "0.0"
+    )
+    friction: PerWheel("pos") = key("friction coefficients μᵢ (eq. 3.45)", "0.9")
+    rolling_arm_m: PerWheel("nonneg") = key(
+        "rolling-resistance moment arm l_rᵢ (eq. 3.19; 0 = Hertz, eq. 3.22)", "0.0"
+    )
+    spin_lever_m: PerWheel("nonneg") = key(
+        "spin-resistance lever l_sᵢ (eq. 3.24; 0 switches spin resistance off)", "0.0"
+    )
+    gravity_m_per_s2: Vec3 = key(
+        "gravity vector g in the inertial frame (sets the static normal forces)", "[0, 0, 0]"
+    )
+    preload_n: Vec3 = key(
+        "external preload force F_ext on the sphere, inertial frame (eq. 3.37)", "[0, 0, 0]"
+    )
+    sign_sharpness_rad_s: Number("pos") = key(
+        "width of the smooth sign functions of eqs. 3.20/3.25 (docs/model.md F10)", "0.001"
+    )
+    rigid_contact: Bool = key(
+        "rigid sphere: exact constraint δᵢ ≡ 0 instead of Kᵢ, Cᵢ (docs/model.md F6)", "false"
+    )
+    rigid_mount: Bool = key(
+        "rigid wheel mounts: exact constraint Δᵢ ≡ 0 instead of kᵢ, cᵢ", "false"
+    )
+    closure_sign: Choice(*CLOSURE_SIGNS) = key(
+        'sign of K\' in eq. 3.41: "physical" (+K\', restoring) or "printed" (−K\', as '
+        "printed; docs/model.md F5)",
+        '"physical"',
+    )
+    vibration_model: Choice(*VIBRATION_MODELS) = key(
+        '"thesis" (independent per-contact 1-D models, §3.1.2) or "coupled" (3-D sphere '
+        "centre, exact for any layout, docs/model.md F13)",
+        '"thesis"',
+    )
+    excitation_form: Choice(*EXCITATION_FORMS) = key(
+        '"kinematic" (contact spring acts on s − Δ − e, exact for the kinked printed '
+        'profile) or "eq_3_3" (printed eq. 3.41 forcing −M_s r̈_w with r̈_w from eq. 3.3, '
+        "no impulses at the gap edges; docs/model.md F4; thesis model only)",
+        '"kinematic"',
+    )
+
+
+class DriveTable(Table):
+    """`[drive]`: wheel speeds [rad/s] or torques [N m] over time, platform force,
+    initial state."""
+
+    mode: Choice(*DRIVE_MODES) = key(
+        '"speed": prescribed wheel speeds ω(t) [rad/s]; "torque": wheel torques T(t) [N m]',
+        '"speed"',
+    )
+    constant: NumList = key(
+        "constant wheel speeds [rad/s] or torques [N m], one per wheel (instead of "
+        "`times_s`/`values`)"
+    )
+    times_s: NumList = key("schedule sample times: start at 0, strictly increasing (with `values`)")
+    values: Rows = key(
+        "schedule values [rad/s or N m]: one row per entry of `times_s`, one column per wheel"
+    )
+    interpolation: Choice(*INTERPOLATIONS) = key(
+        '"step" (value held until the next time) or "linear"; the last value is held',
+        '"step"',
+    )
+    platform_force_n: Rows = key(
+        "force P on the linear platform (eq. 3.38): one 3-vector (constant) or one row per "
+        "entry of `platform_force_times_s`",
+        "[0, 0, 0]",
+    )
+    platform_force_times_s: NumList = key(
+        "sample times of a platform-force schedule (start at 0, strictly increasing)"
+    )
+    platform_force_interpolation: Choice(*INTERPOLATIONS) = key(
+        "interpolation of the platform-force schedule", "same as `interpolation`"
+    )
+    wheel_angles0_rad: PerWheel() = key(
+        "initial wheel angles θᵢ(0) (they set the initial roller phase)", "0.0"
+    )
+    q0: Vec4 = key(
+        "initial attitude quaternion (w, x, y, z), normalised (eq. 2.21)", "[1, 0, 0, 0]"
+    )
+    omega0_rad_s: Vec3 = key("torque mode only: initial sphere angular velocity Ω(0)", "[0, 0, 0]")
+
+
+class RunTable(Table):
+    """`[run]`: the time settings of `aj.simulate` (static numbers: they fix the scan)."""
+
+    t_end_s: Number("pos") = key("simulated time span [0, t_end]", "10.0")
+    dt_s: Number("pos") = key(
+        "vibration time step (exact LTI discretisation); history is saved every `substeps`·`dt_s`",
+        "0.00025",
+    )
+    substeps: Int("ge1") = key("vibration steps per rigid-body macro step (>= 1)", "40")
+    smooth_p: Number("pos") = key("exponent of the smooth (p-norm) peak surrogate", "16.0")
+
+
+# ------------------------------------------------------------------------- study: optimize
+def _or_false(f):
+    return lambda v, info: v if v is False else f(v, info)
+
+
+Bound = Annotated[list[float] | Literal[False], BeforeValidator(_or_false(_vector(2)))]
+Fraction = Annotated[float | Literal[False], BeforeValidator(_or_false(_scalar("nonneg")))]
+
+
+class BoundsTable(Table):
+    """`[optimize.bounds]`: `[lo, hi]` of a design variable kind, enforced by the
+    parameterisation (a sigmoid); `false` keeps the built-in bounds."""
+
+    azimuth_deg: Bound = key("azimuth bounds")
+    elevation_deg: Bound = key("elevation bounds", "[10, 80] (flagship)")
+    tilt_deg: Bound = key("actuation tilt bounds")
+    roller_angle_deg: Bound = key("roller angle bounds")
+    wheel_radius_m: Bound = key("wheel radius bounds")
+    contact_stiffness_n_per_m: Bound = key("contact stiffness bounds", "[1e5, 1e6] (flagship)")
+    contact_damping_n_s_per_m: Bound = key("contact damping bounds", "[2000, 20000] (flagship)")
+    mount_stiffness_n_per_m: Bound = key("mount stiffness bounds")
+    mount_damping_n_s_per_m: Bound = key("mount damping bounds")
+    roundness: Bound = key("roundness η bounds")
+
+
+class DutyCycleTable(Table):
+    """`[optimize.duty_cycle]`: the motions and runs every objective term is averaged over."""
+
+    speed_rad_s: Number("pos") = key("|Ω| of every kinematic/load case", "1.0")
+    acceleration_rad_s2: Number("nonneg") = key(
+        "|dΩ/dt| of the load cases (slip margin, preload)", "2.0"
+    )
+    directions: Int("ge1") = key("directions of Ω: cube faces, edges and corners", "26")
+    vibration_omegas_rad_s: list[Vec3] = key(
+        "the sphere motions Ω of the vibration runs", "[[0, 0, 1], [1, 0, 0]]"
+    )
+    num_phases: Int("ge1") = key("Halton initial roller phases per vibration motion", "8")
+    t_end_s: Number("pos") = key("simulated time per vibration run", "0.25")
+    dt_s: Number("pos") = key("vibration time step of the runs", "0.001")
+    substeps: Int("ge1") = key("vibration steps per macro step", "10")
+    smooth_p: Number("pos") = key("exponent of the smooth peak surrogate", "16.0")
+    num_speed_errors: Int("ge1") = key("speed-error samples of the slip term (n > 3)", "8")
+    speed_error: Number("nonneg") = key("relative 1σ wheel-speed error of the slip term", "0.01")
+    seed: Int() = key("seed of the speed-error samples", "0")
+    trace_t_end_s: Number("pos") = key("length of the before/after traces in vibration.png", "1.0")
+
+
+class ConstraintsTable(Table):
+    """`[optimize.constraints]`: penalised design constraints."""
+
+    separation: Bool = key("wheels must not collide (angular separation)", "true")
+    clearance_m: Number("nonneg") = key("extra clearance between wheels", "0.0")
+    min_normal_fraction: Fraction = key(
+        "rest on wheels: the smallest static normal force / weight (false: off)", "0.1"
+    )
+    sigma_min: Fraction = key("smallest singular value of the Jacobian (false: off)", "0.2")
+    penalty_weight: Number("nonneg") = key("weight of the penalty", "1000.0")
+
+
+class OptimizerTable(Table):
+    """`[optimize.optimizer]`: `aj.OptimizeConfig`."""
+
+    method: Choice("adam", "lbfgs") = key('"adam" or "lbfgs"', '"adam"')
+    steps: Int("ge1") = key("maximum number of steps (`--steps` overrides)", "150")
+    learning_rate: Number("pos") = key("Adam peak rate (unconstrained units)", "0.05")
+    schedule: Choice("cosine", "constant") = key("learning-rate schedule", '"cosine"')
+    final_lr_fraction: Number("nonneg") = key("final rate / peak rate (cosine)", "0.01")
+    warmup_steps: Int("nonneg") = key("linear warm-up steps", "0")
+    num_starts: Int("ge1") = key("starts optimised together under vmap", "1")
+    start_scale: Number("nonneg") = key("spread of the random starts", "0.5")
+    seed: Int() = key("seed of the random starts", "0")
+    gtol: Number("nonneg") = key("converged below this gradient norm", "1e-8")
+    ftol: Number("nonneg") = key("converged below this relative change", "0.0")
+    patience: Int("ge1") = key("steps below `ftol` before stopping", "5")
+    checkpoint_every: Int("nonneg") = key("steps between checkpoints (0: at the end)", "25")
+
+
+class OptimizeStudy(Table):
+    """`[optimize]`: a layout optimisation of the file's platform (merged over the
+    flagship study: `[optimize.variables]`, `[optimize.ties]` and `[optimize.objective]`
+    replace the flagship's, the other tables merge key by key)."""
+
+    study: Str = key("name of the study (report title)", "the flagship's")
+    variables: dict[str, Any] = key(
+        'design variables: kind = "tied" | "all" | [wheel indices] | false '
+        "(kinds: azimuth, elevation, tilt, roller_angle, wheel_radius, contact_stiffness, "
+        "contact_damping, mount_stiffness, mount_damping, roundness)",
+        "elevation, tilt, contact stiffness and damping, tied",
+    )
+    ties: dict[str, Any] = key('kind = "all" | [[wheels], ...]', "none")
+    bounds: BoundsTable = key("see `[optimize.bounds]`")
+    duty_cycle: DutyCycleTable = key("see `[optimize.duty_cycle]`")
+    objective: dict[str, Any] = key(
+        "term = weight (isotropy, xi, vibration, slip_margin, slip, preload, ...), "
+        "`normalise` = true|false, `[optimize.objective.options]` term = {option = value}",
+        "isotropy 1, xi 1, vibration 1, slip_margin 0.25, preload 0",
+    )
+    constraints: ConstraintsTable = key("see `[optimize.constraints]`")
+    optimizer: OptimizerTable = key("see `[optimize.optimizer]`")
+
+
+# ------------------------------------------------------------------------- study: montecarlo
+class SpreadTable(Table):
+    """`[montecarlo.parameters.<path>]`: the tolerance law of one parameter."""
+
+    distribution: Choice("normal", "uniform", "truncated_normal") = key(
+        "law of the deviation", '"normal"'
+    )
+    absolute: PerWheel("nonneg") = key(
+        "1σ (normal laws) or half-width (uniform) in the parameter's unit"
+    )
+    relative_pct: PerWheel("nonneg") = key("the same in percent of the nominal value")
+    truncate: Number("pos") = key("truncation of truncated_normal, in σ", "3.0")
+    shared: Bool = key("one draw shared by every wheel", "false")
+
+
+class MonteCarloStudy(Table):
+    """`[montecarlo]`: Monte Carlo over tolerances of the file's platform at its constant
+    `[drive]` wheel speeds (docs/montecarlo.md)."""
+
+    samples: Int("ge1") = key("number of samples (`--samples` overrides)", "1000")
+    seed: Int() = key("PRNG seed (`--seed` overrides)", "0")
+    chunk_size: Int("ge1") = key("samples per vmapped chunk (`--chunk-size` overrides)", "256")
+    sensitivities: Bool = key("gradient sensitivities at the nominal (forward mode)", "true")
+    devices: Int("ge1") = key("devices to shard each chunk over", "all")
+    simulate: Bool = key("simulate every sample (false: kinematic metrics only)", "true")
+    run: RunTable = key(
+        "time settings of the per-sample runs, merged key by key over `[run]`",
+        "`[run]`",
+    )
+    parameters: dict[str, SpreadTable] = key(
+        "tolerances: `[montecarlo.parameters.<path>]` tables (paths: docs/montecarlo.md); "
+        "replace the default set when given",
+        "the default study's",
+    )
+
+
+class ConfigFile(Table):
+    """A configuration file: a platform merged onto `preset`, and study sections."""
+
+    preset: Str = key("base case the file is merged onto (`--preset` overrides)", '"orthogonal"')
+    title: Str = key("free text used in plot titles and summaries", "the file name")
+    layout: LayoutTable = key("the layout (see `[layout]`)")
+    wheel: list[WheelTable] = key("one `[[wheel]]` table per wheel")
+    wheel_shape: WheelShapeTable = key("see `[wheel_shape]`")
+    platform: PlatformTable = key("see `[platform]`")
+    drive: DriveTable = key("see `[drive]`")
+    run: RunTable = key("see `[run]`")
+    optimize: OptimizeStudy = key("the optimisation study (see `[optimize]`)")
+    montecarlo: MonteCarloStudy = key("the Monte Carlo study (see `[montecarlo]`)")
+
+
+#: Tables by their TOML name, in documentation order.
+TABLES: dict[str, type[Table]] = {
+    "layout": LayoutTable,
+    "wheel": WheelTable,
+    "wheel_shape": WheelShapeTable,
+    "platform": PlatformTable,
+    "drive": DriveTable,
+    "run": RunTable,
+    "optimize": OptimizeStudy,
+    "optimize.bounds": BoundsTable,
+    "optimize.duty_cycle": DutyCycleTable,
+    "optimize.constraints": ConstraintsTable,
+    "optimize.optimizer": OptimizerTable,
+    "montecarlo": MonteCarloStudy,
+    "montecarlo.parameters.<path>": SpreadTable,
+}
+
+
+# ------------------------------------------------------------------------- errors
+def _where(loc) -> tuple[str, str | None]:
+    """(table, key) of a pydantic error location."""
+    parts: list[str] = []
+    for p in loc:
+        if isinstance(p, int):
+            parts[-1] = f"{parts[-1]} {p + 1}"
+        else:
+            parts.append(str(p))
+    return parts
+
+
+def config_error(e: ValidationError, prefix: tuple = ()) -> ConfigError:
+    """The first error of a validation as a `ConfigError` naming the table and the key."""
+    err = e.errors(include_url=False)[0]
+    parts = _where(prefix + tuple(err["loc"]))
+    kind, msg = err["type"], err["msg"]
+    if kind == "table":
+        table = ".".join(parts) or "top level"
+        return ConfigError(msg.replace("@", f"[{table}]"))
+    table = ".".join(parts[:-1]) or "top level"
+    name = parts[-1] if parts else "?"
+    if kind == "missing":
+        return ConfigError(f"[{table}] `{name}` is required.")
+    if kind in ("dict_type", "model_type", "model_attributes_type"):
+        return ConfigError(f"[{'.'.join(parts)}] must be a table.")
+    if kind == "list_type" and name == "wheel":
+        return ConfigError("`wheel` must be an array of tables ([[wheel]]).")
+    if kind != "value":
+        msg = f"{msg}, got {err.get('input')!r}."
+    return ConfigError(f"[{table}] `{name}` {msg}")
+
+
+def validate(model: type[Table], data, prefix: tuple = ()):
+    try:
+        return model.model_validate(data)
+    except ValidationError as e:
+        raise config_error(e, prefix) from None

@@ -1,0 +1,376 @@
+"""The one configuration of every command (atlasjax/_config/, docs/config.md): generated
+docs, one file for all commands, errors that name the key in every command, refused and
+flagged runs, `atlasjax config init|check`, the shared status codes, presets that hold
+their contacts, and the persistent compilation cache.
+
+Everything here runs before any compile except the tests marked slow and the one
+roller-pass simulation (0.02 s simulated).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import atlasjax as aj
+from atlasjax import _kinematics, _simulate
+from atlasjax._config import docs, schema
+from atlasjax._config.check import check_file
+from atlasjax._config.limits import MIN_STEPS_PER_PASS, estimate, roller_pass
+from atlasjax._config.montecarlo import default_config
+from atlasjax._config.optimize import FLAGSHIP
+from atlasjax._config.platform import SIM_PRESETS, load_simulation_config, resolve
+from atlasjax._config.starter import starter_file
+from atlasjax._dynamics import static_normal_forces
+from atlasjax._montecarlo import model as mc
+from atlasjax.cli import enable_compile_cache, main
+
+ROOT = Path(__file__).resolve().parents[1]
+ATLAS = ROOT / "examples" / "atlas.toml"
+
+
+def run_cli(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main([str(a) for a in argv])
+    return rc, out.getvalue(), err.getvalue()
+
+
+# ---------------------------------------------------------------------------- generated docs
+def test_generated_docs_are_up_to_date():
+    """docs/config.md's key tables and docs/atlasjax.schema.json are what
+    `python docs/scripts/config_docs.py` writes from the declaration."""
+    md = (ROOT / "docs" / "config.md").read_text()
+    assert docs.update_markdown(md) == md, "run python docs/scripts/config_docs.py"
+    committed = (ROOT / "docs" / "atlasjax.schema.json").read_text()
+    assert committed == docs.json_schema_text(), "run python docs/scripts/config_docs.py"
+    for name in SIM_PRESETS:
+        assert f"`{name}`" in md, name
+
+
+def test_json_schema_describes_every_key_with_its_unit():
+    s = json.loads(docs.json_schema_text())
+    assert set(s["properties"]) == schema.ConfigFile.keys()
+    plat = s["$defs"]["PlatformTable"]["properties"]
+    assert plat["contact_damping_n_s_per_m"]["x-unit"] == "N s/m"
+    assert plat["sphere_mass_kg"]["x-unit"] == "kg" and "description" in plat["friction"]
+    assert s["$defs"]["PlatformTable"]["additionalProperties"] is False  # unknown keys flagged
+
+
+# ---------------------------------------------------------------------------- one file
+def test_atlas_example_is_valid_for_every_command():
+    rep = check_file(ATLAS)
+    assert rep["commands"] == ["kinematics", "export-mjcf", "simulate", "optimize", "montecarlo"]
+    cfg = rep["config"]
+    assert cfg["optimize"]["study"].startswith("Atlas demonstrator")
+    assert cfg["optimize"]["duty_cycle"]["num_phases"] == 8  # the flagship default, merged
+    assert cfg["montecarlo"]["samples"] == 200
+    assert cfg["montecarlo"]["run"] == {"t_end_s": 1.0, "dt_s": 1e-3, "substeps": 10}
+    assert cfg["run"]["t_end_s"] == 5.0 and cfg["platform"]["gravity_m_per_s2"][2] == -9.81
+    # every study reads the same platform
+    c = resolve(tomllib.loads(ATLAS.read_text()))
+    problem, _, _ = aj.build_optimize_study(c)
+    start = problem.space.to_params(problem.space.initial_vector())
+    np.testing.assert_allclose(start.layout.contact_dirs, c.params.layout.contact_dirs, atol=1e-12)
+    m = aj.montecarlo_config_from_dict(c)
+    np.testing.assert_array_equal(m.model.nominal.contact_damping, c.params.contact_damping)
+    np.testing.assert_array_equal(m.scenario.wheel_speeds, [0.1, 1.2, 0.9])
+
+
+def test_atlas_example_runs_kinematics_and_export(tmp_path):
+    rc, out, err = run_cli("kinematics", "--config", ATLAS, "--json")
+    assert rc == 0, err
+    rep = json.loads(out)
+    # the file's [drive] speeds: Ω = J ω
+    np.testing.assert_allclose(
+        rep["sphere_angular_velocity"], np.array(rep["jacobian"]) @ [0.1, 1.2, 0.9], rtol=1e-12
+    )
+    rc, out, err = run_cli("export-mjcf", "--config", ATLAS, "--out", tmp_path / "a.xml", "--json")
+    assert rc == 0, err
+    assert json.loads(out)["num_wheels"] == 3 and (tmp_path / "a.xml").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_atlas_example_drives_simulate_optimize_and_montecarlo(tmp_path):
+    rc, out, err = run_cli(
+        "simulate", "--config", ATLAS, "--t-end", "0.2", "--no-plots", "--json", "--out",
+        tmp_path / "s",
+    )  # fmt: skip
+    assert rc == 0, err
+    s = json.loads(out)
+    assert s["status"] == 0 and s["contacts"].startswith("hold")
+    rc, out, err = run_cli(
+        "montecarlo", "--config", ATLAS, "--samples", "4", "--chunk-size", "4", "--json",
+        "--no-progress", "--out", tmp_path / "m",
+    )  # fmt: skip
+    assert rc == 0, err
+    m = json.loads(out)
+    assert m["samples_completed"] == 4 and m["contacts"]["slipping"] == 0
+    rc, out, err = run_cli(
+        "optimize", "--config", ATLAS, "--steps", "2", "--no-plots", "--json", "--out",
+        tmp_path / "o",
+    )  # fmt: skip
+    assert rc == 0, err
+    r = json.loads(out)
+    assert r["num_steps"] == 2 and r["study"].startswith("Atlas demonstrator")
+    again = tomllib.loads((tmp_path / "o" / "config_used.toml").read_text())
+    assert again["optimize"]["optimizer"]["steps"] == 2  # the --steps flag won over the file
+
+
+# ---------------------------------------------------------------------------- errors
+BAD = "[platform]\nsphere_mass_kg = -1.0\n"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["kinematics", "--config"],
+        ["simulate", "--config"],
+        ["optimize", "--config"],
+        ["montecarlo", "--config"],
+        ["export-mjcf", "--config"],
+        ["config", "check"],
+    ],
+    ids=lambda a: a[0],
+)
+def test_every_command_names_the_bad_key(argv, tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text(BAD)
+    rc, out, err = run_cli(*argv, f)
+    command = argv[0]
+    assert rc == 2 and out == ""
+    assert err.startswith(f"atlasjax {command}: error: [platform] `sphere_mass_kg` must be")
+    assert "positive kg, got -1.0." in err
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("[montecarlo]\nsampels = 3\n", "unknown key(s) 'sampels' in [montecarlo]"),
+        ("[montecarlo.run]\ndt_s = -1.0\n", "[montecarlo.run] `dt_s` must be positive s"),
+        (
+            '[montecarlo.parameters.friction]\ndistribution = "cauchy"\nabsolute = 0.1\n',
+            "[montecarlo.parameters.friction] `distribution` must be one of",
+        ),
+        ("[optimize.duty_cycle]\nt1_s = 0.2\n", "'t1_s' in [optimize.duty_cycle]"),
+        ("[optimize.optimizer]\nsteps = 0\n", "[optimize.optimizer] `steps` must be at least 1"),
+        ("[optimize.bounds]\nelevation_deg = [10.0]\n", "`elevation_deg` must be a list of 2"),
+        ("[optimize.objective]\nisotropie = 1.0\n", "'isotropie' in [optimize.objective]"),
+        ("[wheel_shape]\nroundness = 2\n", "[wheel_shape] `roundness` must lie in [0, 1]"),
+        ("[[wheel]]\nradius_m = 0.1\n[[wheel]]\nradius_m = 'x'\n", "[wheel 2] `radius_m`"),
+        ("[run]\nsubsteps = 2.5\n", "[run] `substeps` must be an integer"),
+        ("title = 3\n", "[top level] `title` must be a string"),
+        ("platform = 3\n", "[platform] must be a table"),
+    ],
+)
+def test_study_and_platform_errors_name_the_table_and_key(text, needle, tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text('preset = "atlas"\n' + text)
+    rc, _, err = run_cli("config", "check", f)
+    assert rc == 2 and needle in err, err
+
+
+# ---------------------------------------------------------------------------- refused runs
+@pytest.mark.parametrize(
+    "argv, text, needle",
+    [
+        (["simulate"], "[run]\nt_end_s = 1e9\n", "[run] `t_end_s` asks for 4e+12 steps"),
+        (["simulate", "--t-end", "1e9"], "", "[run] `t_end_s` asks for 4e+12 steps"),
+        (["montecarlo"], "[montecarlo.run]\nt_end_s = 1e6\n", "[montecarlo.run] `t_end_s`"),
+        (
+            ["optimize"],
+            "[optimize.duty_cycle]\nt_end_s = 1e7\n",
+            "[optimize.duty_cycle] `t_end_s` asks for",
+        ),
+    ],
+)
+def test_runs_out_of_reach_are_refused_before_compiling(argv, text, needle, tmp_path):
+    f = tmp_path / "huge.toml"
+    f.write_text('preset = "atlas"\n' + text)
+    rc, out, err = run_cli(*argv, "--config", f, "--out", tmp_path / "o")
+    assert rc == 2 and needle in err, err
+    assert "steps" in err and ("B " in err or "B:" in err or "TB" in err or "GB" in err)
+    assert not (tmp_path / "o").exists()
+
+
+def test_memory_estimate_is_calibrated_and_scales():
+    """The estimate covers XLA's own figure for the default orthogonal run (4 s at 0.25 ms:
+    temporaries 514688 B + outputs 122532 B, measured with `memory_analysis()`), and scales
+    linearly with time, wheels and batch."""
+    e = estimate(4.0, 2.5e-4, 40, 3)
+    assert e["num_steps"] == 16000 and e["num_macro_steps"] == 400
+    assert 514688 + 122532 < e["memory_bytes"] < 3 * (514688 + 122532)
+    assert estimate(8.0, 2.5e-4, 40, 3)["memory_bytes"] == pytest.approx(2 * e["memory_bytes"])
+    assert estimate(4.0, 2.5e-4, 40, 6, batch=2)["memory_bytes"] == pytest.approx(
+        4 * e["memory_bytes"]
+    )
+
+
+def test_roller_pass_resolution():
+    # 14 rollers at 1.2 rad/s: 2.67 Hz, 1496 steps of 0.25 ms per pass
+    ok = roller_pass([0.1, 1.2, 0.3], 14.0, 2.5e-4)
+    assert ok["status"] == 0
+    assert ok["roller_pass_hz"] == pytest.approx(14 * 1.2 / (2 * np.pi), rel=1e-12)
+    assert ok["steps_per_roller_pass"] == pytest.approx(1 / (ok["roller_pass_hz"] * 2.5e-4))
+    bad = roller_pass([1e6, 1e6, 1e6], 14.0, 2.5e-4)
+    assert bad["status"] == aj.Status.UNRESOLVED and "not resolved" in bad["message"]
+    # the threshold: just below and just above MIN_STEPS_PER_PASS steps per pass
+    w = 2 * np.pi / (14.0 * 2.5e-4 * MIN_STEPS_PER_PASS)
+    assert roller_pass([0.999 * w], 14.0, 2.5e-4)["status"] == 0
+    assert roller_pass([1.001 * w], 14.0, 2.5e-4)["status"] == aj.Status.UNRESOLVED
+
+
+def test_unresolved_roller_pass_is_flagged_in_the_status(tmp_path):
+    """Wheel speeds of 1e6 rad/s: the run happens, but its status says the time step does
+    not resolve the roller passes (exit code 3, message on stderr)."""
+    f = tmp_path / "fast.toml"
+    f.write_text("[drive]\nconstant = [1e6, 1e6, 1e6]\n[run]\nt_end_s = 0.02\ndt_s = 2.5e-4\n")
+    rc, out, err = run_cli("simulate", "--config", f, "--no-plots", "--json", "--out", tmp_path)
+    s = json.loads(out)
+    assert rc == 3 and s["status"] == aj.Status.UNRESOLVED == 5
+    assert "roller-pass frequency is not resolved" in s["status_message"]
+    # 14 rollers at 1e6 rad/s: 2.2 MHz, 0.0018 steps of 0.25 ms per roller pass
+    assert s["steps_per_roller_pass"] == pytest.approx(2 * np.pi / (14e6 * 2.5e-4), rel=1e-9)
+    assert "status 5" in err
+
+
+# ---------------------------------------------------------------------------- config init/check
+@pytest.mark.parametrize("preset", list(SIM_PRESETS))
+@pytest.mark.parametrize("study", [None, "optimize", "montecarlo"])
+def test_init_writes_a_file_that_checks(preset, study, tmp_path):
+    if study and SIM_PRESETS[preset]["drive"]["mode"] == "torque":
+        with pytest.raises(aj.ConfigError, match="speed-driven preset"):
+            starter_file(preset, study)
+        return
+    text = starter_file(preset, study)
+    f = tmp_path / "start.toml"
+    f.write_text(text)
+    rep = check_file(f)
+    assert "simulate" in rep["commands"]
+    if study:
+        assert study in rep["commands"] and study in rep["config"]
+    # the preset's own values are set, the other keys are commented out with their default
+    assert f'preset = "{preset}"' in text
+    assert "# sphere_mass_kg = 5.0  # [kg] sphere mass M_s" in text
+    # and the file describes the preset exactly
+    c = resolve(tomllib.loads(text))
+    base = load_simulation_config(preset=preset)
+    np.testing.assert_allclose(c.params.contact_damping, base.params.contact_damping)
+    np.testing.assert_allclose(c.params.layout.contact_dirs, base.params.layout.contact_dirs)
+
+
+def test_init_and_check_through_the_cli(tmp_path):
+    out = tmp_path / "s.toml"
+    assert run_cli("config", "init", "--study", "montecarlo", "--out", out)[0] == 0
+    rc, _, err = run_cli("config", "init", "--out", out)
+    assert rc == 2 and "--force" in err  # an existing file is not overwritten
+    rc, text, err = run_cli("config", "check", out)
+    assert rc == 0, err
+    assert "valid for kinematics, export-mjcf, simulate, montecarlo" in text
+    printed = tomllib.loads(text)  # the merged config is valid TOML with every default
+    assert printed["platform"]["sphere_mass_kg"] == 5.0 and printed["run"]["substeps"] == 40
+    assert printed["montecarlo"]["parameters"]["friction"]["distribution"] == "truncated_normal"
+    rc, js, _ = run_cli("config", "check", out, "--json")
+    assert rc == 0 and json.loads(js)["estimates"]["simulate"]["num_steps"] == 40000
+
+
+def test_flags_override_the_file(tmp_path):
+    f = tmp_path / "f.toml"
+    f.write_text('preset = "atlas"\n[run]\nt_end_s = 3.0\n[montecarlo]\nsamples = 7\nseed = 3\n')
+    c = aj.montecarlo_config_from_dict(tomllib.loads(f.read_text()), samples=5)
+    assert c.samples == 5 and c.seed == 3  # the flag wins, the file's other keys stay
+    s = load_simulation_config(f, t_end=2.0)
+    assert s.run.t_end_s == 2.0 and s.run.dt_s == 2.5e-4  # flag > file > preset > default
+    _, opt, _ = aj.build_optimize_study(dict(FLAGSHIP), steps=4)
+    assert opt.steps == 4
+
+
+# ---------------------------------------------------------------------------- status
+def test_one_status_enum_for_every_layer():
+    S = aj.Status
+    assert (_simulate.STATUS_OK, _simulate.STATUS_NONFINITE, _simulate.STATUS_UNSTABLE) == (
+        S.OK,
+        S.NONFINITE,
+        S.UNSTABLE,
+    )
+    assert _kinematics.STATUS_SINGULAR == S.SINGULAR and _kinematics.STATUS_NONFINITE == 1
+    assert _kinematics.STATUS_ILL_CONDITIONED == S.ILL_CONDITIONED
+    assert mc.STATUS_SIM_NONFINITE == mc.STATUS_NONFINITE == S.NONFINITE
+    assert mc.STATUS_SIM_UNSTABLE == S.UNSTABLE and mc.STATUS_SINGULAR == S.SINGULAR
+    assert len({int(s) for s in S}) == len(S)
+    for s in S:
+        assert aj.status_message(int(s)) == s.message and s.message
+    assert "simulation" in mc.status_message(S.UNSTABLE, sim_status=2)
+    # a singular layout reports the shared code through the kinematics
+    cond = aj.no_slip_condition(aj.presets.orthogonal(roller_angle=np.pi / 4))
+    assert int(cond.status) == S.SINGULAR
+
+
+# ---------------------------------------------------------------------------- contacts
+@pytest.mark.parametrize("preset", list(SIM_PRESETS))
+def test_every_preset_presses_every_contact(preset):
+    """Gravity carried by the wheels or a preload: every static normal force is positive
+    (the margin each preset holds its contacts with is checked by the slow test below)."""
+    p = load_simulation_config(preset=preset).params
+    N0 = np.asarray(static_normal_forces(p))
+    assert np.all(N0 > 10.0), N0
+
+
+def test_default_studies_press_every_contact():
+    for p in (default_config(samples=1).model.nominal, resolve(FLAGSHIP).params):
+        N0 = np.asarray(static_normal_forces(p))
+        np.testing.assert_allclose(N0, 25.436, rtol=1e-3)  # 5 kg on three wheels at 40°
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", list(SIM_PRESETS))
+def test_every_preset_holds_its_contacts_over_its_run(preset, tmp_path):
+    argv = ("simulate", "--preset", preset, "--no-plots", "--json", "--out", tmp_path)
+    rc, out, err = run_cli(*argv)
+    s = json.loads(out)
+    assert rc == 0, err
+    assert s["min_slip_margin_n"] > 0 and s["contacts"].startswith("hold")
+    assert s["required_preload_n"] < 0.7 * 34.64 + 1e-9  # the stated 1.5x margin (or gravity)
+
+
+# ---------------------------------------------------------------------------- compile cache
+def test_compile_cache_switches(monkeypatch, tmp_path):
+    import jax
+
+    before = jax.config.jax_compilation_cache_dir
+    try:
+        monkeypatch.setenv("ATLASJAX_CACHE_DIR", str(tmp_path / "c"))
+        monkeypatch.setenv("ATLASJAX_NO_COMPILE_CACHE", "1")
+        assert enable_compile_cache() is None  # the environment variable turns it off
+        monkeypatch.setenv("ATLASJAX_NO_COMPILE_CACHE", "0")
+        assert enable_compile_cache(off=True) is None  # so does --no-compile-cache
+        assert enable_compile_cache() == tmp_path / "c"
+        assert jax.config.jax_compilation_cache_dir == str(tmp_path / "c")
+    finally:
+        jax.config.update("jax_compilation_cache_dir", before)
+
+
+@pytest.mark.slow
+def test_second_run_loads_compiled_programs(tmp_path):
+    env = {**os.environ, "ATLASJAX_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(ROOT)}
+    env.pop("ATLASJAX_NO_COMPILE_CACHE", None)
+    cmd = [sys.executable, "-m", "atlasjax", "simulate", "--t-end", "0.1", "--no-plots", "--json"]
+    runs = [
+        json.loads(subprocess.run(
+            cmd + ["--out", str(tmp_path / f"o{i}")], env=env, capture_output=True, text=True,
+            check=True,
+        ).stdout)
+        for i in range(2)
+    ]  # fmt: skip
+    assert any((tmp_path / "cache").iterdir())
+    assert runs[1]["compile_time_s"] < 0.5 * runs[0]["compile_time_s"]
+    assert runs[1]["peak_displacement_m"] == runs[0]["peak_displacement_m"]
