@@ -170,6 +170,9 @@ def test_every_command_names_the_bad_key(argv, tmp_path):
         ("[run]\nsubsteps = 2.5\n", "[run] `substeps` must be an integer"),
         ("title = 3\n", "[top level] `title` must be a string"),
         ("platform = 3\n", "[platform] must be a table"),
+        # a key of the former per-command dialects says where it lives now
+        ("[platform]\neta = 0.3\n", "`eta` is now [wheel_shape] `roundness`"),
+        ("[drive]\nwheel_speeds = [1, 2, 3]\n", "`wheel_speeds` is now [drive] `constant`"),
     ],
 )
 def test_study_and_platform_errors_name_the_table_and_key(text, needle, tmp_path):

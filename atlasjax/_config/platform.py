@@ -216,15 +216,6 @@ def params_from_tables(layout, shape, platform: PlatformTable) -> PlatformParams
         raise ConfigError(f"[platform] {msg}" + (f" (config key `{key}`)" if key else "")) from e
 
 
-def platform_from_dict(cfg: dict) -> PlatformParams:
-    """`PlatformParams` from `[layout]`/`[[wheel]]`, `[wheel_shape]` and `[platform]` (no
-    preset is merged: see `load_config`)."""
-    file = validate(ConfigFile, {k: cfg[k] for k in ("wheel_shape", "platform") if k in cfg})
-    layout = _layout(cfg)
-    shape = shape_from_table(file.wheel_shape or _empty("wheel_shape"), layout)
-    return params_from_tables(layout, shape, file.platform or _empty("platform"))
-
-
 def _empty(table: str):
     from . import schema
 

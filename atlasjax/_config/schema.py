@@ -103,48 +103,35 @@ def _checked(a: np.ndarray, check: str, key: str) -> np.ndarray:
     return a
 
 
-def _scalar(check):
+#: Shapes of numeric keys: a number, a number or one per wheel, fixed-length vectors, a
+#: non-empty list, rows (a list of numbers or of lists; row lengths checked on build).
+_SHAPE_ERRORS = {
+    "scalar": (lambda a: a.ndim == 0, "must be a single number, got {v!r}."),
+    "wheel": (lambda a: a.ndim <= 1, "must be a number or a list with one number per wheel."),
+    "vec2": (lambda a: a.shape == (2,), "must be a list of 2 numbers, got {v!r}."),
+    "vec3": (lambda a: a.shape == (3,), "must be a list of 3 numbers, got {v!r}."),
+    "vec4": (lambda a: a.shape == (4,), "must be a list of 4 numbers, got {v!r}."),
+    "list": (
+        lambda a: a.ndim == 1 and a.size > 0,
+        "must be a non-empty list of numbers, got {v!r}.",
+    ),
+    "rows": (lambda a: True, ""),
+}
+
+
+def _numbers(shape: str, check: str = "finite"):
+    ok, msg = _SHAPE_ERRORS[shape]
+
     def f(v, info: Info):
+        if shape == "rows" and isinstance(v, list) and v and all(isinstance(r, list) for r in v):
+            return [f(r, info) for r in v]
         a = _array(v)
-        if a.ndim != 0:
-            _fail(f"must be a single number, got {v!r}.")
-        return float(_checked(a, check, info.field_name))
+        if not ok(a):
+            _fail(msg.format(v=v))
+        a = _checked(a, check, info.field_name)
+        return float(a) if shape == "scalar" else a.tolist()
 
     return f
-
-
-def _per_wheel(check):
-    def f(v, info: Info):
-        a = _array(v)
-        if a.ndim > 1:
-            _fail("must be a number or a list with one number per wheel.")
-        return _checked(a, check, info.field_name).tolist()
-
-    return f
-
-
-def _vector(n):
-    def f(v, info: Info):
-        a = _array(v)
-        if a.shape != (n,):
-            _fail(f"must be a list of {n} numbers, got {v!r}.")
-        return _checked(a, "finite", info.field_name).tolist()
-
-    return f
-
-
-def _list(v, info: Info):
-    a = _array(v)
-    if a.ndim != 1 or a.shape[0] == 0:
-        _fail(f"must be a non-empty list of numbers, got {v!r}.")
-    return _checked(a, "finite", info.field_name).tolist()
-
-
-def _rows(v, info: Info):
-    """A list of numbers or of rows (row lengths are checked where the times are known)."""
-    if isinstance(v, list) and v and all(isinstance(r, list) for r in v):
-        return [_checked(_array(r), "finite", info.field_name).tolist() for r in v]
-    return _checked(_array(v), "finite", info.field_name).tolist()
 
 
 def _integer(check):
@@ -200,11 +187,11 @@ PER_WHEEL = "per-wheel"
 
 
 def Number(check="finite"):  # noqa: N802 (a type factory)
-    return Annotated[float, BeforeValidator(_scalar(check))]
+    return Annotated[float, BeforeValidator(_numbers("scalar", check))]
 
 
 def PerWheel(check="finite"):  # noqa: N802
-    return Annotated[float | list[float], BeforeValidator(_per_wheel(check)), PER_WHEEL]
+    return Annotated[float | list[float], BeforeValidator(_numbers("wheel", check)), PER_WHEEL]
 
 
 def Int(check="finite"):  # noqa: N802
@@ -215,10 +202,10 @@ def Choice(*options):  # noqa: N802
     return Annotated[Literal[options], BeforeValidator(_choice(options))]
 
 
-Vec3 = Annotated[list[float], BeforeValidator(_vector(3)), Field(min_length=3, max_length=3)]
-Vec4 = Annotated[list[float], BeforeValidator(_vector(4)), Field(min_length=4, max_length=4)]
-NumList = Annotated[list[float], BeforeValidator(_list)]
-Rows = Annotated[list[list[float]] | list[float], BeforeValidator(_rows)]
+Vec3 = Annotated[list[float], BeforeValidator(_numbers("vec3")), Field(min_length=3, max_length=3)]
+Vec4 = Annotated[list[float], BeforeValidator(_numbers("vec4")), Field(min_length=4, max_length=4)]
+NumList = Annotated[list[float], BeforeValidator(_numbers("list"))]
+Rows = Annotated[list[list[float]] | list[float], BeforeValidator(_numbers("rows"))]
 Inertia = Annotated[float | list[float] | list[list[float]], BeforeValidator(_inertia)]
 Bool = Annotated[bool, BeforeValidator(_strict_bool)]
 Str = Annotated[str, BeforeValidator(_string)]
@@ -229,6 +216,28 @@ def key(doc: str, default: str = "-", value=None):
     value a key takes when neither the file nor its preset sets it); `value` is the
     model's default (None: absent, the builder's default applies)."""
     return Field(value, description=doc, json_schema_extra={"x-default": default})
+
+
+#: Keys of the former per-command dialects, and where they live now (named in the error).
+RENAMED = {
+    "eta": "[wheel_shape] `roundness`",
+    "elevation_deg": "[layout] `elevation_deg`",
+    "wheel": '[wheel_shape] `kind` (or preset = "atlas_mecanum")',
+    "wheel_speeds": "[drive] `constant`",
+    "t1": "`t_end_s` ([montecarlo.run])",
+    "dt": "`dt_s` ([montecarlo.run])",
+    "t1_s": "`t_end_s`",
+    "trace_t1_s": "`trace_t_end_s`",
+    "enabled": "[montecarlo] `simulate`",
+    "simulation": "[montecarlo] `simulate` and [montecarlo.run]",
+    "parameters": "[montecarlo.parameters.<path>]",
+    "duty_cycle": "[optimize.duty_cycle]",
+    "variables": "[optimize.variables]",
+    "objective": "[optimize.objective]",
+    "optimizer": "[optimize.optimizer]",
+    "study": "[optimize] `study`",
+    "preset": 'the top-level `preset` (e.g. preset = "atlas")',
+}
 
 
 class Table(BaseModel):
@@ -244,9 +253,11 @@ class Table(BaseModel):
         unknown = sorted(set(v) - set(cls.model_fields))
         if unknown:
             listed = ", ".join(repr(k) for k in unknown)
+            moved = "".join(f" `{k}` is now {RENAMED[k]}." for k in unknown if k in RENAMED)
             raise PydanticCustomError(
                 "table",
-                f"unknown key(s) {listed} in @; allowed: {', '.join(sorted(cls.model_fields))}.",
+                f"unknown key(s) {listed} in @; allowed: {', '.join(sorted(cls.model_fields))}."
+                + moved,
             )
         return v
 
@@ -259,6 +270,7 @@ class Table(BaseModel):
         return self.model_dump(exclude_none=True)
 
 
+# fmt: off
 # ------------------------------------------------------------------------- the platform
 class LayoutTable(Table):
     """`[layout]`: a built-in layout (no `[[wheel]]` tables) or the sphere of a wheel list."""
@@ -266,27 +278,20 @@ class LayoutTable(Table):
     preset: Choice("orthogonal", "atlas", "collinear", "orthogonal6", "atlas_demonstrator") = key(
         "`orthogonal` (eqs. 2.37-2.43), `atlas` (eqs. 2.44-2.49), `collinear` (eqs. "
         "2.99-2.100), `orthogonal6` (eqs. 2.101-2.110), `atlas_demonstrator` (dual race, "
-        "§2.2.2); required unless `[[wheel]]` tables are given"
-    )
+        "§2.2.2); required unless `[[wheel]]` tables are given")
     sphere_radius_m: Number("pos") = key(
-        "sphere radius R; required with `[[wheel]]` tables; ignored by `atlas_demonstrator` "
-        "(R = 0.15 m)",
-        "preset's (1.22 orthogonal/atlas, 1.0 collinear/orthogonal6)",
-    )
+        "sphere radius R; required with `[[wheel]]` tables; ignored by `atlas_demonstrator` (R "
+        "= 0.15 m)", "preset's (1.22 orthogonal/atlas, 1.0 collinear/orthogonal6)")
     wheel_radius_m: Number("pos") = key(
         "wheel radius rᵢ of all wheels of a preset; ignored by `atlas_demonstrator`",
-        "preset's (0.0758 orthogonal/atlas, 0.05 collinear/orthogonal6)",
-    )
+        "preset's (0.0758 orthogonal/atlas, 0.05 collinear/orthogonal6)")
     elevation_deg: Number() = key("Atlas elevation θ below the equator (atlas presets only)", "40")
     roller_angle_deg: Number() = key(
-        "roller angle α of all wheels (orthogonal and atlas presets only): 90 standard, 45 Mecanum",
-        "90",
-    )
+        "roller angle α of all wheels (orthogonal and atlas presets only): 90 standard, 45 "
+        "Mecanum", "90")
     convention: Choice("2.44", "2.94") = key(
-        'Atlas convention: `"2.44"` (eqs. 2.44-2.47) or `"2.94"` (eqs. 2.94-2.96, '
-        "docs/model.md F1)",
-        '`"2.44"`',
-    )
+        'Atlas convention: `"2.44"` (eqs. 2.44-2.47) or `"2.94"` (eqs. 2.94-2.96, docs/model.md '
+        "F1)", '`"2.44"`')
 
 
 class WheelTable(Table):
@@ -294,18 +299,15 @@ class WheelTable(Table):
 
     azimuth_deg: Number() = key("azimuth of the contact point R̂ᵢ about z", "required\\*")
     latitude_deg: Number() = key(
-        "latitude of R̂ᵢ (negative below the equator; Atlas elevation θ ⇒ −θ)", "required\\*"
-    )
+        "latitude of R̂ᵢ (negative below the equator; Atlas elevation θ ⇒ −θ)", "required\\*")
     tilt_deg: Number() = key(
-        "actuation direction v̂ᵢ in the tangent plane: 0 = local east, 90 = local north", "0"
-    )
+        "actuation direction v̂ᵢ in the tangent plane: 0 = local east, 90 = local north", "0")
     contact_dir: Vec3 = key("\\*instead of the angles: unit vector R̂ᵢ (with `actuation_dir`)")
     actuation_dir: Vec3 = key("unit vector v̂ᵢ ⟂ R̂ᵢ (with `contact_dir`)")
     radius_m: Number("pos") = key("wheel radius rᵢ", "required")
     roller_angle_deg: Number() = key("roller angle αᵢ (eq. 2.113)", "90")
     race: Choice("single", "dual", "triple") = key(
-        "`single`, `dual` or `triple` race", '`"single"`'
-    )
+        "`single`, `dual` or `triple` race", '`"single"`')
     race_offset_m: Number("nonneg") = key("distance d between races (eq. 2.59)", "0")
     roller_radius_m: Number("nonneg") = key("race roller radius r_r (eq. 2.59)", "0")
     rollers_per_race: Number("ge1") = key("rollers N on one race (a dual-race wheel has 2N)", "8")
@@ -315,35 +317,25 @@ class WheelShapeTable(Table):
     """`[wheel_shape]`: eqs. 3.4-3.11 (standard) or 4.1-4.6 (Mecanum)."""
 
     kind: Choice("standard", "mecanum") = key(
-        '"standard" (eqs. 3.4-3.11) or "mecanum" (45° rollers, eqs. 4.1-4.6)', '"standard"'
-    )
+        '"standard" (eqs. 3.4-3.11) or "mecanum" (45° rollers, eqs. 4.1-4.6)', '"standard"')
     profile: Choice("geometric", "thesis", "half_sine") = key(
         'standard wheels only: "geometric" (contact envelope of barrel rollers on the rim '
-        "circle: the sphere rests on the roller edges in a gap; docs/model.md F19), "
-        '"thesis" (printed eq. 3.11, dip then bump above r_b) or "half_sine" (single sine '
-        "dip)",
-        '"geometric"',
-    )
+        'circle: the sphere rests on the roller edges in a gap; docs/model.md F19), "thesis" '
+        '(printed eq. 3.11, dip then bump above r_b) or "half_sine" (single sine dip)',
+        '"geometric"')
     fillet_radius_m: PerWheel("nonneg") = key(
-        'standard wheels, profile "geometric" only: radius of the rounded roller ends '
-        "(0 = sharp ends)",
-        "0",
-    )
+        'standard wheels, profile "geometric" only: radius of the rounded roller ends (0 = '
+        "sharp ends)", "0")
     num_rollers: PerWheel("ge1") = key(
         "rollers per wheel nᵢ (may be fractional: a design variable)",
-        "14 (standard), 16 (mecanum)",
-    )
+        "14 (standard), 16 (mecanum)")
     roundness: PerWheel("unit") = key(
-        "standard wheels only: roundness ratio η = θ_s/(θ_s + θ_b) in [0, 1] (eq. 3.10)",
-        "0.4485",
-    )
+        "standard wheels only: roundness ratio η = θ_s/(θ_s + θ_b) in [0, 1] (eq. 3.10)", "0.4485")
     base_radius_m: PerWheel("pos") = key(
-        "maximal wheel radius r_b (eq. 3.6)", "the layout's wheel radii"
-    )
+        "maximal wheel radius r_b (eq. 3.6)", "the layout's wheel radii")
     roller_radius_m: PerWheel("pos") = key(
         "mecanum wheels only: roller radius r_r (eq. 4.1; an assumption, docs/model.md F8)",
-        "0.009",
-    )
+        "0.009")
 
 
 class PlatformTable(Table):
@@ -352,85 +344,57 @@ class PlatformTable(Table):
 
     sphere_mass_kg: Number("pos") = key("sphere mass M_s (eqs. 3.37, 3.41)", "5.0")
     platform_mass_kg: Number("nonneg") = key(
-        "linear (XYZ) platform mass M_l, wheels excluded (eq. 3.38)", "5.0"
-    )
+        "linear (XYZ) platform mass M_l, wheels excluded (eq. 3.38)", "5.0")
     wheel_mass_kg: PerWheel("pos") = key("wheel masses mᵢ (eqs. 3.38, 3.42)", "0.25")
     wheel_inertia_kg_m2: PerWheel("pos") = key(
-        "wheel moments of inertia I_wᵢ about the axle (eq. 3.39)", "½ mᵢ rᵢ² (solid disc)"
-    )
+        "wheel moments of inertia I_wᵢ about the axle (eq. 3.39)", "½ mᵢ rᵢ² (solid disc)")
     sphere_inertia_kg_m2: Inertia = key(
         "sphere inertia tensor [I_s] about the geometric centre, body frame (eq. 3.40): a "
-        "scalar (isotropic), 3 principal values (diagonal) or a symmetric positive-definite "
-        "3x3 matrix",
-        "⅔ M_s R² 𝟙 (thin shell)",
-    )
+        "scalar (isotropic), 3 principal values (diagonal) or a symmetric positive-definite 3x3 "
+        "matrix", "⅔ M_s R² 𝟙 (thin shell)")
     com_offset_m: Vec3 = key(
-        "centre of mass of the sphere relative to its geometric centre, body frame",
-        "[0, 0, 0]",
-    )
+        "centre of mass of the sphere relative to its geometric centre, body frame", "[0, 0, 0]")
     contact_stiffness_n_per_m: PerWheel("nonneg") = key(
-        "sphere-wheel contact stiffness Kᵢ (eq. 3.41); ignored when `rigid_contact`",
-        "188208.0",
-    )
+        "sphere-wheel contact stiffness Kᵢ (eq. 3.41); ignored when `rigid_contact`", "188208.0")
     contact_damping_n_s_per_m: PerWheel("nonneg") = key(
-        "contact damping Cᵢ (eq. 3.41); the thesis uses 0, 8500 and 20000", "0.0"
-    )
+        "contact damping Cᵢ (eq. 3.41); the thesis uses 0, 8500 and 20000", "0.0")
     mount_stiffness_n_per_m: PerWheel("nonneg") = key(
-        "wheel mount stiffness kᵢ (eq. 3.42; not in the thesis, docs/model.md F9); ignored "
-        "when `rigid_mount`",
-        "200000.0",
-    )
+        "wheel mount stiffness kᵢ (eq. 3.42; not in the thesis, docs/model.md F9); ignored when "
+        "`rigid_mount`", "200000.0")
     mount_damping_n_s_per_m: PerWheel("nonneg") = key(
-        "wheel mount damping cᵢ (eq. 3.42; docs/model.md F9)", "50.0"
-    )
+        "wheel mount damping cᵢ (eq. 3.42; docs/model.md F9)", "50.0")
     closure_stiffness_n_per_m: PerWheel("nonneg") = key(
-        "kinematic closure stiffness K'ᵢ along each contact normal (eq. 3.41)", "0.0"
-    )
+        "kinematic closure stiffness K'ᵢ along each contact normal (eq. 3.41)", "0.0")
     closure_axis: Vec3 = key(
         "direction ĉ of the closure spring of the coupled model (normalised; must be non-zero)",
-        "[0, 0, 1]",
-    )
+        "[0, 0, 1]")
     closure_axis_stiffness_n_per_m: Number("nonneg") = key(
-        "stiffness of the closure spring along `closure_axis` (coupled model only)", "0.0"
-    )
+        "stiffness of the closure spring along `closure_axis` (coupled model only)", "0.0")
     friction: PerWheel("pos") = key("friction coefficients μᵢ (eq. 3.45)", "0.9")
     rolling_arm_m: PerWheel("nonneg") = key(
-        "rolling-resistance moment arm l_rᵢ (eq. 3.19; 0 = Hertz, eq. 3.22)", "0.0"
-    )
+        "rolling-resistance moment arm l_rᵢ (eq. 3.19; 0 = Hertz, eq. 3.22)", "0.0")
     spin_lever_m: PerWheel("nonneg") = key(
-        "spin-resistance lever l_sᵢ (eq. 3.24; 0 switches spin resistance off)", "0.0"
-    )
+        "spin-resistance lever l_sᵢ (eq. 3.24; 0 switches spin resistance off)", "0.0")
     gravity_m_per_s2: Vec3 = key(
-        "gravity vector g in the inertial frame (sets the static normal forces)", "[0, 0, 0]"
-    )
+        "gravity vector g in the inertial frame (sets the static normal forces)", "[0, 0, 0]")
     preload_n: Vec3 = key(
-        "external preload force F_ext on the sphere, inertial frame (eq. 3.37)", "[0, 0, 0]"
-    )
+        "external preload force F_ext on the sphere, inertial frame (eq. 3.37)", "[0, 0, 0]")
     sign_sharpness_rad_s: Number("pos") = key(
-        "width of the smooth sign functions of eqs. 3.20/3.25 (docs/model.md F10)", "0.001"
-    )
+        "width of the smooth sign functions of eqs. 3.20/3.25 (docs/model.md F10)", "0.001")
     rigid_contact: Bool = key(
-        "rigid sphere: exact constraint δᵢ ≡ 0 instead of Kᵢ, Cᵢ (docs/model.md F6)", "false"
-    )
+        "rigid sphere: exact constraint δᵢ ≡ 0 instead of Kᵢ, Cᵢ (docs/model.md F6)", "false")
     rigid_mount: Bool = key(
-        "rigid wheel mounts: exact constraint Δᵢ ≡ 0 instead of kᵢ, cᵢ", "false"
-    )
+        "rigid wheel mounts: exact constraint Δᵢ ≡ 0 instead of kᵢ, cᵢ", "false")
     closure_sign: Choice(*CLOSURE_SIGNS) = key(
-        'sign of K\' in eq. 3.41: "physical" (+K\', restoring) or "printed" (−K\', as '
-        "printed; docs/model.md F5)",
-        '"physical"',
-    )
+        'sign of K\' in eq. 3.41: "physical" (+K\', restoring) or "printed" (−K\', as printed; '
+        "docs/model.md F5)", '"physical"')
     vibration_model: Choice(*VIBRATION_MODELS) = key(
-        '"thesis" (independent per-contact 1-D models, §3.1.2) or "coupled" (3-D sphere '
-        "centre, exact for any layout, docs/model.md F13)",
-        '"thesis"',
-    )
+        '"thesis" (independent per-contact 1-D models, §3.1.2) or "coupled" (3-D sphere centre, '
+        "exact for any layout, docs/model.md F13)", '"thesis"')
     excitation_form: Choice(*EXCITATION_FORMS) = key(
-        '"kinematic" (contact spring acts on s − Δ − e, exact for the kinked printed '
-        'profile) or "eq_3_3" (printed eq. 3.41 forcing −M_s r̈_w with r̈_w from eq. 3.3, '
-        "no impulses at the gap edges; docs/model.md F4; thesis model only)",
-        '"kinematic"',
-    )
+        '"kinematic" (contact spring acts on s − Δ − e, exact for the kinked printed profile) '
+        'or "eq_3_3" (printed eq. 3.41 forcing −M_s r̈_w with r̈_w from eq. 3.3, no impulses at '
+        "the gap edges; docs/model.md F4; thesis model only)", '"kinematic"')
 
 
 class DriveTable(Table):
@@ -439,37 +403,26 @@ class DriveTable(Table):
 
     mode: Choice(*DRIVE_MODES) = key(
         '"speed": prescribed wheel speeds ω(t) [rad/s]; "torque": wheel torques T(t) [N m]',
-        '"speed"',
-    )
+        '"speed"')
     constant: NumList = key(
         "constant wheel speeds [rad/s] or torques [N m], one per wheel (instead of "
-        "`times_s`/`values`)"
-    )
+        "`times_s`/`values`)")
     times_s: NumList = key("schedule sample times: start at 0, strictly increasing (with `values`)")
     values: Rows = key(
-        "schedule values [rad/s or N m]: one row per entry of `times_s`, one column per wheel"
-    )
+        "schedule values [rad/s or N m]: one row per entry of `times_s`, one column per wheel")
     interpolation: Choice(*INTERPOLATIONS) = key(
-        '"step" (value held until the next time) or "linear"; the last value is held',
-        '"step"',
-    )
+        '"step" (value held until the next time) or "linear"; the last value is held', '"step"')
     platform_force_n: Rows = key(
         "force P on the linear platform (eq. 3.38): one 3-vector (constant) or one row per "
-        "entry of `platform_force_times_s`",
-        "[0, 0, 0]",
-    )
+        "entry of `platform_force_times_s`", "[0, 0, 0]")
     platform_force_times_s: NumList = key(
-        "sample times of a platform-force schedule (start at 0, strictly increasing)"
-    )
+        "sample times of a platform-force schedule (start at 0, strictly increasing)")
     platform_force_interpolation: Choice(*INTERPOLATIONS) = key(
-        "interpolation of the platform-force schedule", "same as `interpolation`"
-    )
+        "interpolation of the platform-force schedule", "same as `interpolation`")
     wheel_angles0_rad: PerWheel() = key(
-        "initial wheel angles θᵢ(0) (they set the initial roller phase)", "0.0"
-    )
+        "initial wheel angles θᵢ(0) (they set the initial roller phase)", "0.0")
     q0: Vec4 = key(
-        "initial attitude quaternion (w, x, y, z), normalised (eq. 2.21)", "[1, 0, 0, 0]"
-    )
+        "initial attitude quaternion (w, x, y, z), normalised (eq. 2.21)", "[1, 0, 0, 0]")
     omega0_rad_s: Vec3 = key("torque mode only: initial sphere angular velocity Ω(0)", "[0, 0, 0]")
 
 
@@ -478,9 +431,8 @@ class RunTable(Table):
 
     t_end_s: Number("pos") = key("simulated time span [0, t_end]", "10.0")
     dt_s: Number("pos") = key(
-        "vibration time step (exact LTI discretisation); history is saved every `substeps`·`dt_s`",
-        "0.00025",
-    )
+        "vibration time step (exact LTI discretisation); history is saved every "
+        "`substeps`·`dt_s`", "0.00025")
     substeps: Int("ge1") = key("vibration steps per rigid-body macro step (>= 1)", "40")
     smooth_p: Number("pos") = key("exponent of the smooth (p-norm) peak surrogate", "16.0")
 
@@ -490,8 +442,10 @@ def _or_false(f):
     return lambda v, info: v if v is False else f(v, info)
 
 
-Bound = Annotated[list[float] | Literal[False], BeforeValidator(_or_false(_vector(2)))]
-Fraction = Annotated[float | Literal[False], BeforeValidator(_or_false(_scalar("nonneg")))]
+Bound = Annotated[list[float] | Literal[False], BeforeValidator(_or_false(_numbers("vec2")))]
+Fraction = Annotated[
+    float | Literal[False], BeforeValidator(_or_false(_numbers("scalar", "nonneg")))
+]
 
 
 class BoundsTable(Table):
@@ -515,12 +469,10 @@ class DutyCycleTable(Table):
 
     speed_rad_s: Number("pos") = key("|Ω| of every kinematic/load case", "1.0")
     acceleration_rad_s2: Number("nonneg") = key(
-        "|dΩ/dt| of the load cases (slip margin, preload)", "2.0"
-    )
+        "|dΩ/dt| of the load cases (slip margin, preload)", "2.0")
     directions: Int("ge1") = key("directions of Ω: cube faces, edges and corners", "26")
     vibration_omegas_rad_s: list[Vec3] = key(
-        "the sphere motions Ω of the vibration runs", "[[0, 0, 1], [1, 0, 0]]"
-    )
+        "the sphere motions Ω of the vibration runs", "[[0, 0, 1], [1, 0, 0]]")
     num_phases: Int("ge1") = key("Halton initial roller phases per vibration motion", "8")
     t_end_s: Number("pos") = key("simulated time per vibration run", "0.25")
     dt_s: Number("pos") = key("vibration time step of the runs", "0.001")
@@ -538,8 +490,7 @@ class ConstraintsTable(Table):
     separation: Bool = key("wheels must not collide (angular separation)", "true")
     clearance_m: Number("nonneg") = key("extra clearance between wheels", "0.0")
     min_normal_fraction: Fraction = key(
-        "rest on wheels: the smallest static normal force / weight (false: off)", "0.1"
-    )
+        "rest on wheels: the smallest static normal force / weight (false: off)", "0.1")
     sigma_min: Fraction = key("smallest singular value of the Jacobian (false: off)", "0.2")
     penalty_weight: Number("nonneg") = key("weight of the penalty", "1000.0")
 
@@ -569,19 +520,17 @@ class OptimizeStudy(Table):
 
     study: Str = key("name of the study (report title)", "the flagship's")
     variables: dict[str, Any] = key(
-        'design variables: kind = "tied" | "all" | [wheel indices] | false '
-        "(kinds: azimuth, elevation, tilt, roller_angle, wheel_radius, contact_stiffness, "
-        "contact_damping, mount_stiffness, mount_damping, roundness)",
-        "elevation, tilt, contact stiffness and damping, tied",
-    )
+        'design variables: kind = "tied" | "all" | [wheel indices] | false (kinds: azimuth, '
+        "elevation, tilt, roller_angle, wheel_radius, contact_stiffness, contact_damping, "
+        "mount_stiffness, mount_damping, roundness)",
+        "elevation, tilt, contact stiffness and damping, tied")
     ties: dict[str, Any] = key('kind = "all" | [[wheels], ...]', "none")
     bounds: BoundsTable = key("see `[optimize.bounds]`")
     duty_cycle: DutyCycleTable = key("see `[optimize.duty_cycle]`")
     objective: dict[str, Any] = key(
-        "term = weight (isotropy, xi, vibration, slip_margin, slip, preload, ...), "
-        "`normalise` = true|false, `[optimize.objective.options]` term = {option = value}",
-        "isotropy 1, xi 1, vibration 1, slip_margin 0.25, preload 0",
-    )
+        "term = weight (isotropy, xi, vibration, slip_margin, slip, preload, ...), `normalise` "
+        "= true|false, `[optimize.objective.options]` term = {option = value}",
+        "isotropy 1, xi 1, vibration 1, slip_margin 0.25, preload 0")
     constraints: ConstraintsTable = key("see `[optimize.constraints]`")
     optimizer: OptimizerTable = key("see `[optimize.optimizer]`")
 
@@ -591,11 +540,9 @@ class SpreadTable(Table):
     """`[montecarlo.parameters.<path>]`: the tolerance law of one parameter."""
 
     distribution: Choice("normal", "uniform", "truncated_normal") = key(
-        "law of the deviation", '"normal"'
-    )
+        "law of the deviation", '"normal"')
     absolute: PerWheel("nonneg") = key(
-        "1σ (normal laws) or half-width (uniform) in the parameter's unit"
-    )
+        "1σ (normal laws) or half-width (uniform) in the parameter's unit")
     relative_pct: PerWheel("nonneg") = key("the same in percent of the nominal value")
     truncate: Number("pos") = key("truncation of truncated_normal, in σ", "3.0")
     shared: Bool = key("one draw shared by every wheel", "false")
@@ -612,14 +559,10 @@ class MonteCarloStudy(Table):
     devices: Int("ge1") = key("devices to shard each chunk over", "all")
     simulate: Bool = key("simulate every sample (false: kinematic metrics only)", "true")
     run: RunTable = key(
-        "time settings of the per-sample runs, merged key by key over `[run]`",
-        "`[run]`",
-    )
+        "time settings of the per-sample runs, merged key by key over `[run]`", "`[run]`")
     parameters: dict[str, SpreadTable] = key(
         "tolerances: `[montecarlo.parameters.<path>]` tables (paths: docs/montecarlo.md); "
-        "replace the default set when given",
-        "the default study's",
-    )
+        "replace the default set when given", "the default study's")
 
 
 class ConfigFile(Table):
@@ -637,6 +580,7 @@ class ConfigFile(Table):
     montecarlo: MonteCarloStudy = key("the Monte Carlo study (see `[montecarlo]`)")
 
 
+# fmt: on
 #: Tables by their TOML name, in documentation order.
 TABLES: dict[str, type[Table]] = {
     "layout": LayoutTable,

@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from .._status import Status
+
 
 def _per_wheel(space, x):
     import numpy as np
@@ -76,6 +78,10 @@ def result_dict(problem, res, cfg, timing) -> dict:
         "reason": res.reason,
         "best_start": res.best_start,
         "converged": res.converged,
+        # the shared status codes (`aj.Status`): a non-finite objective stops the run before
+        # a result is written (`NonFiniteObjectiveError`, exit code 3), so a result is ok
+        "status": int(Status.OK),
+        "status_message": Status.OK.message,
         "timing_s": {k: v for k, v in timing.items() if k != "trace_peaks"},
         "config": cfg,
     }

@@ -26,8 +26,10 @@ ORDER = [
     "export_mjcf",
     "validate",
 ]
-#: Compilations shorter than this are not written to the persistent cache.
-CACHE_MIN_COMPILE_S = 0.1
+#: Compilations shorter than this are not written to the persistent cache: 0, so a warm
+#: run compiles nothing (the flagship study writes 84 files, 1.1 MB; the many small eager
+#: programs cost seconds to compile and milliseconds to load).
+CACHE_MIN_COMPILE_S = 0.0
 
 
 def compile_cache_dir() -> Path:

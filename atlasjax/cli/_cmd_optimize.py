@@ -26,6 +26,7 @@ import time
 from .._config.optimize import FLAGSHIP, build_study
 from .._config.platform import dumps_toml, load_config, resolve
 from .._errors import ConfigError
+from .._status import Status
 from ._output import dump_json, ensure_dir
 
 EXIT_NONFINITE = 3
@@ -79,7 +80,11 @@ def run(args) -> int:
             progress=not args.json,
         )
     except NonFiniteObjectiveError as e:
-        print(f"atlasjax optimize: error: {e}", file=sys.stderr)
+        code = int(Status.NONFINITE)
+        print(
+            f"atlasjax optimize: error (status {code}, {Status(code).message}): {e}",
+            file=sys.stderr,
+        )
         return EXIT_NONFINITE
     except ValueError as e:
         if args.resume:
