@@ -28,8 +28,8 @@ from atlasjax._config.platform import (
     platform_field,
     simulation_config_from_dict,
 )
+from atlasjax._io.thesis_figures import thesis_figures
 from atlasjax.cli import main
-from atlasjax.cli._cmd_simulate import thesis_figures
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

@@ -9,8 +9,10 @@ case, `--config` a TOML file in the schema of docs/config.md (merged onto the pr
 Progress (tqdm, on stderr, only on a terminal): one bar over the phases (build the model,
 compile, which dominates short runs, simulate, write outputs) and, while the compiled scan
 runs, a second bar over the simulated time fed by `simulate(progress=...)` (a
-`jax.debug.callback` about 100 times per run). The summary reports the compile and run times
-separately.
+`jax.debug.callback` about 100 times per run). JAX does not keep programs with host
+callbacks in its persistent compilation cache, so the second bar is shown only for long runs
+(`LONG_RUN_STEPS`) or with the cache off: a short run's second start loads its program
+instead of compiling it. The summary reports the compile and run times separately.
 
 Exit codes: 0 ok; 2 bad input (`ConfigError`, message names the table and key); 3 the
 simulation failed (status ≠ 0: the message goes to stderr, all outputs but the plots of a
@@ -33,9 +35,10 @@ from .._config.check import simulation_checks
 from .._config.limits import contacts_verdict, roller_pass
 from .._config.platform import SIM_PRESETS, dumps_toml, load_simulation_config
 from .._errors import ConfigError
+from .._io.thesis_figures import thesis_figures
+from .._io.timeseries import timeseries_columns, write_timeseries
 from .._kinematics import no_slip_condition
 from .._kinematics import status_message as kinematic_status_message
-from .._presets import orthogonal
 from .._simulate import STATUS_NONFINITE, simulate
 from .._simulate import status_message as simulation_status_message
 from .._vibration import modal_analysis
@@ -56,11 +59,6 @@ _RESULT_KEYS = (
     "rate_ripple_peak_percent",
     "rate_ripple_p2p_percent",
 )
-
-#: Thesis figures of the orthogonal rigid case by roundness η (Figs. 3.6-3.9).
-RIGID_ETA_FIGURES = {0.3: "Fig. 3.6", 0.4: "Fig. 3.7", 0.4485: "Fig. 3.8", 0.6: "Fig. 3.9"}
-#: Thesis figures of the orthogonal non-rigid case (K = 188 208 N/m) by contact damping.
-DAMPING_FIGURES = {0.0: "Fig. 3.11", 8500.0: "Fig. 3.12", 20000.0: "Fig. 3.13"}
 
 
 def register(sub):
@@ -103,117 +101,6 @@ def register(sub):
 # --------------------------------------------------------------------------------------
 
 
-def _same(a, b) -> bool:
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    return a.shape == np.broadcast_shapes(a.shape, b.shape) and bool(
-        np.allclose(a, b, rtol=1e-9, atol=1e-12)
-    )
-
-
-def _lookup(table: dict, value):
-    return next((ref for key, ref in table.items() if _same(value, key)), None)
-
-
-def thesis_figures(params, drive) -> dict:
-    """Thesis figures a simulation reproduces: {"omega"|"quaternion"|"platform"|
-    "displacement": "Fig. 3.x"}; empty unless the case is one of §3.2.1's."""
-    lay, sh = params.layout, params.shape
-    ref = orthogonal(sphere_radius=1.22, wheel_radius=0.0758)
-    thesis_platform = (
-        lay.num_wheels == 3
-        and _same(lay.contact_dirs, ref.contact_dirs)
-        and _same(lay.actuation_dirs, ref.actuation_dirs)
-        and _same(lay.sphere_radius, 1.22)
-        and _same(lay.wheel_radii, 0.0758)
-        and _same(lay.roller_angles, math.pi / 2)
-        and sh.kind == "standard"
-        # the thesis' figures use the printed eq. 3.11 profile; round wheels (η = 0, sharp
-        # ends) are the same under every profile
-        and (sh.profile == "thesis" or (_same(sh.roundness, 0.0) and _same(sh.fillet_radius, 0.0)))
-        and _same(sh.num_rollers, 14.0)
-        and _same(sh.base_radius, 0.0758)
-        and _same(sh.roundness, sh.roundness[0])
-        and _same(params.sphere_mass, 5.0)
-        and _same(params.platform_mass, 5.0)
-        and _same(params.wheel_masses, 0.25)
-        and _same(params.closure_stiffness, 0.0)
-        and _same(params.closure_axis_stiffness, 0.0)
-        and _same(params.com_offset, 0.0)
-        and params.vibration_model == "thesis"
-        and drive.wheel.times.shape[0] == 1
-        and drive.platform_force.times.shape[0] == 1
-        and _same(drive.wheel_angles0, 0.0)
-    )
-    if not thesis_platform:
-        return {}
-    eta = float(sh.roundness[0])
-    u = drive.wheel.values[0]
-    P = drive.platform_force.values[0]
-    rigid = params.rigid_contact and params.rigid_mount
-    if drive.mode == "torque":
-        if rigid and eta == 0.0 and _same(u, [0.1, 0.2, 0.3]) and _same(P, [0.1, 0.2, 0.3]):
-            return {"omega": "Fig. 3.3", "quaternion": "Fig. 3.4", "platform": "Fig. 3.5"}
-        return {}
-    if not (_same(u, [0.1, 1.2, 0.3]) and _same(P, 0.0)):
-        return {}
-    if rigid:
-        fig = _lookup(RIGID_ETA_FIGURES, eta)
-    elif (
-        not params.rigid_contact
-        and _same(params.contact_stiffness, 188208.0)
-        and _same(eta, 0.4485)
-        and _same(params.contact_damping, params.contact_damping[0])
-    ):
-        fig = _lookup(DAMPING_FIGURES, float(params.contact_damping[0]))
-    else:
-        fig = None
-    return {"displacement": fig} if fig else {}
-
-
-def timeseries_columns(traj, num_wheels: int) -> dict:
-    """The saved history as named 1-D columns (unit suffixes), in CSV order."""
-    cols = {"t_s": np.asarray(traj.ts)}
-
-    def vec(prefix, arr, comps, unit):
-        a = np.asarray(arr)
-        for i, c in enumerate(comps):
-            cols[f"{prefix}_{c}{unit}"] = a[:, i]
-
-    def per_wheel(prefix, arr, unit):
-        a = np.asarray(arr)
-        for i in range(num_wheels):
-            cols[f"{prefix}_{i + 1}{unit}"] = a[:, i]
-
-    vec("Omega", traj.Omega, "xyz", "_rad_s")
-    vec("Omega_rolling", traj.Omega_rolling, "xyz", "_rad_s")
-    kin = np.linalg.norm(np.asarray(traj.Omega), axis=1)
-    dev = np.linalg.norm(np.asarray(traj.Omega_rolling) - np.asarray(traj.Omega), axis=1)
-    cols["rate_ripple_percent"] = np.where(kin > 0, 100.0 * dev / np.where(kin > 0, kin, 1), 0.0)
-    vec("q", traj.q, "wxyz", "")
-    vec("R_l", traj.platform_position, "xyz", "_m")
-    vec("V_l", traj.platform_velocity, "xyz", "_m_s")
-    vec("dR", traj.displacement, "xyz", "_m")
-    cols["dR_norm_m"] = np.linalg.norm(np.asarray(traj.displacement), axis=1)
-    vec("dR_elastic", traj.elastic_displacement, "xyz", "_m")
-    cols["dR_elastic_norm_m"] = np.linalg.norm(np.asarray(traj.elastic_displacement), axis=1)
-    per_wheel("theta", traj.wheel_angles, "_rad")
-    per_wheel("omega", traj.wheel_speeds, "_rad_s")
-    per_wheel("N", traj.normal_forces, "_n")
-    per_wheel("traction", traj.traction, "_n")
-    per_wheel("slip_margin", traj.slip_margin, "_n")
-    return cols
-
-
-def write_timeseries(out: Path, cols: dict) -> tuple[Path, Path]:
-    names = list(cols)
-    data = np.column_stack([cols[k] for k in names])
-    csv = out / "timeseries.csv"
-    np.savetxt(csv, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
-    npz = out / "timeseries.npz"
-    np.savez(npz, **cols)
-    return csv, npz
-
-
 #: the bar the running simulation reports to (set by `run`; the compiled program calls the
 #: module-level hook, so cached compilations stay valid across runs)
 _PROGRESS_BAR = None
@@ -226,7 +113,11 @@ def _progress_hook(done: int, total: int) -> None:
         bar.update(done - bar.n)
 
 
-def _simulate_compiled(cfg):
+#: Runs of at least this many fine steps report their progress from inside the scan.
+LONG_RUN_STEPS = 2_000_000
+
+
+def _simulate_compiled(cfg, progress: bool):
     """Lower and compile `aj.simulate` (plus `modal_analysis` and `no_slip_condition`) for
     this case; return (compiled, compile seconds)."""
     rs = cfg.run
@@ -240,7 +131,7 @@ def _simulate_compiled(cfg):
             substeps=rs.substeps,
             save_history=True,
             smooth_p=rs.smooth_p,
-            progress=_progress_hook,
+            progress=_progress_hook if progress else None,
         )
         # compiled together: eager dispatch of these small analyses costs more than the
         # simulation itself on a short run.
@@ -251,7 +142,7 @@ def _simulate_compiled(cfg):
         (np.shape(x), str(getattr(x, "dtype", type(x))), getattr(x, "weak_type", None))
         for x in leaves
     )
-    key = (rs, treedef, avals)
+    key = (rs, treedef, avals, progress)
     t0 = time.perf_counter()
     if key not in _COMPILED:
         if len(_COMPILED) >= _MAX_COMPILED:
@@ -281,7 +172,9 @@ def run(args) -> int:
         bar.update(1)
 
         bar.set_postfix_str(phases[1])
-        compiled, compile_s = _simulate_compiled(cfg)
+        cached = jax.config.jax_compilation_cache_dir is not None
+        progress = not cached or checks["num_steps"] >= LONG_RUN_STEPS
+        compiled, compile_s = _simulate_compiled(cfg, progress)
         bar.update(1)
 
         bar.set_postfix_str(phases[2])
