@@ -34,9 +34,10 @@ import pytest
 import scipy.stats as st
 
 import atlasjax as aj
-from atlasjax import _montecarlo as mc
-from atlasjax import _montecarlo_run as mr
-from atlasjax.cli._layout_io import load_toml
+from atlasjax._config import montecarlo as mcfg
+from atlasjax._config.layout import load_toml
+from atlasjax._montecarlo import model as mc
+from atlasjax._montecarlo import run as mr
 
 SEED = 11
 N = 3000  # samples per study: 3000-9000 draws per parameter
@@ -110,6 +111,7 @@ def study_toml(distribution: str, spreads=SPREADS, samples=N, preload=PRELOAD) -
         f"seed = {SEED}",
         "chunk_size = 500",
         "sensitivities = false",
+        "simulate = false",
         "",
         "[layout]",
         f"sphere_radius_m = {SPHERE_RADIUS}",
@@ -145,13 +147,10 @@ def study_toml(distribution: str, spreads=SPREADS, samples=N, preload=PRELOAD) -
         f"preload_n = {_toml_value(preload)}",
         "",
         "[drive]",
-        "wheel_speeds = [0.1, 1.2, 0.9]",
-        "",
-        "[simulation]",
-        "enabled = false",
+        "constant = [0.1, 1.2, 0.9]",
     ]
     for path, (spec, _) in spreads.items():
-        lines += ["", f"[parameters.{path}]", f'distribution = "{distribution}"']
+        lines += ["", f"[montecarlo.parameters.{path}]", f'distribution = "{distribution}"']
         if distribution == "truncated_normal":
             lines.append(f"truncate = {TRUNCATE}")
         lines += [f"{k} = {_toml_value(v)}" for k, v in spec.items()]
@@ -162,7 +161,7 @@ def load_study(tmp_path, distribution, **kw) -> mr.MonteCarloConfig:
     """Write the TOML file and read it back as `atlasjax montecarlo --config` does."""
     f = tmp_path / f"study_{distribution}.toml"
     f.write_text(study_toml(distribution, **kw))
-    return mr.config_from_dict(load_toml(f))
+    return mcfg.config_from_dict(load_toml(f))
 
 
 def law(distribution):
@@ -406,7 +405,7 @@ def test_gradient_contributions_add_up_to_the_sampled_std(tmp_path, distribution
     cfg["montecarlo"]["chunk_size"] = 1000
     f.write_text(text)
     assert load_toml(f) == tomllib.loads(text)  # the command's reader, same dict
-    config = mr.config_from_dict(copy.deepcopy(cfg))
+    config = mcfg.config_from_dict(copy.deepcopy(cfg))
     res = mr.run_montecarlo(config, None, progress=False)
     s = res.summary
     name = "min_static_normal_force_n"

@@ -1,0 +1,580 @@
+"""A configuration file into core objects: presets, merging, the platform tables
+(`[layout]`/`[[wheel]]`, `[wheel_shape]`, `[platform]`), `[drive]` and `[run]`, and the
+echo of what was used (reloadable TOML).
+
+A file is merged onto a base case, a *preset* (`SIM_PRESETS`, written in the same schema),
+so it only has to say what differs:
+
+```toml
+preset = "atlas"                 # base case (default "orthogonal"); --preset overrides
+title = "my case"
+[platform]
+contact_damping_n_s_per_m = 20000.0
+```
+
+Merge rules: `[[wheel]]` tables replace the base's layout (with the file's `[layout]`);
+without them `[layout]` is merged key by key onto the base's, unless it names another
+`preset` (then it replaces it); `[wheel_shape]` likewise, unless its `kind` differs;
+`[platform]` and `[run]` are merged key by key; `[drive]` replaces the base's; study
+sections (`[optimize]`, `[montecarlo]`) are the file's.
+
+Every bad value raises `ConfigError` naming the table and the key: the schema
+(`schema.py`) checks types, ranges and unknown keys; the builders here check what needs the
+layout (one value per wheel) or several keys; errors the core raises (`ValueError` from
+`PlatformParams`, `WheelShape`, `Schedule`, `Drive`) get the table name prefixed.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import functools
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+
+from .._errors import ConfigError
+from .._params import PlatformParams, make_params
+from .._schedule import Schedule
+from .._simulate import Drive
+from .._wheel_shape import WheelShape
+from .layout import layout_from_dict, layout_to_dict, load_toml
+from .schema import PER_WHEEL, ConfigFile, PlatformTable, RunTable, Table, strip_unit, validate
+
+# --------------------------------------------------------------------------------------
+# Built-in presets (written in the schema)
+# --------------------------------------------------------------------------------------
+
+_ORTHO_LAYOUT = {"preset": "orthogonal", "sphere_radius_m": 1.22, "wheel_radius_m": 0.0758}
+_ATLAS_LAYOUT = {
+    "preset": "atlas",
+    "elevation_deg": 40.0,
+    "sphere_radius_m": 1.22,
+    "wheel_radius_m": 0.0758,
+}
+#: Every preset holds its contacts (kinetic-slip margin > 0 over its run). The orthogonal
+#: wheels sit on the sphere's side and top, so gravity cannot press them: a preload of
+#: 34.6 N along Σ R̂ᵢ (20 N per axis) presses every contact with 20 N, 1.5 times the 23.1 N
+#: that the `orthogonal` case needs over its 10 s (margin +6.0 N; `perfect_world` needs
+#: 7.3 N, `orthogonal_rigid` none). The Atlas wheels sit below the equator: gravity presses
+#: each with 25.4 N (margin +11.6 N standard, +22.4 N Mecanum). Neither changes the motion
+#: or the vibration (the preload only shifts the static normal forces; measured: peaks and
+#: final Ω equal to the last digit with and without it).
+_ORTHO_PRELOAD = (20.0, 20.0, 20.0)
+_GRAVITY = (0.0, 0.0, -9.81)
+_STANDARD = {"kind": "standard", "profile": "geometric", "num_rollers": 14, "roundness": 0.4485}
+
+SIM_PRESETS: dict[str, dict] = {
+    "orthogonal": {
+        "title": "orthogonal case, K = 188208 N/m, C = 8500 N s/m (thesis §3.2.1)",
+        "layout": dict(_ORTHO_LAYOUT),
+        "wheel_shape": dict(_STANDARD),
+        "platform": {"contact_damping_n_s_per_m": 8500.0, "preload_n": list(_ORTHO_PRELOAD)},
+        "drive": {"mode": "speed", "constant": [0.1, 1.2, 0.3]},
+        "run": {"t_end_s": 10.0},
+    },
+    "orthogonal_rigid": {
+        "title": "orthogonal case, rigid contact and mount (thesis Figs. 3.6-3.9)",
+        "layout": dict(_ORTHO_LAYOUT),
+        "wheel_shape": dict(_STANDARD),
+        "platform": {"rigid_contact": True, "rigid_mount": True, "preload_n": list(_ORTHO_PRELOAD)},
+        "drive": {"mode": "speed", "constant": [0.1, 1.2, 0.3]},
+        "run": {"t_end_s": 10.0},
+    },
+    "perfect_world": {
+        "title": "perfect world: rigid, round wheels, torque drive (thesis §3.2.1)",
+        "layout": dict(_ORTHO_LAYOUT),
+        "wheel_shape": dict(_STANDARD, roundness=0.0),
+        "platform": {"rigid_contact": True, "rigid_mount": True, "preload_n": list(_ORTHO_PRELOAD)},
+        "drive": {
+            "mode": "torque",
+            "constant": [0.1, 0.2, 0.3],
+            "platform_force_n": [0.1, 0.2, 0.3],
+        },
+        "run": {"t_end_s": 10.0},
+    },
+    "atlas": {
+        "title": "Atlas layout (40°), standard wheels, coupled model, C = 8500 N s/m",
+        "layout": dict(_ATLAS_LAYOUT),
+        "wheel_shape": dict(_STANDARD),
+        "platform": {
+            "vibration_model": "coupled",
+            "contact_damping_n_s_per_m": 8500.0,
+            "gravity_m_per_s2": list(_GRAVITY),
+        },
+        "drive": {"mode": "speed", "constant": [0.1, 1.2, 0.9]},
+        "run": {"t_end_s": 10.0},
+    },
+    "atlas_mecanum": {
+        "title": "Atlas layout (40°), Mecanum wheels, coupled model, C = 8500 N s/m",
+        "layout": dict(_ATLAS_LAYOUT, roller_angle_deg=45.0),
+        "wheel_shape": {"kind": "mecanum", "num_rollers": 16, "roller_radius_m": 9.0e-3},
+        "platform": {
+            "vibration_model": "coupled",
+            "contact_damping_n_s_per_m": 8500.0,
+            "gravity_m_per_s2": list(_GRAVITY),
+        },
+        "drive": {"mode": "speed", "constant": [0.1, 1.2, 0.9]},
+        "run": {"t_end_s": 10.0},
+    },
+}
+DEFAULT_PRESET = "orthogonal"
+
+#: `PlatformParams` fields whose name is not the `make_params` keyword (the key without
+#: its unit suffix).
+_FIELD_NAMES = {"wheel_mass": "wheel_masses", "wheel_inertia": "wheel_inertias"}
+
+
+def platform_field(key: str) -> str:
+    """The `PlatformParams` field a `[platform]` key sets."""
+    target = strip_unit(key)
+    return _FIELD_NAMES.get(target, target)
+
+
+def _values(table: Table, where: str, n: int) -> dict:
+    """The given values of a validated table; per-wheel lists must have `n` entries."""
+    out = {}
+    for name, v in table.given().items():
+        if PER_WHEEL in type(table).model_fields[name].metadata and isinstance(v, list):
+            if len(v) != n:
+                raise ConfigError(
+                    f"[{where}] `{name}` has {len(v)} entries but the layout has {n} wheels "
+                    "(give one number for all wheels or one per wheel)."
+                )
+        out[name] = np.asarray(v, dtype=float) if isinstance(v, list) else v
+    return out
+
+
+def _layout(cfg: dict):
+    try:
+        return layout_from_dict(cfg)
+    except ConfigError as e:
+        msg = str(e)
+        if "[layout]" in msg or "[wheel" in msg:
+            raise
+        raise ConfigError(f"[layout] {msg}") from e
+
+
+def shape_from_table(table, layout) -> WheelShape:
+    """`WheelShape` from a validated `[wheel_shape]` (defaults: 14-roller standard wheel,
+    η = 0.4485, r_b = the layout's wheel radii)."""
+    n = layout.num_wheels
+    vals = _values(table, "wheel_shape", n)
+    kind = vals.pop("kind", "standard")
+    r_b = vals.get("base_radius_m", np.asarray(layout.wheel_radii))
+    only = {
+        "standard": ("roundness", "profile", "fillet_radius_m"),
+        "mecanum": ("roller_radius_m",),
+    }
+    for k in only["mecanum" if kind == "standard" else "standard"]:
+        if k in vals:
+            other = "mecanum" if kind == "standard" else "standard"
+            why = "" if kind == "standard" else " (Mecanum wheels have η = 1)"
+            raise ConfigError(f'[wheel_shape] `{k}` applies to kind = "{other}" only{why}.')
+    try:
+        if kind == "standard":
+            profile = vals.get("profile", "geometric")
+            if "fillet_radius_m" in vals and profile != "geometric":
+                raise ConfigError(
+                    '[wheel_shape] `fillet_radius_m` applies to profile = "geometric" only.'
+                )
+            return WheelShape.standard(
+                vals.get("num_rollers", 14.0),
+                vals.get("roundness", 0.4485),
+                r_b,
+                profile=profile,
+                fillet_radius=vals.get("fillet_radius_m", 0.0),
+                num_wheels=n,
+            )
+        return WheelShape.mecanum(
+            vals.get("num_rollers", 16.0), vals.get("roller_radius_m", 9.0e-3), r_b, num_wheels=n
+        )
+    except ConfigError:
+        raise
+    except ValueError as e:
+        raise ConfigError(f"[wheel_shape] {e}") from e
+
+
+def params_from_tables(layout, shape, platform: PlatformTable) -> PlatformParams:
+    kw = {}
+    for name, v in _values(platform, "platform", layout.num_wheels).items():
+        if name == "sphere_inertia_kg_m2":
+            v = np.asarray(v, dtype=float)
+            v = v * np.eye(3) if v.ndim == 0 else np.diag(v) if v.ndim == 1 else v
+        kw[strip_unit(name)] = jnp.asarray(v, dtype=float) if isinstance(v, np.ndarray) else v
+    if "closure_axis" in kw and float(jnp.linalg.norm(kw["closure_axis"])) == 0.0:
+        raise ConfigError("[platform] `closure_axis` must be a non-zero vector.")
+    try:
+        return make_params(layout, shape, **kw)
+    except ValueError as e:
+        msg = str(e)
+        key = next((k for k in PlatformTable.keys() if f"`{platform_field(k)}`" in msg), None)
+        raise ConfigError(f"[platform] {msg}" + (f" (config key `{key}`)" if key else "")) from e
+
+
+def _empty(table: str):
+    from . import schema
+
+    return {
+        "wheel_shape": schema.WheelShapeTable,
+        "platform": PlatformTable,
+        "drive": schema.DriveTable,
+        "run": RunTable,
+    }[table]()
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """`[run]`: time span and steps of `aj.simulate` (static numbers: they fix the scan)."""
+
+    t_end_s: float = 10.0
+    dt_s: float = 2.5e-4
+    substeps: int = 40
+    smooth_p: float = 16.0
+
+
+def run_from_table(table: RunTable, where: str = "run") -> RunSettings:
+    rs = RunSettings(**table.given())
+    if rs.dt_s > rs.t_end_s:
+        raise ConfigError(f"[{where}] `dt_s` = {rs.dt_s} must not exceed `t_end_s` = {rs.t_end_s}.")
+    return rs
+
+
+def _times(v: dict, key: str) -> np.ndarray:
+    t = np.asarray(v[key], dtype=float)
+    if t[0] != 0.0:
+        raise ConfigError(f"[drive] `{key}` must start at 0 s, got {t[0]!r}.")
+    if np.any(np.diff(t) <= 0):
+        raise ConfigError(
+            f"[drive] `{key}` must be strictly increasing (an empty or reversed time span "
+            f"is not allowed), got {t.tolist()}."
+        )
+    return t
+
+
+def _rows(v: dict, key: str, times_key: str, num_times: int, width: int, what) -> np.ndarray:
+    raw = v[key]
+    if not all(isinstance(r, list) for r in raw):
+        raise ConfigError(
+            f"[drive] `{key}` must be a list of rows (one per entry of `{times_key}`), got {raw!r}."
+        )
+    if len(raw) != num_times:
+        raise ConfigError(
+            f"[drive] `{key}` has {len(raw)} rows but `{times_key}` has {num_times} entries."
+        )
+    for i, r in enumerate(raw):
+        if len(r) != width:
+            raise ConfigError(
+                f"[drive] `{key}` row {i + 1} has {len(r)} columns, expected {width} ({what})."
+            )
+    return np.asarray(raw, dtype=float)
+
+
+def drive_from_table(table, num_wheels: int) -> Drive:
+    """`Drive` from a validated `[drive]` table for a layout with `num_wheels` wheels."""
+    n = num_wheels
+    v = table.given()
+    mode = v.get("mode", "speed")
+    unit = "rad/s" if mode == "speed" else "N m"
+    interp = v.get("interpolation", "step")
+    sched = [k for k in ("times_s", "values") if k in v]
+    if "constant" in v and sched:
+        raise ConfigError("[drive] give either `constant` or `times_s` + `values`, not both.")
+    if "constant" in v:
+        c = np.asarray(v["constant"])
+        if c.shape[0] != n:
+            raise ConfigError(
+                f"[drive] `constant` has {c.shape[0]} values but the layout has {n} wheels "
+                f"(one {unit} value per wheel)."
+            )
+        times, values, interp = np.zeros(1), c[None, :], "step"
+    elif sched:
+        for k in ("times_s", "values"):
+            if k not in v:
+                raise ConfigError(f"[drive] `{k}` is required with `{sched[0]}`.")
+        times = _times(v, "times_s")
+        values = _rows(v, "values", "times_s", times.shape[0], n, f"one {unit} value per wheel")
+    else:
+        raise ConfigError(
+            "[drive] needs the wheel inputs: `constant` = [...] or `times_s` and `values`."
+        )
+    pf_interp = v.get("platform_force_interpolation", interp)
+    if "platform_force_times_s" in v:
+        if "platform_force_n" not in v:
+            raise ConfigError(
+                "[drive] `platform_force_n` rows are required with `platform_force_times_s`."
+            )
+        pf_t = _times(v, "platform_force_times_s")
+        pf_v = _rows(v, "platform_force_n", "platform_force_times_s", pf_t.shape[0], 3, "Px,Py,Pz")
+    else:
+        p = np.asarray(v.get("platform_force_n", [0.0, 0.0, 0.0]), dtype=float)
+        if p.shape != (3,):
+            raise ConfigError(
+                "[drive] `platform_force_n` must be 3 numbers [Px, Py, Pz] (or rows with "
+                "`platform_force_times_s`)."
+            )
+        pf_t, pf_v, pf_interp = np.zeros(1), p[None, :], "step"
+    th0 = v.get("wheel_angles0_rad", 0.0)
+    if isinstance(th0, list) and len(th0) != n:
+        raise ConfigError(
+            f"[drive] `wheel_angles0_rad` has {len(th0)} entries but the layout has {n} wheels "
+            "(give one number for all wheels or one per wheel)."
+        )
+    q0 = np.asarray(v.get("q0", [1.0, 0.0, 0.0, 0.0]))
+    if np.linalg.norm(q0) == 0:
+        raise ConfigError("[drive] `q0` must be a non-zero quaternion.")
+    if "omega0_rad_s" in v and mode != "torque":
+        raise ConfigError(
+            '[drive] `omega0_rad_s` applies to mode = "torque" only (in speed mode Ω '
+            "follows from the wheel speeds)."
+        )
+    try:
+        return Drive(
+            wheel=Schedule(jnp.asarray(times), jnp.asarray(values), interp),
+            platform_force=Schedule(jnp.asarray(pf_t), jnp.asarray(pf_v), pf_interp),
+            wheel_angles0=jnp.broadcast_to(jnp.asarray(th0, dtype=float), (n,)),
+            q0=jnp.asarray(q0 / np.linalg.norm(q0)),
+            Omega0=jnp.asarray(v.get("omega0_rad_s", [0.0, 0.0, 0.0]), dtype=float),
+            mode=mode,
+        )
+    except ValueError as e:
+        raise ConfigError(f"[drive] {e}") from e
+
+
+# --------------------------------------------------------------------------------------
+# Presets, merging, loading
+# --------------------------------------------------------------------------------------
+
+
+def merge_config(base: dict, override: dict) -> dict:
+    """Merge a config onto a base (see the module docstring for the rules)."""
+    out = copy.deepcopy(base)
+    out.pop("title", None)
+    ov = copy.deepcopy(override)
+    if "wheel" in ov:
+        out.pop("layout", None)
+        out.pop("wheel", None)
+    elif isinstance(ov.get("layout"), dict):
+        b = out.pop("layout", {})
+        lay = ov.pop("layout")
+        out.pop("wheel", None)
+        same = lay.get("preset", b.get("preset")) == b.get("preset")
+        out["layout"] = {**b, **lay} if same else lay
+    for key, val in ov.items():
+        if key == "wheel_shape" and isinstance(val, dict):
+            b = out.get("wheel_shape", {})
+            if val.get("kind", "standard") != b.get("kind", "standard"):
+                out["wheel_shape"] = val
+            else:
+                out["wheel_shape"] = {**b, **val}
+        elif key in ("platform", "run") and isinstance(val, dict):
+            out[key] = {**out.get(key, {}), **val}
+        else:
+            out[key] = val
+    return out
+
+
+@dataclass
+class Config:
+    """A resolved configuration file: the merged tables, validated, and the core objects
+    they describe (built on first use, so a command builds only what it reads)."""
+
+    tables: dict
+    file: ConfigFile
+    preset: str
+    title: str
+    source: str | None = None
+    extra: dict = field(default_factory=dict)
+
+    @functools.cached_property
+    def layout(self):
+        return _layout(self.tables)
+
+    @functools.cached_property
+    def params(self) -> PlatformParams:
+        shape = shape_from_table(self.file.wheel_shape or _empty("wheel_shape"), self.layout)
+        return params_from_tables(self.layout, shape, self.file.platform or _empty("platform"))
+
+    @functools.cached_property
+    def drive(self) -> Drive:
+        return drive_from_table(self.file.drive or _empty("drive"), self.params.num_wheels)
+
+    @functools.cached_property
+    def run(self) -> RunSettings:
+        return run_from_table(self.file.run or _empty("run"))
+
+    def echo(self) -> dict:
+        """The parameters actually used, complete and reloadable (see `dumps_toml`)."""
+        out = config_to_dict(self.params, self.drive, self.run, title=self.title)
+        for k in ("optimize", "montecarlo"):
+            if k in self.tables:
+                out[k] = copy.deepcopy(self.tables[k])
+        return out
+
+
+#: The name the simulate command and the tests know the resolved config by.
+SimulationConfig = Config
+
+
+def resolve(
+    cfg: dict,
+    *,
+    preset: str | None = None,
+    source: str | None = None,
+    overrides: dict | None = None,
+    default_preset: str = DEFAULT_PRESET,
+) -> Config:
+    """Validate a parsed file (possibly empty), merge it onto its preset and apply the
+    command-line `overrides` ({table: {key: value}}, merged last: flags win)."""
+    if not isinstance(cfg, dict):
+        raise ConfigError("a config must be a TOML table.")
+    validate(ConfigFile, cfg)
+    name = preset if preset is not None else cfg.get("preset", default_preset)
+    if name not in SIM_PRESETS:
+        where = "--preset" if preset is not None else "`preset`"
+        raise ConfigError(
+            f"unknown simulation preset {name!r} ({where}); choose one of {', '.join(SIM_PRESETS)}."
+        )
+    base = SIM_PRESETS[name]
+    mine = {k: v for k, v in cfg.items() if k != "preset"}
+    merged = merge_config(base, mine) if mine else copy.deepcopy(base)
+    for table, vals in (overrides or {}).items():
+        merged[table] = {**merged.get(table, {}), **vals}
+    file = validate(ConfigFile, merged)
+    title = cfg.get("title") or (
+        base["title"] if not mine else (Path(source).stem if source else name)
+    )
+    return Config(merged, file, name, title, source)
+
+
+def simulation_config_from_dict(
+    cfg: dict, *, preset=None, t_end=None, source=None, extra_tables=()
+) -> Config:
+    """`resolve` with every simulation object built (errors surface here), `t_end`
+    overriding `[run] t_end_s` (the `--t-end` option)."""
+    overrides = {}
+    if t_end is not None:
+        if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
+            raise ConfigError(
+                f"`--t-end` must be a positive number of seconds (an empty or reversed time "
+                f"span is not allowed), got {t_end!r}."
+            )
+        overrides["run"] = {"t_end_s": float(t_end)}
+    c = resolve(cfg, preset=preset, source=source, overrides=overrides)
+    c.params, c.drive, c.run  # noqa: B018 (build now: bad input fails before any compile)
+    return c
+
+
+def load_config(path=None, **kw) -> Config:
+    """Load a TOML file (or none: the preset alone) and `resolve` it."""
+    cfg = load_toml(path) if path is not None else {}
+    return resolve(cfg, source=str(path) if path is not None else None, **kw)
+
+
+def load_simulation_config(path=None, *, preset=None, t_end=None) -> Config:
+    cfg = load_toml(path) if path is not None else {}
+    return simulation_config_from_dict(
+        cfg, preset=preset, t_end=t_end, source=str(path) if path is not None else None
+    )
+
+
+# --------------------------------------------------------------------------------------
+# Echo: core objects → schema dicts → TOML
+# --------------------------------------------------------------------------------------
+
+
+def _py(x):
+    a = np.asarray(x)
+    if a.dtype == bool:
+        return a.tolist()
+    return np.asarray(a, dtype=float).tolist()
+
+
+def params_to_dict(params: PlatformParams) -> dict:
+    """`[layout]`/`[[wheel]]`, `[wheel_shape]` and `[platform]` describing `params` exactly."""
+    out = layout_to_dict(params.layout)
+    sh = params.shape
+    ws = {"kind": sh.kind}
+    if sh.kind == "standard":
+        ws.update(profile=sh.profile, roundness=_py(sh.roundness))
+        if sh.profile == "geometric":
+            ws["fillet_radius_m"] = _py(sh.fillet_radius)
+    else:
+        ws["roller_radius_m"] = _py(sh.roller_radius)
+    ws.update(num_rollers=_py(sh.num_rollers), base_radius_m=_py(sh.base_radius))
+    out["wheel_shape"] = ws
+    plat = {}
+    for k in PlatformTable.model_fields:
+        v = getattr(params, platform_field(k))
+        plat[k] = v if isinstance(v, (bool, str)) else _py(v)
+    out["platform"] = plat
+    return out
+
+
+def drive_to_dict(drive: Drive) -> dict:
+    d = {
+        "mode": drive.mode,
+        "times_s": _py(drive.wheel.times),
+        "values": _py(drive.wheel.values),
+        "interpolation": drive.wheel.interpolation,
+        "platform_force_times_s": _py(drive.platform_force.times),
+        "platform_force_n": _py(drive.platform_force.values),
+        "platform_force_interpolation": drive.platform_force.interpolation,
+        "wheel_angles0_rad": _py(drive.wheel_angles0),
+        "q0": _py(drive.q0),
+    }
+    if drive.mode == "torque":
+        d["omega0_rad_s"] = _py(drive.Omega0)
+    return d
+
+
+def config_to_dict(params, drive, run: RunSettings, *, title: str | None = None) -> dict:
+    """The complete, reloadable config of a simulation."""
+    out = {"title": title} if title else {}
+    out.update(params_to_dict(params))
+    out["drive"] = drive_to_dict(drive)
+    out["run"] = dataclasses.asdict(run)
+    return out
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def dumps_toml(cfg: dict, prefix: str = "") -> str:
+    """Write a config dict (scalars, lists, nested tables, arrays of tables) as TOML."""
+    lines, tables = [], []
+    for k, v in cfg.items():
+        if isinstance(v, dict) or (isinstance(v, list) and v and isinstance(v[0], dict)):
+            tables.append((k, v))
+        elif v is not None:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for k, v in tables:
+        name = f"{prefix}{k}"
+        if isinstance(v, list):
+            for e in v:
+                lines += ["", f"[[{name}]]"] + [f"{kk} = {_toml_value(x)}" for kk, x in e.items()]
+        else:
+            body = dumps_toml(v, prefix=f"{name}.")
+            lines += ["", f"[{name}]", body.rstrip("\n")] if body.strip() else ["", f"[{name}]"]
+    return "\n".join(lines).lstrip("\n") + "\n"
