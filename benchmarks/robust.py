@@ -20,15 +20,8 @@ from ._common import Case
 def _flagship():
     import atlasjax as aj
 
-    if hasattr(aj, "build_optimize_study"):
-        problem = aj.build_optimize_study({})[0]
-        mc = aj.default_montecarlo_config()
-    else:  # before the one-schema configuration
-        from atlasjax._montecarlo_run import default_config
-        from atlasjax.cli._cmd_optimize import FLAGSHIP, build_study
-
-        problem = build_study(FLAGSHIP)[0]
-        mc = default_config()
+    problem = aj.build_optimize_study({})[0]
+    mc = aj.default_montecarlo_config()
     return problem, mc.model.spreads
 
 

@@ -27,15 +27,8 @@ def build(samples: int, steps: int | None, seed: int = 0):
     """(nominal problem, robust problem, optimiser settings) of the study."""
     import atlasjax as aj
 
-    if hasattr(aj, "build_optimize_study"):
-        problem, config, *_ = aj.build_optimize_study({})
-        mc = aj.default_montecarlo_config()
-    else:  # pragma: no cover - before the one-schema configuration landed
-        from atlasjax._montecarlo_run import default_config
-        from atlasjax.cli._cmd_optimize import FLAGSHIP, build_study
-
-        problem, config = build_study(FLAGSHIP)[:2]
-        mc = default_config()
+    problem, config, *_ = aj.build_optimize_study({})
+    mc = aj.default_montecarlo_config()
     if steps is not None:
         import dataclasses
 

@@ -35,7 +35,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._montecarlo import UncertaintyModel, apply_deviations
+from .._montecarlo.model import UncertaintyModel, apply_deviations
 from .._optimize.constraints import penalty
 from .._optimize.run import Problem, _hash_tree
 from . import risk
