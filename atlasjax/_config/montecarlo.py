@@ -135,7 +135,31 @@ def config_from_dict(
         dt=run.dt_s,
         substeps=run.substeps,
     )
-    spreads_given = study.parameters
+    spreads = spreads_from_study(study, params)
+    try:
+        model = mc.UncertaintyModel(params, tuple(spreads))
+    except ValueError as e:
+        raise ConfigError(f"[montecarlo.parameters] {e}") from e
+    mcc = MonteCarloConfig(
+        model=model,
+        scenario=scenario,
+        samples=study.samples or 1000,
+        seed=study.seed or 0,
+        chunk_size=study.chunk_size or 256,
+        sensitivities=study.sensitivities is not False,
+        devices=study.devices,
+        description=config.tables,
+    )
+    from .check import mc_estimate
+
+    mcc.checks = mc_estimate(mcc, params.num_wheels)  # refuses a run out of reach
+    return mcc
+
+
+def spreads_from_study(study: MonteCarloStudy | None, params) -> list:
+    """The `ParameterSpread`s of `[montecarlo.parameters]` (the default set when absent),
+    resolved against `params` (relative tolerances become absolute here)."""
+    spreads_given = None if study is None else study.parameters
     if spreads_given is None:
         default = {"parameters": default_config_dict()["montecarlo"]["parameters"]}
         spreads_given = validate(MonteCarloStudy, default, ("montecarlo",)).parameters
@@ -156,24 +180,7 @@ def config_from_dict(
             )
         except ValueError as e:
             raise ConfigError(f"[montecarlo.parameters.{path}] {e}") from e
-    try:
-        model = mc.UncertaintyModel(params, tuple(spreads))
-    except ValueError as e:
-        raise ConfigError(f"[montecarlo.parameters] {e}") from e
-    mcc = MonteCarloConfig(
-        model=model,
-        scenario=scenario,
-        samples=study.samples or 1000,
-        seed=study.seed or 0,
-        chunk_size=study.chunk_size or 256,
-        sensitivities=study.sensitivities is not False,
-        devices=study.devices,
-        description=config.tables,
-    )
-    from .check import mc_estimate
-
-    mcc.checks = mc_estimate(mcc, params.num_wheels)  # refuses a run out of reach
-    return mcc
+    return spreads
 
 
 def default_config(**overrides) -> MonteCarloConfig:

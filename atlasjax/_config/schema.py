@@ -565,6 +565,35 @@ class MonteCarloStudy(Table):
         "replace the default set when given", "the default study's")
 
 
+# ------------------------------------------------------------------------- study: robust
+class ChanceTable(Table):
+    """`[[robust.chance]]`: P(`term` < `threshold`) ≤ `max_probability` over the parts."""
+
+    term: Str = key("an objective term (weight 0 allowed), e.g. \"slip_margin\"")
+    threshold: Number() = key("the threshold, in the term's unit", "0.0")
+    max_probability: Number("pos") = key("the largest allowed probability, in (0, 1)", "0.01")
+
+
+class RobustStudy(Table):
+    """`[robust]`: `atlasjax optimize` takes every objective term as a risk measure over
+    sampled parts of the `[montecarlo.parameters]` tolerances (the default set when the
+    file has none): docs/robust.md."""
+
+    samples: Int("ge1") = key("parts per optimiser step (>= 2)", "64")
+    chunk_size: Int("ge1") = key("parts evaluated at once (memory)", "32")
+    seed: Int() = key("seed of the common random numbers", "0")
+    resample_every: Int("nonneg") = key("steps per sample set (0: one set for the run)", "0")
+    measure: Choice("nominal", "mean", "mean_std", "cvar", "quantile") = key(
+        "default risk measure of every term", '"cvar"')
+    beta: Number("pos") = key("level of cvar and quantile, in (0, 1)", "0.95")
+    k: Number() = key("k of mean_std (mean + k std)", "2.0")
+    width: Number("pos") = key("smoothing width / the samples' std", "0.1")
+    chance_weight: Number("nonneg") = key("penalty weight of the chance constraints", "100.0")
+    terms: dict[str, Any] = key(
+        "per-term overrides: term = {measure = ..., beta = ..., k = ...}", "none")
+    chance: list[ChanceTable] = key("`[[robust.chance]]` tables", "none")
+
+
 class ConfigFile(Table):
     """A configuration file: a platform merged onto `preset`, and study sections."""
 
@@ -578,6 +607,7 @@ class ConfigFile(Table):
     run: RunTable = key("see `[run]`")
     optimize: OptimizeStudy = key("the optimisation study (see `[optimize]`)")
     montecarlo: MonteCarloStudy = key("the Monte Carlo study (see `[montecarlo]`)")
+    robust: RobustStudy = key("robust optimisation settings (see `[robust]`)")
 
 
 # fmt: on
@@ -596,6 +626,8 @@ TABLES: dict[str, type[Table]] = {
     "optimize.optimizer": OptimizerTable,
     "montecarlo": MonteCarloStudy,
     "montecarlo.parameters.<path>": SpreadTable,
+    "robust": RobustStudy,
+    "[robust.chance]": ChanceTable,
 }
 
 

@@ -9,7 +9,9 @@ study is `examples/optimize_flagship.toml`.
 
 `--config FILE` runs the file's platform (the same tables as every command, merged onto
 its `preset`) with its `[optimize]` section merged over the flagship study (docs/config.md,
-"[optimize]"); `--steps` overrides `[optimize.optimizer] steps`.
+"[optimize]"); `--steps` overrides `[optimize.optimizer] steps`. With a `[robust]` section
+every objective term becomes a risk measure over parts drawn from the file's
+`[montecarlo.parameters]` tolerances (docs/robust.md).
 
 Writes to `--out` (default `optimize_out`): `result.json`, `history.csv`,
 `convergence.png`, `layout.png`, `vibration.png`, `report.md`, the checkpoint, and
@@ -25,6 +27,7 @@ import time
 
 from .._config.optimize import FLAGSHIP, build_study
 from .._config.platform import dumps_toml, load_config, resolve
+from .._config.robust import build_robust
 from .._errors import ConfigError
 from .._status import Status
 from ._output import dump_json, ensure_dir
@@ -63,6 +66,7 @@ def run(args) -> int:
         raise ConfigError(f"`--steps` must be >= 1, got {args.steps}.")
     config = load_config(args.config) if args.config else resolve(FLAGSHIP)
     problem, opt, study = build_study(config, steps=args.steps)
+    robust = build_robust(config, problem)
     cfg = {**config.echo(), "optimize": study}
     import numpy as np
 
@@ -72,7 +76,7 @@ def run(args) -> int:
     out = ensure_dir(args.out)
     try:
         res = optimize(
-            problem,
+            problem if robust is None else robust,
             opt,
             out_dir=out,
             resume=args.resume,
@@ -101,6 +105,14 @@ def run(args) -> int:
         timing["plots"] = time.perf_counter() - t0
     timing["total"] = time.perf_counter() - t_start
     result = result_dict(problem, res, cfg, timing)
+    if robust is not None:  # the terms reported are the risk measures over the parts
+        import dataclasses
+
+        result["robust"] = {
+            **dataclasses.asdict(robust.spec),
+            "spreads": [s.path for s in robust.model.spreads],
+            "terms_are": "risk measures over the sampled parts (docs/robust.md)",
+        }
     dump_json(result, out / "result.json")
     (out / "config_used.toml").write_text(dumps_toml(cfg))
     (out / "report.md").write_text(report_markdown(result, files))
