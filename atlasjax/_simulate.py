@@ -60,11 +60,13 @@ from ._wheel_shape import (
     profile_constants,
     profile_derivatives,
     profile_value_rate,
+    profile_value_rate_fast,
     profile_value_rate_members_last,
     rolling_radius,
 )
 
 DRIVE_MODES = ("speed", "torque")
+RECURRENCES = ("blocked", "sequential")
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -299,6 +301,7 @@ def simulate(
     checkpoint: bool | str = "auto",
     X0=None,
     progress=None,
+    recurrence: str = "blocked",
 ) -> SimulationResult:
     """Simulate the platform from t = 0 to `t1` [s] (fast path, see module docstring).
 
@@ -319,7 +322,13 @@ def simulate(
       for large batched gradients. Forward runs and forward-mode derivatives are unaffected.
     - `progress`: optional host callable `progress(done, total)` (macro steps), called through
       `jax.debug.callback` about 100 times over the run (for progress bars; calls may arrive
-      out of order; under `vmap` once per member). None (default) adds nothing to the program.
+      out of order; under `vmap` once per member); the blocked pass reports once per chunk
+      (~2000 fine steps), at most about 100 times. None (default) adds nothing to the program.
+    - `recurrence`: "blocked" (default): for prescribed speeds, the vibration runs chunk by
+      chunk, each chunk's excitation evaluated at once and its fine-step recurrence in
+      exact blocked form (`_recurrence.py`); "sequential": one scan step per macro step and
+      one per fine step (the reference it is tested against; torque drives always use it).
+      Both give the same results to rounding (tested to 1e-10).
 
     **Returns:** `SimulationResult`. Never raises on value problems: a non-finite state sets
     `status`, so one bad member does not kill a vmapped batch.
@@ -340,6 +349,8 @@ def simulate(
         raise ValueError(f"`wheel_angles0` must have shape ({n},).")
     H = dt * substeps
     n_macro = max(1, int(math.ceil(t1 / H - 1e-9)))
+    if recurrence not in RECURRENCES:
+        raise ValueError(f"`recurrence` must be one of {RECURRENCES}, got {recurrence!r}.")
     if checkpoint not in (True, False, "auto"):
         raise ValueError(f"`checkpoint` must be True, False or 'auto', got {checkpoint!r}.")
     lay = params.layout
@@ -540,7 +551,39 @@ def simulate(
     else:
         remat = bool(checkpoint)
     ks = jnp.arange(n_macro, dtype=float)
-    if drive.mode == "speed":
+    if drive.mode == "speed" and recurrence == "blocked":
+        mf = jax.tree.map(lambda x: x[-1], ms)
+        Zf, uf, stats, hist = _blocked_speed_pass(
+            ms=ms,
+            n_macro=n_macro,
+            substeps=substeps,
+            H=H,
+            Z_init=Z_init,
+            u_init=u_init,
+            stats0=stats0,
+            hermite=(sj, h00, h10, h01, h11, dh00, dh10, dh01, dh11, d2h00, d2h10, d2h01, d2h11),
+            maps=dict(
+                Phi=disc.Phi if nz else None,
+                C=omap.C,
+                W1=W1,
+                DG_ev=DG_ev,
+                Du_a=Du_a,
+                Du_r=Du_r,
+                Gam_a=Gam_a,
+                Gam_r=Gam_r,
+            ),
+            params=params,
+            prof=prof,
+            rdd_input=rdd_input,
+            nz=nz,
+            N0=N0,
+            scale=scale,
+            smooth_p=smooth_p,
+            remat=remat,
+            progress=progress,
+            history=(Cv, Dv, rate_correction) if save_history else None,
+        )
+    elif drive.mode == "speed":
         m_prev = jax.tree.map(lambda x: x[:-1], ms)
         m_next = jax.tree.map(lambda x: x[1:], ms)
         # the friction-limit normal forces (eq. 3.46) at every fine step do not depend on the
@@ -553,11 +596,12 @@ def simulate(
         xs = (ks, m_prev, m_next, minimum_normal_forces(params, lam_fine))
     else:
         xs = ks
-    (mf, Zf, uf, stats), hist = jax.lax.scan(
-        jax.checkpoint(macro_step) if remat else macro_step,
-        (m0, Z_init, u_init, stats0),
-        xs,
-    )
+    if drive.mode != "speed" or recurrence != "blocked":
+        (mf, Zf, uf, stats), hist = jax.lax.scan(
+            jax.checkpoint(macro_step) if remat else macro_step,
+            (m0, Z_init, u_init, stats0),
+            xs,
+        )
     Xf = Zf + W1 @ uf
     traj = None
     if save_history:
@@ -792,3 +836,209 @@ def required_preload(params: PlatformParams, required_normal):
 
 def status_message(code) -> str:
     return SIM_STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
+
+
+def _blocked_speed_pass(
+    *,
+    ms,
+    n_macro,
+    substeps,
+    H,
+    Z_init,
+    u_init,
+    stats0,
+    hermite,
+    maps,
+    params,
+    prof,
+    rdd_input,
+    nz,
+    N0,
+    scale,
+    smooth_p,
+    remat,
+    progress,
+    history,
+):
+    """The vibration of a prescribed-speed run, chunk by chunk (`recurrence="blocked"`).
+
+    The same arithmetic as the per-macro-step scan of `simulate` (cubic Hermite wheel angles,
+    the [e, ė] product with the stacked maps, the Z-form recurrence, the statistics), with the
+    macro steps grouped into chunks of ~2000 fine steps (`_recurrence.chunk_plan`): per chunk
+    the excitation of every fine point is evaluated at once, fine points on the last axis
+    (the vectorised phase and sine of `profile_value_rate_fast`), its products with the
+    input and output maps are one matrix product, the recurrence runs in blocked form
+    (`_recurrence.blocked_chunk`, exact up to rounding) and the statistics are reductions
+    over the chunk. The macro steps are padded at the front to whole chunks: padded steps
+    have zero inputs from a zero state, the initial state is injected by the input of the
+    last padded fine step (exactly: Z = 0 + Z_init), and the statistics and the history
+    skip them.
+
+    **Returns:** (final Z, final u, stats, history records per macro step or None).
+    """
+    from ._recurrence import blocked_maps, chunk_plan, chunk_recurrence
+
+    (sj, h00, h10, h01, h11, dh00, dh10, dh01, dh11, d2h00, d2h10, d2h01, d2h11) = hermite
+    K = substeps
+    n = params.num_wheels
+    C, W1, DG_ev = maps["C"], maps["W1"], maps["DG_ev"]
+    Du_a, Du_r, Gam_a, Gam_r = maps["Du_a"], maps["Du_r"], maps["Gam_a"], maps["Gam_r"]
+    ny = C.shape[0]
+    N = 2 * nz
+    plan = chunk_plan(n_macro, K, N, ny)
+    Mc, n_chunks, pad = plan.macro, plan.chunks, plan.pad
+    L = Mc * K
+    P = Mc * (K + 1)  # fine points evaluated per chunk (both ends of every macro step)
+    if nz:
+        Phi = maps["Phi"]
+        bmaps = blocked_maps(Phi, C, plan, with_states=history is not None)
+    # per-macro inputs, padded at the front with copies of macro step 0, as (chunks, Mc, ...)
+    idx = jnp.concatenate([jnp.zeros(pad, dtype=int), jnp.arange(n_macro)])
+    gidx = jnp.arange(n_chunks * Mc)
+    valid = (gidx >= pad).reshape(n_chunks, Mc)
+    inject = (gidx == pad - 1).reshape(n_chunks, Mc)
+    m_prev = jax.tree.map(lambda x: x[idx].reshape((n_chunks, Mc) + x.shape[1:]), ms)
+    m_next = jax.tree.map(lambda x: x[idx + 1].reshape((n_chunks, Mc) + x.shape[1:]), ms)
+    # the per-macro values the chunk needs, as (chunks, ..., Mc): macro steps on the last
+    # axis, so that spreading them over the fine points is a broadcast along it
+    last = lambda x: jnp.moveaxis(x, 1, -1)  # noqa: E731
+    cols = lambda m: (last(m.th), last(m.w), last(m.a), last(m.lam))  # noqa: E731
+    # Hermite basis over the K+1 points of a macro step, (K+1,)
+    basis = [h[:, 0] for h in (h00, h10, h01, h11, dh00, dh10, dh01, dh11)]
+    if rdd_input:
+        basis += [h[:, 0] for h in (d2h00, d2h10, d2h01, d2h11)]
+    s_in, s_out = sj[:-1, 0], sj[1:, 0]
+    pc = type(prof)(*[jnp.reshape(x, jnp.shape(x) + (1, 1)) for x in prof])  # (n, 1, 1)
+    form = params.shape.form
+    mu = params.friction
+    mu_col = mu[:, None]
+    chunk_ids = jnp.arange(n_chunks)
+    every = max(1, n_chunks // 100)
+
+    def spread(x, h):  # (r, Mc) per macro step times a basis row (k,) -> (r, Mc·k)
+        return (x[:, :, None] * h).reshape(x.shape[0], -1)
+
+    def lerp(x0, x1, s):  # linear in the fraction s of the macro step: (r, Mc·len(s))
+        return spread(x0, 1 - s) + spread(x1, s)
+
+    def ends(x):  # (r, Mc·(K+1)) -> (inputs at j = 0..K-1, outputs at j = 1..K), (r, L)
+        x = x.reshape(x.shape[0], Mc, K + 1)
+        return x[:, :, :-1].reshape(-1, L), x[:, :, 1:].reshape(-1, L)
+
+    def chunk(carry, xs):
+        Z, u_last, stats = carry
+        ci, mp, mn, ok, inj, cp, cn = xs
+        (th0, w0, a0, lam0), (th1, w1, a1, lam1) = cp, cn
+        b = basis
+        # the fine points as (wheels, K+1, Mc) while evaluated (macro steps on the minor
+        # axis: a broadcast, no index division, so XLA vectorises it), then in time order
+        # (..., Mc·(K+1)) from the product with the maps on
+        herm = lambda i, y0, y1, z0, z1: (  # noqa: E731
+            y0[:, None, :] * b[i][:, None]
+            + z0[:, None, :] * b[i + 1][:, None]
+            + y1[:, None, :] * b[i + 2][:, None]
+            + z1[:, None, :] * b[i + 3][:, None]
+        )
+        mask = jnp.broadcast_to(ok[:, None], (Mc, K)).reshape(L)  # the fine steps that count
+        th = herm(0, th0, th1, H * w0, H * w1)  # (n, K+1, Mc)
+        thd = herm(4, th0, th1, w0, w1)
+        e, ed = profile_value_rate_fast(form, pc, th, thd)
+        evp = (DG_ev @ jnp.concatenate([e, ed], 0).reshape(2 * n, -1)).reshape(-1, K + 1, Mc)
+        evp = jnp.swapaxes(evp, 1, 2).reshape(-1, P)  # (ny + N, P), time order
+        _, Y = ends(evp[:ny])
+        Y = Y + lerp(Du_a @ a0, Du_a @ a1, s_out)  # (ny, L)
+        if rdd_input:  # smooth part of r̈_w = θ̇² r_w″ + θ̈ r_w′ (eq. 3.3)
+            _, de, d2e = profile_derivatives(form, pc, th)
+            thdd = herm(8, th0, th1, w0, w1)
+            rdd = jnp.swapaxes(thd**2 * d2e + thdd * de, 1, 2).reshape(n, P)
+            rdd_in, rdd_out = ends(rdd)
+            Y = Y + Du_r @ rdd_out
+        if nz:
+            G, _ = ends(evp[ny:])
+            G = G + lerp(Gam_a @ a0, Gam_a @ a1, s_in)
+            if rdd_input:
+                G = G + Gam_r @ rdd_in
+                # θ̈ of the Hermite interpolant jumps at macro boundaries, so r̈ does: every
+                # macro step restarts the FOH from its own r̈ (X continuous, Z = X − W1 u not),
+                # Z ← Z + W1_r (r̈_prev,end − r̈_0), folded into its first input as Φ·(…)
+                first = rdd_in.reshape(n, Mc, K)[:, :, 0]
+                end = rdd_out.reshape(n, Mc, K)[:, :, -1]
+                ok_prev = jnp.concatenate([jnp.ones(1, bool), ok[:-1]])
+                prev_end = jnp.concatenate([u_last[n + 3 :][:, None], end[:, :-1]], 1)
+                prev_end = jnp.where(ok_prev[None, :], prev_end, 0.0)
+                jump = Phi @ (W1[:, n + 3 :] @ (prev_end - first))  # (N, Mc)
+                G = G + spread(jump, jnp.zeros(K).at[0].set(1.0))
+            G = jnp.where(mask, G, 0.0)
+            if pad:  # the initial state enters as the input of the last padded fine step
+                at = jnp.where(inj, 1.0, 0.0)[None, :]
+                G = G + spread(Z_init[:, None] * at, jnp.zeros(K).at[-1].set(1.0))
+            Yr, Z1, Zs = chunk_recurrence(bmaps, plan, Phi, C, Z, G)
+            Y = Y + Yr
+        else:
+            Z1, Zs = Z, None
+        Nmin = minimum_normal_forces(params, lerp(lam0, lam1, s_out).T).T  # (n, L)
+        stats1 = _fold_stats(stats, Y, Nmin, mask, mu_col, N0[:, None], scale, smooth_p)
+        rdd_end = [rdd_out[:, -1]] if rdd_input else []
+        u1 = jnp.concatenate([e[:, -1, -1], a1[:, -1]] + rdd_end)
+        if progress is not None:
+            done = jnp.clip((ci + 1.0) * Mc - pad, 0, n_macro)
+            report = (jnp.mod(ci + 1, every) == 0) | (ci == n_chunks - 1)
+            jax.lax.cond(
+                report,
+                lambda d: jax.debug.callback(
+                    functools.partial(_report_progress, total=n_macro, fn=progress), d
+                ),
+                lambda d: None,
+                done,
+            )
+        rec = None
+        if history is not None:
+            Cv, Dv, rate_correction = history
+            at_end = lambda x: x.reshape(x.shape[0], Mc, K)[:, :, -1].T  # noqa: E731
+            Ye = at_end(Y)  # (Mc, ny) at the macro-step ends
+            dR1, el1, dN1 = Ye[:, :3], Ye[:, 3:6], Ye[:, 6:]
+            e_end, ed_end = e[:, -1, :].T, ed[:, -1, :].T
+            u_end = jnp.concatenate([e_end, mn.a] + ([at_end(rdd_out)] if rdd_input else []), 1)
+            v_c = ed_end @ Dv.T
+            if nz:
+                v_c = v_c + (at_end(Zs) + u_end @ W1.T) @ Cv.T
+            Om_roll1 = mn.Om + jax.vmap(rate_correction)(mn.th, mn.w, v_c)
+            Ntot = N0 + dN1
+            margin = mu * (Ntot - minimum_normal_forces(params, mn.lam))
+            rec = (mn.t, mn.q, mn.Om, Om_roll1, mn.th, mn.w, mn.Rl, mn.Vl, dR1, el1, Ntot)
+            rec = rec + (mn.lam, margin)
+        return (Z1, u1, stats1), rec
+
+    Z_start = Z_init if pad == 0 or not nz else jnp.zeros_like(Z_init)
+    (Zf, uf, stats), hist = jax.lax.scan(
+        jax.checkpoint(chunk) if remat else chunk,
+        (Z_start, u_init, stats0),
+        (chunk_ids, m_prev, m_next, valid, inject, cols(m_prev), cols(m_next)),
+    )
+    if hist is not None:
+        hist = jax.tree.map(lambda x: x.reshape((n_chunks * Mc,) + x.shape[2:])[pad:], hist)
+    return Zf, uf, stats, hist
+
+
+def _fold_stats(st, Y, Nmin, mask, mu, N0, scale, smooth_p):
+    """`Peaks` updated with a chunk of outputs, fine steps on the last axis: Y (ny, L) =
+    [ΔR; ΔR elastic; ΔN], `Nmin` (wheels, L) the friction-limit normal forces (eq. 3.46),
+    `mask` (L,) the steps that count; `mu`, `N0` (wheels, 1)."""
+    dR, el, dN = Y[:3], Y[3:6], Y[6:]
+    r2 = jnp.where(mask, jnp.sum(dR * dR, 0), 0.0)
+    e2 = jnp.where(mask, jnp.sum(el * el, 0), 0.0)
+    pr = jnp.where(mask, _half_power(r2 / scale**2, smooth_p), 0.0)
+    pe = jnp.where(mask, _half_power(e2 / scale**2, smooth_p), 0.0)
+    margin = jnp.where(mask, mu * (N0 + dN - Nmin), jnp.inf)
+    need = jnp.where(mask, Nmin - dN, -jnp.inf)
+    adN = jnp.where(mask, jnp.abs(dN), 0.0)
+    return Peaks(
+        jnp.maximum(st.peak_displacement, _safe_sqrt(jnp.max(r2))),
+        jnp.maximum(st.peak_elastic, _safe_sqrt(jnp.max(e2))),
+        st.sum_p + jnp.sum(pr),
+        st.sum_p_elastic + jnp.sum(pe),
+        jnp.minimum(st.min_margin, jnp.min(margin, 1)),
+        jnp.maximum(st.required_normal, jnp.max(need, 1)),
+        jnp.maximum(st.max_abs_dN, jnp.max(adN, 1)),
+        st.count + jnp.sum(mask.astype(Y.dtype)),
+    )

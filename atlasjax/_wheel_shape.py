@@ -394,11 +394,23 @@ def profile_constants(shape: WheelShape, sphere_radius: ScalarLike) -> ProfileCo
     return ProfileConstants(pitch, gap, k, depth, zero, zero, zero)
 
 
-def _gap_phase(consts: ProfileConstants, theta: Array) -> tuple[Array, Array]:
+def _gap_phase(
+    consts: ProfileConstants, theta: Array, *, exact: bool = True
+) -> tuple[Array, Array]:
     """Local angle φ = (θ + δ) mod pitch ∈ [0, pitch) and whether it lies in the excitation
     interval (φ < `gap`; never when it is empty): the reduction every standard-wheel profile
-    form shares (δ = 0 except for the filleted geometric profile)."""
-    phi = jnp.mod(theta + consts.offset, consts.pitch)
+    form shares (δ = 0 except for the filleted geometric profile).
+
+    `exact=False` reduces by φ = t − pitch·⌊t/pitch⌋ (a few vectorised operations instead of
+    XLA:CPU's element-by-element f64 `fmod`, 16 vs 1.4 ns per element measured): φ is then
+    within a few ulp of t of the exact remainder, and the profile is continuous at the gap
+    edges, so e and ė change by rounding only."""
+    t = theta + consts.offset
+    if exact:
+        phi = jnp.mod(t, consts.pitch)
+    else:
+        phi = t - consts.pitch * jnp.floor(t / consts.pitch)
+        phi = jnp.where(phi < 0.0, phi + consts.pitch, phi)
     phi = jnp.where(phi >= consts.pitch, phi - consts.pitch, phi)  # mod can round up
     return phi, phi < consts.gap
 
@@ -487,7 +499,7 @@ def _sin_pi(y: Array) -> Array:
 
 
 def profile_value_rate_members_last(
-    form: str, consts: ProfileConstants, theta: Array, theta_dot: Array
+    form: str, consts: ProfileConstants, theta: Array, theta_dot: Array, *, exact: bool = True
 ) -> Array:
     """`profile_value_rate` for a batch stored members-last: `consts` leaves (wheels, B) and
     `theta`, `theta_dot` (…, wheels, B) (B may be 1 for members that share them);
@@ -497,14 +509,16 @@ def profile_value_rate_members_last(
     [0, 2π) for the printed profile, [0, π) for the half-sine, so sin x = sin(π − x) and
     cos x = sin(π/2 − x) with both arguments wrapped into [−π, π]); the geometric form takes
     sin(ψ/2) and cos(ψ/2) = sin(π/2 − ψ/2) by the same polynomial (ψ ∈ [0, π/2]) and a
-    square root. Equal to `profile_value_rate` within ~1e-15 relative to the depth (tested)."""
+    square root. Equal to `profile_value_rate` within ~1e-15 relative to the depth (tested);
+    `exact=False` takes the vectorised phase reduction of `_gap_phase` (within ~1e-13,
+    tested)."""
     _check_form(form)
     if form == "mecanum":
         x = consts.k * theta
         d = -consts.depth
         s, c = jnp.sin(x), jnp.cos(x)
         return jnp.concatenate([d * s, (d * consts.k * theta_dot) * c], -2)
-    phi, inside = _gap_phase(consts, theta)
+    phi, inside = _gap_phase(consts, theta, exact=exact)
     if form == "geometric":
         half = 0.5 * consts.gap
         psi = jnp.clip(jnp.where(phi < half, phi, consts.gap - phi), 0.0, 0.5 * jnp.pi)
@@ -527,6 +541,48 @@ def profile_value_rate_members_last(
     y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
     s, c = _sin_pi(y1), _sin_pi(y2)
     return jnp.concatenate([d * s, (d * consts.k * theta_dot) * c], -2)
+
+
+def profile_value_rate_fast(
+    form: str, consts: ProfileConstants, theta: Array, theta_dot: Array
+) -> tuple[Array, Array]:
+    """(e, ė) of `profile_value_rate`, elementwise (every leaf of `consts` broadcasts
+    against `theta`, in any layout: the simulator puts the fine points on the minor axis,
+    where they fill the SIMD lanes), built only from vectorisable operations: the floor
+    phase reduction (`_gap_phase(exact=False)`) and the polynomial sine of
+    `profile_value_rate_members_last` (Mecanum wheels keep `sin`). The kernel of the
+    simulator's blocked fine-step pass, where the excitation of every fine point of a chunk
+    is evaluated at once (eqs. 3.2, 3.8-3.11): XLA:CPU's f64 `fmod` and `sin` run element
+    by element (16 and 14 ns per element measured, against 1.4-1.5 ns for the
+    replacements). Equal to `profile_value_rate` up to |de/dθ| times a few ulp of θ (the
+    phase reduction) and ~1e-15 of the depth (the polynomial) (tested); differentiable like
+    any JAX function (the polynomial's own derivative)."""
+    _check_form(form)
+    if form == "mecanum":
+        e, de, _ = profile_derivatives(form, consts, theta)
+        return e, de * theta_dot
+    phi, inside = _gap_phase(consts, theta, exact=False)
+    if form == "geometric":
+        half = 0.5 * consts.gap
+        first = phi < half
+        psi = jnp.clip(jnp.where(first, phi, consts.gap - phi), 0.0, 0.5 * jnp.pi)
+        sh = _sin_pi(0.5 * psi)
+        ch = _sin_pi(0.5 * jnp.pi - 0.5 * psi)
+        a, b = consts.inner, consts.outer
+        s = 2.0 * sh * ch
+        c = 1.0 - 2.0 * sh * sh
+        q = jnp.sqrt(b * b - (a * s) ** 2)
+        e = -2.0 * a * sh * sh - (a * s) ** 2 / (q + b)
+        de = jnp.where(first, 1.0, -1.0) * (-a * s - a * a * s * c / q)
+        return jnp.where(inside, e, 0.0), jnp.where(inside, de * theta_dot, 0.0)
+    x = consts.k * phi
+    d = jnp.where(inside, -consts.depth, 0.0)
+    # sin x = sin(π − x), cos x = sin(π/2 − x), wrapped into [−π, π] (x ∈ [0, 2π) in a gap;
+    # outside it x may be large, masked by d = 0: clipped so the polynomial stays finite)
+    y1 = jnp.clip(jnp.pi - x, -jnp.pi, jnp.pi)
+    y2 = 0.5 * jnp.pi - x
+    y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
+    return d * _sin_pi(y1), (d * consts.k * theta_dot) * _sin_pi(y2)
 
 
 def rolling_radius(form: str, consts: ProfileConstants, theta: WheelVec, base_radius) -> WheelVec:

@@ -547,9 +547,11 @@ def test_members_last_profile_matches_profile_value_rate(profile):
     ],
 )
 def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs(profile, trig):
-    """Forward `vmap` over members that differ in η and K runs the profile members-last
+    """Sequential fine-step scan (`recurrence="sequential"`; torque drives always take it):
+    forward `vmap` over members that differ in η and K runs the profile members-last
     (no `sin`/`cos` left in the batched program) and gives the per-member results;
-    forward-mode derivatives under `vmap` take the JVP rule and match too."""
+    forward-mode derivatives under `vmap` take the JVP rule and match too. (The blocked
+    default has no `sin` even for one member: tests/test_blocked_recurrence.py.)"""
     base = aj.thesis_orthogonal_params(contact_damping=8500.0, profile=profile)
     d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE) * 4)
 
@@ -559,7 +561,9 @@ def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs(profile,
             base,
             (188208.0 * jnp.exp(x[0]) * jnp.ones(3), x[1] * jnp.ones(3)),
         )
-        r = aj.simulate(p, d, 0.3, dt=1e-3, substeps=10, save_history=False)
+        r = aj.simulate(
+            p, d, 0.3, dt=1e-3, substeps=10, save_history=False, recurrence="sequential"
+        )
         return jnp.stack(
             [r.peak_displacement_m, r.peak_elastic_displacement_m, r.smooth_peak_displacement_m]
         )
@@ -581,23 +585,28 @@ def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs(profile,
     np.testing.assert_allclose(jb, js, rtol=1e-10, atol=1e-16)
 
 
-def test_progress_callback_reports_macro_steps_without_changing_results():
+@pytest.mark.parametrize("recurrence", ["sequential", "blocked"])
+def test_progress_callback_reports_macro_steps_without_changing_results(recurrence):
     p = aj.thesis_orthogonal_params(contact_damping=8500.0)
     d = aj.constant_speed_drive(W_PROTOTYPE)
     calls = []
-    r = _sim(
-        p, d, 0.5, save_history=False, progress=lambda done, total: calls.append((done, total))
-    )
+    kw = dict(save_history=False, recurrence=recurrence)
+    r = _sim(p, d, 0.5, progress=lambda done, total: calls.append((done, total)), **kw)
     jax.block_until_ready(r.peak_displacement_m)
     jax.effects_barrier()
-    r0 = _sim(p, d, 0.5, save_history=False)
+    r0 = _sim(p, d, 0.5, **kw)
     assert float(r.peak_displacement_m) == float(r0.peak_displacement_m)
-    # 50 macro steps: every step reported, ending at 50 of 50
-    assert sorted(calls) == [(k, 50) for k in range(1, 51)]
+    if recurrence == "sequential":  # 50 macro steps: every step reported, ending at 50 of 50
+        assert sorted(calls) == [(k, 50) for k in range(1, 51)]
+    else:  # 500 fine steps make one chunk of the blocked pass: one report, at the end
+        assert calls == [(50, 50)]
     calls.clear()
-    jax.block_until_ready(_sim(p, d, 3.0, save_history=False, progress=lambda *a: calls.append(a)))
+    jax.block_until_ready(_sim(p, d, 3.0, progress=lambda *a: calls.append(a), **kw))
     jax.effects_barrier()
-    assert 100 <= len(calls) <= 101 and max(calls) == (300, 300)
+    if recurrence == "sequential":
+        assert 100 <= len(calls) <= 101 and max(calls) == (300, 300)
+    else:  # 3000 fine steps: two chunks of 150 macro steps
+        assert sorted(calls) == [(150, 300), (300, 300)]
 
 
 # ------------------------------------------------------------------ batching and status
