@@ -26,9 +26,10 @@ def _table(cases) -> str:
             ratio = f"{c.ratio:.3g}x"
         else:
             ratio = f"{c.ratio:.4g} {c.unit}"
-        target = "-" if c.target is None else f"{c.sense} {c.target:g}x"
+        unit = "x" if c.unit == "x" else f" {c.unit}"
+        target = "-" if c.target is None else f"{c.sense} {c.target:g}{unit}"
         verdict = {True: "PASS", False: "FAIL", None: ""}[c.passed]
-        ours = "" if c.unit == "s" else c.ours
+        ours = "" if c.unit == "s" and c.ratio is None else c.ours
         rows.append((c.group, c.name, c.size, ours, c.baseline, ratio, target, verdict))
     widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
     widths[2] = min(widths[2], 60)

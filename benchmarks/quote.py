@@ -73,7 +73,8 @@ def render(run: dict, source: str = "benchmarks/latest.json") -> str:
         "|---|---|---|---|---|",
     ]
     for c in run["cases"]:
-        target = "-" if c["target"] is None else f"{c['sense']} {c['target']:g}×"
+        unit = "×" if c["unit"] == "x" else f" {c['unit']}"
+        target = "-" if c["target"] is None else f"{c['sense']} {c['target']:g}{unit}"
         verdict = {True: " PASS", False: " **FAIL**", None: ""}[c["passed"]]
         ours = "" if c["unit"] == "s" else c["ours"]
         cells = (c["name"], _ratio(c), target + verdict, ours, c["baseline"])

@@ -356,6 +356,33 @@ def run(quick: bool, results: dict) -> list[Case]:
             ),
         )
     )
+    # the wording of the target: the fastest scipy solver (the NumPy exact
+    # discretisation above is not one; the row above keeps it as the stricter baseline)
+    scipy_rows = [r for r in matched if r["solver"] in SOLVERS] or [
+        r for r in sweep if r["solver"] in SOLVERS
+    ]
+    best_sp = min(scipy_rows, key=lambda r: r["wall_s"])
+    t_sp = best_sp["wall_s"] if best_sp is not best else t_best
+    cases.append(
+        Case(
+            "simulation",
+            "single sim vs fastest matched scipy solver",
+            horizon + f"; matched as above; scipy solve_ivp ({', '.join(SOLVERS)}) only",
+            f"jax {fmt_s(t_single.run_s)} (dt={dt:g}, {sub} substeps)",
+            f"{label(best_sp)} {fmt_s(t_sp)}",
+            t_sp / t_single.run_s,
+            1000.0,
+            note="the baseline is the solver's one sweep call (scipy's stiff solvers take "
+            "seconds: one call each) unless it is also the row above's timed baseline; "
+            "jax side as in the row above",
+            extra=dict(
+                jax_s=t_single.run_s,
+                baseline_s=t_sp,
+                baseline=best_sp["solver"],
+                baseline_rtol=best_sp["rtol"],
+            ),  # fmt: skip
+        )
+    )
     # ---------------------------------------------------------------- RK45 (information)
     rk = rs.simulate_reference(
         N_orth, np.asarray(W), t1, model="thesis", method="RK45", rtol=1e-6, atol=1e-9, **PROTO
@@ -460,7 +487,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"grad {fmt_s(t_grad.run_s)}",
             f"forward {fmt_s(t_fwd.run_s)}",
             t_grad.run_s / t_fwd.run_s,
-            4.0,
+            3.0,
             sense="<=",
             note=f"gradient finite: {bool(np.all(np.isfinite(np.asarray(g))))}",
             extra=dict(grad_s=t_grad.run_s, forward_s=t_fwd.run_s),
@@ -474,7 +501,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"step {fmt_s(t_step.run_s)}",
             f"objective {fmt_s(t_fwd.run_s)}",
             t_step.run_s / t_fwd.run_s,
-            5.0,
+            3.0,
             sense="<=",
             note=f"objective {float(val):.4g}, step finite: "
             f"{bool(np.all(np.isfinite(np.asarray(th1))))}",
@@ -586,7 +613,38 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
     peak = 2 * size**3 / t_mm.run_s
     achieved = per_step / t_member_step
     achieved_single = per_step / t_single_step
+    # one core's float64 matmul rate: NumPy's OpenBLAS on one thread (the suite sets
+    # OPENBLAS_NUM_THREADS=1), min of 5
+    an = np.asarray(a)
+    np.dot(an, an)
+    t_core = min(_timed(lambda: np.dot(an, an)) for _ in range(5))
+    core_peak = 2 * size**3 / t_core
+    from atlasjax._recurrence import chunk_plan, flops_per_step
+
+    plan = chunk_plan(steps // sub, sub, N, ny)
+    blocked = flops_per_step(plan, N, ny)
+    single_case = Case(
+        "limit",
+        "fine-step cost, single simulation, vs one core's float64 matmul rate",
+        f"{per_step} flop/step of the problem (as below), N={N}; single 10-s simulation",
+        f"{achieved_single / 1e9:.3f} GFLOP/s ({fmt_s(t_single_step)}/step)",
+        f"one core {core_peak / 1e9:.2f} GFLOP/s (NumPy/OpenBLAS 1 thread, {size}^2 f64)",
+        core_peak / achieved_single,
+        5.0,
+        sense="<=",
+        note=f"the problem's flops per fine step; the blocked pass does {blocked:.0f} "
+        f"flop/step of recurrence arithmetic (block {plan.block}, {plan.blocks} blocks per "
+        f"chunk), i.e. it runs at {(blocked + outputs) / t_single_step / 1e9:.2f} GFLOP/s",
+        extra=dict(
+            flops_per_step=per_step,
+            blocked_flops_per_step=blocked,
+            single_step_s=t_single_step,
+            core_matmul_flops_per_s=core_peak,
+            achieved_single_flops_per_s=achieved_single,
+        ),
+    )
     return [
+        single_case,
         Case(
             "limit",
             "fast-path fine step vs float64 matmul rate",
@@ -611,8 +669,18 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
                 matmul_flops_per_s=peak,
                 achieved_flops_per_s=achieved,
             ),
-        )
+        ),
     ]
+
+
+def _timed(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+#: cold-compile targets [s] (None: reported only)
+COMPILE_TARGETS = {"single": 1.0, "grad": 2.0, "opt_step": None}
 
 
 def compile_cases(results: dict) -> list[Case]:
@@ -630,7 +698,9 @@ def compile_cases(results: dict) -> list[Case]:
                 "jit(...).lower().compile()",
                 f"{t.compile_s:.2f} s",
                 "",
-                None,
+                t.compile_s,
+                COMPILE_TARGETS[key],
+                sense="<=",
                 unit="s",
                 extra=dict(compile_s=t.compile_s),
             )
