@@ -626,7 +626,7 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
     single_case = Case(
         "limit",
         "fine-step cost, single simulation, vs one core's float64 matmul rate",
-        f"{per_step} flop/step of the problem (as below), N={N}; single 10-s simulation",
+        f"{per_step} flop/step of the problem (as below), N={N}; single simulation",
         f"{achieved_single / 1e9:.3f} GFLOP/s ({fmt_s(t_single_step)}/step)",
         f"one core {core_peak / 1e9:.2f} GFLOP/s (NumPy/OpenBLAS 1 thread, {size}^2 f64)",
         core_peak / achieved_single,

@@ -415,15 +415,19 @@ def test_vmap_grad_equals_per_member_grad():
 
 @pytest.mark.parametrize("model", ["thesis", "coupled"])
 def test_checkpoint_modes_and_forward_mode_agree_with_reverse(model):
-    """Per-macro rematerialisation (checkpoint=True), stored residuals (False, the "auto"
-    choice for short runs) and forward mode (the LTI recurrence's custom JVP) give the
-    same derivative."""
+    """Sequential path (`recurrence="sequential"`, whose fine-step recurrence has the custom
+    JVP): per-macro rematerialisation (checkpoint=True), stored residuals (False, the "auto"
+    choice for short runs) and forward mode give the same derivative. (The blocked default:
+    tests/test_blocked_recurrence.py, remat against stored residuals to 1e-12 there.)"""
     base = aj.thesis_orthogonal_params(contact_damping=8500.0, vibration_model=model)
     d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE) * 4)
 
     def f(x, checkpoint):
         p = eqx.tree_at(lambda q: q.contact_stiffness, base, jnp.exp(x) * jnp.ones(3))
-        r = aj.simulate(p, d, 0.3, dt=1e-3, substeps=10, save_history=False, checkpoint=checkpoint)
+        r = aj.simulate(
+            p, d, 0.3, dt=1e-3, substeps=10, save_history=False, checkpoint=checkpoint,
+            recurrence="sequential",
+        )  # fmt: skip
         return r.smooth_peak_elastic_m * 1e4 + 1e-3 * r.required_preload_n
 
     x0 = math.log(188208.0)
