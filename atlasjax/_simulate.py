@@ -912,7 +912,7 @@ def _blocked_speed_pass(
     form = params.shape.form
     mu = params.friction
     mu_col = mu[:, None]
-    chunk_ids = jnp.arange(n_chunks)
+    chunk_ids = jnp.arange(n_chunks, dtype=float)
     every = max(1, n_chunks // 100)
 
     def spread(x, h):  # (r, Mc) per macro step times a basis row (k,) -> (r, Mc·k)
