@@ -301,7 +301,7 @@ def simulate(
     checkpoint: bool | str = "auto",
     X0=None,
     progress=None,
-    recurrence: str = "blocked",
+    recurrence: str = "sequential",
 ) -> SimulationResult:
     """Simulate the platform from t = 0 to `t1` [s] (fast path, see module docstring).
 
@@ -324,11 +324,15 @@ def simulate(
       `jax.debug.callback` about 100 times over the run (for progress bars; calls may arrive
       out of order; under `vmap` once per member); the blocked pass reports once per chunk
       (~2000 fine steps), at most about 100 times. None (default) adds nothing to the program.
-    - `recurrence`: "blocked" (default): for prescribed speeds, the vibration runs chunk by
-      chunk, each chunk's excitation evaluated at once and its fine-step recurrence in
-      exact blocked form (`_recurrence.py`); "sequential": one scan step per macro step and
-      one per fine step (the reference it is tested against; torque drives always use it).
-      Both give the same results to rounding (tested to 1e-10).
+    - `recurrence`: "sequential" (default): one scan step per macro step and one per fine
+      step; "blocked": for prescribed speeds, the vibration runs chunk by chunk, each
+      chunk's excitation evaluated at once and its fine-step recurrence in exact blocked
+      form (`_recurrence.py`). Both give the same results to rounding (tested to 1e-10).
+      "blocked" makes a single run about 2.4x faster but a member of a vmapped batch about
+      1.5x slower (docs/performance.md), so batched callers (Monte Carlo, the optimiser's
+      vibration term, robust design) keep the default and single runs (`atlasjax
+      simulate`, the MuJoCo validation) ask for "blocked". Torque drives always use the
+      sequential scan.
 
     **Returns:** `SimulationResult`. Never raises on value problems: a non-finite state sets
     `status`, so one bad member does not kill a vmapped batch.

@@ -1,5 +1,5 @@
 """The blocked fine-step pass of prescribed-speed runs (`simulate(recurrence="blocked")`, the
-default) against the per-macro-step sequential scan it replaces: the blocked recurrence,
+single-run option) against the per-macro-step sequential scan it replaces: the blocked recurrence,
 the vectorised profile kernel, whole simulations (statistics, history, final state, status),
 gradients, and tracing."""
 
@@ -195,7 +195,7 @@ def test_blocked_pass_does_not_retrace_and_rejects_unknown_recurrence():
     @eqx.debug.assert_max_traces(max_traces=1)
     def run(p):
         return aj.simulate(
-            p, drive, 0.1, dt=1e-3, substeps=10, save_history=False
+            p, drive, 0.1, dt=1e-3, substeps=10, save_history=False, recurrence="blocked"
         ).peak_displacement_m
 
     run(aj.thesis_orthogonal_params(contact_damping=10.0))

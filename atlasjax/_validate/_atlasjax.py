@@ -34,7 +34,7 @@ def run_atlasjax(
         np.asarray(wheel_speeds, dtype=float), wheel_angles0=np.asarray(wheel_angles0)
     )
     t0 = time.perf_counter()
-    res = simulate(params, drive, float(t_end), dt=float(dt), substeps=1)
+    res = simulate(params, drive, float(t_end), dt=float(dt), substeps=1, recurrence="blocked")
     tr = res.trajectory
     x = np.asarray(tr.displacement)
     wall = time.perf_counter() - t0

@@ -132,6 +132,7 @@ def _simulate_compiled(cfg, progress: bool):
             save_history=True,
             smooth_p=rs.smooth_p,
             progress=_progress_hook if progress else None,
+            recurrence="blocked",  # one run, not a batch: the blocked pass is faster here
         )
         # compiled together: eager dispatch of these small analyses costs more than the
         # simulation itself on a short run.
