@@ -461,3 +461,17 @@ def test_variate_std_is_the_std_of_the_law(distribution):
             "truncated_normal": float(st.truncnorm(-c, c).std()),
         }[distribution]
         assert float(s.variate_std()) == pytest.approx(expected, rel=1e-12)
+
+
+def test_ranks_and_spearman_with_ties_against_scipy():
+    """Average ranks of tied values (pairs and triples) and Spearman's ρ on tied data equal
+    SciPy's (rankdata is 1-based)."""
+    import scipy.stats
+
+    from atlasjax._montecarlo.model import rank, spearman
+
+    x = np.array([3.0, 1.0, 1.0, 2.0, 5.0, 5.0, 5.0, 0.5, 2.0, 7.0])
+    np.testing.assert_allclose(rank(x), scipy.stats.rankdata(x) - 1.0, rtol=0, atol=1e-12)
+    y = np.random.default_rng(4).normal(size=x.size)
+    rho = spearman(x[:, None], y[:, None])[0, 0]
+    assert rho == pytest.approx(scipy.stats.spearmanr(x, y).statistic, abs=1e-12)
