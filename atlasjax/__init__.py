@@ -98,6 +98,7 @@ __version__ = "0.1.0"
 
 from ._config.montecarlo import config_from_dict as montecarlo_config_from_dict
 from ._config.montecarlo import default_config as default_montecarlo_config
+from ._config.optimize import FLAGSHIP as FLAGSHIP_STUDY
 from ._config.optimize import build_study as build_optimize_study
 from ._config.platform import load_config as load_config
 from ._errors import ConfigError as ConfigError

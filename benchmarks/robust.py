@@ -20,7 +20,7 @@ from ._common import Case
 def _flagship():
     import atlasjax as aj
 
-    problem = aj.build_optimize_study({})[0]
+    problem = aj.build_optimize_study(aj.FLAGSHIP_STUDY)[0]
     mc = aj.default_montecarlo_config()
     return problem, mc.model.spreads
 

@@ -27,7 +27,7 @@ def build(samples: int, steps: int | None, seed: int = 0):
     """(nominal problem, robust problem, optimiser settings) of the study."""
     import atlasjax as aj
 
-    problem, config, *_ = aj.build_optimize_study({})
+    problem, config, *_ = aj.build_optimize_study(aj.FLAGSHIP_STUDY)
     mc = aj.default_montecarlo_config()
     if steps is not None:
         import dataclasses
