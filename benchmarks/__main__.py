@@ -51,14 +51,15 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--only",
         default=None,
-        help="comma-separated groups: kinematics,simulation,limit,compile,montecarlo,scaling",
+        help="comma-separated groups: kinematics,simulation,limit,compile,montecarlo,scaling,"
+        "robust",
     )
     args = ap.parse_args(argv)
     import jax
 
     import atlasjax
 
-    from . import kinematics, montecarlo, simulation
+    from . import kinematics, montecarlo, robust, simulation
     from ._common import Case
 
     only = None if args.only is None else set(args.only.split(","))
@@ -71,10 +72,15 @@ def main(argv=None) -> int:
         ("compile", lambda: simulation.compile_cases(results)),
         ("montecarlo", lambda: montecarlo.run(args.quick)),
         ("scaling", lambda: montecarlo.scaling(args.quick)),
+        # robust steps compile the flagship objective's per-part gradient (minutes on 2
+        # cores): full runs only, or `--only robust`
+        ("robust", lambda: robust.run(args.quick)),
     ]
     needs = {"limit": "simulation", "compile": "simulation"}
     for name, fn in groups:
         if only is not None and name not in only:
+            continue
+        if name == "robust" and args.quick and only is None:
             continue
         if name in needs and needs[name] in [e[0] for e in errors]:
             continue
