@@ -558,7 +558,8 @@ def test_every_key_carries_its_unit():
     assert schema.unit_of("t_end_s") == "s" and schema.unit_of("sphere_mass_kg") == "kg"
     for key in schema.PlatformTable.keys() | schema.RunTable.keys():
         if key not in unitless and not key.startswith(("rigid", "closure_sign", "vibration")):
-            if key not in ("excitation_form", "smooth_p"):
+            # switches and choices are dimensionless (rolling_inertia: a boolean)
+            if key not in ("excitation_form", "smooth_p", "rolling_inertia"):
                 assert schema.unit_of(key) != "-", key
 
 

@@ -395,6 +395,9 @@ class PlatformTable(Table):
         '"kinematic" (contact spring acts on s − Δ − e, exact for the kinked printed profile) '
         'or "eq_3_3" (printed eq. 3.41 forcing −M_s r̈_w with r̈_w from eq. 3.3, no impulses at '
         "the gap edges; docs/model.md F4; thesis model only)", '"kinematic"')
+    rolling_inertia: Bool = key(
+        "coupled model only: the sphere centre carries the rolling added mass of the no-slip "
+        "wheels (docs/model.md F20)", "false")
 
 
 class DriveTable(Table):
