@@ -5,8 +5,10 @@ one thesis concept per file. Importing this package enables float64 (see ``_prec
 """
 
 from ._precision import enable_x64 as _enable_x64
+from ._xla_workaround import apply as _apply_xla_guard
 
 _enable_x64()
+_apply_xla_guard()  # batched-LAPACK deadlock of jaxlib 0.10.x on CPU (_xla_workaround.py)
 
 from . import _presets as presets
 from ._contact import ContactMaterial as ContactMaterial  # noqa: E402
@@ -36,6 +38,7 @@ from ._dynamics import torque_drive_acceleration as torque_drive_acceleration
 from ._dynamics import traction_forces as traction_forces
 from ._dynamics import wheel_torques as wheel_torques
 from ._export import to_mjcf as to_mjcf  # noqa: E402
+from ._xla_workaround import status as xla_guard_status  # noqa: E402
 from ._kinematics import KinematicCondition as KinematicCondition  # noqa: E402
 from ._kinematics import constraint_rows as constraint_rows
 from ._kinematics import forward_kinematics as forward_kinematics
