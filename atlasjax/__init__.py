@@ -38,7 +38,6 @@ from ._dynamics import torque_drive_acceleration as torque_drive_acceleration
 from ._dynamics import traction_forces as traction_forces
 from ._dynamics import wheel_torques as wheel_torques
 from ._export import to_mjcf as to_mjcf  # noqa: E402
-from ._xla_workaround import status as xla_guard_status  # noqa: E402
 from ._kinematics import KinematicCondition as KinematicCondition  # noqa: E402
 from ._kinematics import constraint_rows as constraint_rows
 from ._kinematics import forward_kinematics as forward_kinematics
@@ -96,6 +95,7 @@ from ._wheel_shape import kink_angles as kink_angles
 from ._wheel_shape import mecanum_depth as mecanum_depth
 from ._wheel_shape import peak_excitation as peak_excitation
 from ._wheel_shape import radius_profile as radius_profile
+from ._xla_workaround import status as xla_guard_status  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -2,13 +2,16 @@
 
 Starts from the flagship study (`atlasjax optimize`, optimize/README.md) under the default
 Monte Carlo tolerances (`atlasjax montecarlo`: placement 0.5° 1σ, stiffnesses 10 %,
-roundness, friction, ...). Finds the nominal-optimal design (the flagship optimisation) and
-the robust-optimal one (every term as the smooth CVaR_0.95 of its bad tail over S sampled
-parts per step, common random numbers, plus P(slip margin < 0) ≤ 1 %), then evaluates both
-on an independent Monte Carlo (another seed, 10⁴ parts by default) and writes report.md,
-summary.json, histograms.png and the samples (evaluation_samples.npz).
+roundness, friction, ...). Stage 1 is the flagship's nominal optimisation. From its result,
+with its term weighting and the same optimiser settings, stage 2 runs twice: the nominal
+objective (the nominal design) and the robust one (the robust design: every term as the
+smooth CVaR_0.95 of its bad tail over S sampled parts, common random numbers, plus
+P(slip margin < 0) ≤ 1 %). Both designs are then judged on an independent Monte Carlo
+(another seed, 10⁴ parts by default, the same parts for every design) and the study writes
+report.md, summary.json, histograms.png and the samples (evaluation_samples.npz).
 
     python optimize/robust_atlas.py [--out DIR] [--samples S] [--eval-samples N] [--steps K]
+                                    [--resample-every n]
 
 Runs with no arguments in a few minutes on a 2-core machine.
 """
@@ -16,23 +19,28 @@ Runs with no arguments in a few minutes on a 2-core machine.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 
+#: stage 1 runs the flagship's optimiser settings to convergence (its default 150 steps stop
+#: short: the nominal loss still falls from -0.031 to -0.079 by 1500 steps, and another 150
+#: steps at a fifth of the rate then change it by 0.7 %)
+STAGE1_STEPS = 1500
+#: stage 2 (both designs): a refinement from the stage-1 optimum
+REFINE_STEPS, REFINE_LR = 150, 0.01
 
-def build(samples: int, steps: int | None, seed: int = 0):
-    """(nominal problem, robust problem, optimiser settings) of the study."""
+
+def build(samples: int, steps: int | None, seed: int = 0, resample_every: int = 0):
+    """(nominal problem, robust problem, stage-1 optimiser settings) of the study."""
     import atlasjax as aj
 
     problem, config, *_ = aj.build_optimize_study(aj.FLAGSHIP_STUDY)
     mc = aj.default_montecarlo_config()
-    if steps is not None:
-        import dataclasses
-
-        config = dataclasses.replace(config, steps=int(steps))
+    config = dataclasses.replace(config, steps=int(STAGE1_STEPS if steps is None else steps))
     # the spreads' scales are absolute (relative tolerances were resolved against the
     # Monte Carlo platform, whose values are the flagship's start values)
     spreads = mc.model.spreads
@@ -40,6 +48,7 @@ def build(samples: int, steps: int | None, seed: int = 0):
         samples=samples,
         chunk_size=min(samples, 32),
         seed=seed,
+        resample_every=resample_every,
         measure="cvar",
         beta=0.95,
         chance=(aj.ChanceConstraint("slip_margin", 0.0, 0.01),),
@@ -49,21 +58,50 @@ def build(samples: int, steps: int | None, seed: int = 0):
 
 def main(argv=None) -> int:
     import atlasjax as aj
-    from atlasjax._robust.study import compare_designs, write_outputs
+    from atlasjax._robust.study import (
+        compare_designs,
+        objective_scores,
+        paired_quantile_difference,
+        paired_score_difference,
+        write_outputs,
+    )
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="optimize_out/robust_atlas")
-    ap.add_argument("--samples", type=int, default=16, help="parts per optimisation step")
+    ap.add_argument("--samples", type=int, default=32, help="parts per optimisation step")
+    ap.add_argument(
+        "--resample-every", type=int, default=0, help="new parts every n steps (0: never)"
+    )
     ap.add_argument("--eval-samples", type=int, default=10000, help="independent parts")
     ap.add_argument("--eval-seed", type=int, default=1)
-    ap.add_argument("--steps", type=int, default=None, help="optimiser steps (both designs)")
+    ap.add_argument(
+        "--steps", type=int, default=None, help=f"stage-1 steps (default {STAGE1_STEPS})"
+    )
+    ap.add_argument(
+        "--refine-steps", type=int, default=REFINE_STEPS, help="stage-2 steps (both designs)"
+    )
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    nominal, robust, config = build(args.samples, args.steps)
-    print(f"nominal optimisation ({config.steps} steps) ...")
-    r_nom = aj.optimize(nominal, config, progress=True)
-    print(f"robust optimisation ({config.steps} steps, {args.samples} parts per step) ...")
-    r_rob = aj.optimize(robust, config, progress=True)
+    nominal, robust, config = build(
+        args.samples, args.steps, resample_every=args.resample_every
+    )
+    # Stage 1: the flagship's nominal optimisation, run to convergence. Stage 2, from its
+    # result and with its term scales (the same weighting), twice with the same refinement
+    # settings: the nominal objective (the nominal design) and the robust one (the robust
+    # design), so that both designs have had the same steps. Started from the flagship's
+    # start instead, the robust optimiser settles in another local minimum whose robust
+    # loss is higher than the nominal optimum's on the optimiser's own parts
+    # (docs/robust.md): the comparison would then measure the basin, not robustness.
+    refine = dataclasses.replace(
+        config, steps=int(args.refine_steps), learning_rate=REFINE_LR, checkpoint_every=0
+    )
+    print(f"nominal optimisation, stage 1 ({config.steps} steps) ...")
+    r_nom0 = aj.optimize(nominal, config, progress=True)
+    x1 = np.asarray(r_nom0.x)[None]
+    print(f"nominal optimisation, stage 2 ({refine.steps} steps) ...")
+    r_nom = aj.optimize(nominal, refine, progress=True, x0=x1, scales=r_nom0.scales)
+    print(f"robust optimisation, stage 2 ({refine.steps} steps, {args.samples} parts/step) ...")
+    r_rob = aj.optimize(robust, refine, progress=True, x0=x1, scales=r_nom0.scales)
     designs = {
         "start": np.asarray(nominal.space.initial_vector()),
         "nominal": r_nom.x,
@@ -73,6 +111,23 @@ def main(argv=None) -> int:
     cmp, samples = compare_designs(
         robust, designs, num_samples=args.eval_samples, seed=args.eval_seed
     )
+    names = list(robust.term_names)
+    weights = robust.weights()
+    scales = {k: float(r_nom0.scales[i]) for i, k in enumerate(names)}
+    scores = objective_scores(cmp, weights, scales)
+    senses = {k: robust.objective.sense(k) for k in names}
+    d, lo, hi = paired_score_difference(
+        samples["robust"], samples["nominal"], names, senses, weights, scales, seed=args.eval_seed
+    )
+    scores["difference"] = {"difference": d, "low": lo, "high": hi}
+    paired = {}
+    for k in ("vibration", "xi", "slip_margin"):
+        j = names.index(k)
+        q = 0.95 if robust.objective.sense(k) > 0 else 0.05
+        d, lo, hi = paired_quantile_difference(
+            samples["robust"][:, j], samples["nominal"][:, j], q, seed=args.eval_seed
+        )
+        paired[k] = {"quantile": q, "difference": d, "low": lo, "high": hi}
     variables = {
         k: {d: _fmt(k, cmp[d]["design"][k]) for d in cmp} for k in cmp["nominal"]["design"]
     }
@@ -83,13 +138,23 @@ def main(argv=None) -> int:
         "P(slip_margin < 0 N) <= 1 % (smooth surrogate)",
         "optimisation_samples": args.samples,
         "optimisation_seed": robust.spec.seed,
-        "optimisation_steps": config.steps,
+        "resample_every": robust.spec.resample_every,
+        "optimisation_steps": {"stage_1": config.steps, "stage_2": refine.steps},
+        "refine_learning_rate": REFINE_LR,
         "evaluation_samples": args.eval_samples,
         "evaluation_seed": args.eval_seed,
         "headline_terms": ["vibration", "xi", "slip_margin"],
         "comparison": cmp,
+        "scores": scores,
+        "score_scales": scales,
+        "paired_differences": paired,
         "design_variables": variables,
         "optimiser": {
+            "nominal_stage_1": {
+                "steps": r_nom0.num_steps,
+                "reason": r_nom0.reason,
+                "wall_s": r_nom0.wall_time_s,
+            },
             "nominal": {
                 "steps": r_nom.num_steps,
                 "reason": r_nom.reason,

@@ -7,6 +7,17 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 # tests/test_config.py, runs the CLI in a subprocess with a fresh cache folder)
 os.environ.setdefault("ATLASJAX_NO_COMPILE_CACHE", "1")
 
+import tempfile  # noqa: E402
+
+# One persistent compilation cache for the whole run, shared by the xdist workers (they
+# inherit this environment from the controller): many tests compile the same programs from
+# fresh closures, and a cache hit replaces a multi-second XLA compile by a file read. The
+# folder is new for every run (a clean checkout gains only from within-run repeats); set
+# ATLASJAX_TEST_COMPILE_CACHE=0 to compile everything afresh.
+_TEST_CACHE = os.environ.setdefault(
+    "ATLASJAX_TEST_COMPILE_CACHE", tempfile.mkdtemp(prefix="atlasjax-test-xla-")
+)
+
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
@@ -15,6 +26,10 @@ import pytest  # noqa: E402
 import atlasjax  # noqa: E402,F401  (enables float64 in its one documented place)
 
 jax.config.update("jax_numpy_dtype_promotion", "strict")
+if _TEST_CACHE != "0":
+    jax.config.update("jax_compilation_cache_dir", _TEST_CACHE)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.3)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 _TOL = {jnp.float64: (1e-10, 1e-12), jnp.float32: (1e-5, 1e-6)}
 

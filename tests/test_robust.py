@@ -262,3 +262,125 @@ def test_bad_settings_name_the_field(toy):
         RobustProblem(nominal, [spread], RobustSpec(terms={"xi": {"measure": "mean"}}))
     with pytest.raises(ValueError, match="spread"):
         RobustProblem(nominal, [], RobustSpec())
+
+
+def test_paired_quantile_difference_and_its_interval():
+    """A design that is the other plus a constant c shifts every quantile by exactly c, with
+    a zero-width paired interval; independent noise widens it to about the normal-theory
+    standard error of a quantile difference."""
+    from atlasjax._robust.study import paired_quantile_difference
+
+    rng = np.random.default_rng(3)
+    b = rng.normal(size=4000)
+    d, lo, hi = paired_quantile_difference(b + 0.25, b, 0.95, num_boot=400)
+    assert d == pytest.approx(0.25, abs=1e-12)
+    assert lo == pytest.approx(0.25, abs=1e-12) and hi == pytest.approx(0.25, abs=1e-12)
+    a = b + rng.normal(scale=0.1, size=b.shape)
+    d, lo, hi = paired_quantile_difference(a, b, 0.95, num_boot=400)
+    assert lo < d < hi and lo < 0.0 < hi  # no real shift: the interval holds 0
+    # the interval is far narrower than an unpaired one (std of q95 of N(0,1) from 4000
+    # samples: sqrt(.95*.05/4000)/phi(1.645) = 0.034, so unpaired 95 % ~ +-0.095)
+    assert hi - lo < 0.08
+    with pytest.raises(ValueError, match="same parts"):
+        paired_quantile_difference(a[:10], b, 0.95)
+
+
+def test_objective_scores_weigh_the_bad_tails():
+    from atlasjax._robust.study import objective_scores
+
+    cmp = {
+        "r": {"terms": {
+            "v": {"sense": "minimised", "bad_tail_cvar95": 2.0, "nominal": 1.0},
+            "x": {"sense": "maximised", "bad_tail_cvar95": 0.5, "nominal": 0.9},
+        }},
+    }
+    s = objective_scores(cmp, {"v": 3.0, "x": 1.0}, {"v": 2.0, "x": 0.5})
+    assert s["r"]["tail"] == pytest.approx(3.0 / 2.0 * 2.0 - 1.0 / 0.5 * 0.5)
+    assert s["r"]["nominal"] == pytest.approx(3.0 / 2.0 * 1.0 - 1.0 / 0.5 * 0.9)
+
+
+def test_robust_terms_are_weighed_like_the_nominal_ones(toy):
+    """The robust objective normalises each term by its *nominal* value at the start (so
+    nominal and robust objectives weigh the terms alike and differ only in the measure),
+    and `optimize(..., scales=)` carries one run's weighting into a continued run."""
+    nominal, spread = toy
+    obj = aj.Objective(
+        {"toy": 1.0}, nominal.objective.duty, custom_terms={"toy": _toy}, normalise=True
+    )
+    nom = aj.LayoutProblem(nominal.space, obj, None)
+    rp = RobustProblem(nom, [spread], RobustSpec(samples=16, chunk_size=16, measure="mean"))
+    cfg = aj.OptimizeConfig(method="adam", steps=2, learning_rate=0.05, num_starts=1)
+    x0 = jnp.asarray([[0.3]])
+    r_nom = aj.optimize(nom, cfg, x0=x0)
+    r_rob = aj.optimize(rp, cfg, x0=x0)
+    nominal_value = float(_toy(nom.space.to_params(x0[0])))
+    (_, aux), _ = rp.value_and_grad(x0, rp.unit_coefficients())
+    robust_value = float(aux["terms"][0, 0])
+    assert abs(robust_value - nominal_value) > 1e-3 * abs(nominal_value)  # they differ
+    np.testing.assert_allclose(r_rob.scales, [abs(nominal_value)], rtol=1e-12)
+    np.testing.assert_allclose(r_rob.scales, r_nom.scales, rtol=1e-12)
+    r_cont = aj.optimize(rp, cfg, x0=np.asarray(r_nom.x)[None], scales=[2.5])
+    np.testing.assert_allclose(r_cont.scales, [2.5])
+    with pytest.raises(ValueError, match="scales"):
+        aj.optimize(rp, cfg, x0=x0, scales=[-1.0])
+
+
+def test_paired_score_difference():
+    from atlasjax._robust.study import objective_scores, paired_score_difference, term_statistics
+
+    rng = np.random.default_rng(5)
+    b = np.column_stack([rng.normal(1.0, 0.1, 3000), rng.normal(0.9, 0.02, 3000)])
+    names, senses = ["v", "x"], {"v": 1.0, "x": -1.0}
+    w, sc = {"v": 2.0, "x": 1.0}, {"v": 0.5, "x": 0.9}
+    assert paired_score_difference(b, b, names, senses, w, sc, num_boot=200) == (0.0, 0.0, 0.0)
+    a = b + np.array([0.01, 0.0])  # a worse minimised term, shifted on every part
+    d, lo, hi = paired_score_difference(a, b, names, senses, w, sc, num_boot=200)
+    assert d == pytest.approx(2.0 / 0.5 * 0.01, rel=1e-9) and lo == pytest.approx(d, rel=1e-9)
+    # the difference equals that of objective_scores' tail scores on the full sample
+    cmp = {
+        n: {"terms": {k: {**term_statistics(V[:, j], senses[k]), "nominal": 0.0}
+                      for j, k in enumerate(names)}}
+        for n, V in (("a", a), ("b", b))
+    }
+    s = objective_scores(cmp, w, sc)
+    assert d == pytest.approx(s["a"]["tail"] - s["b"]["tail"], rel=1e-9)
+
+
+def _fake_summary(std_robust=1.0, score_ci=(-0.2, -0.1)):
+    from atlasjax._robust.study import term_statistics
+
+    rng = np.random.default_rng(0)
+    base = rng.normal(size=2000)
+    designs = {"nominal": 1.0 + 0.1 * base, "robust": 0.9 + 0.1 * std_robust * base}
+    cmp = {
+        d: {
+            "terms": {"vibration": {**term_statistics(v, 1.0), "nominal": float(v.mean())}},
+            "chance": {},
+            "design": {},
+        }
+        for d, v in designs.items()
+    }
+    return {
+        "study": "s", "spreads": ["a"], "robust_objective": "r", "optimisation_samples": 4,
+        "optimisation_seed": 0, "evaluation_samples": 2000, "evaluation_seed": 1, "wall_s": 1.0,
+        "headline_terms": ["vibration"], "comparison": cmp, "design_variables": {},
+        "scores": {
+            "nominal": {"tail": 1.0, "nominal": 0.5}, "robust": {"tail": 0.9, "nominal": 0.6},
+            "difference": {"difference": -0.1, "low": score_ci[0], "high": score_ci[1]},
+        },
+        "paired_differences": {"vibration": {"difference": -0.1, "low": -0.12, "high": -0.08}},
+    }
+
+
+def test_the_report_wording_follows_its_numbers():
+    from atlasjax._robust.study import report_markdown
+
+    r = report_markdown(_fake_summary())
+    assert "0.9 for the robust design against 1 for the nominal one (-10.00 %), the robust " \
+        "design is better" in r
+    assert "+20.00 %: the price of robustness" in r
+    assert "the interval excludes 0" in r
+    assert "+0.0 % (`vibration`)" in r and "the gain is small" in r
+    r = report_markdown(_fake_summary(std_robust=1.3, score_ci=(-0.2, 0.05)))
+    assert "no significant difference" in r and "not significant on this sample" in r
+    assert "+30.0 % (`vibration`)" in r and "the design changes the spread" in r

@@ -187,6 +187,11 @@ class Problem:
                 raise ValueError("the objective has no term with a positive weight.")
         return w
 
+    def calibration_terms(self, aux0):
+        """The raw terms (terms,) that normalise the objective: those of the start design
+        (the first start) in the calibration call's aux."""
+        return aux0["terms"][0]
+
     def scales_from(self, terms0):
         t = np.abs(np.asarray(terms0, dtype=float))
         if not self.objective.normalise:
@@ -300,6 +305,7 @@ def optimize(
     x0=None,
     weights=None,
     mask=None,
+    scales=None,
 ) -> OptimizeResult:
     """Minimise `problem`'s loss from its start design (plus random starts).
 
@@ -317,6 +323,9 @@ def optimize(
     - `mask`: optional boolean (size,) or list of variable names: the design-vector entries
       the optimiser may move; the others keep their start values (staged optimisation on
       one compiled loss).
+    - `scales`: optional (terms,) term scales replacing the calibration at the first start
+      (a run continued from another run's result, `x0`, keeps that run's weighting by
+      passing its `OptimizeResult.scales`).
 
     **Returns:** `OptimizeResult`.
 
@@ -372,7 +381,12 @@ def optimize(
     aux0 = _np_tree(aux0)
     before = _aux_at(aux0, 0, names)
     _check_finite_start(problem, X0, aux0)
-    scales = problem.scales_from(aux0["terms"][0])
+    if scales is None:
+        scales = problem.scales_from(problem.calibration_terms(aux0))
+    else:
+        scales = np.asarray(scales, dtype=float).reshape(len(names))
+        if not (np.all(np.isfinite(scales)) and np.all(scales > 0)):
+            raise ValueError(f"`scales` must be positive and finite, got {scales.tolist()}.")
     coeffs = problem.coefficients(scales, weights)
 
     with _optax_promotion():

@@ -198,6 +198,13 @@ class RobustProblem(Problem):
         epoch = step // n if n > 0 else 0
         return jnp.asarray(coeffs).at[-1].set(float(epoch))
 
+    def calibration_terms(self, aux0):
+        """The *nominal* terms of the start design: a robust objective weighs its terms
+        exactly as the nominal objective does, so that the two differ only in the measure
+        (normalising by the start's tail measures would reweigh the terms)."""
+        d = aux0["diagnostics"]
+        return np.array([np.asarray(d[f"nominal_{k}"])[0] for k in self.term_names])
+
     # ---- the samples
     def variates(self, epoch=0, num=None, key=None):
         """Standard variates (num, draws) of sample set `epoch` (`num` defaults to S)."""

@@ -69,6 +69,80 @@ def compare_designs(problem: RobustProblem, designs: dict, *, num_samples, seed,
     return out, samples
 
 
+def paired_quantile_difference(a, b, q, *, num_boot=2000, seed=0):
+    """The difference quantile_q(a) − quantile_q(b) of two designs' samples of one term on
+    the *same* parts (row i of both is part i), with a paired bootstrap 95 % interval
+    (parts resampled jointly, `num_boot` resamples). Returns (difference, low, high)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        raise ValueError("paired samples must have the same shape (the same parts).")
+    d0 = float(np.quantile(a, q) - np.quantile(b, q))
+    rng = np.random.default_rng(seed)
+    d = []
+    for start in range(0, num_boot, 200):  # 200 resamples at a time: bounded memory
+        idx = rng.integers(0, a.shape[0], size=(min(200, num_boot - start), a.shape[0]))
+        d.append(np.quantile(a[idx], q, axis=1) - np.quantile(b[idx], q, axis=1))
+    d = np.concatenate(d)
+    lo, hi = np.quantile(d, [0.025, 0.975])
+    return d0, float(lo), float(hi)
+
+
+def _cvar_rows(bad, beta):
+    """Empirical CVaR_β of each row of `bad` (rows: resamples), as `risk.empirical_cvar`."""
+    vs = np.sort(bad, axis=1)
+    t = vs[:, int(np.ceil(beta * bad.shape[1])) - 1]
+    return t + np.mean(np.maximum(bad - t[:, None], 0.0), axis=1) / (1.0 - beta)
+
+
+def paired_score_difference(a, b, names, senses, weights, scales, *, num_boot=1000, seed=0):
+    """The tail score of `objective_scores` (Σₖ wₖ/scaleₖ · CVaR_0.95 of term k's bad tail)
+    of design samples `a` minus that of `b` (both (parts, terms), row i = part i of both),
+    with a paired bootstrap 95 % interval. Returns (difference, low, high)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        raise ValueError("paired samples must have the same shape (the same parts).")
+
+    def score(idx):
+        out = 0.0
+        for j, k in enumerate(names):
+            if weights.get(k, 0.0) == 0.0:
+                continue
+            s = senses[k]
+            ca = _cvar_rows(s * a[idx, j], 0.95)
+            cb = _cvar_rows(s * b[idx, j], 0.95)
+            out = out + weights[k] / scales[k] * (ca - cb)
+        return out
+
+    d0 = float(score(np.arange(a.shape[0])[None])[0])
+    rng = np.random.default_rng(seed)
+    d = np.concatenate(
+        [
+            score(rng.integers(0, a.shape[0], size=(min(100, num_boot - i), a.shape[0])))
+            for i in range(0, num_boot, 100)
+        ]
+    )
+    lo, hi = np.quantile(d, [0.025, 0.975])
+    return d0, float(lo), float(hi)
+
+
+def objective_scores(cmp: dict, weights: dict, scales: dict) -> dict:
+    """Per design, the two scores the study compares, from the independent sample:
+    `tail` = Σₖ wₖ/scaleₖ · CVaR_0.95 of term k's bad tail (the robust objective's terms,
+    with its empirical CVaR) and `nominal` = Σₖ wₖ/scaleₖ · sₖ vₖ at the nominal point (the
+    nominal objective's terms); lower is better for both. `scales` are one optimisation's
+    term scales, so that both designs are scored on the same scale."""
+    out = {}
+    for d, c in cmp.items():
+        tail = nominal = 0.0
+        for k, w in weights.items():
+            t = c["terms"][k]
+            s = 1.0 if t["sense"] == "minimised" else -1.0
+            tail += w / scales[k] * s * t["bad_tail_cvar95"]
+            nominal += w / scales[k] * s * t["nominal"]
+        out[d] = {"tail": tail, "nominal": nominal}
+    return out
+
+
 def _pct(a, b):
     return 100.0 * (a - b) / abs(b) if b != 0 else float("nan")
 
@@ -109,8 +183,75 @@ def report_markdown(summary: dict) -> str:
         "## Verdict",
         "",
     ]
+    sc = summary.get("scores")
+    if sc:
+        r, n = sc["robust"], sc["nominal"]
+        better = r["tail"] < n["tail"]
+        lines.append(
+            f"- The robust objective on the independent sample (Σ wₖ/scaleₖ · CVaR_0.95 of "
+            f"each term's bad tail; lower is better): {r['tail']:.5g} for the robust design "
+            f"against {n['tail']:.5g} for the nominal one ({_pct(r['tail'], n['tail']):+.2f} "
+            f"%), "
+            + (
+                "no significant difference"
+                if "difference" in sc
+                and sc["difference"]["low"] <= 0 <= sc["difference"]["high"]
+                else ("the robust design is better" if better else "no improvement")
+            )
+            + (
+                (
+                    f" (paired difference {sc['difference']['difference']:.3g}, bootstrap 95 % "
+                    f"interval {sc['difference']['low']:.3g} to {sc['difference']['high']:.3g}: "
+                    + (
+                        "significant)."
+                        if sc["difference"]["low"] > 0 or sc["difference"]["high"] < 0
+                        else "not significant on this sample)."
+                    )
+                )
+                if "difference" in sc
+                else "."
+            )
+        )
+        lines.append(
+            f"- The nominal objective at the nominal point (the drawing): {r['nominal']:.5g} "
+            f"(robust) against {n['nominal']:.5g} (nominal), "
+            f"{_pct(r['nominal'], n['nominal']):+.2f} %: the price of robustness at the "
+            "drawing." if r["nominal"] >= n["nominal"] else
+            f"- The nominal objective at the nominal point (the drawing): {r['nominal']:.5g} "
+            f"(robust) against {n['nominal']:.5g} (nominal): the robust design is also "
+            "better at the drawing, so the nominal optimisation had not converged."
+        )
     for t in summary["headline_terms"]:
         lines += [f"- {s}" for s in verdict_sentences(cmp, t)]
+        ci = summary.get("paired_differences", {}).get(t)
+        if ci:
+            lines.append(
+                f"  Paired difference of that percentile, robust − nominal, on the same parts: "
+                f"{ci['difference']:.4g} (bootstrap 95 % interval {ci['low']:.4g} to "
+                f"{ci['high']:.4g}; " + (
+                    "the interval excludes 0)." if ci["low"] > 0 or ci["high"] < 0
+                    else "the interval contains 0: not significant on this sample)."
+                )
+            )
+    spread = {
+        t: _pct(cmp["robust"]["terms"][t]["std"], cmp["nominal"]["terms"][t]["std"])
+        for t in summary["headline_terms"]
+    }
+    widest = max(spread, key=lambda t: abs(spread[t]))
+    alike = abs(spread[widest]) < 5.0
+    lines.append(
+        "- The robust design's standard deviation of each headline term over the parts differs "
+        "from the nominal one's by "
+        + ", ".join(f"{spread[t]:+.1f} % (`{t}`)" for t in spread)
+        + (
+            f". With spreads this alike (at most {abs(spread[widest]):.1f} %, `{widest}`), a "
+            "term's bad tail moves with its nominal value, and the robust optimum can only "
+            "trade one term's tail against another's: the gain is small."
+            if alike
+            else f": the design changes the spread (most for `{widest}`), so tails and "
+            "nominal values can move apart."
+        )
+    )
     for k, p_r in cmp["robust"]["chance"].items():
         p_n = cmp["nominal"]["chance"][k]
         lines.append(f"- {k}: {100 * p_r:.3g} % (robust) against {100 * p_n:.3g} % (nominal).")
