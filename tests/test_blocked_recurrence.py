@@ -183,7 +183,7 @@ def test_blocked_gradients_and_forward_mode_equal_sequential():
     np.testing.assert_allclose(g_blk, g_seq, rtol=1e-9)
     np.testing.assert_allclose(g_rem, g_blk, rtol=1e-12)
     v = jnp.array([0.3, -1.0, 0.5])
-    d_blk = jax.jvp(lambda x: f(x, "blocked"), (x0,), (v,))[1]
+    d_blk = jax.jit(lambda y: jax.jvp(lambda x: f(x, "blocked"), (y,), (v,))[1])(x0)
     # forward and reverse mode: the same derivative accumulated in other orders
     assert float(d_blk) == pytest.approx(float(g_seq @ v), rel=1e-9)
 

@@ -115,7 +115,7 @@ def test_rolling_rate_is_differentiable():
         res = aj.simulate(p, aj.constant_speed_drive(SPEEDS), 0.1, dt=1e-4, substeps=5)
         return res.mean_rate_error
 
-    g = jax.grad(ripple)(0.4485)
+    g = jax.jit(jax.grad(ripple))(0.4485)
     assert bool(jnp.isfinite(g)) and float(g) != 0.0
 
 

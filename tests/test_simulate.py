@@ -200,6 +200,10 @@ def test_agrees_with_scipy_rk45_short():
     assert ours == pytest.approx(r["peak_abs_m"], rel=1e-3)
 
 
+# ~25 s of compiles (the monolithic diffrax solve): the default run checks the fast path
+# against the independent SciPy reference instead (test_agrees_with_independent_scipy_reference,
+# tests/test_reference_scipy.py); this second, independent reference runs with -m slow
+@pytest.mark.slow
 def test_fast_path_vs_diffrax_reference():
     p = aj.thesis_orthogonal_params(contact_damping=8500.0)
     t1 = 0.4
@@ -400,7 +404,7 @@ def test_gradient_finite_at_rest_and_t0():
         )
 
     # zero speeds: no excitation, ΔR ≡ 0 at every step (the NaN trap of docs/model.md F17)
-    g0 = jax.grad(f, argnums=(0, 1))(0.7, jnp.zeros(3))
+    g0 = jax.jit(jax.grad(f, argnums=(0, 1)))(0.7, jnp.zeros(3))  # one compiled program
     assert all(np.all(np.isfinite(x)) for x in g0)
     # (finite-difference agreement w.r.t. placement at speed: tests/test_coupled.py)
 
@@ -413,7 +417,15 @@ def test_vmap_grad_equals_per_member_grad():
     np.testing.assert_allclose(batched, single, rtol=1e-10)
 
 
-@pytest.mark.parametrize("model", ["thesis", "coupled"])
+@pytest.mark.parametrize(
+    "model",
+    [
+        # the checkpoint modes are the same code for both vibration models; the default run
+        # checks them on the coupled model (~30 s of compiles saved in CI)
+        pytest.param("thesis", marks=pytest.mark.slow),
+        "coupled",
+    ],
+)
 def test_checkpoint_modes_and_forward_mode_agree_with_reverse(model):
     """Sequential path (`recurrence="sequential"`, whose fine-step recurrence has the custom
     JVP): per-macro rematerialisation (checkpoint=True), stored residuals (False, the "auto"
@@ -432,7 +444,7 @@ def test_checkpoint_modes_and_forward_mode_agree_with_reverse(model):
 
     x0 = math.log(188208.0)
     g = {c: float(jax.jit(jax.grad(lambda x: f(x, c)))(x0)) for c in (True, False, "auto")}
-    fwd = float(jax.jvp(lambda x: f(x, "auto"), (x0,), (1.0,))[1])
+    fwd = float(jax.jit(lambda y: jax.jvp(lambda x: f(x, "auto"), (y,), (1.0,))[1])(x0))
     assert np.isfinite(g[True]) and abs(g[True]) > 1e-6
     assert g[False] == pytest.approx(g[True], rel=1e-10)
     assert g["auto"] == pytest.approx(g[True], rel=1e-10)
