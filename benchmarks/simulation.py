@@ -121,8 +121,10 @@ def host_baselines(rs, t1: float, ref_peaks) -> list[dict]:
     return rows
 
 
-def member_fn(p0, t1, dt, substeps):
-    """θ = (log K/K₀, log C/C₀, η, log k/k₀) ↦ simulation result of the prototype."""
+def member_fn(p0, t1, dt, substeps, recurrence="sequential"):
+    """θ = (log K/K₀, log C/C₀, η, log k/k₀) ↦ simulation result of the prototype.
+    `recurrence`: "blocked" is what a single run uses (the CLI's choice, 2-3× faster alone),
+    "sequential" what a batch uses (the library default: faster per member under vmap)."""
     drive = aj.constant_speed_drive(jnp.asarray(W))
     K0, C0, k0 = p0.contact_stiffness, p0.contact_damping, p0.mount_stiffness
 
@@ -144,7 +146,10 @@ def member_fn(p0, t1, dt, substeps):
         )
 
     def member(theta):
-        return aj.simulate(params(theta), drive, t1, dt=dt, substeps=substeps, save_history=False)
+        return aj.simulate(
+            params(theta), drive, t1, dt=dt, substeps=substeps, save_history=False,
+            recurrence=recurrence,
+        )
 
     return member
 
@@ -279,7 +284,8 @@ def run(quick: bool, results: dict) -> list[Case]:
     p0 = prototype_params("thesis")
     tried = []
     for dt, sub in STEPS:
-        member = member_fn(p0, t1, dt, sub)
+        # a single simulation as a user would run it: the blocked fine-step pass
+        member = member_fn(p0, t1, dt, sub, recurrence="blocked")
         single = Prepared(lambda th: _peak(member(th)), theta0)
         single.run()
         out = single.out
@@ -405,7 +411,8 @@ def run(quick: bool, results: dict) -> list[Case]:
 
     # ---------------------------------------------------------------- batching
     thetas = jnp.asarray(batch_thetas())
-    peak_fn = lambda th: _peak(member(th))  # noqa: E731
+    member_b = member_fn(p0, t1, dt, sub)  # batches: the per-step scan (library default)
+    peak_fn = lambda th: _peak(member_b(th))  # noqa: E731
     batch = Prepared(lambda ths: jax.lax.map(peak_fn, ths, batch_size=BATCH_CHUNK), thetas)
     flat = Prepared(jax.vmap(peak_fn), thetas)
     t_single_b, t_batch, t_flat = interleave(
@@ -510,7 +517,7 @@ def run(quick: bool, results: dict) -> list[Case]:
     )
 
     # ---------------------------------------------------------------- coupled vs per-contact
-    member_c = member_fn(prototype_params("coupled"), t1, dt, sub)
+    member_c = member_fn(prototype_params("coupled"), t1, dt, sub, recurrence="blocked")
     coupled = Prepared(lambda th: _peak(member_c(th)), theta0)
     t_thesis, t_coupled = interleave([single, coupled], rounds=5)
     outc = coupled.out
