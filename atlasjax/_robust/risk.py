@@ -105,11 +105,12 @@ def empirical_quantile(v, beta):
 
 def empirical_cvar(v, beta):
     """Rockafellar-Uryasev CVaR_β of the samples: t + mean((v − t)₊)/(1 − β) at the
-    β-quantile t (the mean of the worst 1 − β share when (1 − β) S is an integer)."""
+    β-quantile t (the mean of the worst 1 − β share when (1 − β) S is an integer). The
+    samples lie on the last axis (a float for one sample set, an array for a stack)."""
     v = np.asarray(v, dtype=float)
-    vs = np.sort(v)
-    t = vs[int(np.ceil(beta * len(v))) - 1]
-    return float(t + np.mean(np.maximum(v - t, 0.0)) / (1.0 - beta))
+    t = np.sort(v, axis=-1)[..., int(np.ceil(beta * v.shape[-1])) - 1]
+    c = t + np.mean(np.maximum(v - t[..., None], 0.0), axis=-1) / (1.0 - beta)
+    return float(c) if v.ndim == 1 else c
 
 
 def empirical_probability_below(v, threshold):

@@ -87,13 +87,6 @@ def paired_quantile_difference(a, b, q, *, num_boot=2000, seed=0):
     return d0, float(lo), float(hi)
 
 
-def _cvar_rows(bad, beta):
-    """Empirical CVaR_β of each row of `bad` (rows: resamples), as `risk.empirical_cvar`."""
-    vs = np.sort(bad, axis=1)
-    t = vs[:, int(np.ceil(beta * bad.shape[1])) - 1]
-    return t + np.mean(np.maximum(bad - t[:, None], 0.0), axis=1) / (1.0 - beta)
-
-
 def paired_score_difference(a, b, names, senses, weights, scales, *, num_boot=1000, seed=0):
     """The tail score of `objective_scores` (Σₖ wₖ/scaleₖ · CVaR_0.95 of term k's bad tail)
     of design samples `a` minus that of `b` (both (parts, terms), row i = part i of both),
@@ -108,8 +101,8 @@ def paired_score_difference(a, b, names, senses, weights, scales, *, num_boot=10
             if weights.get(k, 0.0) == 0.0:
                 continue
             s = senses[k]
-            ca = _cvar_rows(s * a[idx, j], 0.95)
-            cb = _cvar_rows(s * b[idx, j], 0.95)
+            ca = risk.empirical_cvar(s * a[idx, j], 0.95)
+            cb = risk.empirical_cvar(s * b[idx, j], 0.95)
             out = out + weights[k] / scales[k] * (ca - cb)
         return out
 
