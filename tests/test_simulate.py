@@ -776,3 +776,29 @@ def test_speed_drive_attitude_scan_equals_sequential_exponential_steps():
 
     np.testing.assert_allclose(r.trajectory.q, sequential(d.q0), rtol=0, atol=1e-13)
     np.testing.assert_allclose(jnp.linalg.norm(r.trajectory.q, axis=1), 1.0, rtol=0, atol=1e-14)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=TypeError,
+    reason="known defect (docs/model.md, Reverse mode): grad of a vmap over the per-step scan "
+    "mislays a batch axis in the fine-step recurrence's custom JVP; vmap(grad) and the "
+    "blocked pass are correct. strict: this test fails once the defect is fixed, so the "
+    "documentation gets updated with it",
+)
+def test_grad_of_vmap_over_the_per_step_scan():
+    base = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE))
+
+    def f(logk):
+        p = eqx.tree_at(
+            lambda q: q.contact_stiffness, base, 188208.0 * jnp.exp(logk) * jnp.ones(3)
+        )
+        r = aj.simulate(p, d, 0.05, dt=1e-3, substeps=10, save_history=False,
+                        recurrence="sequential")  # fmt: skip
+        return r.smooth_peak_elastic_m
+
+    xs = jnp.array([0.0, 0.1, -0.1])
+    g = jax.jit(jax.grad(lambda x: jnp.sum(jax.vmap(f)(x))))(xs)
+    per_member = jax.vmap(jax.grad(f))(xs)
+    np.testing.assert_allclose(g, per_member, rtol=1e-10)
