@@ -70,6 +70,7 @@ def test_affected_releases():
 
 
 def test_the_guard_respects_user_flags_and_the_opt_out(monkeypatch):
+    monkeypatch.setattr(guard, "_state", dict(guard._state))  # this process's status stays
     monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_enable_concurrency_optimized_scheduler=true")
     assert guard.apply() is False
     assert "user" in guard.status()["reason"]
