@@ -526,14 +526,7 @@ def simulate(
         if progress is not None:
             done = k + 1.0
             report = (jnp.mod(done, every) == 0) | (done == n_macro)
-            jax.lax.cond(
-                report,
-                lambda d: jax.debug.callback(
-                    functools.partial(_report_progress, total=n_macro, fn=progress), d
-                ),
-                lambda d: None,
-                done,
-            )
+            _progress_if(report, done, n_macro, progress)
         if save_history:
             # the rolling rate at the macro-step end: X = Z + W1 u there (as Xf below). Only
             # with the history: a running statistic of it in the scan cost +65 % on the 10-s
@@ -711,6 +704,16 @@ def gradient_memory_estimate(num_macro_steps: int, substeps: int, num_dof: int, 
     5.7 MB for 1000 macro steps of 10 fine steps, 12 states, 3 wheels; this gives 11 MB)."""
     per_fine = 2 * num_dof + 9 + 4 * wheels + 3 + 3  # states, outputs, [e, ė], inputs
     return 8.0 * num_macro_steps * (3 * substeps * per_fine + 200)
+
+
+def _progress_if(report, done, total, fn):
+    """Under jit: call `fn` with the macro steps done (host callback) when `report` holds."""
+    jax.lax.cond(
+        report,
+        lambda d: jax.debug.callback(functools.partial(_report_progress, total=total, fn=fn), d),
+        lambda d: None,
+        done,
+    )
 
 
 def _report_progress(done, *, total, fn):
@@ -987,14 +990,7 @@ def _blocked_speed_pass(
         if progress is not None:
             done = jnp.clip((ci + 1.0) * Mc - pad, 0, n_macro)
             report = (jnp.mod(ci + 1, every) == 0) | (ci == n_chunks - 1)
-            jax.lax.cond(
-                report,
-                lambda d: jax.debug.callback(
-                    functools.partial(_report_progress, total=n_macro, fn=progress), d
-                ),
-                lambda d: None,
-                done,
-            )
+            _progress_if(report, done, n_macro, progress)
         rec = None
         if history is not None:
             Cv, Dv, rate_correction = history

@@ -498,6 +498,25 @@ def _sin_pi(y: Array) -> Array:
     return y * acc
 
 
+def _geometric_envelope_fast(consts: ProfileConstants, phi):
+    """The geometric envelope's depth e and slope de/dθ at gap phase φ (inside the gap),
+    with the polynomial sine of `_sin_pi` (shared by the fast and members-last forms):
+    the half-angle ψ = min(φ, gap − φ) gives sin ψ = 2 sh ch, cos ψ = 1 − 2 sh² with
+    sh, ch the sine and cosine of ψ/2."""
+    half = 0.5 * consts.gap
+    first = phi < half
+    psi = jnp.clip(jnp.where(first, phi, consts.gap - phi), 0.0, 0.5 * jnp.pi)
+    sh = _sin_pi(0.5 * psi)
+    ch = _sin_pi(0.5 * jnp.pi - 0.5 * psi)
+    a, b = consts.inner, consts.outer
+    s = 2.0 * sh * ch
+    c = 1.0 - 2.0 * sh * sh
+    q = jnp.sqrt(b * b - (a * s) ** 2)
+    e = -2.0 * a * sh * sh - (a * s) ** 2 / (q + b)
+    de = jnp.where(first, 1.0, -1.0) * (-a * s - a * a * s * c / q)
+    return e, de
+
+
 def profile_value_rate_members_last(
     form: str, consts: ProfileConstants, theta: Array, theta_dot: Array, *, exact: bool = True
 ) -> Array:
@@ -520,16 +539,7 @@ def profile_value_rate_members_last(
         return jnp.concatenate([d * s, (d * consts.k * theta_dot) * c], -2)
     phi, inside = _gap_phase(consts, theta, exact=exact)
     if form == "geometric":
-        half = 0.5 * consts.gap
-        psi = jnp.clip(jnp.where(phi < half, phi, consts.gap - phi), 0.0, 0.5 * jnp.pi)
-        sh = _sin_pi(0.5 * psi)
-        ch = _sin_pi(0.5 * jnp.pi - 0.5 * psi)
-        a, b = consts.inner, consts.outer
-        s = 2.0 * sh * ch
-        c = 1.0 - 2.0 * sh * sh
-        q = jnp.sqrt(b * b - (a * s) ** 2)
-        e = -2.0 * a * sh * sh - (a * s) ** 2 / (q + b)
-        de = jnp.where(phi < half, 1.0, -1.0) * (-a * s - a * a * s * c / q)
+        e, de = _geometric_envelope_fast(consts, phi)
         return jnp.concatenate(
             [jnp.where(inside, e, 0.0), jnp.where(inside, de * theta_dot, 0.0)], -2
         )
@@ -563,17 +573,7 @@ def profile_value_rate_fast(
         return e, de * theta_dot
     phi, inside = _gap_phase(consts, theta, exact=False)
     if form == "geometric":
-        half = 0.5 * consts.gap
-        first = phi < half
-        psi = jnp.clip(jnp.where(first, phi, consts.gap - phi), 0.0, 0.5 * jnp.pi)
-        sh = _sin_pi(0.5 * psi)
-        ch = _sin_pi(0.5 * jnp.pi - 0.5 * psi)
-        a, b = consts.inner, consts.outer
-        s = 2.0 * sh * ch
-        c = 1.0 - 2.0 * sh * sh
-        q = jnp.sqrt(b * b - (a * s) ** 2)
-        e = -2.0 * a * sh * sh - (a * s) ** 2 / (q + b)
-        de = jnp.where(first, 1.0, -1.0) * (-a * s - a * a * s * c / q)
+        e, de = _geometric_envelope_fast(consts, phi)
         return jnp.where(inside, e, 0.0), jnp.where(inside, de * theta_dot, 0.0)
     x = consts.k * phi
     d = jnp.where(inside, -consts.depth, 0.0)
