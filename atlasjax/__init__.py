@@ -137,5 +137,7 @@ from ._robust.problem import ChanceConstraint as ChanceConstraint
 from ._robust.problem import RobustProblem as RobustProblem
 from ._robust.problem import RobustSpec as RobustSpec
 from ._robust.problem import evaluate_design as evaluate_robust_design
+from ._simulation_case import CaseRun as SimulationCaseRun
+from ._simulation_case import run_case as run_simulation_case
 from ._status import Status as Status
 from ._status import status_message as status_message

@@ -40,10 +40,13 @@ from ._dynamics import (
     traction_map,
 )
 from ._kinematics import constraint_rows, jacobian, rolling_directions
+from ._limits import MIN_STEPS_PER_PASS, estimate, out_of_reach
 from ._metrics import safe_norm
 from ._params import PlatformParams
 from ._quaternion import quat_derivative, quat_exp, quat_mul
 from ._schedule import Schedule
+from ._status import Status
+from ._status import status_message as _status_message
 from ._vibration import (
     build_linear_model,
     discretise,
@@ -68,15 +71,11 @@ from ._wheel_shape import (
 DRIVE_MODES = ("speed", "torque")
 RECURRENCES = ("blocked", "sequential")
 
-STATUS_OK = 0
-STATUS_NONFINITE = 1
-STATUS_UNSTABLE = 2
-SIM_STATUS_MESSAGES = {
-    STATUS_OK: "ok",
-    STATUS_NONFINITE: "non-finite state: the solve failed (check parameters and time step)",
-    STATUS_UNSTABLE: "the linear vibration model is unstable (negative stiffness, e.g. the "
-    "printed closure sign with a large K')",
-}
+#: The simulator's codes of the shared `Status` (messages: `aj.status_message`).
+STATUS_OK = int(Status.OK)
+STATUS_NONFINITE = int(Status.NONFINITE)
+STATUS_UNSTABLE = int(Status.UNSTABLE)
+STATUS_UNRESOLVED = int(Status.UNRESOLVED)
 
 
 class Drive(eqx.Module):
@@ -171,7 +170,10 @@ class Trajectory(eqx.Module):
 
 
 class SimulationResult(eqx.Module):
-    """What `simulate` returns. Units: SI. `status` 0 = ok (see `SIM_STATUS_MESSAGES`).
+    """What `simulate` returns. Units: SI. `status`: a shared `Status` code, 0 = ok,
+    1 non-finite, 2 unstable vibration model, 5 roller passes not resolved by `dt`
+    (`roller_pass_hz` = max over the run and the wheels of nᵢ |ωᵢ| / 2π [Hz] and
+    `steps_per_roller_pass` = 1 / (f dt), below `MIN_STEPS_PER_PASS` = 8).
 
     Rotation-rate fields, from the macro-step samples of `Omega_rolling` (see `Trajectory`;
     NaN without `save_history`, since the rolling rate is evaluated with the history only):
@@ -199,6 +201,8 @@ class SimulationResult(eqx.Module):
     mean_rate_error: Array
     rate_ripple_peak: Array
     rate_ripple_p2p: Array
+    roller_pass_hz: Array
+    steps_per_roller_pass: Array
     num_steps: int = eqx.field(static=True)
     num_macro_steps: int = eqx.field(static=True)
     status: Array = None
@@ -335,7 +339,14 @@ def simulate(
       sequential scan.
 
     **Returns:** `SimulationResult`. Never raises on value problems: a non-finite state sets
-    `status`, so one bad member does not kill a vmapped batch.
+    `status`, so one bad member does not kill a vmapped batch; so does a vibration step
+    that does not resolve the fastest roller pass (`Status.UNRESOLVED`: the numbers then
+    describe `dt`, not the platform).
+
+    **Raises:** `ValueError` at trace time on structural problems, and for a run out of
+    reach: more than `ATLASJAX_MAX_STEPS` (10¹¹) fine steps or an estimated memory above
+    half the machine's (`_limits.py`; the message names `t1` and the estimate), before
+    anything is compiled.
     """
     if not (isinstance(t1, (int, float)) and isinstance(dt, (int, float))):
         raise ValueError("`t1` and `dt` must be Python numbers (they fix the number of steps).")
@@ -353,6 +364,14 @@ def simulate(
         raise ValueError(f"`wheel_angles0` must have shape ({n},).")
     H = dt * substeps
     n_macro = max(1, int(math.ceil(t1 / H - 1e-9)))
+    why = out_of_reach(
+        estimate(t1, dt, substeps, n, save_history=save_history),
+        f"`t1` = {t1:g} s",
+        dt="`dt`",
+        more=" or `substeps`",
+    )
+    if why:
+        raise ValueError(f"simulate: {why}")
     if recurrence not in RECURRENCES:
         raise ValueError(f"`recurrence` must be one of {RECURRENCES}, got {recurrence!r}.")
     if checkpoint not in (True, False, "auto"):
@@ -468,7 +487,7 @@ def simulate(
     d2h01, d2h11 = (-12 * sj + 6) / H**2, (6 * sj - 2) / H
 
     def macro_step(carry, xs):
-        m, Z, u_last, stats = carry
+        m, Z, u_last, stats, pass_rate = carry
         # -- rigid part
         if drive.mode == "speed":  # precomputed for all macro steps (below)
             k, m, m1, Nmin = xs
@@ -488,6 +507,7 @@ def simulate(
             Vl1 = drive.platform_force.integral(t_next) / params.total_mass
             Rl1 = m.Rl + 0.5 * (m.Vl + Vl1) * H
             m1 = _Macro(t_next, q1, Om1, th1, w1, lam1, a1, Rl1, Vl1)
+            pass_rate = jnp.maximum(pass_rate, _roller_pass_rate(w1, num_rollers))
 
         # -- vibration fine steps j = 0..K, vectorised over the macro step except for the LTI
         #    recurrence: cubic Hermite θ(s), linear a(s) and λ(s); one profile evaluation.
@@ -539,7 +559,7 @@ def simulate(
             rec = (t_next, q1, Om1, Om_roll1, th1, w1, Rl1, Vl1, dR[-1], el[-1], Ntot, lam1, margin)
         else:
             rec = None
-        return (m1, Z1, u1, stats1), rec
+        return (m1, Z1, u1, stats1, pass_rate), rec
 
     Z_init = X_init - W1 @ u_init
     every = max(1, n_macro // 100)
@@ -593,10 +613,15 @@ def simulate(
         xs = (ks, m_prev, m_next, minimum_normal_forces(params, lam_fine))
     else:
         xs = ks
+    num_rollers = params.shape.num_rollers
+    if drive.mode == "speed":  # the whole wheel-speed path is known
+        pass_rate = _roller_pass_rate(ms.w, num_rollers)
+    else:
+        pass_rate = _roller_pass_rate(w0, num_rollers)
     if drive.mode != "speed" or recurrence != "blocked":
-        (mf, Zf, uf, stats), hist = jax.lax.scan(
+        (mf, Zf, uf, stats, pass_rate), hist = jax.lax.scan(
             jax.checkpoint(macro_step) if remat else macro_step,
-            (m0, Z_init, u_init, stats0),
+            (m0, Z_init, u_init, stats0, pass_rate),
             xs,
         )
     Xf = Zf + W1 @ uf
@@ -635,7 +660,14 @@ def simulate(
         & jnp.all(jnp.isfinite(mf.Om))
     )
     unstable = _unstable(model) if nz else jnp.asarray(False)
-    status = jnp.where(~finite, STATUS_NONFINITE, jnp.where(unstable, STATUS_UNSTABLE, STATUS_OK))
+    pass_hz = pass_rate / (2 * jnp.pi)
+    per_pass = 1.0 / jnp.where(pass_hz > 0, pass_hz * dt, 0.0)  # inf when the wheels rest
+    unresolved = per_pass < MIN_STEPS_PER_PASS
+    status = jnp.where(
+        ~finite,
+        STATUS_NONFINITE,
+        jnp.where(unstable, STATUS_UNSTABLE, jnp.where(unresolved, STATUS_UNRESOLVED, STATUS_OK)),
+    )
     return SimulationResult(
         trajectory=traj,
         peak_displacement_m=stats.peak_displacement,
@@ -652,10 +684,20 @@ def simulate(
         final_wheel_angles=mf.th,
         final_state=Xf,
         **rates,
+        roller_pass_hz=pass_hz,
+        steps_per_roller_pass=per_pass,
         num_steps=n_macro * substeps,
         num_macro_steps=n_macro,
         status=status.astype(jnp.int32),
     )
+
+
+def _roller_pass_rate(w, num_rollers):
+    """max over the wheels (and leading axes) of nᵢ |ωᵢ| [rad/s]: 2π × the fastest roller
+    pass. A diagnostic (it sets `Status.UNRESOLVED`): no gradient flows through it."""
+    w = jax.lax.stop_gradient(w)
+    nr = jax.lax.stop_gradient(jnp.broadcast_to(num_rollers, w.shape[-1:]))
+    return jnp.max(jnp.abs(w) * nr)
 
 
 def _rate_statistics(traj) -> dict:
@@ -842,7 +884,8 @@ def required_preload(params: PlatformParams, required_normal):
 
 
 def status_message(code) -> str:
-    return SIM_STATUS_MESSAGES.get(int(code), f"unknown status {int(code)}")
+    """The message of a simulation status (the shared `Status` messages)."""
+    return _status_message(code)
 
 
 def _blocked_speed_pass(

@@ -276,25 +276,21 @@ def test_simulate_config_echo_reloads_to_the_same_case(default_run, allclose):
     assert cfg.run.t_end_s == 0.5 and cfg.run.dt_s == 2.5e-4 and cfg.run.substeps == 40
 
 
-def test_simulate_progress_hook_feeds_the_bar():
-    from atlasjax.cli import _cmd_simulate as cs
+def test_simulate_progress_reaches_the_caller(tmp_path):
+    """In-scan progress of a case (`report_steps`) arrives at the caller's sink: macro
+    steps out of the run's total, up to the last one; without a sink the hook is a no-op."""
+    from atlasjax._simulation_case import _progress_hook, run_case
 
-    class Bar:  # the part of tqdm's interface the hook uses
-        n, total = 0, 1
-
-        def update(self, k):
-            self.n += k
-
-    bar = Bar()
-    cs._PROGRESS_BAR = bar
-    try:
-        for done in (3, 1, 7):  # out-of-order callbacks never move the bar back
-            cs._progress_hook(done, 10)
-    finally:
-        cs._PROGRESS_BAR = None
-    assert (bar.n, bar.total) == (7, 10)
-    cs._progress_hook(9, 10)  # no bar: ignored
-    assert bar.n == 7
+    cfg = load_simulation_config(t_end=0.5)
+    calls = []
+    case = run_case(
+        cfg, tmp_path, plots=False, progress=lambda d, t: calls.append((d, t)), report_steps=True
+    )
+    n = case.result.num_macro_steps
+    assert n == 50 and calls
+    assert {t for _, t in calls} == {n} and max(d for d, _ in calls) == n
+    assert all(1 <= d <= n for d, _ in calls)
+    _progress_hook(9, 10)  # no sink: ignored
 
 
 def test_simulate_readable_output(tmp_path):

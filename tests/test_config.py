@@ -25,12 +25,12 @@ import atlasjax as aj
 from atlasjax import _kinematics, _simulate
 from atlasjax._config import docs, schema
 from atlasjax._config.check import check_file
-from atlasjax._config.limits import MIN_STEPS_PER_PASS, estimate, roller_pass
 from atlasjax._config.montecarlo import default_config
 from atlasjax._config.optimize import FLAGSHIP
 from atlasjax._config.platform import SIM_PRESETS, load_simulation_config, resolve
 from atlasjax._config.starter import starter_file
 from atlasjax._dynamics import static_normal_forces
+from atlasjax._limits import MIN_STEPS_PER_PASS, estimate, roller_pass
 from atlasjax._montecarlo import model as mc
 from atlasjax.cli import enable_compile_cache, main
 

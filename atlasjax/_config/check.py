@@ -4,7 +4,7 @@ run, and return the merged config with every default (nothing is compiled)."""
 from __future__ import annotations
 
 from .._errors import ConfigError
-from .limits import check_reachable, estimate, roller_pass
+from .._limits import check_reachable, estimate, roller_pass
 from .platform import load_config
 
 

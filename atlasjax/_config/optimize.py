@@ -13,8 +13,8 @@ import copy
 import math
 
 from .._errors import ConfigError
+from .._limits import check_reachable, estimate
 from .layout import check_keys
-from .limits import check_reachable, estimate
 from .platform import Config, resolve
 from .schema import OptimizeStudy, strip_unit, validate
 

@@ -48,7 +48,7 @@ class MonteCarloConfig:
     - `sensitivities`: compute gradient-based sensitivities at the nominal.
     - `devices`: number of devices to shard each chunk over (None: all devices).
     - `description`: the parsed configuration, echoed in summary.json.
-    - `checks`: the pre-run estimate and the roller-pass resolution (`_config/limits.py`),
+    - `checks`: the pre-run estimate and the roller-pass resolution (`_limits.py`),
       echoed in summary.json.
     """
 

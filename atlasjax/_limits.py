@@ -1,12 +1,16 @@
-"""Runs refused or flagged before anything is compiled.
+"""What a run can reach: refused and flagged runs (core: `aj.simulate` applies it at trace
+time, the config layer before anything is built or compiled).
 
-- **Out of reach**: a run whose step count or memory cannot be met is refused with a
-  `ConfigError` that names the key and the estimate (a `t_end_s = 1e9` would otherwise end
-  in an out-of-memory traceback inside XLA).
+- **Out of reach**: a run whose step count or memory cannot be met is refused with an
+  error that names the argument or config key and the estimate (`t1 = 1e9` would otherwise
+  end in an out-of-memory traceback inside XLA). `aj.simulate` raises `ValueError` naming
+  `t1`; the config layer raises `ConfigError` naming the table and key (`check_reachable`).
 - **Not resolved**: a run whose roller-pass frequency n ω / 2π is not resolved by the
   vibration step (fewer than `MIN_STEPS_PER_PASS` steps per roller pass) gives numbers
   that describe the time step, not the platform: it is flagged with `Status.UNRESOLVED`
-  and a message (the run still happens).
+  and a message (the run still happens). `aj.simulate` sets that status itself from the
+  fastest roller pass of its own trajectory (`SimulationResult.steps_per_roller_pass`);
+  `roller_pass` is the same test on the host, before a run.
 
 The memory model is calibrated on `jax.jit(aj.simulate).lower(...).compile()
 .memory_analysis()` for the orthogonal and Atlas presets (3 wheels, 4 s at dt = 0.25 ms):
@@ -22,8 +26,8 @@ import os
 
 import numpy as np
 
-from .._errors import ConfigError
-from .._status import Status
+from ._errors import ConfigError
+from ._status import Status
 
 #: Bytes per fine (vibration) step and wheel, with a 2x margin.
 BYTES_PER_FINE_STEP_PER_WHEEL = 2 * 25 / 3
@@ -84,23 +88,32 @@ def estimate(
     }
 
 
-def check_reachable(est: dict, where: str, key: str = "t_end_s") -> None:
-    """Refuse a run whose step count or memory estimate is out of reach."""
+def out_of_reach(est: dict, name: str, dt: str = "`dt_s`", more: str = "") -> str | None:
+    """Why a run with estimate `est` is out of reach ("`name` asks for ..."), or None."""
     limit = memory_limit_bytes()
     if est["num_steps"] > MAX_STEPS:
-        raise ConfigError(
-            f"[{where}] `{key}` asks for {est['message']}: more than the {MAX_STEPS:.3g} steps "
-            "a run may take; shorten it or raise `dt_s`."
+        return (
+            f"{name} asks for {est['message']}: more than the {MAX_STEPS:.3g} steps "
+            f"a run may take; shorten it or raise {dt}."
         )
     if est["memory_bytes"] > limit:
-        raise ConfigError(
-            f"[{where}] `{key}` asks for {est['message']}: more than the {_bytes(limit)} "
+        return (
+            f"{name} asks for {est['message']}: more than the {_bytes(limit)} "
             "available (half the memory; ATLASJAX_MEMORY_LIMIT_BYTES overrides); shorten "
-            "it, raise `dt_s`"
-            + (" or `substeps`" if key == "t_end_s" else "")
-            + (" or the chunk size" if "montecarlo" in where else "")
-            + "."
+            f"it, raise {dt}{more}."
         )
+    return None
+
+
+def check_reachable(est: dict, where: str, key: str = "t_end_s") -> None:
+    """Refuse a configured run whose step count or memory estimate is out of reach
+    (`ConfigError` naming `[where] key`)."""
+    more = (" or `substeps`" if key == "t_end_s" else "") + (
+        " or the chunk size" if "montecarlo" in where else ""
+    )
+    why = out_of_reach(est, f"[{where}] `{key}`", more=more)
+    if why:
+        raise ConfigError(why)
 
 
 def roller_pass(wheel_speeds, num_rollers, dt_s: float) -> dict:
