@@ -772,31 +772,33 @@ def _lti_states(Phi, Z0, G, unroll):
     return jax.lax.scan(step, Z0, G, unroll=unroll)
 
 
-@functools.partial(jax.custom_jvp, nondiff_argnums=(4,))
 def _lti_outputs(Phi, C, Z0, G, unroll=1):
-    """The fine-step LTI recurrence of one macro step: (Z_K, [C Z_1; …; C Z_K]).
+    """The fine-step LTI recurrence of one macro step: (Z_K, [C Z_1; …; C Z_K]) (the output
+    product is one matmul outside the recurrence; `_lti_recurrence` carries the custom JVP)."""
+    ZK, Zs = _lti_recurrence(Phi, Z0, G, unroll)
+    return ZK, Zs @ C.T
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(3,))
+def _lti_recurrence(Phi, Z0, G, unroll=1):
+    """Z_{k+1} = Φ Z_k + G_k for k = 0..K−1: (Z_K, stacked Z_1..Z_K).
 
     A custom JVP keeps reverse mode cheap: the tangent is the same recurrence driven by
     Φ̇ Z_k + Ġ_k (a product over all k at once), so its transpose costs one Φᵀ product per
-    step instead of the four (two of them outer products for Φ̄ and C̄) that differentiating
-    the loop body gives.
+    step instead of the outer product for Φ̄ per step that differentiating the loop body
+    gives.
     """
-
-    def step(Zc, g):
-        Zn = Phi @ Zc + g
-        return Zn, C @ Zn
-
-    return jax.lax.scan(step, Z0, G, unroll=unroll)
+    return _lti_states(Phi, Z0, G, unroll)
 
 
-@_lti_outputs.defjvp
-def _lti_outputs_jvp(unroll, primals, tangents):
-    Phi, C, Z0, G = primals
-    dPhi, dC, dZ0, dG = tangents
+@_lti_recurrence.defjvp
+def _lti_recurrence_jvp(unroll, primals, tangents):
+    Phi, Z0, G = primals
+    dPhi, dZ0, dG = tangents
     ZK, Zs = _lti_states(Phi, Z0, G, unroll)
     Zprev = jnp.concatenate([Z0[None], Zs[:-1]], 0)
     dZK, dZs = _lti_states(Phi, dZ0, dG + Zprev @ dPhi.T, unroll)
-    return (ZK, Zs @ C.T), (dZK, dZs @ C.T + Zs @ dC.T)
+    return (ZK, Zs), (dZK, dZs)
 
 
 @functools.cache

@@ -778,15 +778,10 @@ def test_speed_drive_attitude_scan_equals_sequential_exponential_steps():
     np.testing.assert_allclose(jnp.linalg.norm(r.trajectory.q, axis=1), 1.0, rtol=0, atol=1e-14)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=TypeError,
-    reason="known defect (docs/model.md, Reverse mode): grad of a vmap over the per-step scan "
-    "mislays a batch axis in the fine-step recurrence's custom JVP; vmap(grad) and the "
-    "blocked pass are correct. strict: this test fails once the defect is fixed, so the "
-    "documentation gets updated with it",
-)
-def test_grad_of_vmap_over_the_per_step_scan():
+@pytest.mark.parametrize("recurrence", ["sequential", "blocked"])
+def test_grad_of_vmap_equals_the_per_member_gradients(recurrence):
+    """grad of a sum over a vmapped batch = the per-member gradients (a regression test:
+    the fine-step recurrence's custom JVP once mislaid a batch axis under grad(vmap))."""
     base = aj.thesis_orthogonal_params(contact_damping=8500.0)
     d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE))
 
@@ -795,10 +790,12 @@ def test_grad_of_vmap_over_the_per_step_scan():
             lambda q: q.contact_stiffness, base, 188208.0 * jnp.exp(logk) * jnp.ones(3)
         )
         r = aj.simulate(p, d, 0.05, dt=1e-3, substeps=10, save_history=False,
-                        recurrence="sequential")  # fmt: skip
+                        recurrence=recurrence)  # fmt: skip
         return r.smooth_peak_elastic_m
 
     xs = jnp.array([0.0, 0.1, -0.1])
     g = jax.jit(jax.grad(lambda x: jnp.sum(jax.vmap(f)(x))))(xs)
     per_member = jax.vmap(jax.grad(f))(xs)
-    np.testing.assert_allclose(g, per_member, rtol=1e-10)
+    # the blocked pass sums its block products in another order under the two transforms:
+    # 1.8e-10 measured, inside the 1e-9 its gradients are held to (test_blocked_recurrence)
+    np.testing.assert_allclose(g, per_member, rtol=1e-10 if recurrence == "sequential" else 1e-9)
