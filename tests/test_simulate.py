@@ -347,6 +347,36 @@ def test_kinetic_slip_margin_and_required_preload():
     assert float(_sim(more, d, 0.5, save_history=False).min_slip_margin_n) > 0
 
 
+def test_torque_drive_friction_statistics_follow_the_traction():
+    """Torque drive, rigid round wheels (ΔN ≡ 0), a linear torque ramp: λ varies within
+    every macro step, and the statistics see it at every fine step, linearly interpolated
+    between the macro-step values (the history's). Recomputed here from the history: min
+    slip margin = min μ (N₀ − N_min(λ)) and required normal forces = max N_min(λ) (eq. 3.46)
+    over the fine points s = j/K, j = 1..K, of every macro step."""
+    p = aj.thesis_orthogonal_params(
+        eta=0.0, rigid_contact=True, rigid_mount=True, preload=jnp.array([20.0, 20.0, 20.0])
+    )
+    ramp = aj.Schedule(
+        jnp.array([0.0, 1.0]), jnp.array([[0.1, 0.2, 0.3], [-0.2, 0.4, 0.1]]), "linear"
+    )
+    d = eqx.tree_at(lambda x: x.wheel, aj.constant_torque_drive(jnp.zeros(3)), ramp)
+    K = 20
+    r = _sim(p, d, 1.0, dt=1e-3, substeps=K)
+    tr = r.trajectory
+    N0 = np.asarray(r.static_normal_forces_n)
+    assert np.max(np.abs(np.asarray(tr.normal_forces) - N0)) == 0.0
+    lam = np.asarray(tr.traction)
+    assert np.ptp(lam[:, 0]) > 0.1 * np.max(np.abs(lam[:, 0]))  # λ does vary
+    s = np.arange(1, K + 1)[:, None, None] / K
+    lam_fine = ((1 - s) * lam[None, :-1] + s * lam[None, 1:]).reshape(-1, lam.shape[1])
+    Nmin = np.asarray(jax.vmap(lambda x: aj.minimum_normal_forces(p, x))(lam_fine))
+    mu = np.asarray(p.friction)
+    np.testing.assert_allclose(r.required_normal_forces_n, Nmin.max(0), rtol=1e-12)
+    np.testing.assert_allclose(r.min_slip_margin_n, np.min(mu * (N0 - Nmin)), rtol=1e-12)
+    # the macro-step margins of the history are among those fine points
+    assert float(r.min_slip_margin_n) <= np.min(tr.slip_margin[1:]) + 1e-12
+
+
 # ------------------------------------------------------------------ gradients
 def _peak_fn(field, t1=0.5):
     base = aj.thesis_orthogonal_params(contact_damping=8500.0)
