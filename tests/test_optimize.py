@@ -526,8 +526,16 @@ def test_example_config_is_the_flagship():
 
     path = Path(__file__).parents[1] / "examples" / "optimize_flagship.toml"
     file = load_toml(path)
-    assert file == FLAGSHIP
-    assert merge_study(file["optimize"]) == merge_study(None) == FLAGSHIP_STUDY
+    # the example spells out every key of the flagship (defaults included, each with its
+    # reason); merged over the flagship it is the flagship, key for key
+    assert {k: v for k, v in file.items() if k != "optimize"} == {
+        k: v for k, v in FLAGSHIP.items() if k != "optimize"
+    }
+    full = merge_study(None)
+    assert merge_study(file["optimize"]) == full
+    assert full["duty_cycle"]["num_phases"] == 8 and full["optimizer"]["steps"] == 150
+    for k, v in FLAGSHIP_STUDY.items():  # what the flagship sets beyond the defaults
+        assert full[k] == v if not isinstance(v, dict) else {**full[k], **v} == full[k]
 
 
 def test_cli_bad_config(tmp_path, capsys):

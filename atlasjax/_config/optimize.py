@@ -18,7 +18,8 @@ from .layout import check_keys
 from .platform import Config, resolve
 from .schema import OptimizeStudy, strip_unit, validate
 
-#: The flagship study's `[optimize]` section.
+#: The flagship study's `[optimize]` section: what it sets beyond the schema's defaults
+#: (`schema.DutyCycleTable`, `ConstraintsTable`, `OptimizerTable` declare those).
 FLAGSHIP_STUDY = {
     "study": "flagship: Atlas demonstrator layout, standard wheels",
     "variables": {
@@ -33,21 +34,6 @@ FLAGSHIP_STUDY = {
         "contact_stiffness_n_per_m": [1.0e5, 1.0e6],
         "contact_damping_n_s_per_m": [2000.0, 20000.0],
     },
-    "duty_cycle": {
-        "speed_rad_s": 1.0,
-        "acceleration_rad_s2": 2.0,
-        "directions": 26,
-        "vibration_omegas_rad_s": [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]],
-        "num_phases": 8,
-        "t_end_s": 0.25,
-        "dt_s": 1.0e-3,
-        "substeps": 10,
-        "smooth_p": 16.0,
-        "num_speed_errors": 8,
-        "speed_error": 0.01,
-        "seed": 0,
-        "trace_t_end_s": 1.0,
-    },
     "objective": {
         "isotropy": 1.0,
         "xi": 1.0,
@@ -56,28 +42,6 @@ FLAGSHIP_STUDY = {
         "preload": 0.0,
         "normalise": True,
         "options": {"xi": {"mode": "worst", "temperature": 0.02}},
-    },
-    "constraints": {
-        "separation": True,
-        "clearance_m": 0.0,
-        "min_normal_fraction": 0.1,
-        "sigma_min": 0.2,
-        "penalty_weight": 1000.0,
-    },
-    "optimizer": {
-        "method": "adam",
-        "steps": 150,
-        "learning_rate": 0.05,
-        "schedule": "cosine",
-        "final_lr_fraction": 0.01,
-        "warmup_steps": 0,
-        "num_starts": 1,
-        "start_scale": 0.5,
-        "seed": 0,
-        "gtol": 1e-8,
-        "ftol": 0.0,
-        "patience": 5,
-        "checkpoint_every": 25,
     },
 }
 #: The flagship study: the Atlas demonstrator (the `atlas` preset) under gravity, which
@@ -92,15 +56,16 @@ REPLACED_TABLES = ("variables", "ties", "objective")
 
 
 def merge_study(user: dict | None) -> dict:
-    """The flagship `[optimize]` section with `user` merged over it (module docstring)."""
+    """The flagship `[optimize]` section with `user` merged over it (module docstring),
+    complete: every key of every study table, defaults included."""
     cfg = copy.deepcopy(FLAGSHIP_STUDY)
     validate(OptimizeStudy, user or {}, ("optimize",))
     for key, val in (user or {}).items():
         if key == "study" or key in REPLACED_TABLES:
             cfg[key] = copy.deepcopy(val)
         else:
-            cfg[key].update(copy.deepcopy(val))
-    return cfg
+            cfg[key] = {**cfg.get(key, {}), **copy.deepcopy(val)}
+    return validate(OptimizeStudy, cfg, ("optimize",)).model_dump(exclude_none=True)
 
 
 def duty_checks(d: dict, num_wheels: int) -> dict:

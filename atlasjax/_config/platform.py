@@ -27,7 +27,6 @@ layout (one value per wheel) or several keys; errors the core raises (`ValueErro
 from __future__ import annotations
 
 import copy
-import dataclasses
 import functools
 import json
 import math
@@ -227,21 +226,17 @@ def _empty(table: str):
     }[table]()
 
 
-@dataclass(frozen=True)
-class RunSettings:
-    """`[run]`: time span and steps of `aj.simulate` (static numbers: they fix the scan)."""
-
-    t_end_s: float = 10.0
-    dt_s: float = 2.5e-4
-    substeps: int = 40
-    smooth_p: float = 16.0
+#: `[run]`: the time span and steps of `aj.simulate` (static numbers: they fix the scan);
+#: a validated table is hashable (a key of the compiled-case cache).
+RunSettings = RunTable
 
 
-def run_from_table(table: RunTable, where: str = "run") -> RunSettings:
-    rs = RunSettings(**table.given())
-    if rs.dt_s > rs.t_end_s:
-        raise ConfigError(f"[{where}] `dt_s` = {rs.dt_s} must not exceed `t_end_s` = {rs.t_end_s}.")
-    return rs
+def run_from_table(table: RunTable, where: str = "run") -> RunTable:
+    if table.dt_s > table.t_end_s:
+        raise ConfigError(
+            f"[{where}] `dt_s` = {table.dt_s} must not exceed `t_end_s` = {table.t_end_s}."
+        )
+    return table
 
 
 def _times(v: dict, key: str) -> np.ndarray:
@@ -532,12 +527,12 @@ def drive_to_dict(drive: Drive) -> dict:
     return d
 
 
-def config_to_dict(params, drive, run: RunSettings, *, title: str | None = None) -> dict:
+def config_to_dict(params, drive, run: RunTable, *, title: str | None = None) -> dict:
     """The complete, reloadable config of a simulation."""
     out = {"title": title} if title else {}
     out.update(params_to_dict(params))
     out["drive"] = drive_to_dict(drive)
-    out["run"] = dataclasses.asdict(run)
+    out["run"] = run.model_dump()
     return out
 
 

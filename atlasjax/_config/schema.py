@@ -211,11 +211,27 @@ Bool = Annotated[bool, BeforeValidator(_strict_bool)]
 Str = Annotated[str, BeforeValidator(_string)]
 
 
-def key(doc: str, default: str = "-", value=None):
-    """A documented key: `doc` (meaning, thesis equation), `default` as documented (the
-    value a key takes when neither the file nor its preset sets it); `value` is the
-    model's default (None: absent, the builder's default applies)."""
-    return Field(value, description=doc, json_schema_extra={"x-default": default})
+def _shown(v) -> str:
+    """A default as the docs show it (TOML spelling)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'`"{v}"`'
+    return str(v).replace("'", '"')
+
+
+def key(doc: str, default: str | None = None, value=None):
+    """A documented key: `doc` (meaning, thesis equation) and its default. Platform keys
+    have `value` None (absent unless the file or its preset sets it; the builder's default,
+    documented as `default`, applies); study keys declare their `value` here, once (the
+    documented default is then that value unless `default` says more)."""
+    shown = default if default is not None else "-" if value is None else _shown(value)
+    return Field(value, description=doc, json_schema_extra={"x-default": shown})
+
+
+def table(cls, doc: str):
+    """A nested study table: absent keys take the table's declared defaults."""
+    return Field(default_factory=cls, description=doc, json_schema_extra={"x-default": "-"})
 
 
 #: Keys of the former per-command dialects, and where they live now (named in the error).
@@ -432,12 +448,12 @@ class DriveTable(Table):
 class RunTable(Table):
     """`[run]`: the time settings of `aj.simulate` (static numbers: they fix the scan)."""
 
-    t_end_s: Number("pos") = key("simulated time span [0, t_end]", "10.0")
+    t_end_s: Number("pos") = key("simulated time span [0, t_end]", value=10.0)
     dt_s: Number("pos") = key(
         "vibration time step (exact LTI discretisation); history is saved every "
-        "`substeps`·`dt_s`", "0.00025")
-    substeps: Int("ge1") = key("vibration steps per rigid-body macro step (>= 1)", "40")
-    smooth_p: Number("pos") = key("exponent of the smooth (p-norm) peak surrogate", "16.0")
+        "`substeps`·`dt_s`", value=2.5e-4)
+    substeps: Int("ge1") = key("vibration steps per rigid-body macro step (>= 1)", value=40)
+    smooth_p: Number("pos") = key("exponent of the smooth (p-norm) peak surrogate", value=16.0)
 
 
 # ------------------------------------------------------------------------- study: optimize
@@ -470,50 +486,52 @@ class BoundsTable(Table):
 class DutyCycleTable(Table):
     """`[optimize.duty_cycle]`: the motions and runs every objective term is averaged over."""
 
-    speed_rad_s: Number("pos") = key("|Ω| of every kinematic/load case", "1.0")
+    speed_rad_s: Number("pos") = key("|Ω| of every kinematic/load case", value=1.0)
     acceleration_rad_s2: Number("nonneg") = key(
-        "|dΩ/dt| of the load cases (slip margin, preload)", "2.0")
-    directions: Int("ge1") = key("directions of Ω: cube faces, edges and corners", "26")
+        "|dΩ/dt| of the load cases (slip margin, preload)", value=2.0)
+    directions: Int("ge1") = key("directions of Ω: cube faces, edges and corners", value=26)
     vibration_omegas_rad_s: list[Vec3] = key(
-        "the sphere motions Ω of the vibration runs", "[[0, 0, 1], [1, 0, 0]]")
-    num_phases: Int("ge1") = key("Halton initial roller phases per vibration motion", "8")
-    t_end_s: Number("pos") = key("simulated time per vibration run", "0.25")
-    dt_s: Number("pos") = key("vibration time step of the runs", "0.001")
-    substeps: Int("ge1") = key("vibration steps per macro step", "10")
-    smooth_p: Number("pos") = key("exponent of the smooth peak surrogate", "16.0")
-    num_speed_errors: Int("ge1") = key("speed-error samples of the slip term (n > 3)", "8")
-    speed_error: Number("nonneg") = key("relative 1σ wheel-speed error of the slip term", "0.01")
-    seed: Int() = key("seed of the speed-error samples", "0")
-    trace_t_end_s: Number("pos") = key("length of the before/after traces in vibration.png", "1.0")
+        "the sphere motions Ω of the vibration runs", value=[[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    num_phases: Int("ge1") = key("Halton initial roller phases per vibration motion", value=8)
+    t_end_s: Number("pos") = key("simulated time per vibration run", value=0.25)
+    dt_s: Number("pos") = key("vibration time step of the runs", value=1e-3)
+    substeps: Int("ge1") = key("vibration steps per macro step", value=10)
+    smooth_p: Number("pos") = key("exponent of the smooth peak surrogate", value=16.0)
+    num_speed_errors: Int("ge1") = key("speed-error samples of the slip term (n > 3)", value=8)
+    speed_error: Number("nonneg") = key(
+        "relative 1σ wheel-speed error of the slip term", value=0.01)
+    seed: Int() = key("seed of the speed-error samples", value=0)
+    trace_t_end_s: Number("pos") = key(
+        "length of the before/after traces in vibration.png", value=1.0)
 
 
 class ConstraintsTable(Table):
     """`[optimize.constraints]`: penalised design constraints."""
 
-    separation: Bool = key("wheels must not collide (angular separation)", "true")
-    clearance_m: Number("nonneg") = key("extra clearance between wheels", "0.0")
+    separation: Bool = key("wheels must not collide (angular separation)", value=True)
+    clearance_m: Number("nonneg") = key("extra clearance between wheels", value=0.0)
     min_normal_fraction: Fraction = key(
-        "rest on wheels: the smallest static normal force / weight (false: off)", "0.1")
-    sigma_min: Fraction = key("smallest singular value of the Jacobian (false: off)", "0.2")
-    penalty_weight: Number("nonneg") = key("weight of the penalty", "1000.0")
+        "rest on wheels: the smallest static normal force / weight (false: off)", value=0.1)
+    sigma_min: Fraction = key("smallest singular value of the Jacobian (false: off)", value=0.2)
+    penalty_weight: Number("nonneg") = key("weight of the penalty", value=1000.0)
 
 
 class OptimizerTable(Table):
     """`[optimize.optimizer]`: `aj.OptimizeConfig`."""
 
-    method: Choice("adam", "lbfgs") = key('"adam" or "lbfgs"', '"adam"')
-    steps: Int("ge1") = key("maximum number of steps (`--steps` overrides)", "150")
-    learning_rate: Number("pos") = key("Adam peak rate (unconstrained units)", "0.05")
-    schedule: Choice("cosine", "constant") = key("learning-rate schedule", '"cosine"')
-    final_lr_fraction: Number("nonneg") = key("final rate / peak rate (cosine)", "0.01")
-    warmup_steps: Int("nonneg") = key("linear warm-up steps", "0")
-    num_starts: Int("ge1") = key("starts optimised together under vmap", "1")
-    start_scale: Number("nonneg") = key("spread of the random starts", "0.5")
-    seed: Int() = key("seed of the random starts", "0")
-    gtol: Number("nonneg") = key("converged below this gradient norm", "1e-8")
-    ftol: Number("nonneg") = key("converged below this relative change", "0.0")
-    patience: Int("ge1") = key("steps below `ftol` before stopping", "5")
-    checkpoint_every: Int("nonneg") = key("steps between checkpoints (0: at the end)", "25")
+    method: Choice("adam", "lbfgs") = key('"adam" or "lbfgs"', value="adam")
+    steps: Int("ge1") = key("maximum number of steps (`--steps` overrides)", value=150)
+    learning_rate: Number("pos") = key("Adam peak rate (unconstrained units)", value=0.05)
+    schedule: Choice("cosine", "constant") = key("learning-rate schedule", value="cosine")
+    final_lr_fraction: Number("nonneg") = key("final rate / peak rate (cosine)", value=0.01)
+    warmup_steps: Int("nonneg") = key("linear warm-up steps", value=0)
+    num_starts: Int("ge1") = key("starts optimised together under vmap", value=1)
+    start_scale: Number("nonneg") = key("spread of the random starts", value=0.5)
+    seed: Int() = key("seed of the random starts", value=0)
+    gtol: Number("nonneg") = key("converged below this gradient norm", value=1e-8)
+    ftol: Number("nonneg") = key("converged below this relative change", value=0.0)
+    patience: Int("ge1") = key("steps below `ftol` before stopping", value=5)
+    checkpoint_every: Int("nonneg") = key("steps between checkpoints (0: at the end)", value=25)
 
 
 class OptimizeStudy(Table):
@@ -528,14 +546,14 @@ class OptimizeStudy(Table):
         "mount_stiffness, mount_damping, roundness)",
         "elevation, tilt, contact stiffness and damping, tied")
     ties: dict[str, Any] = key('kind = "all" | [[wheels], ...]', "none")
-    bounds: BoundsTable = key("see `[optimize.bounds]`")
-    duty_cycle: DutyCycleTable = key("see `[optimize.duty_cycle]`")
+    bounds: BoundsTable = table(BoundsTable, "see `[optimize.bounds]`")
+    duty_cycle: DutyCycleTable = table(DutyCycleTable, "see `[optimize.duty_cycle]`")
     objective: dict[str, Any] = key(
         "term = weight (isotropy, xi, vibration, slip_margin, slip, preload, ...), `normalise` "
         "= true|false, `[optimize.objective.options]` term = {option = value}",
         "isotropy 1, xi 1, vibration 1, slip_margin 0.25, preload 0")
-    constraints: ConstraintsTable = key("see `[optimize.constraints]`")
-    optimizer: OptimizerTable = key("see `[optimize.optimizer]`")
+    constraints: ConstraintsTable = table(ConstraintsTable, "see `[optimize.constraints]`")
+    optimizer: OptimizerTable = table(OptimizerTable, "see `[optimize.optimizer]`")
 
 
 # ------------------------------------------------------------------------- study: montecarlo

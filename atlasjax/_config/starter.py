@@ -82,7 +82,7 @@ def starter_file(preset: str = "atlas", study: str | None = None) -> str:
                 else {"contact_stiffness": "tied", "contact_damping": "tied"}
             )
             o["bounds"] = {k: v for k, v in o["bounds"].items() if k != "elevation_deg"}
-            o["constraints"] = {**o["constraints"], "min_normal_fraction": False}
+            o["constraints"] = {**o.get("constraints", {}), "min_normal_fraction": False}
         body += [
             "",
             "# The optimisation study, merged over the flagship study (docs/config.md):",
