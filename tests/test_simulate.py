@@ -377,6 +377,30 @@ def test_torque_drive_friction_statistics_follow_the_traction():
     assert float(r.min_slip_margin_n) <= np.min(tr.slip_margin[1:]) + 1e-12
 
 
+@pytest.mark.parametrize("recurrence", ["sequential", "blocked"])
+def test_peaks_and_smooth_peaks_are_their_definitions(recurrence):
+    """With one fine step per macro step the history holds every fine step the statistics
+    fold: peak = max_k |ΔR_k|, smooth peak = s (mean_k (|ΔR_k|/s)^p)^(1/p) with the scale
+    s = √n max Δrᵢ (`excitation_scale`), for the total and the elastic displacement."""
+    from atlasjax._simulate import excitation_scale
+
+    p = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE) * 4)
+    r = _sim(p, d, 0.3, dt=1e-3, substeps=1, smooth_p=8.0, recurrence=recurrence)
+    tr = r.trajectory
+    s = float(excitation_scale(p))
+    assert s == pytest.approx(np.sqrt(3) * float(np.max(aj.gap_depth(14.0, 0.4485, 0.0758, 1.22))))
+    for field, peak, smooth in (
+        ("displacement", r.peak_displacement_m, r.smooth_peak_displacement_m),
+        ("elastic_displacement", r.peak_elastic_displacement_m, r.smooth_peak_elastic_m),
+    ):
+        x = np.linalg.norm(np.asarray(getattr(tr, field))[1:], axis=1)  # t > 0
+        assert x.shape == (r.num_steps,) and x.max() > 0
+        np.testing.assert_allclose(peak, x.max(), rtol=1e-12)
+        np.testing.assert_allclose(smooth, s * np.mean((x / s) ** 8) ** (1 / 8), rtol=1e-10)
+        assert float(smooth) < float(peak)
+
+
 # ------------------------------------------------------------------ gradients
 def _peak_fn(field, t1=0.5):
     base = aj.thesis_orthogonal_params(contact_damping=8500.0)
