@@ -113,14 +113,14 @@ def config_from_dict(
 
     **Raises:** `ConfigError` naming the table and the key.
     """
-    flags = {k: v for k, v in (("samples", samples), ("chunk_size", chunk_size), ("seed", seed))}
+    flags = dict(samples=samples, chunk_size=chunk_size, seed=seed)
     flags = {k: v for k, v in flags.items() if v is not None}
     config = cfg if isinstance(cfg, Config) else resolve(cfg)
     raw = {**config.tables.get("montecarlo", {}), **flags}
     study = validate(MonteCarloStudy, raw, ("montecarlo",))
     params = config.params
     drive = config.file.drive
-    if drive is None or drive.mode not in (None, "speed") or drive.constant is None:
+    if drive.mode not in (None, "speed") or drive.constant is None:
         raise ConfigError(
             "[drive] the Monte Carlo study needs constant wheel speeds: `constant` = [...] "
             'rad/s with mode = "speed".'
@@ -130,7 +130,7 @@ def config_from_dict(
     run = run_from_table(validate(RunTable, run_raw, ("montecarlo", "run")), "montecarlo.run")
     scenario = mc.Scenario(
         jnp.asarray(w),
-        simulate=study.simulate is not False,
+        simulate=study.simulate,
         t1=run.t_end_s,
         dt=run.dt_s,
         substeps=run.substeps,
@@ -143,10 +143,10 @@ def config_from_dict(
     mcc = MonteCarloConfig(
         model=model,
         scenario=scenario,
-        samples=study.samples or 1000,
-        seed=study.seed or 0,
-        chunk_size=study.chunk_size or 256,
-        sensitivities=study.sensitivities is not False,
+        samples=study.samples,
+        seed=study.seed,
+        chunk_size=study.chunk_size,
+        sensitivities=study.sensitivities,
         devices=study.devices,
         description=config.tables,
     )

@@ -215,17 +215,6 @@ def params_from_tables(layout, shape, platform: PlatformTable) -> PlatformParams
         raise ConfigError(f"[platform] {msg}" + (f" (config key `{key}`)" if key else "")) from e
 
 
-def _empty(table: str):
-    from . import schema
-
-    return {
-        "wheel_shape": schema.WheelShapeTable,
-        "platform": PlatformTable,
-        "drive": schema.DriveTable,
-        "run": RunTable,
-    }[table]()
-
-
 #: `[run]`: the time span and steps of `aj.simulate` (static numbers: they fix the scan);
 #: a validated table is hashable (a key of the compiled-case cache).
 RunSettings = RunTable
@@ -391,16 +380,16 @@ class Config:
 
     @functools.cached_property
     def params(self) -> PlatformParams:
-        shape = shape_from_table(self.file.wheel_shape or _empty("wheel_shape"), self.layout)
-        return params_from_tables(self.layout, shape, self.file.platform or _empty("platform"))
+        shape = shape_from_table(self.file.wheel_shape, self.layout)
+        return params_from_tables(self.layout, shape, self.file.platform)
 
     @functools.cached_property
     def drive(self) -> Drive:
-        return drive_from_table(self.file.drive or _empty("drive"), self.params.num_wheels)
+        return drive_from_table(self.file.drive, self.params.num_wheels)
 
     @functools.cached_property
     def run(self) -> RunSettings:
-        return run_from_table(self.file.run or _empty("run"))
+        return run_from_table(self.file.run)
 
     def echo(self) -> dict:
         """The parameters actually used, complete and reloadable (see `dumps_toml`)."""

@@ -573,12 +573,12 @@ class MonteCarloStudy(Table):
     """`[montecarlo]`: Monte Carlo over tolerances of the file's platform at its constant
     `[drive]` wheel speeds (docs/montecarlo.md)."""
 
-    samples: Int("ge1") = key("number of samples (`--samples` overrides)", "1000")
-    seed: Int() = key("PRNG seed (`--seed` overrides)", "0")
-    chunk_size: Int("ge1") = key("samples per vmapped chunk (`--chunk-size` overrides)", "256")
-    sensitivities: Bool = key("gradient sensitivities at the nominal (forward mode)", "true")
+    samples: Int("ge1") = key("number of samples (`--samples` overrides)", value=1000)
+    seed: Int() = key("PRNG seed (`--seed` overrides)", value=0)
+    chunk_size: Int("ge1") = key("samples per vmapped chunk (`--chunk-size` overrides)", value=256)
+    sensitivities: Bool = key("gradient sensitivities at the nominal (forward mode)", value=True)
     devices: Int("ge1") = key("devices to shard each chunk over", "all")
-    simulate: Bool = key("simulate every sample (false: kinematic metrics only)", "true")
+    simulate: Bool = key("simulate every sample (false: kinematic metrics only)", value=True)
     run: RunTable = key(
         "time settings of the per-sample runs, merged key by key over `[run]`", "`[run]`")
     parameters: dict[str, SpreadTable] = key(
@@ -622,10 +622,10 @@ class ConfigFile(Table):
     title: Str = key("free text used in plot titles and summaries", "the file name")
     layout: LayoutTable = key("the layout (see `[layout]`)")
     wheel: list[WheelTable] = key("one `[[wheel]]` table per wheel")
-    wheel_shape: WheelShapeTable = key("see `[wheel_shape]`")
-    platform: PlatformTable = key("see `[platform]`")
-    drive: DriveTable = key("see `[drive]`")
-    run: RunTable = key("see `[run]`")
+    wheel_shape: WheelShapeTable = table(WheelShapeTable, "see `[wheel_shape]`")
+    platform: PlatformTable = table(PlatformTable, "see `[platform]`")
+    drive: DriveTable = table(DriveTable, "see `[drive]`")
+    run: RunTable = table(RunTable, "see `[run]`")
     optimize: OptimizeStudy = key("the optimisation study (see `[optimize]`)")
     montecarlo: MonteCarloStudy = key("the Monte Carlo study (see `[montecarlo]`)")
     robust: RobustStudy = key("robust optimisation settings (see `[robust]`)")
