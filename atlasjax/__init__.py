@@ -49,6 +49,7 @@ from ._kinematics import no_slip_condition as no_slip_condition
 from ._kinematics import slip_indicator as slip_indicator
 from ._kinematics import slip_ratios as slip_ratios
 from ._kinematics import slip_velocities as slip_velocities
+from ._kinematics_report import kinematics_report as kinematics_report  # noqa: E402
 from ._layout import Layout as Layout  # noqa: E402
 from ._layout import contact_frame as contact_frame
 from ._layout import layout_angles as layout_angles  # noqa: E402
@@ -133,6 +134,7 @@ from ._optimize.run import Problem as LayoutProblem
 from ._optimize.run import load_checkpoint as load_checkpoint
 from ._optimize.run import optimize as optimize
 from ._optimize.run import write_history_csv as write_history_csv
+from ._optimize.study import run_study as run_optimize_study
 from ._robust.problem import ChanceConstraint as ChanceConstraint
 from ._robust.problem import RobustProblem as RobustProblem
 from ._robust.problem import RobustSpec as RobustSpec

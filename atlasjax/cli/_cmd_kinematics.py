@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import math
 
-import jax.numpy as jnp
 import numpy as np
 
-from .. import _kinematics as K
 from .._config.layout import load_toml, preset_layout
 from .._config.platform import resolve
 from .._errors import ConfigError
-from .._metrics import transfer_ratio, transmission_effectiveness
+from .._kinematics_report import kinematics_report
 from ._output import dump_json, format_matrix, parse_float_list
 
 
@@ -58,35 +56,6 @@ def register(sub):
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
-
-
-def kinematics_report(layout, wheel_speeds=None) -> dict:
-    cond = K.no_slip_condition(layout)
-    out = {
-        "num_wheels": layout.num_wheels,
-        "jacobian": K.jacobian(layout),
-        "inverse_jacobian": K.inverse_jacobian(layout),
-        "determinant": cond.determinant,
-        "singularity_measure": cond.measure,
-        "singular_values": cond.singular_values,
-        "condition_number": cond.condition_number,
-        "isotropy": cond.isotropy,
-        "no_slip_condition": bool(cond.no_slip),
-        "status": int(cond.status),
-        "status_message": K.status_message(cond.status),
-    }
-    if wheel_speeds is not None:
-        w = jnp.asarray(wheel_speeds)
-        Om = K.forward_kinematics(layout, w)
-        out.update(
-            wheel_speeds=w,
-            sphere_angular_velocity=Om,
-            slip_ratios=K.slip_ratios(layout, w, Om),
-            slip_indicator=K.slip_indicator(layout, w, Om),
-            transmission_ratio=transfer_ratio(layout, w, Om),
-            transmission_effectiveness=transmission_effectiveness(layout, w, Om),
-        )
-    return out
 
 
 def run(args) -> int:

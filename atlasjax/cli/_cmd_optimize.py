@@ -23,14 +23,14 @@ checkpoint is kept).
 from __future__ import annotations
 
 import sys
-import time
 
-from .._config.optimize import FLAGSHIP, build_study
-from .._config.platform import dumps_toml, load_config, resolve
-from .._config.robust import build_robust
-from .._errors import ConfigError
+from .._config.optimize import FLAGSHIP
+from .._config.platform import load_config, resolve
+from .._optimize.report import report_markdown
+from .._optimize.run import NonFiniteObjectiveError
+from .._optimize.study import run_study
 from .._status import Status
-from ._output import dump_json, ensure_dir
+from ._output import dump_json
 
 EXIT_NONFINITE = 3
 
@@ -61,26 +61,15 @@ def register(sub):
 
 
 def run(args) -> int:
-    t_start = time.perf_counter()
-    if args.steps is not None and args.steps < 1:
-        raise ConfigError(f"`--steps` must be >= 1, got {args.steps}.")
     config = load_config(args.config) if args.config else resolve(FLAGSHIP)
-    problem, opt, study = build_study(config, steps=args.steps)
-    robust = build_robust(config, problem)
-    cfg = {**config.echo(), "optimize": study}
-    import numpy as np
-
-    from .._optimize.report import report_markdown, result_dict, vibration_traces, write_plots
-    from .._optimize.run import NonFiniteObjectiveError, optimize, write_history_csv
-
-    out = ensure_dir(args.out)
     try:
-        res = optimize(
-            problem if robust is None else robust,
-            opt,
-            out_dir=out,
+        result, files = run_study(
+            config,
+            args.out,
+            steps=args.steps,
             resume=args.resume,
-            max_steps=args.stop_after,
+            stop_after=args.stop_after,
+            plots=not args.no_plots,
             progress=not args.json,
         )
     except NonFiniteObjectiveError as e:
@@ -90,35 +79,9 @@ def run(args) -> int:
             file=sys.stderr,
         )
         return EXIT_NONFINITE
-    except ValueError as e:
-        if args.resume:
-            raise ConfigError(str(e)) from e
-        raise
-    write_history_csv(res, out / "history.csv")
-    timing = {"optimize": res.wall_time_s, "first_call": res.first_call_s}
-    files = []
-    if not args.no_plots:
-        t0 = time.perf_counter()
-        traces, Oms, phase = vibration_traces(problem, res, cfg)
-        timing["trace_peaks"] = {k: float(np.max(v[2])) for k, v in traces.items()}
-        files = write_plots(out, problem, res, traces, (Oms, phase))
-        timing["plots"] = time.perf_counter() - t0
-    timing["total"] = time.perf_counter() - t_start
-    result = result_dict(problem, res, cfg, timing)
-    if robust is not None:  # the terms reported are the risk measures over the parts
-        import dataclasses
-
-        result["robust"] = {
-            **dataclasses.asdict(robust.spec),
-            "spreads": [s.path for s in robust.model.spreads],
-            "terms_are": "risk measures over the sampled parts (docs/robust.md)",
-        }
-    dump_json(result, out / "result.json")
-    (out / "config_used.toml").write_text(dumps_toml(cfg))
-    (out / "report.md").write_text(report_markdown(result, files))
     if args.json:
         print(dump_json(result))
     else:
         print(report_markdown(result, files))
-        print(f"outputs in {out}/")
+        print(f"outputs in {args.out}/")
     return 0
