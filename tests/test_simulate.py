@@ -832,7 +832,12 @@ def test_speed_drive_attitude_scan_equals_sequential_exponential_steps():
     np.testing.assert_allclose(jnp.linalg.norm(r.trajectory.q, axis=1), 1.0, rtol=0, atol=1e-14)
 
 
-@pytest.mark.parametrize("recurrence", ["sequential", "blocked"])
+@pytest.mark.parametrize(
+    "recurrence",
+    # blocked: -m slow (17 s); the default run covers its gradients against the per-step
+    # scan's in test_blocked_recurrence.py and grad(vmap) of a custom JVP in [sequential]
+    ["sequential", pytest.param("blocked", marks=pytest.mark.slow)],
+)
 def test_grad_of_vmap_equals_the_per_member_gradients(recurrence):
     """grad of a sum over a vmapped batch = the per-member gradients (a regression test:
     the fine-step recurrence's custom JVP once mislaid a batch axis under grad(vmap))."""
