@@ -1,0 +1,69 @@
+"""Size of the configuration code at a commit: total lines, and *logic* lines (a line with a
+name or number token outside strings and comments: documentation text, blank lines and
+comments are not counted).
+
+    python docs/scripts/config_size.py [COMMIT]      # default HEAD
+
+The baseline is the last commit before the one-schema configuration (d30c41a): the config
+code then was cli/_config.py, cli/_layout_io.py, the study parsing of cli/_cmd_optimize.py
+(lines 45-357) and the config functions of _montecarlo_run.py (lines 136-275). Now it is
+atlasjax/_config/ (the run limits moved to the core, atlasjax/_limits.py, and are counted
+apart).
+"""
+
+from __future__ import annotations
+
+import io
+import subprocess
+import sys
+import tokenize
+
+BASELINE = "d30c41a"
+BASELINE_SPEC = [
+    ("atlasjax/cli/_config.py", 1, None),
+    ("atlasjax/cli/_layout_io.py", 1, None),
+    ("atlasjax/cli/_cmd_optimize.py", 45, 357),
+    ("atlasjax/_montecarlo_run.py", 136, 275),
+]
+
+
+def _show(commit: str, path: str) -> str:
+    return subprocess.run(
+        ["git", "show", f"{commit}:{path}"], capture_output=True, text=True, check=True
+    ).stdout
+
+
+def count(src: str, lo: int = 1, hi: int | None = None) -> tuple[int, int]:
+    hi = hi or len(src.splitlines())
+    logic = {
+        t.start[0]
+        for t in tokenize.generate_tokens(io.StringIO(src).readline)
+        if t.type in (tokenize.NAME, tokenize.NUMBER) and lo <= t.start[0] <= hi
+    }
+    return hi - lo + 1, len(logic)
+
+
+def report(commit: str, spec) -> tuple[int, int]:
+    total = logic = 0
+    for path, lo, hi in spec:
+        t, n = count(_show(commit, path), lo, hi)
+        print(f"  {path}:{lo}-{hi or 'end'}: {t} lines, {n} logic")
+        total, logic = total + t, logic + n
+    print(f"{commit}: {total} lines, {logic} logic")
+    return total, logic
+
+
+def current_spec(commit: str):
+    files = subprocess.run(
+        ["git", "ls-tree", "-r", "--name-only", commit, "atlasjax/_config"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    return [(f, 1, None) for f in files if f.endswith(".py")]
+
+
+if __name__ == "__main__":
+    commit = sys.argv[1] if len(sys.argv) > 1 else "HEAD"
+    report(BASELINE, BASELINE_SPEC)
+    report(commit, current_spec(commit))
