@@ -520,6 +520,29 @@ def test_checkpoint_modes_and_forward_mode_agree_with_reverse(model):
         f(x0, "sometimes")
 
 
+def test_gradient_memory_estimate_covers_xla_and_scales():
+    """The estimate that `checkpoint="auto"` compares with 32 MB bounds XLA's own figure for
+    the residuals of a gradient without checkpointing (`memory_analysis()` of the compiled
+    program; the estimate was calibrated at about 2x it), and it grows linearly with the
+    macro steps and with the fine steps per macro step."""
+    p0 = aj.thesis_orthogonal_params(contact_damping=8500.0)
+    d = aj.constant_speed_drive(jnp.array(W_PROTOTYPE))
+
+    def f(k):
+        p = eqx.tree_at(lambda q: q.contact_stiffness, p0, k * jnp.ones(3))
+        r = aj.simulate(p, d, 1.0, dt=1e-3, substeps=10, save_history=False,
+                        checkpoint=False, recurrence="sequential")  # fmt: skip
+        return r.smooth_peak_elastic_m
+
+    mem = jax.jit(jax.grad(f)).lower(188208.0).compile().memory_analysis().temp_size_in_bytes
+    est = aj.gradient_memory_estimate(100, 10, 6, 3)
+    assert mem < est < 4 * mem, (mem, est)
+    e = aj.gradient_memory_estimate
+    assert e(200, 10, 6, 3) == pytest.approx(2 * e(100, 10, 6, 3))
+    # the fine-step part dominates: 20 fine steps per macro step cost almost twice 10
+    assert 1.8 < e(100, 20, 6, 3) / e(100, 10, 6, 3) < 2.0
+
+
 def test_output_maps_and_stacked_profile_match_their_definitions():
     from atlasjax._vibration import output_maps, outputs
     from atlasjax._wheel_shape import profile_constants, profile_derivatives, profile_value_rate
