@@ -139,6 +139,11 @@ from ._robust.problem import ChanceConstraint as ChanceConstraint
 from ._robust.problem import RobustProblem as RobustProblem
 from ._robust.problem import RobustSpec as RobustSpec
 from ._robust.problem import evaluate_design as evaluate_robust_design
+from ._robust.study import compare_designs as compare_robust_designs
+from ._robust.study import objective_scores as robust_objective_scores
+from ._robust.study import paired_quantile_difference as paired_quantile_difference
+from ._robust.study import paired_score_difference as paired_score_difference
+from ._robust.study import write_outputs as write_robust_study
 from ._simulation_case import CaseRun as SimulationCaseRun
 from ._simulation_case import run_case as run_simulation_case
 from ._status import Status as Status

@@ -5,7 +5,7 @@ Runs exactly `atlasjax optimize` (no arguments: examples/optimize_flagship.toml)
 saw: 8 sphere motions (yaw, roll and 6 random directions), 32 initial roller phases, 2 s
 each at dt = 0.5 ms, reporting the true peak |ΔR| (max over time and phases) per motion.
 
-    python optimize/flagship_atlas.py [--out DIR] [--validate] [other `atlasjax optimize` flags]
+    python optimize/flagship_atlas.py [--out DIR] [--config F.toml] [--steps N] [--validate]
 """
 
 from __future__ import annotations
@@ -65,18 +65,26 @@ def validate(out: Path) -> dict:
 
 
 def main(argv=None) -> int:
+    import atlasjax as aj
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="optimize_out/flagship")
+    ap.add_argument("--config", default=None, help="a study file (default: the flagship)")
+    ap.add_argument("--steps", type=int, default=None, help="optimiser steps")
     ap.add_argument("--validate", action="store_true")
-    args, rest = ap.parse_known_args(argv)
-    from atlasjax.cli import main as cli
-
+    args = ap.parse_args(argv)
+    study = aj.load_config(args.config) if args.config else aj.FLAGSHIP_STUDY
     t0 = time.perf_counter()
-    code = cli(["optimize", "--out", args.out, *rest])
+    try:
+        aj.run_optimize_study(study, args.out, steps=args.steps)
+    except aj.NonFiniteObjectiveError as e:
+        print(f"flagship study: non-finite objective: {e}", file=sys.stderr)
+        return 3
+    print((Path(args.out) / "report.md").read_text())
     print(f"flagship study: {time.perf_counter() - t0:.1f} s wall (including compilation)")
-    if code == 0 and args.validate:
+    if args.validate:
         validate(Path(args.out))
-    return code
+    return 0
 
 
 if __name__ == "__main__":

@@ -58,13 +58,6 @@ def build(samples: int, steps: int | None, seed: int = 0, resample_every: int = 
 
 def main(argv=None) -> int:
     import atlasjax as aj
-    from atlasjax._robust.study import (
-        compare_designs,
-        objective_scores,
-        paired_quantile_difference,
-        paired_score_difference,
-        write_outputs,
-    )
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="optimize_out/robust_atlas")
@@ -82,9 +75,7 @@ def main(argv=None) -> int:
     )
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    nominal, robust, config = build(
-        args.samples, args.steps, resample_every=args.resample_every
-    )
+    nominal, robust, config = build(args.samples, args.steps, resample_every=args.resample_every)
     # Stage 1: the flagship's nominal optimisation, run to convergence. Stage 2, from its
     # result and with its term scales (the same weighting), twice with the same refinement
     # settings: the nominal objective (the nominal design) and the robust one (the robust
@@ -108,15 +99,15 @@ def main(argv=None) -> int:
         "robust": r_rob.x,
     }
     print(f"independent Monte Carlo: {args.eval_samples} parts, seed {args.eval_seed} ...")
-    cmp, samples = compare_designs(
+    cmp, samples = aj.compare_robust_designs(
         robust, designs, num_samples=args.eval_samples, seed=args.eval_seed
     )
     names = list(robust.term_names)
     weights = robust.weights()
     scales = {k: float(r_nom0.scales[i]) for i, k in enumerate(names)}
-    scores = objective_scores(cmp, weights, scales)
+    scores = aj.robust_objective_scores(cmp, weights, scales)
     senses = {k: robust.objective.sense(k) for k in names}
-    d, lo, hi = paired_score_difference(
+    d, lo, hi = aj.paired_score_difference(
         samples["robust"], samples["nominal"], names, senses, weights, scales, seed=args.eval_seed
     )
     scores["difference"] = {"difference": d, "low": lo, "high": hi}
@@ -124,7 +115,7 @@ def main(argv=None) -> int:
     for k in ("vibration", "xi", "slip_margin"):
         j = names.index(k)
         q = 0.95 if robust.objective.sense(k) > 0 else 0.05
-        d, lo, hi = paired_quantile_difference(
+        d, lo, hi = aj.paired_quantile_difference(
             samples["robust"][:, j], samples["nominal"][:, j], q, seed=args.eval_seed
         )
         paired[k] = {"quantile": q, "difference": d, "low": lo, "high": hi}
@@ -169,7 +160,7 @@ def main(argv=None) -> int:
         "wall_s": time.perf_counter() - t0,
     }
     out = Path(args.out)
-    write_outputs(out, summary, samples)
+    aj.write_robust_study(out, summary, samples)
     print((out / "report.md").read_text())
     return 0
 

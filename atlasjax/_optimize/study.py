@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from .._config.optimize import build_study
-from .._config.platform import Config, dumps_toml
+from .._config.platform import Config, dumps_toml, resolve
 from .._config.robust import build_robust
 from .._errors import ConfigError
 from .._io.output import dump_json, ensure_dir
@@ -26,7 +26,7 @@ from .run import optimize, write_history_csv
 
 
 def run_study(
-    config: Config,
+    config: Config | dict,
     out,
     *,
     steps: int | None = None,
@@ -37,15 +37,18 @@ def run_study(
 ) -> tuple[dict, list[str]]:
     """Run the optimisation study of `config`, writing its outputs to `out`.
 
-    **Arguments:** `steps` overrides `[optimize.optimizer] steps`; `resume` continues from
-    the checkpoint in `out`; `stop_after` stops after that step as if interrupted (the
-    checkpoint is written); `plots=False` skips the PNG plots and the before/after traces.
+    **Arguments:** `config`: a resolved `Config` (`aj.load_config`) or a parsed file
+    (e.g. `aj.FLAGSHIP_STUDY`); `steps` overrides `[optimize.optimizer] steps`; `resume`
+    continues from the checkpoint in `out`; `stop_after` stops after that step as if
+    interrupted (the checkpoint is written); `plots=False` skips the PNG plots and the
+    before/after traces.
 
     **Returns:** `(result, plot files)`: the dict written to result.json, and the plots.
     """
     t_start = time.perf_counter()
     if steps is not None and steps < 1:
         raise ConfigError(f"`--steps` must be >= 1, got {steps}.")
+    config = config if isinstance(config, Config) else resolve(config)
     problem, opt, study = build_study(config, steps=steps)
     robust = build_robust(config, problem)
     cfg = {**config.echo(), "optimize": study}
