@@ -129,15 +129,18 @@ def roller_pass(wheel_speeds, num_rollers, dt_s: float) -> dict:
         "roller_pass_hz": f,
         "steps_per_roller_pass": per_pass,
         "status": int(Status.OK if ok else Status.UNRESOLVED),
-        "message": "ok"
-        if ok
-        else (
-            f"{Status.UNRESOLVED.message}: the fastest roller pass is {f:.4g} Hz, "
-            f"{per_pass:.3g} steps of dt = {dt_s:g} s per pass (at least "
-            f"{MIN_STEPS_PER_PASS} needed); the vibration numbers describe the time step, "
-            "not the platform"
-        ),
+        "message": "ok" if ok else unresolved_message(f, per_pass, dt_s),
     }
+
+
+def unresolved_message(roller_pass_hz: float, steps_per_pass: float, dt_s: float) -> str:
+    """The message of `Status.UNRESOLVED`, with the numbers (before a run or after it)."""
+    return (
+        f"{Status.UNRESOLVED.message}: the fastest roller pass is {roller_pass_hz:.4g} Hz, "
+        f"{steps_per_pass:.3g} steps of dt = {dt_s:g} s per pass (at least "
+        f"{MIN_STEPS_PER_PASS} needed); the vibration numbers describe the time step, "
+        "not the platform"
+    )
 
 
 def contacts_verdict(min_slip_margin_n, required_preload_n=None) -> str:

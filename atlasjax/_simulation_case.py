@@ -37,7 +37,7 @@ from ._io.output import dump_json, ensure_dir
 from ._io.thesis_figures import thesis_figures
 from ._io.timeseries import timeseries_columns, write_timeseries
 from ._kinematics import no_slip_condition
-from ._limits import MIN_STEPS_PER_PASS, contacts_verdict
+from ._limits import contacts_verdict, unresolved_message
 from ._simulate import STATUS_NONFINITE, STATUS_UNRESOLVED, SimulationResult, simulate
 from ._status import status_message
 from ._vibration import modal_analysis
@@ -133,11 +133,8 @@ def resolution_message(result: SimulationResult, dt_s: float) -> str:
     status = int(result.status)
     if status != STATUS_UNRESOLVED:
         return status_message(status)
-    f, per = float(result.roller_pass_hz), float(result.steps_per_roller_pass)
-    return (
-        f"{status_message(status)}: the fastest roller pass is {f:.4g} Hz, {per:.3g} steps "
-        f"of dt = {dt_s:g} s per pass (at least {MIN_STEPS_PER_PASS} needed); the vibration "
-        "numbers describe the time step, not the platform"
+    return unresolved_message(
+        float(result.roller_pass_hz), float(result.steps_per_roller_pass), dt_s
     )
 
 
