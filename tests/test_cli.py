@@ -22,19 +22,20 @@ import pytest
 
 import atlasjax as aj
 from atlasjax._config import schema
-from atlasjax._config.platform import (
-    dumps_toml,
-    load_simulation_config,
-    platform_field,
-    simulation_config_from_dict,
-)
+from atlasjax._config.platform import dumps_toml, load_config, platform_field, resolve
 from atlasjax._io.thesis_figures import thesis_figures
 from atlasjax.cli import main
+
+
+def _built(cfg, **kw):
+    """A resolved config with every simulation object built (errors surface here)."""
+    return resolve(cfg, **kw).build()
+
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-#: What presses the presets' contacts (atlasjax/_config/platform.py).
+#: What presses the presets' contacts (atlasjax/_config/presets/*.toml).
 PRELOAD = (20.0, 20.0, 20.0)
 GRAVITY = (0.0, 0.0, -9.81)
 
@@ -229,7 +230,7 @@ def test_simulate_json_summary(default_run):
     assert s["thesis_figures"] == {}
     assert s["config"]["wheel_shape"]["profile"] == "geometric"
     assert s["config"]["platform"]["contact_damping_n_s_per_m"] == [8500.0] * 3
-    assert s["config"]["drive"]["values"] == [[0.1, 1.2, 0.3]]
+    assert s["config"]["drive"]["constant"] == [0.1, 1.2, 0.3]  # a one-sample schedule
 
 
 def test_simulate_timeseries_files(default_run):
@@ -268,7 +269,7 @@ def test_simulate_png_files(default_run):
 
 def test_simulate_config_echo_reloads_to_the_same_case(default_run, allclose):
     out, _ = default_run
-    cfg = load_simulation_config(out / "config_used.toml")
+    cfg = load_config(out / "config_used.toml").build()
     assert allclose(
         cfg.params, aj.thesis_orthogonal_params(contact_damping=8500.0, preload=PRELOAD)
     )
@@ -281,7 +282,7 @@ def test_simulate_progress_reaches_the_caller(tmp_path):
     steps out of the run's total, up to the last one; without a sink the hook is a no-op."""
     from atlasjax._simulation_case import _progress_hook, run_case
 
-    cfg = load_simulation_config(t_end=0.5)
+    cfg = load_config(t_end=0.5).build()
     calls = []
     case = run_case(
         cfg, tmp_path, plots=False, progress=lambda d, t: calls.append((d, t)), report_steps=True
@@ -321,7 +322,7 @@ def test_perfect_world_preset(tmp_path):
     }
     ts = np.load(tmp_path / "timeseries.npz")
     t = ts["t_s"]
-    params = load_simulation_config(preset="perfect_world").params
+    params = load_config(preset="perfect_world").build().params
     P = jnp.array([0.1, 0.2, 0.3])
     T = jnp.array([0.1, 0.2, 0.3])
     a_l = P / params.total_mass
@@ -361,13 +362,13 @@ def test_examples_all_load():
         "layout_atlas.toml",
     }
     for f in sims:
-        assert load_simulation_config(f).params.num_wheels == 3
+        assert load_config(f).build().params.num_wheels == 3
     for f in layouts:
         assert run_json("kinematics", "--layout", f)["no_slip_condition"] is True
 
 
 def test_example_orthogonal_is_the_thesis_case(allclose):
-    cfg = load_simulation_config(EXAMPLES / "simulate_orthogonal.toml")
+    cfg = load_config(EXAMPLES / "simulate_orthogonal.toml").build()
     # the example reproduces Fig. 3.12, so it pins the printed profile
     assert allclose(
         cfg.params,
@@ -378,7 +379,7 @@ def test_example_orthogonal_is_the_thesis_case(allclose):
 
 
 def test_example_atlas_coupled_schedule():
-    cfg = load_simulation_config(EXAMPLES / "simulate_atlas_coupled.toml")
+    cfg = load_config(EXAMPLES / "simulate_atlas_coupled.toml").build()
     p, d = cfg.params, cfg.drive
     assert p.vibration_model == "coupled" and d.wheel.interpolation == "linear"
     np.testing.assert_allclose(d.wheel(1.0), [0.05, 0.6, 0.45], rtol=1e-12)
@@ -593,55 +594,53 @@ def test_every_key_carries_its_unit():
     ],
 )
 def test_presets_equal_the_core_constructors(name, expected, allclose):
-    cfg = load_simulation_config(preset=name)
+    cfg = load_config(preset=name).build()
     assert allclose(cfg.params, expected())
     # the echo reloads to the same objects (TOML round trip)
     echo = tomllib.loads(dumps_toml(cfg.echo()))
-    again = simulation_config_from_dict(echo)
+    again = _built(echo)
     assert allclose(again.params, cfg.params)
     assert allclose(again.drive, cfg.drive)
     assert again.run == cfg.run
 
 
 def test_preset_drives():
-    d = load_simulation_config(preset="perfect_world").drive
+    d = load_config(preset="perfect_world").build().drive
     assert d.mode == "torque"
     np.testing.assert_array_equal(d.wheel(3.0), [0.1, 0.2, 0.3])
     np.testing.assert_array_equal(d.platform_force(3.0), [0.1, 0.2, 0.3])
-    d = load_simulation_config(preset="atlas").drive
+    d = load_config(preset="atlas").build().drive
     np.testing.assert_array_equal(d.wheel(1.0), [0.1, 1.2, 0.9])
 
 
 def test_merge_rules(allclose):
     # [platform] merges key by key onto the base preset
-    cfg = simulation_config_from_dict({"platform": {"contact_damping_n_s_per_m": 20000}})
+    cfg = _built({"platform": {"contact_damping_n_s_per_m": 20000}})
     assert allclose(
         cfg.params, aj.thesis_orthogonal_params(contact_damping=20000.0, preload=PRELOAD)
     )
     assert thesis_figures(cfg.params, cfg.drive) == {}  # geometric profile: not Fig. 3.13
-    cfg = simulation_config_from_dict(
+    cfg = _built(
         {"platform": {"contact_damping_n_s_per_m": 20000}, "wheel_shape": {"profile": "thesis"}}
     )
     assert thesis_figures(cfg.params, cfg.drive) == {"displacement": "Fig. 3.13"}
     # a different wheel kind replaces the base's [wheel_shape]
-    cfg = simulation_config_from_dict(
-        {"preset": "atlas", "wheel_shape": {"kind": "mecanum", "num_rollers": 16}}
-    )
+    cfg = _built({"preset": "atlas", "wheel_shape": {"kind": "mecanum", "num_rollers": 16}})
     assert cfg.params.shape.kind == "mecanum"
     np.testing.assert_array_equal(cfg.params.shape.roller_radius, 9e-3)
     # [layout] without [[wheel]] merges onto the base's layout ...
-    cfg = simulation_config_from_dict({"preset": "atlas", "layout": {"elevation_deg": 30.0}})
+    cfg = _built({"preset": "atlas", "layout": {"elevation_deg": 30.0}})
     ref = aj.presets.atlas(math.radians(30.0))
     np.testing.assert_allclose(cfg.params.layout.contact_dirs, ref.contact_dirs, atol=1e-15)
     assert float(cfg.params.layout.sphere_radius) == 1.22
     # ... unless it names another preset
-    cfg = simulation_config_from_dict({"preset": "atlas", "layout": {"preset": "orthogonal"}})
+    cfg = _built({"preset": "atlas", "layout": {"preset": "orthogonal"}})
     np.testing.assert_array_equal(cfg.params.layout.contact_dirs, np.eye(3))
     # [[wheel]] tables replace the preset's layout; per-wheel lists follow the wheel count
     wheels = [
         {"azimuth_deg": a, "latitude_deg": -30.0, "radius_m": 0.05} for a in (0, 90, 180, 270)
     ]
-    cfg = simulation_config_from_dict(
+    cfg = _built(
         {
             "layout": {"sphere_radius_m": 0.5},
             "wheel": wheels,
@@ -653,25 +652,23 @@ def test_merge_rules(allclose):
     np.testing.assert_array_equal(cfg.params.contact_stiffness, [1e5, 2e5, 3e5, 4e5])
     np.testing.assert_array_equal(cfg.params.shape.base_radius, 0.05)
     # --preset overrides the file's preset; --t-end overrides [run]
-    cfg = simulation_config_from_dict(
-        {"preset": "atlas", "run": {"dt_s": 1e-3}}, preset="orthogonal_rigid", t_end=2.0
-    )
+    cfg = _built({"preset": "atlas", "run": {"dt_s": 1e-3}}, preset="orthogonal_rigid", t_end=2.0)
     assert cfg.preset == "orthogonal_rigid" and cfg.params.rigid_contact
     assert cfg.run.t_end_s == 2.0 and cfg.run.dt_s == 1e-3
 
 
 def test_sphere_inertia_forms():
     for value, diag in ((2.0, [2.0, 2.0, 2.0]), ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0])):
-        cfg = simulation_config_from_dict({"platform": {"sphere_inertia_kg_m2": value}})
+        cfg = _built({"platform": {"sphere_inertia_kg_m2": value}})
         np.testing.assert_array_equal(cfg.params.sphere_inertia, np.diag(diag))
     m = [[2.0, 0.1, 0.0], [0.1, 2.0, 0.0], [0.0, 0.0, 1.0]]
-    cfg = simulation_config_from_dict({"platform": {"sphere_inertia_kg_m2": m}})
+    cfg = _built({"platform": {"sphere_inertia_kg_m2": m}})
     np.testing.assert_array_equal(cfg.params.sphere_inertia, m)
 
 
 def test_thesis_figure_references():
     def refs(preset, profile="thesis", **platform):
-        cfg = simulation_config_from_dict(
+        cfg = _built(
             {
                 "preset": preset,
                 "wheel_shape": {"profile": profile},
@@ -688,7 +685,7 @@ def test_thesis_figure_references():
     assert refs("orthogonal", contact_damping_n_s_per_m=0.0) == {"displacement": "Fig. 3.11"}
     assert refs("orthogonal", contact_damping_n_s_per_m=1234.0) == {}
     assert refs("atlas") == {}
-    cfg = simulation_config_from_dict(
+    cfg = _built(
         {"preset": "orthogonal_rigid", "wheel_shape": {"roundness": 0.3, "profile": "thesis"}}
     )
     assert thesis_figures(cfg.params, cfg.drive) == {"displacement": "Fig. 3.6"}

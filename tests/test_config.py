@@ -27,7 +27,7 @@ from atlasjax._config import docs, schema
 from atlasjax._config.check import check_file
 from atlasjax._config.montecarlo import default_config
 from atlasjax._config.optimize import FLAGSHIP
-from atlasjax._config.platform import SIM_PRESETS, load_simulation_config, resolve
+from atlasjax._config.platform import SIM_PRESETS, load_config, resolve
 from atlasjax._config.starter import starter_file
 from atlasjax._dynamics import static_normal_forces
 from atlasjax._limits import MIN_STEPS_PER_PASS, estimate, roller_pass
@@ -74,7 +74,8 @@ def test_atlas_example_is_valid_for_every_command():
     assert cfg["optimize"]["study"].startswith("Atlas demonstrator")
     assert cfg["optimize"]["duty_cycle"]["num_phases"] == 8  # the flagship default, merged
     assert cfg["montecarlo"]["samples"] == 200
-    assert cfg["montecarlo"]["run"] == {"t_end_s": 1.0, "dt_s": 1e-3, "substeps": 10}
+    run = {"t_end_s": 1.0, "dt_s": 1e-3, "substeps": 10, "smooth_p": 16.0}  # over [run]
+    assert cfg["montecarlo"]["run"] == run
     assert cfg["run"]["t_end_s"] == 5.0 and cfg["platform"]["gravity_m_per_s2"][2] == -9.81
     # every study reads the same platform
     c = resolve(tomllib.loads(ATLAS.read_text()))
@@ -266,7 +267,7 @@ def test_init_writes_a_file_that_checks(preset, study, tmp_path):
     assert "# sphere_mass_kg = 5.0  # [kg] sphere mass M_s" in text
     # and the file describes the preset exactly
     c = resolve(tomllib.loads(text))
-    base = load_simulation_config(preset=preset)
+    base = load_config(preset=preset).build()
     np.testing.assert_allclose(c.params.contact_damping, base.params.contact_damping)
     np.testing.assert_allclose(c.params.layout.contact_dirs, base.params.layout.contact_dirs)
 
@@ -286,12 +287,28 @@ def test_init_and_check_through_the_cli(tmp_path):
     assert rc == 0 and json.loads(js)["estimates"]["simulate"]["num_steps"] == 40000
 
 
+def test_checked_config_reloads_to_itself(tmp_path):
+    """What `config check` prints is a config file: checked again, it prints itself (every
+    study section in schema keys, e.g. the Monte Carlo tolerances as the file gave them)."""
+    first = tmp_path / "first.toml"
+    first.write_text(starter_file("atlas", "montecarlo"))
+    rc, text, err = run_cli("config", "check", first)
+    assert rc == 0, err
+    again = tmp_path / "again.toml"
+    again.write_text(text)
+    rc, text2, err = run_cli("config", "check", again)
+    assert rc == 0, err
+    assert tomllib.loads(text2) == tomllib.loads(text)
+    spread = tomllib.loads(text)["montecarlo"]["parameters"]["contact_stiffness"]
+    assert spread == {"distribution": "normal", "relative_pct": 10.0}
+
+
 def test_flags_override_the_file(tmp_path):
     f = tmp_path / "f.toml"
     f.write_text('preset = "atlas"\n[run]\nt_end_s = 3.0\n[montecarlo]\nsamples = 7\nseed = 3\n')
     c = aj.montecarlo_config_from_dict(tomllib.loads(f.read_text()), samples=5)
     assert c.samples == 5 and c.seed == 3  # the flag wins, the file's other keys stay
-    s = load_simulation_config(f, t_end=2.0)
+    s = load_config(f, t_end=2.0).build()
     assert s.run.t_end_s == 2.0 and s.run.dt_s == 2.5e-4  # flag > file > preset > default
     _, opt, _ = aj.build_optimize_study(dict(FLAGSHIP), steps=4)
     assert opt.steps == 4
@@ -323,7 +340,7 @@ def test_one_status_enum_for_every_layer():
 def test_every_preset_presses_every_contact(preset):
     """Gravity carried by the wheels or a preload: every static normal force is positive
     (the margin each preset holds its contacts with is checked by the slow test below)."""
-    p = load_simulation_config(preset=preset).params
+    p = load_config(preset=preset).build().params
     N0 = np.asarray(static_normal_forces(p))
     assert np.all(N0 > 10.0), N0
 

@@ -56,28 +56,9 @@ def check_file(path) -> dict:
             raise
         notes.append(f"not a Monte Carlo platform: {e}")
         return _report(path, commands, estimates, notes, out)
-    s = mc.scenario
-    m = {
-        "samples": mc.samples,
-        "seed": mc.seed,
-        "chunk_size": mc.chunk_size,
-        "sensitivities": mc.sensitivities,
-        "simulate": s.simulate,
-        "run": {"t_end_s": s.t1, "dt_s": s.dt, "substeps": s.substeps},
-        "parameters": {
-            sp.path: {
-                "distribution": sp.distribution,
-                "scale": [float(x) for x in sp.scale],
-                "shared": sp.shared,
-            }
-            for sp in mc.model.spreads
-        },
-    }
-    if mc.devices is not None:
-        m["devices"] = mc.devices
     estimates["montecarlo"] = mc.checks
     if "montecarlo" in config.tables:
-        out["montecarlo"] = m
+        out["montecarlo"] = mc.description["montecarlo"]
     else:
         notes.append(
             "no [montecarlo] section: `atlasjax montecarlo` uses the default study's settings"

@@ -14,9 +14,6 @@ from .._layout import Layout, contact_frame
 from .._presets import PRESETS, preset
 from .schema import LayoutTable, WheelTable, validate
 
-LAYOUT_KEYS = LayoutTable.keys()
-WHEEL_KEYS = WheelTable.keys()
-
 
 def check_keys(table: dict, allowed: set, where: str) -> None:
     """Unknown keys of a free-form table (objective terms) as a `ConfigError`."""

@@ -4,54 +4,26 @@ The platform is the file's (its platform tables merged onto its preset, like eve
 command); `[optimize]` is merged over the flagship study (`FLAGSHIP_STUDY`):
 `[optimize.variables]`, `[optimize.ties]` and `[optimize.objective]` replace the flagship's
 tables, the others merge key by key. `atlasjax optimize` without a file runs `FLAGSHIP`
-(= examples/optimize_flagship.toml; optimize/README.md documents every choice).
+(`presets/flagship.toml`; examples/optimize_flagship.toml spells out every key, and
+optimize/README.md documents every choice).
 """
 
 from __future__ import annotations
 
 import copy
 import math
+import tomllib
 
 from .._errors import ConfigError
 from .._limits import check_reachable, estimate
 from .layout import check_keys
-from .platform import Config, resolve
+from .platform import Config, preset_text, resolve
 from .schema import OptimizeStudy, strip_unit, validate
 
-#: The flagship study's `[optimize]` section: what it sets beyond the schema's defaults
-#: (`schema.DutyCycleTable`, `ConstraintsTable`, `OptimizerTable` declare those).
-FLAGSHIP_STUDY = {
-    "study": "flagship: Atlas demonstrator layout, standard wheels",
-    "variables": {
-        "elevation": "tied",
-        "tilt": "tied",
-        "contact_stiffness": "tied",
-        "contact_damping": "tied",
-    },
-    "ties": {},
-    "bounds": {
-        "elevation_deg": [10.0, 80.0],
-        "contact_stiffness_n_per_m": [1.0e5, 1.0e6],
-        "contact_damping_n_s_per_m": [2000.0, 20000.0],
-    },
-    "objective": {
-        "isotropy": 1.0,
-        "xi": 1.0,
-        "vibration": 1.0,
-        "slip_margin": 0.25,
-        "preload": 0.0,
-        "normalise": True,
-        "options": {"xi": {"mode": "worst", "temperature": 0.02}},
-    },
-}
-#: The flagship study: the Atlas demonstrator (the `atlas` preset) under gravity, which
-#: carries the sphere's weight on the three wheels (rest-on-wheels constraint, slip margin).
-FLAGSHIP = {
-    "preset": "atlas",
-    "title": "flagship: Atlas demonstrator layout, standard wheels",
-    "platform": {"gravity_m_per_s2": [0.0, 0.0, -9.81]},
-    "optimize": FLAGSHIP_STUDY,
-}
+#: The flagship study (`presets/flagship.toml`): the Atlas demonstrator (the `atlas` preset)
+#: under gravity; its `[optimize]` section sets what it needs beyond the schema's defaults.
+FLAGSHIP = tomllib.loads(preset_text("flagship"))
+FLAGSHIP_STUDY = FLAGSHIP["optimize"]
 REPLACED_TABLES = ("variables", "ties", "objective")
 
 
@@ -118,23 +90,10 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
         )
     if not isinstance(options, dict) or not all(isinstance(o, dict) for o in options.values()):
         raise ConfigError("[optimize.objective.options] must be a table of tables.")
-    c = s.constraints.given()
+    # the duty-cycle keyword is the key without its unit (`t_end_s` is `t1`)
+    kw = {strip_unit(k).replace("t_end", "t1"): v for k, v in d.items() if k != "trace_t_end_s"}
     try:
-        duty = DutyCycle.default(
-            params.num_wheels,
-            speed=d["speed_rad_s"],
-            acceleration=d["acceleration_rad_s2"],
-            directions=d["directions"],
-            vibration_omegas=d["vibration_omegas_rad_s"],
-            num_phases=d["num_phases"],
-            num_speed_errors=d["num_speed_errors"],
-            speed_error=d["speed_error"],
-            seed=d["seed"],
-            t1=d["t_end_s"],
-            dt=d["dt_s"],
-            substeps=d["substeps"],
-            smooth_p=d["smooth_p"],
-        )
+        duty = DutyCycle.default(params.num_wheels, **kw)
     except ValueError as e:
         raise ConfigError(f"[optimize.duty_cycle] {e}") from e
     duty_checks(d, params.num_wheels)
@@ -142,13 +101,9 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
         objective = Objective(
             {k: float(w) for k, w in obj.items()}, duty, options, normalise=normalise
         )
-        constraints = Constraints(
-            separation=c["separation"],
-            clearance_m=c["clearance_m"],
-            min_normal_fraction=c["min_normal_fraction"] or None,
-            sigma_min=c["sigma_min"] or None,
-            penalty_weight=c["penalty_weight"],
-        )
+        c = s.constraints.given()  # false (or 0) turns a bound off
+        c.update({k: c[k] or None for k in ("min_normal_fraction", "sigma_min")})
+        constraints = Constraints(**c)
         bounds = {}
         for key, val in s.bounds.given().items():
             bounds[strip_unit(key)] = None if val is False else _radians(key, val)

@@ -28,13 +28,15 @@ from __future__ import annotations
 
 import copy
 import functools
-import json
 import math
+import tomllib
 from dataclasses import dataclass, field
+from importlib.resources import files
 from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
+import tomlkit
 
 from .._errors import ConfigError
 from .._params import PlatformParams, make_params
@@ -44,84 +46,18 @@ from .._wheel_shape import WheelShape
 from .layout import layout_from_dict, layout_to_dict, load_toml
 from .schema import PER_WHEEL, ConfigFile, PlatformTable, RunTable, Table, strip_unit, validate
 
-# --------------------------------------------------------------------------------------
-# Built-in presets (written in the schema)
-# --------------------------------------------------------------------------------------
-
-_ORTHO_LAYOUT = {"preset": "orthogonal", "sphere_radius_m": 1.22, "wheel_radius_m": 0.0758}
-_ATLAS_LAYOUT = {
-    "preset": "atlas",
-    "elevation_deg": 40.0,
-    "sphere_radius_m": 1.22,
-    "wheel_radius_m": 0.0758,
-}
-#: Every preset holds its contacts (kinetic-slip margin > 0 over its run). The orthogonal
-#: wheels sit on the sphere's side and top, so gravity cannot press them: a preload of
-#: 34.6 N along Σ R̂ᵢ (20 N per axis) presses every contact with 20 N, 1.5 times the 23.1 N
-#: that the `orthogonal` case needs over its 10 s (margin +6.0 N; `perfect_world` needs
-#: 7.3 N, `orthogonal_rigid` none). The Atlas wheels sit below the equator: gravity presses
-#: each with 25.4 N (margin +11.6 N standard, +22.4 N Mecanum). Neither changes the motion
-#: or the vibration (the preload only shifts the static normal forces; measured: peaks and
-#: final Ω equal to the last digit with and without it).
-_ORTHO_PRELOAD = (20.0, 20.0, 20.0)
-_GRAVITY = (0.0, 0.0, -9.81)
-_STANDARD = {"kind": "standard", "profile": "geometric", "num_rollers": 14, "roundness": 0.4485}
-
-SIM_PRESETS: dict[str, dict] = {
-    "orthogonal": {
-        "title": "orthogonal case, K = 188208 N/m, C = 8500 N s/m (thesis §3.2.1)",
-        "layout": dict(_ORTHO_LAYOUT),
-        "wheel_shape": dict(_STANDARD),
-        "platform": {"contact_damping_n_s_per_m": 8500.0, "preload_n": list(_ORTHO_PRELOAD)},
-        "drive": {"mode": "speed", "constant": [0.1, 1.2, 0.3]},
-        "run": {"t_end_s": 10.0},
-    },
-    "orthogonal_rigid": {
-        "title": "orthogonal case, rigid contact and mount (thesis Figs. 3.6-3.9)",
-        "layout": dict(_ORTHO_LAYOUT),
-        "wheel_shape": dict(_STANDARD),
-        "platform": {"rigid_contact": True, "rigid_mount": True, "preload_n": list(_ORTHO_PRELOAD)},
-        "drive": {"mode": "speed", "constant": [0.1, 1.2, 0.3]},
-        "run": {"t_end_s": 10.0},
-    },
-    "perfect_world": {
-        "title": "perfect world: rigid, round wheels, torque drive (thesis §3.2.1)",
-        "layout": dict(_ORTHO_LAYOUT),
-        "wheel_shape": dict(_STANDARD, roundness=0.0),
-        "platform": {"rigid_contact": True, "rigid_mount": True, "preload_n": list(_ORTHO_PRELOAD)},
-        "drive": {
-            "mode": "torque",
-            "constant": [0.1, 0.2, 0.3],
-            "platform_force_n": [0.1, 0.2, 0.3],
-        },
-        "run": {"t_end_s": 10.0},
-    },
-    "atlas": {
-        "title": "Atlas layout (40°), standard wheels, coupled model, C = 8500 N s/m",
-        "layout": dict(_ATLAS_LAYOUT),
-        "wheel_shape": dict(_STANDARD),
-        "platform": {
-            "vibration_model": "coupled",
-            "contact_damping_n_s_per_m": 8500.0,
-            "gravity_m_per_s2": list(_GRAVITY),
-        },
-        "drive": {"mode": "speed", "constant": [0.1, 1.2, 0.9]},
-        "run": {"t_end_s": 10.0},
-    },
-    "atlas_mecanum": {
-        "title": "Atlas layout (40°), Mecanum wheels, coupled model, C = 8500 N s/m",
-        "layout": dict(_ATLAS_LAYOUT, roller_angle_deg=45.0),
-        "wheel_shape": {"kind": "mecanum", "num_rollers": 16, "roller_radius_m": 9.0e-3},
-        "platform": {
-            "vibration_model": "coupled",
-            "contact_damping_n_s_per_m": 8500.0,
-            "gravity_m_per_s2": list(_GRAVITY),
-        },
-        "drive": {"mode": "speed", "constant": [0.1, 1.2, 0.9]},
-        "run": {"t_end_s": 10.0},
-    },
-}
+#: Built-in base cases, written as config files in the schema (`presets/<name>.toml`, with
+#: the reasons for their values); every preset holds its contacts over its run.
+PRESET_NAMES = ("orthogonal", "orthogonal_rigid", "perfect_world", "atlas", "atlas_mecanum")
 DEFAULT_PRESET = "orthogonal"
+
+
+def preset_text(name: str) -> str:
+    """The text of a built-in config file (a preset, `flagship` or `montecarlo`)."""
+    return (files(__package__) / "presets" / f"{name}.toml").read_text(encoding="utf-8")
+
+
+SIM_PRESETS: dict[str, dict] = {n: tomllib.loads(preset_text(n)) for n in PRESET_NAMES}
 
 #: `PlatformParams` fields whose name is not the `make_params` keyword (the key without
 #: its unit suffix).
@@ -213,11 +149,6 @@ def params_from_tables(layout, shape, platform: PlatformTable) -> PlatformParams
         msg = str(e)
         key = next((k for k in PlatformTable.keys() if f"`{platform_field(k)}`" in msg), None)
         raise ConfigError(f"[platform] {msg}" + (f" (config key `{key}`)" if key else "")) from e
-
-
-#: `[run]`: the time span and steps of `aj.simulate` (static numbers: they fix the scan);
-#: a validated table is hashable (a key of the compiled-case cache).
-RunSettings = RunTable
 
 
 def run_from_table(table: RunTable, where: str = "run") -> RunTable:
@@ -388,8 +319,14 @@ class Config:
         return drive_from_table(self.file.drive, self.params.num_wheels)
 
     @functools.cached_property
-    def run(self) -> RunSettings:
+    def run(self) -> RunTable:
+        """`[run]`, validated (hashable: a key of the compiled-case cache)."""
         return run_from_table(self.file.run)
+
+    def build(self) -> Config:
+        """Build every core object now (bad input fails before any compile)."""
+        self.params, self.drive, self.run  # noqa: B018
+        return self
 
     def echo(self) -> dict:
         """The parameters actually used, complete and reloadable (see `dumps_toml`)."""
@@ -400,22 +337,28 @@ class Config:
         return out
 
 
-#: The name the simulate command and the tests know the resolved config by.
-SimulationConfig = Config
-
-
 def resolve(
     cfg: dict,
     *,
     preset: str | None = None,
     source: str | None = None,
     overrides: dict | None = None,
+    t_end: float | None = None,
     default_preset: str = DEFAULT_PRESET,
 ) -> Config:
     """Validate a parsed file (possibly empty), merge it onto its preset and apply the
-    command-line `overrides` ({table: {key: value}}, merged last: flags win)."""
+    command-line `overrides` ({table: {key: value}}, merged last: flags win); `t_end` (the
+    `--t-end` option) overrides `[run] t_end_s`."""
     if not isinstance(cfg, dict):
         raise ConfigError("a config must be a TOML table.")
+    overrides = dict(overrides or {})
+    if t_end is not None:
+        if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
+            raise ConfigError(
+                f"`--t-end` must be a positive number of seconds (an empty or reversed time "
+                f"span is not allowed), got {t_end!r}."
+            )
+        overrides["run"] = {**overrides.get("run", {}), "t_end_s": float(t_end)}
     validate(ConfigFile, cfg)
     name = preset if preset is not None else cfg.get("preset", default_preset)
     if name not in SIM_PRESETS:
@@ -426,7 +369,7 @@ def resolve(
     base = SIM_PRESETS[name]
     mine = {k: v for k, v in cfg.items() if k != "preset"}
     merged = merge_config(base, mine) if mine else copy.deepcopy(base)
-    for table, vals in (overrides or {}).items():
+    for table, vals in overrides.items():
         merged[table] = {**merged.get(table, {}), **vals}
     file = validate(ConfigFile, merged)
     title = cfg.get("title") or (
@@ -435,35 +378,10 @@ def resolve(
     return Config(merged, file, name, title, source)
 
 
-def simulation_config_from_dict(
-    cfg: dict, *, preset=None, t_end=None, source=None, extra_tables=()
-) -> Config:
-    """`resolve` with every simulation object built (errors surface here), `t_end`
-    overriding `[run] t_end_s` (the `--t-end` option)."""
-    overrides = {}
-    if t_end is not None:
-        if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
-            raise ConfigError(
-                f"`--t-end` must be a positive number of seconds (an empty or reversed time "
-                f"span is not allowed), got {t_end!r}."
-            )
-        overrides["run"] = {"t_end_s": float(t_end)}
-    c = resolve(cfg, preset=preset, source=source, overrides=overrides)
-    c.params, c.drive, c.run  # noqa: B018 (build now: bad input fails before any compile)
-    return c
-
-
 def load_config(path=None, **kw) -> Config:
     """Load a TOML file (or none: the preset alone) and `resolve` it."""
     cfg = load_toml(path) if path is not None else {}
     return resolve(cfg, source=str(path) if path is not None else None, **kw)
-
-
-def load_simulation_config(path=None, *, preset=None, t_end=None) -> Config:
-    cfg = load_toml(path) if path is not None else {}
-    return simulation_config_from_dict(
-        cfg, preset=preset, t_end=t_end, source=str(path) if path is not None else None
-    )
 
 
 # --------------------------------------------------------------------------------------
@@ -500,17 +418,22 @@ def params_to_dict(params: PlatformParams) -> dict:
 
 
 def drive_to_dict(drive: Drive) -> dict:
-    d = {
-        "mode": drive.mode,
-        "times_s": _py(drive.wheel.times),
-        "values": _py(drive.wheel.values),
-        "interpolation": drive.wheel.interpolation,
-        "platform_force_times_s": _py(drive.platform_force.times),
-        "platform_force_n": _py(drive.platform_force.values),
-        "platform_force_interpolation": drive.platform_force.interpolation,
-        "wheel_angles0_rad": _py(drive.wheel_angles0),
-        "q0": _py(drive.q0),
-    }
+    """`[drive]` describing `drive` exactly (a one-sample schedule as `constant` values)."""
+    w, p = drive.wheel, drive.platform_force
+    d = {"mode": drive.mode}
+    if w.times.shape[0] == 1:
+        d["constant"] = _py(w.values[0])
+    else:
+        d.update(times_s=_py(w.times), values=_py(w.values), interpolation=w.interpolation)
+    if p.times.shape[0] == 1:
+        d["platform_force_n"] = _py(p.values[0])
+    else:
+        d.update(
+            platform_force_times_s=_py(p.times),
+            platform_force_n=_py(p.values),
+            platform_force_interpolation=p.interpolation,
+        )
+    d.update(wheel_angles0_rad=_py(drive.wheel_angles0), q0=_py(drive.q0))
     if drive.mode == "torque":
         d["omega0_rad_s"] = _py(drive.Omega0)
     return d
@@ -525,40 +448,17 @@ def config_to_dict(params, drive, run: RunTable, *, title: str | None = None) ->
     return out
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+def toml_value(v) -> str:
+    """One value in TOML spelling."""
+    return tomlkit.item(v).as_string()
 
 
-def dumps_toml(cfg: dict, prefix: str = "") -> str:
-    """Write a config dict (scalars, lists, nested tables, arrays of tables) as TOML."""
-    lines, tables = [], []
-    for k, v in cfg.items():
-        if isinstance(v, dict) or (isinstance(v, list) and v and isinstance(v[0], dict)):
-            tables.append((k, v))
-        elif v is not None:
-            lines.append(f"{k} = {_toml_value(v)}")
-    for k, v in tables:
-        name = f"{prefix}{k}"
-        if isinstance(v, list):
-            for e in v:
-                lines += ["", f"[[{name}]]"] + [f"{kk} = {_toml_value(x)}" for kk, x in e.items()]
-        else:
-            body = dumps_toml(v, prefix=f"{name}.")
-            lines += ["", f"[{name}]", body.rstrip("\n")] if body.strip() else ["", f"[{name}]"]
-    return "\n".join(lines).lstrip("\n") + "\n"
+def dumps_toml(cfg: dict) -> str:
+    """A config dict as TOML (tomlkit: tables, arrays of tables); None values are left out."""
+
+    def given(v):
+        if isinstance(v, dict):
+            return {k: given(x) for k, x in v.items() if x is not None}
+        return [given(x) for x in v] if isinstance(v, list) else v
+
+    return tomlkit.dumps(given(cfg))

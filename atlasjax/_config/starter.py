@@ -8,13 +8,11 @@ import tomllib
 
 from .._errors import ConfigError
 from .montecarlo import DEFAULT_CONFIG_TOML
-from .optimize import FLAGSHIP, FLAGSHIP_STUDY
-from .platform import SIM_PRESETS, _toml_value, dumps_toml
+from .optimize import FLAGSHIP_STUDY
+from .platform import SIM_PRESETS, dumps_toml, toml_value
 from .schema import TABLES, unit_of
 
 _PLATFORM_TABLES = ("layout", "wheel_shape", "platform", "drive", "run")
-#: Presets whose wheels sit below the equator: gravity presses every contact.
-_CARRIED_BY_WHEELS = ("atlas", "atlas_mecanum")
 
 
 def _is_toml(text: str) -> bool:
@@ -32,7 +30,7 @@ def _table(name: str, given: dict) -> list[str]:
         doc = f.description or ""
         note = f"  # [{unit}] {doc}" if unit != "-" else f"  # {doc}"
         if key in given:
-            lines.append(f"{key} = {_toml_value(given[key])}{note}")
+            lines.append(f"{key} = {toml_value(given[key])}{note}")
             continue
         default = (f.json_schema_extra or {}).get("x-default", "-").replace("`", "")
         if _is_toml(default):
@@ -59,19 +57,17 @@ def starter_file(preset: str = "atlas", study: str | None = None) -> str:
         "#   export-mjcf). Uncomment a key to change it; the value shown is the default.",
         "# Precedence: command-line flags > this file > its preset > the defaults.",
         "",
-        f"preset = {_toml_value(preset)}",
-        f"title = {_toml_value(base['title'])}",
+        f"preset = {toml_value(preset)}",
+        f"title = {toml_value(base['title'])}",
     ]
-    tables = {t: dict(base.get(t, {})) for t in _PLATFORM_TABLES}
-    if preset in _CARRIED_BY_WHEELS:
-        # the wheels below the equator carry the sphere's weight: every contact is pressed
-        tables["platform"].setdefault("gravity_m_per_s2", FLAGSHIP["platform"]["gravity_m_per_s2"])
     body = []
     for t in _PLATFORM_TABLES:
-        body += _table(t, tables[t])
+        body += _table(t, base.get(t, {}))
     if study == "optimize":
         sec = {"optimize": dict(FLAGSHIP_STUDY)}
-        if preset not in _CARRIED_BY_WHEELS:
+        # the built-in presets with gravity are the Atlas ones, whose wheels below the
+        # equator carry the sphere's weight (the flagship's rest-on-wheels constraint)
+        if "gravity_m_per_s2" not in base["platform"]:
             # the flagship's elevation and tilt belong to the Atlas layout, and this layout
             # does not rest on its wheels under gravity: its compliance, no rest constraint
             o = sec["optimize"]

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .._config.platform import SIM_PRESETS, load_simulation_config
+from .._config.platform import SIM_PRESETS, load_config
 from .._simulation_case import run_case
 from ._output import dump_json
 
@@ -79,7 +79,7 @@ def run(args) -> int:
     phases = ["build model", "compile", "simulate", "write outputs"]
     with tqdm(total=len(phases), desc="simulate", unit="phase", disable=None) as bar:
         bar.set_postfix_str(phases[0])
-        cfg = load_simulation_config(args.config, preset=args.preset, t_end=args.t_end)
+        cfg = load_config(args.config, preset=args.preset, t_end=args.t_end).build()
 
         def on_phase(name):
             bar.update(1)
