@@ -168,63 +168,6 @@ def flops_per_step(plan: ChunkPlan, num_states: int, num_outputs: int) -> float:
     return _block_cost(num_states, num_outputs, plan.block, plan.blocks)
 
 
-class SegmentMaps(eqx.Module):
-    """Maps of `segmented_chunk`: `Phi`, `C`; `ends` (N, N·Ls): a segment's inputs (rows
-    ordered (state, step)) → its end state from zero; `doubling` (levels, N, N): A^{2^l},
-    A = Φ^{Ls}."""
-
-    Phi: Array
-    C: Array
-    ends: Array
-    doubling: Array
-
-
-def segment_maps(Phi, C, segments: int, length: int) -> SegmentMaps:
-    N = Phi.shape[0]
-    Ps = _powers(Phi, length + 1)  # Φ⁰..Φ^Ls
-    ends = jnp.transpose(Ps[length - 1 - jnp.arange(length)], (1, 2, 0)).reshape(N, N * length)
-    pows = [Ps[length]]
-    for _ in range(max(1, segments.bit_length()) - 1):
-        pows.append(pows[-1] @ pows[-1])
-    return SegmentMaps(Phi, C, ends, jnp.stack(pows))
-
-
-def segmented_chunk(maps: SegmentMaps, segments: int, Z0, G, *, with_states: bool = False):
-    """The recurrence over a chunk split into `segments` equal segments run side by side:
-    (1) every segment's end state from a zero start (one matrix product), (2) the true
-    segment-start states by recursive doubling over the segments, (3) one loop over the
-    segment length advancing all segments at once (Φ times an N × segments matrix), with
-    the outputs C Z. `G` (N, L), points last. **Returns** (Y (n_y, L), Z_L, states or None)."""
-    N, L = G.shape
-    Ls = L // segments
-    g = G.reshape(N, segments, Ls)
-    # (1) end states from zero: E_s = Σ_j Φ^{Ls−1−j} g_{s,j}
-    E = jnp.einsum("mnj,nsj->sm", maps.ends.reshape(N, N, Ls), g)
-    # (2) segment starts: x_0 = Z0, x_{s+1} = A x_s + E_s
-    x = jnp.concatenate([Z0[None], E], 0)
-    for level in range(maps.doubling.shape[0]):
-        shift = 1 << level
-        if shift > segments:
-            break
-        moved = x[:-shift] @ maps.doubling[level].T
-        x = x + jnp.concatenate([jnp.zeros((shift, N), x.dtype), moved], 0)
-    Zm0 = x[:-1].T  # (N, segments)
-
-    def step(Zm, gj):
-        Zm = maps.Phi @ Zm + gj
-        out = maps.C @ Zm
-        return Zm, ((out, Zm) if with_states else out)
-
-    _, ys = jax.lax.scan(step, Zm0, jnp.moveaxis(g, 2, 0))
-    if with_states:
-        ys, zs = ys
-        Zs = jnp.moveaxis(zs, 0, 2).reshape(N, L)
-    else:
-        Zs = None
-    Y = jnp.moveaxis(ys, 0, 2).reshape(-1, L)
-    return Y, x[-1], Zs
-
-
 def chunk_recurrence(maps: BlockedMaps, plan: ChunkPlan, Phi, C, Z0, G):
     """`blocked_chunk` for one simulation; under `vmap` (batches, Monte Carlo) the
     step-by-step recurrence with the members vectorised, whose loop iteration is shared by
