@@ -287,11 +287,12 @@ def test_init_and_check_through_the_cli(tmp_path):
     assert rc == 0 and json.loads(js)["estimates"]["simulate"]["num_steps"] == 40000
 
 
-def test_checked_config_reloads_to_itself(tmp_path):
+@pytest.mark.parametrize("source", ["montecarlo", "optimize", "example"])
+def test_checked_config_reloads_to_itself(source, tmp_path):
     """What `config check` prints is a config file: checked again, it prints itself (every
     study section in schema keys, e.g. the Monte Carlo tolerances as the file gave them)."""
     first = tmp_path / "first.toml"
-    first.write_text(starter_file("atlas", "montecarlo"))
+    first.write_text(ATLAS.read_text() if source == "example" else starter_file("atlas", source))
     rc, text, err = run_cli("config", "check", first)
     assert rc == 0, err
     again = tmp_path / "again.toml"
@@ -299,8 +300,10 @@ def test_checked_config_reloads_to_itself(tmp_path):
     rc, text2, err = run_cli("config", "check", again)
     assert rc == 0, err
     assert tomllib.loads(text2) == tomllib.loads(text)
-    spread = tomllib.loads(text)["montecarlo"]["parameters"]["contact_stiffness"]
-    assert spread == {"distribution": "normal", "relative_pct": 10.0}
+    if source == "montecarlo":
+        spread = tomllib.loads(text)["montecarlo"]["parameters"]["contact_stiffness"]
+        assert spread == {"distribution": "normal", "relative_pct": 10.0}
+        assert tomllib.loads(text)["drive"]["constant"] == [0.1, 1.2, 0.9]
 
 
 def test_flags_override_the_file(tmp_path):
