@@ -279,12 +279,29 @@ def test_init_and_check_through_the_cli(tmp_path):
     assert rc == 2 and "--force" in err  # an existing file is not overwritten
     rc, text, err = run_cli("config", "check", out)
     assert rc == 0, err
-    assert "valid for kinematics, export-mjcf, simulate, montecarlo" in text
+    # no [optimize]: `atlasjax optimize` runs the flagship study, which this platform takes
+    assert "valid for kinematics, export-mjcf, simulate, optimize, montecarlo" in text
     printed = tomllib.loads(text)  # the merged config is valid TOML with every default
     assert printed["platform"]["sphere_mass_kg"] == 5.0 and printed["run"]["substeps"] == 40
     assert printed["montecarlo"]["parameters"]["friction"]["distribution"] == "truncated_normal"
     rc, js, _ = run_cli("config", "check", out, "--json")
     assert rc == 0 and json.loads(js)["estimates"]["simulate"]["num_steps"] == 40000
+
+
+def test_check_builds_the_studies_optimize_would_run(tmp_path):
+    """`config check` refuses what `atlasjax optimize` refuses: a bad `[robust]` (built only
+    by the optimiser) fails the check with its key; a platform the flagship study cannot
+    run on is valid for the other commands, with the reason noted."""
+    f = tmp_path / "r.toml"
+    f.write_text('preset = "atlas"\n[optimize]\n[robust]\nsamples = 1\n')
+    with pytest.raises(aj.ConfigError, match=r"\[robust\] `samples` must be >= 2"):
+        check_file(f)
+    rc, _, err = run_cli("optimize", "--config", f, "--steps", "1")
+    assert rc == 2 and "[robust] `samples`" in err
+    f.write_text('preset = "orthogonal"\n')
+    rep = check_file(f)
+    assert rep["commands"] == ["kinematics", "export-mjcf", "simulate", "montecarlo"]
+    assert any("cannot run the flagship study" in n and "elevation" in n for n in rep["notes"])
 
 
 @pytest.mark.parametrize("source", ["montecarlo", "optimize", "example"])

@@ -30,6 +30,7 @@ def check_file(path) -> dict:
     """
     from .montecarlo import config_from_dict
     from .optimize import build_study, duty_checks
+    from .robust import build_robust
 
     config = load_config(path)
     config.layout  # noqa: B018 (kinematics and export-mjcf read the platform only)
@@ -40,15 +41,23 @@ def check_file(path) -> dict:
     config.drive  # noqa: B018
     estimates["simulate"] = simulation_checks(config)
     commands.append("simulate")
-    if "optimize" in config.tables:
+    studied = "optimize" in config.tables or "robust" in config.tables
+    try:  # without [optimize], `atlasjax optimize` runs the flagship study on the platform
         problem, opt, study = build_study(config)
-        est = duty_checks(study["duty_cycle"], config.params.num_wheels)
-        est["message"] += f", {opt.steps} steps"
-        estimates["optimize"] = est
-        out["optimize"] = study
-        commands.append("optimize")
+        robust = build_robust(config, problem)
+    except ConfigError as e:
+        if studied:
+            raise
+        notes.append(f"`atlasjax optimize` cannot run the flagship study on it: {e}")
     else:
-        notes.append("no [optimize] section: `atlasjax optimize` runs the flagship study on it")
+        est = duty_checks(study["duty_cycle"], config.params.num_wheels)
+        est["message"] += f", {opt.steps} steps" + (", robust" if robust is not None else "")
+        estimates["optimize"] = est
+        commands.append("optimize")
+        if "optimize" in config.tables:
+            out["optimize"] = study
+        else:
+            notes.append("no [optimize] section: `atlasjax optimize` runs the flagship study")
     try:
         mc = config_from_dict(config)
     except ConfigError as e:
