@@ -89,3 +89,38 @@ def test_eq_4_9_frequencies_are_the_roots_of_its_quadratic(sign):
     w = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
     np.testing.assert_allclose([float(lo), float(hi)], w, rtol=1e-10)
     assert 0 < float(lo) < float(hi)
+
+
+@pytest.mark.parametrize("vibration_model", ["thesis", "coupled"])
+def test_contact_force_fluctuation_is_the_contact_spring_and_damper(vibration_model):
+    """ΔN = −(K δ + C δ̇) with δ = s − Δ − e (per contact) or nᵢ·u − Δ − e (coupled), both in
+    `outputs` and in the stacked maps the simulator uses (C X + D_e e + D_v ė), with unequal
+    K and C so that no index or coefficient hides (docs/model.md, vibration model; a
+    mutation of the damping term, C δ̇ → C ** δ̇, survived the tests before this one)."""
+    from atlasjax._vibration import output_maps, outputs
+
+    if vibration_model == "thesis":
+        p = aj.thesis_orthogonal_params()
+    else:
+        p = aj.thesis_atlas_params(vibration_model="coupled")
+    p = eqx.tree_at(lambda q: q.contact_damping, _unequal(p), jnp.array([6.0e3, 8.5e3, 1.2e4]))
+    m = build_linear_model(p)
+    n = 3
+    rng = np.random.default_rng(4)
+    X = rng.normal(size=2 * m.num_dof) * 1e-4  # reduced = full coordinates here (compliant)
+    e, ed = rng.normal(size=n) * 1e-4, rng.normal(size=n) * 1e-3
+    x, xd = X[: m.num_dof], X[m.num_dof :]
+    nrm = -np.asarray(p.layout.contact_dirs)
+    if vibration_model == "thesis":
+        sphere, sphere_d = x[:n], xd[:n]
+    else:
+        sphere, sphere_d = nrm @ x[:3], nrm @ xd[:3]
+    delta = sphere - x[-n:] - e
+    delta_d = sphere_d - xd[-n:] - ed
+    K, C = np.asarray(p.contact_stiffness), np.asarray(p.contact_damping)
+    want = -(K * delta + C * delta_d)
+    _, _, dN = outputs(m, jnp.asarray(X), jnp.asarray(e), jnp.asarray(ed))
+    np.testing.assert_allclose(dN, want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
+    maps = output_maps(m)
+    y = np.asarray(maps.C @ X + maps.D_e @ e + maps.D_v @ ed)
+    np.testing.assert_allclose(y[6:], want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
