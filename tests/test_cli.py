@@ -485,6 +485,9 @@ BAD_CONFIGS = [
     ('preset = "hexapod"\n', ["hexapod", "orthogonal_rigid"]),
     ("[layout]\nsphere_radius_m = -1.0\n", ["sphere_radius", "positive", "[layout]"]),
     ("[layout]\nelevation_deg = 30.0\n", ["elevation_deg", "orthogonal"]),
+    # was a TypeError traceback from the orthogonal layout's builder
+    ('[layout]\nconvention = "2.94"\n', ["[layout] `convention`", "atlas", "orthogonal"]),
+    ('[layout]\npreset = "collinear"\nroller_angle_deg = 45\n', ["roller_angle_deg", "collinear"]),
     ('[layout]\npreset = "orthogonal"\nradius_m = 1.0\n', ["radius_m", "[layout]"]),
 ]
 

@@ -12,7 +12,7 @@ import jax.numpy as jnp
 from .._errors import ConfigError
 from .._layout import Layout, contact_frame
 from .._presets import PRESETS, preset
-from .schema import LayoutTable, WheelTable, validate
+from .schema import LayoutTable, WheelTable, strip_unit, validate
 
 
 def check_keys(table: dict, allowed: set, where: str) -> None:
@@ -35,37 +35,34 @@ def load_toml(path) -> dict:
         raise ConfigError(f"{p}: invalid TOML: {e}") from e
 
 
-def preset_layout(
-    name: str,
-    *,
-    elevation_deg=None,
-    roller_angle_deg=None,
-    convention=None,
-    sphere_radius_m=None,
-    wheel_radius_m=None,
-) -> Layout:
-    """A built-in layout with the `[layout]` preset arguments (degrees, metres)."""
+#: `[layout]` preset keys and the built-in layouts they apply to (`sphere_radius_m` and
+#: `wheel_radius_m` apply to all but `atlas_demonstrator`, which ignores them).
+_ONLY = {
+    "elevation_deg": ("atlas", "atlas_demonstrator"),
+    "convention": ("atlas", "atlas_demonstrator"),
+    "roller_angle_deg": ("atlas", "orthogonal"),
+}
+
+
+def preset_layout(name: str, **keys) -> Layout:
+    """A built-in layout with the `[layout]` preset keys (degrees, metres; None: not given)."""
+    keys = {k: v for k, v in keys.items() if v is not None}
     if name not in PRESETS:
-        raise ConfigError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}.")
-    kw = {}
-    if elevation_deg is not None:
-        if name not in ("atlas", "atlas_demonstrator"):
-            raise ConfigError(f"`elevation_deg` applies to the atlas presets, not {name!r}.")
-        kw["elevation"] = math.radians(float(elevation_deg))
-    if convention is not None:
-        kw["convention"] = str(convention)
-    if roller_angle_deg is not None:
-        if name not in ("atlas", "orthogonal"):
-            raise ConfigError(f"`roller_angle_deg` applies to orthogonal/atlas, not {name!r}.")
-        kw["roller_angle"] = math.radians(float(roller_angle_deg))
-    if sphere_radius_m is not None and name != "atlas_demonstrator":
-        kw["sphere_radius"] = float(sphere_radius_m)
-    if wheel_radius_m is not None and name != "atlas_demonstrator":
-        kw["wheel_radius"] = float(wheel_radius_m)
+        raise ConfigError(f"[layout] unknown preset {name!r}; choose one of {', '.join(PRESETS)}.")
+    for key, v in keys.items():
+        if name not in _ONLY.get(key, (name,)):
+            raise ConfigError(
+                f"[layout] `{key}` applies to the {'/'.join(_ONLY[key])} presets, not {name!r}."
+            )
+    kw = {
+        strip_unit(k): math.radians(v) if k.endswith("_deg") else v
+        for k, v in keys.items()
+        if name != "atlas_demonstrator" or not k.endswith("radius_m")
+    }
     try:
         return preset(name, **kw)
     except ValueError as e:
-        raise ConfigError(str(e)) from e
+        raise ConfigError(f"[layout] {e}") from e
 
 
 def _wheel(i: int, w: dict):
@@ -119,7 +116,7 @@ def layout_from_dict(cfg: dict) -> Layout:
             rollers_per_race=jnp.array(col("rollers_per_race", 8.0)),
         )
     except ValueError as e:
-        raise ConfigError(f"invalid layout: {e}") from e
+        raise ConfigError(f"[layout] invalid layout: {e}") from e
 
 
 def layout_to_dict(layout: Layout) -> dict:

@@ -84,16 +84,6 @@ def _values(table: Table, where: str, n: int) -> dict:
     return out
 
 
-def _layout(cfg: dict):
-    try:
-        return layout_from_dict(cfg)
-    except ConfigError as e:
-        msg = str(e)
-        if "[layout]" in msg or "[wheel" in msg:
-            raise
-        raise ConfigError(f"[layout] {msg}") from e
-
-
 def shape_from_table(table, layout) -> WheelShape:
     """`WheelShape` from a validated `[wheel_shape]` (defaults: 14-roller standard wheel,
     η = 0.4485, r_b = the layout's wheel radii)."""
@@ -307,7 +297,7 @@ class Config:
 
     @functools.cached_property
     def layout(self):
-        return _layout(self.tables)
+        return layout_from_dict(self.tables)
 
     @functools.cached_property
     def params(self) -> PlatformParams:
