@@ -145,3 +145,43 @@ def test_normal_forces_eq_3_46_against_numpy_and_friction_limit():
     # at the friction limit λ = μ N: the tractions that T produces from rest (eq. 3.39)
     lam, *_ = _np_traction(p, np.eye(3), np.zeros(3), T, np.zeros(3))
     np.testing.assert_allclose(np.asarray(p.friction) * np.asarray(N), lam, rtol=1e-10)
+
+
+@pytest.mark.parametrize("num_wheels", [3, 4])
+def test_preload_response_is_linear_in_the_preload_along_its_direction(num_wheels):
+    """eq. 3.37 at rest is linear in the preload: N⁰(P û) = N_g + P n_c, with û the
+    configured preload's direction (here one along no axis) and N_g the gravity-only forces;
+    checked against `static_normal_forces` at two magnitudes, and, without a configured
+    preload, n_c along Σ R̂ᵢ. Four wheels: the least-norm solution. (A mutation d/|d| →
+    d // |d| survived the tests before this one.)"""
+    import equinox as eqx
+
+    if num_wheels == 3:
+        p = _params(preload=(3.0, -1.0, -7.0))
+    else:
+        R = np.array([[1.0, 0.2, -0.6], [-0.5, 0.9, -0.5], [-0.4, -0.8, -0.6], [0.1, 0.1, -1.0]])
+        R /= np.linalg.norm(R, axis=1, keepdims=True)
+        p = _params()
+        lay = p.layout
+        tang = np.cross(R, [0.3, -0.2, 1.0])
+        tang /= np.linalg.norm(tang, axis=1, keepdims=True)
+        lay = type(lay).from_vectors(jnp.asarray(R), jnp.asarray(tang), sphere_radius=0.4,
+                                     wheel_radii=0.04)  # fmt: skip
+        p = make_params(lay, sphere_mass=4.0, gravity=(0.0, 0.0, -9.81), preload=(3.0, -1.0, -7.0))
+    d = np.asarray(p.preload)
+    u = d / np.linalg.norm(d)
+    Ng, nc = D.preload_response(p)
+    unloaded = eqx.tree_at(lambda q: q.preload, p, jnp.zeros(3))
+    np.testing.assert_allclose(Ng, D.static_normal_forces(unloaded), rtol=1e-12)
+    for P in (5.0, 37.0):
+        loaded = eqx.tree_at(lambda q: q.preload, p, jnp.asarray(P * u))
+        np.testing.assert_allclose(
+            np.asarray(Ng) + P * np.asarray(nc), D.static_normal_forces(loaded), rtol=1e-12
+        )
+    # no configured preload: the direction Σ R̂ᵢ, which presses every contact equally
+    Ng0, nc0 = D.preload_response(unloaded)
+    s = np.sum(np.asarray(p.layout.contact_dirs), 0)
+    along = eqx.tree_at(lambda q: q.preload, p, jnp.asarray(10.0 * s / np.linalg.norm(s)))
+    np.testing.assert_allclose(
+        np.asarray(Ng0) + 10.0 * np.asarray(nc0), D.static_normal_forces(along), rtol=1e-12
+    )
