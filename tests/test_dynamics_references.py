@@ -185,3 +185,27 @@ def test_preload_response_is_linear_in_the_preload_along_its_direction(num_wheel
     np.testing.assert_allclose(
         np.asarray(Ng0) + 10.0 * np.asarray(nc0), D.static_normal_forces(along), rtol=1e-12
     )
+
+
+def test_preload_response_has_a_finite_gradient_at_zero_preload():
+    """Without a configured preload (the default) the direction is Σ R̂ᵢ, and the gradient
+    with respect to the preload vector must stay finite there (the optimiser differentiates
+    through it): d/|d| is guarded by a second `where` so that the unselected branch never
+    divides by zero (a mutation of that guard, dn > 0 → dn >= 0, survived the tests before
+    this one)."""
+    import equinox as eqx
+    import jax
+
+    p = _params(preload=(0.0, 0.0, 0.0))
+
+    def f(pre):
+        Ng, nc = D.preload_response(eqx.tree_at(lambda q: q.preload, p, pre))
+        return jnp.sum(Ng * nc) + jnp.sum(nc**2)
+
+    g = jax.grad(f)(jnp.zeros(3))
+    assert np.all(np.isfinite(np.asarray(g))), g
+    # and away from zero it is the derivative of the configured direction (finite differences)
+    pre = jnp.array([3.0, -1.0, -7.0])
+    h = 1e-6
+    fd = [(f(pre.at[i].add(h)) - f(pre.at[i].add(-h))) / (2 * h) for i in range(3)]
+    np.testing.assert_allclose(jax.grad(f)(pre), fd, rtol=1e-6, atol=1e-12)
