@@ -104,6 +104,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"atlasjax {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (`atlasjax ... | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, what a shell reports for a pipe-killed command
 
 
 if __name__ == "__main__":  # pragma: no cover
