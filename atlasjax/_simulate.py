@@ -352,6 +352,8 @@ def simulate(
         raise ValueError("`t1` and `dt` must be Python numbers (they fix the number of steps).")
     if not (math.isfinite(t1) and math.isfinite(dt)) or t1 <= 0 or dt <= 0:
         raise ValueError(f"time span must be non-empty and forward: got t1={t1}, dt={dt}.")
+    if dt > t1:
+        raise ValueError(f"`dt` = {dt:g} s must not exceed `t1` = {t1:g} s.")
     substeps = int(substeps)
     if substeps < 1:
         raise ValueError(f"`substeps` must be >= 1, got {substeps}.")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import itertools
 import json
 import os
 import subprocess
@@ -163,6 +164,9 @@ def test_every_command_names_the_bad_key(argv, tmp_path):
             "[montecarlo.parameters.friction] `distribution` must be one of",
         ),
         ("[optimize.duty_cycle]\nt1_s = 0.2\n", "'t1_s' in [optimize.duty_cycle]"),
+        # was an OverflowError from the simulator's Hermite basis at dt = 1e300
+        ("[optimize.duty_cycle]\ndt_s = 1e300\n", "[optimize.duty_cycle] `dt_s` = 1e+300 must"),
+        ("[optimize.duty_cycle]\ntrace_t_end_s = 1e-4\n", "must not exceed `trace_t_end_s`"),
         ("[optimize.optimizer]\nsteps = 0\n", "[optimize.optimizer] `steps` must be at least 1"),
         ("[optimize.bounds]\nelevation_deg = [10.0]\n", "`elevation_deg` must be a list of 2"),
         ("[optimize.objective]\nisotropie = 1.0\n", "'isotropie' in [optimize.objective]"),
@@ -181,6 +185,48 @@ def test_study_and_platform_errors_name_the_table_and_key(text, needle, tmp_path
     f.write_text('preset = "atlas"\n' + text)
     rc, _, err = run_cli("config", "check", f)
     assert rc == 2 and needle in err, err
+
+
+#: Wrong values of every kind: sign, zero, type, shape, bool, overflow, a list of lists.
+WRONG = [-1.0, 0, "x", [1.0, 2.0], True, 1e300, [[1.0]]]
+FUZZED = [
+    *("layout", "wheel_shape", "platform", "drive", "run", "montecarlo"),
+    *("optimize.duty_cycle", "optimize.constraints", "optimize.optimizer", "optimize.bounds"),
+]
+
+
+@pytest.mark.parametrize("table", FUZZED)
+def test_every_key_with_a_wrong_value_is_a_config_error_or_valid(table):
+    """Each key of the table set to each of `WRONG` (on the atlas preset, speed-driven; for
+    `[layout]` also on the orthogonal one): building the platform, the Monte Carlo study and
+    the optimisation study either succeeds or raises `ConfigError`, never another exception
+    (a traceback for the user). When first run it found an OverflowError (duty-cycle
+    `dt_s` = 1e300, a step longer than the run). It does not cover valid values in the
+    wrong place (`convention` on a non-Atlas layout, a TypeError before; the CLI's
+    bad-input table has that case)."""
+    from atlasjax._config.montecarlo import config_from_dict
+    from atlasjax._config.optimize import build_study
+
+    failures = []
+    presets = ("atlas", "orthogonal") if table == "layout" else ("atlas",)
+    *outer, name = table.split(".")
+    for key, value, preset in itertools.product(schema.TABLES[table].model_fields, WRONG, presets):
+        cfg = d = {"preset": preset}
+        for part in outer:
+            d = d.setdefault(part, {})
+        d[name] = {key: value}
+        if table == "drive" and key != "constant":
+            d[name]["constant"] = [0.1, 1.2, 0.9]
+        try:
+            c = resolve(cfg).build()
+            for build in (config_from_dict, build_study):
+                with contextlib.suppress(aj.ConfigError):
+                    build(c)
+        except aj.ConfigError:
+            pass
+        except Exception as e:  # noqa: BLE001 (the point of the test)
+            failures.append(f"{preset}: [{table}] {key} = {value!r}: {type(e).__name__}: {e}")
+    assert not failures, "\n".join(failures)
 
 
 # ---------------------------------------------------------------------------- refused runs

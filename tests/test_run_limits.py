@@ -103,3 +103,13 @@ def test_wheels_at_rest_resolve_every_roller_pass():
     )
     assert float(r.roller_pass_hz) == 0.0 and math.isinf(float(r.steps_per_roller_pass))
     assert int(r.status) == 0
+
+
+def test_simulate_refuses_a_step_longer_than_the_run():
+    """dt > t1 is a structural error naming both (it overflowed the Hermite basis at
+    dt = 1e300 before, and at ordinary values ran one step past t1)."""
+    p = aj.thesis_orthogonal_params()
+    drive = aj.constant_speed_drive(jnp.array([0.1, 1.2, 0.3]))
+    for dt in (0.2, 1e300):
+        with pytest.raises(ValueError, match=r"`dt` = .* must not exceed `t1` = 0.1 s"):
+            aj.simulate(p, drive, 0.1, dt=dt)

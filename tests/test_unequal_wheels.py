@@ -309,3 +309,11 @@ def test_stopped_wheels_and_zero_vectors():
     np.testing.assert_array_equal(np.asarray(g), 0.0)
     g = jax.grad(lambda w: aj.transfer_ratio(lay, w))(z)
     assert np.all(np.isfinite(np.asarray(g)))
+    # with Ω given (a rolling rate, which may slip) the ratio at stopped wheels is still 0
+    # and its gradient with respect to Ω finite: 0 (the second sample of docs/testing.md
+    # found the denominator's guard unchecked, |Ω| / 0 in the unselected branch)
+    Om = jnp.array([0.3, -0.2, 0.1])
+    assert float(aj.transfer_ratio(lay, z, Om)) == 0.0
+    for f in (aj.transfer_ratio, aj.transmission_effectiveness):
+        g = jax.grad(lambda o, f=f: f(lay, z, o))(Om)
+        np.testing.assert_array_equal(np.asarray(g), 0.0)

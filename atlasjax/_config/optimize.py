@@ -17,7 +17,7 @@ import tomllib
 from .._errors import ConfigError
 from .._limits import check_reachable, estimate
 from .layout import check_keys
-from .platform import Config, preset_text, resolve
+from .platform import Config, check_step, preset_text, resolve
 from .schema import OptimizeStudy, strip_unit, validate
 
 #: The flagship study (`presets/flagship.toml`): the Atlas demonstrator (the `atlas` preset)
@@ -43,6 +43,8 @@ def merge_study(user: dict | None) -> dict:
 def duty_checks(d: dict, num_wheels: int) -> dict:
     """The estimate of one objective evaluation (every vibration run of the duty cycle,
     batched) and of the before/after traces; refuses either when out of reach."""
+    for key in ("t_end_s", "trace_t_end_s"):
+        check_step(d["dt_s"], d[key], "optimize.duty_cycle", key)
     runs = len(d["vibration_omegas_rad_s"]) * d["num_phases"]
     est = estimate(d["t_end_s"], d["dt_s"], d["substeps"], num_wheels, batch=runs)
     check_reachable(est, "optimize.duty_cycle")

@@ -141,11 +141,14 @@ def params_from_tables(layout, shape, platform: PlatformTable) -> PlatformParams
         raise ConfigError(f"[platform] {msg}" + (f" (config key `{key}`)" if key else "")) from e
 
 
+def check_step(dt: float, t_end: float, where: str, key: str = "t_end_s") -> None:
+    """A time step longer than its run is refused, naming the table and the keys."""
+    if dt > t_end:
+        raise ConfigError(f"[{where}] `dt_s` = {dt} must not exceed `{key}` = {t_end}.")
+
+
 def run_from_table(table: RunTable, where: str = "run") -> RunTable:
-    if table.dt_s > table.t_end_s:
-        raise ConfigError(
-            f"[{where}] `dt_s` = {table.dt_s} must not exceed `t_end_s` = {table.t_end_s}."
-        )
+    check_step(table.dt_s, table.t_end_s, where)
     return table
 
 
