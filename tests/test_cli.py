@@ -695,16 +695,14 @@ def test_thesis_figure_references():
 
 
 def test_a_closed_pipe_ends_the_command_quietly(tmp_path):
-    """`atlasjax config check FILE | head -1`: when the reader of stdout goes away the command
+    """`atlasjax config init | head -1`: when the reader of stdout goes away the command
     stops with 141 (128 + SIGPIPE) and no traceback, like other command-line tools."""
     import subprocess
     import sys
 
-    f = tmp_path / "s.toml"
-    f.write_text('preset = "atlas"\n')
     proc = subprocess.Popen(
         [sys.executable, "-c", "from atlasjax.cli import main; raise SystemExit(main())",
-         "config", "check", str(f)],
+         "config", "init"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
     proc.stdout.close()  # before the command writes anything

@@ -187,17 +187,23 @@ def test_study_and_platform_errors_name_the_table_and_key(text, needle, tmp_path
     assert rc == 2 and needle in err, err
 
 
-#: Wrong values of every kind: sign, zero, type, shape, bool, overflow, a list of lists.
-WRONG = [-1.0, 0, "x", [1.0, 2.0], True, 1e300, [[1.0]]]
+#: Wrong values of every kind: sign, type, shape, overflow (the default run); zero, bool and a
+#: list of lists as well with -m slow (each value costs ~7 s here: most reach the optimiser's
+#: trace).
+WRONG = [-1.0, "x", [1.0, 2.0], 1e300]
+WRONG_MORE = [0, True, [[1.0]]]
 FUZZED = [
     *("layout", "wheel_shape", "platform", "drive", "run", "montecarlo"),
     *("optimize.duty_cycle", "optimize.constraints", "optimize.optimizer", "optimize.bounds"),
 ]
 
 
+@pytest.mark.parametrize(
+    "values", [WRONG, pytest.param(WRONG_MORE, marks=pytest.mark.slow)], ids=["quick", "more"]
+)
 @pytest.mark.parametrize("table", FUZZED)
-def test_every_key_with_a_wrong_value_is_a_config_error_or_valid(table):
-    """Each key of the table set to each of `WRONG` (on the atlas preset, speed-driven; for
+def test_every_key_with_a_wrong_value_is_a_config_error_or_valid(table, values):
+    """Each key of the table set to each wrong value (on the atlas preset, speed-driven; for
     `[layout]` also on the orthogonal one): building the platform, the Monte Carlo study and
     the optimisation study either succeeds or raises `ConfigError`, never another exception
     (a traceback for the user). When first run it found an OverflowError (duty-cycle
@@ -210,7 +216,8 @@ def test_every_key_with_a_wrong_value_is_a_config_error_or_valid(table):
     failures = []
     presets = ("atlas", "orthogonal") if table == "layout" else ("atlas",)
     *outer, name = table.split(".")
-    for key, value, preset in itertools.product(schema.TABLES[table].model_fields, WRONG, presets):
+    keys = schema.TABLES[table].model_fields
+    for key, value, preset in itertools.product(keys, values, presets):
         cfg = d = {"preset": preset}
         for part in outer:
             d = d.setdefault(part, {})
