@@ -78,27 +78,25 @@ def report(commit: str, spec) -> tuple[int, int]:
     return total, logic
 
 
-def current_spec(commit: str):
-    files = subprocess.run(
-        ["git", "ls-tree", "-r", "--name-only", commit, "atlasjax/_config"],
+def _files(commit: str, folder: str) -> list[str]:
+    out = subprocess.run(
+        ["git", "ls-tree", "-r", "--name-only", commit, folder],
         capture_output=True,
         text=True,
         check=True,
-    ).stdout.split()
-    return [(f, 1, None) for f in files if f.endswith(".py")]
+    )
+    return out.stdout.split()
+
+
+def current_spec(commit: str):
+    return [(f, 1, None) for f in _files(commit, "atlasjax/_config") if f.endswith(".py")]
 
 
 def data_lines(commit: str) -> int:
     """Non-blank, non-comment lines of the built-in presets written as TOML files."""
-    files = subprocess.run(
-        ["git", "ls-tree", "-r", "--name-only", commit, "atlasjax/_config/presets"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.split()
     return sum(
         1
-        for f in files
+        for f in _files(commit, "atlasjax/_config/presets")
         for line in _show(commit, f).splitlines()
         if line.strip() and not line.lstrip().startswith("#")
     )
