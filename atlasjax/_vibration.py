@@ -37,6 +37,7 @@ import jax.numpy as jnp
 from ._custom_types import Array, Float
 from ._kinematics import constraint_rows, least_squares_solve, rolling_directions
 from ._params import PlatformParams
+from ._phi import phi_step
 
 
 class LinearModel(eqx.Module):
@@ -275,17 +276,12 @@ class Discretisation(eqx.Module):
 
 
 def discretise(ss: StateSpace, dt, *, with_rddot: bool = False) -> Discretisation:
-    """First-order-hold discretisation by one matrix exponential (Van Loan's block trick):
-    exp(h [[A, I, 0], [0, 0, I], [0, 0, 0]]) holds Φ, Γ₁ = ∫₀ʰ e^{Aσ}dσ and
-    Γ₂ = ∫₀ʰ e^{A(h−τ)} τ dτ, exact for e linear and ė = const over the step."""
-    N = ss.A.shape[0]
+    """First-order-hold discretisation: Φ = e^{Ah}, Γ₁ = ∫₀ʰ e^{Aσ}dσ and
+    Γ₂ = ∫₀ʰ e^{A(h−τ)} τ dτ (the blocks of Van Loan's exp(h [[A, I, 0], [0, 0, I],
+    [0, 0, 0]])), computed in N × N arithmetic by scaling and modified squaring
+    (`atlasjax._phi.phi_step`); exact for e linear and ė = const over the step."""
     h = jnp.asarray(dt, dtype=ss.A.dtype)
-    I = jnp.eye(N, dtype=ss.A.dtype)
-    Z = jnp.zeros((N, N), dtype=ss.A.dtype)
-    big = jnp.block([[ss.A, I, Z], [Z, Z, I], [Z, Z, Z]]) * h
-    E = jax.scipy.linalg.expm(big)
-    # With the identity blocks scaled by h, E[:N, N:2N] = Γ₁ and E[:N, 2N:] = Γ₂ directly.
-    Phi, G1, G2 = E[:N, :N], E[:N, N : 2 * N], E[:N, 2 * N :]
+    Phi, G1, G2 = phi_step(ss.A, h)
     extra = [ss.B_r] if with_rddot else []
     B = jnp.concatenate([ss.B_e, ss.B_a] + extra, 1)
     Bv = jnp.concatenate([ss.B_v, jnp.zeros_like(ss.B_a)] + [jnp.zeros_like(x) for x in extra], 1)
