@@ -39,8 +39,12 @@ def _table(cases) -> str:
     lines.append("  ".join("-" * w for w in widths))
     for r, c in zip(rows, cases):
         lines.append(fmt.format(*[str(x) for x in r]))
+        pad = " " * (widths[0] + 2)
         if c.note:
-            lines.append(" " * (widths[0] + 2) + f"  note: {c.note}")
+            lines.append(pad + f"  note: {c.note}")
+        if c.passed is False:
+            lines.append(pad + f"  bound: {c.bound}")
+            lines.append(pad + f"  tried: {c.tried}")
     return "\n".join(lines)
 
 
@@ -60,6 +64,7 @@ def main(argv=None) -> int:
     import atlasjax
 
     from . import kinematics, montecarlo, robust, simulation
+    from ._bounds import annotate
     from ._common import Case
 
     only = None if args.only is None else set(args.only.split(","))
@@ -94,6 +99,7 @@ def main(argv=None) -> int:
         cases += got
         print(f"[{name}: {time.perf_counter() - t:.1f} s]", file=sys.stderr, flush=True)
     total = time.perf_counter() - t0
+    annotate(cases)
     mode = "quick" if args.quick else "full"
     print(
         f"atlasjax {atlasjax.__version__} benchmarks ({mode}), jax {jax.__version__}, "

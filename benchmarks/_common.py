@@ -12,9 +12,10 @@ import jax
 class Timing:
     """Compile time and warm run time (min over repeats after one warm-up call) [s]."""
 
-    compile_s: float
+    compile_s: float  # tracing, lowering and XLA compile
     run_s: float
     runs: list = field(default_factory=list)
+    lower_s: float | None = None  # tracing and lowering alone
 
 
 def compile_and_time(fn, *args, repeat: int = 3, min_total_s: float = 0.0) -> tuple:
@@ -23,7 +24,9 @@ def compile_and_time(fn, *args, repeat: int = 3, min_total_s: float = 0.0) -> tu
     **Returns:** `(Timing, output of the last call)`.
     """
     t0 = time.perf_counter()
-    compiled = jax.jit(fn).lower(*args).compile()
+    lowered = jax.jit(fn).lower(*args)
+    lower_s = time.perf_counter() - t0
+    compiled = lowered.compile()
     compile_s = time.perf_counter() - t0
     out = jax.block_until_ready(compiled(*args))  # first call: warm-up
     runs = []
@@ -33,7 +36,7 @@ def compile_and_time(fn, *args, repeat: int = 3, min_total_s: float = 0.0) -> tu
         runs.append(time.perf_counter() - t)
         if len(runs) >= 50:
             break
-    return Timing(compile_s, min(runs), runs), out
+    return Timing(compile_s, min(runs), runs, lower_s), out
 
 
 def time_host(fn, *args, repeat: int = 1):
@@ -65,6 +68,8 @@ class Case:
     unit: str = "x"
     note: str = ""
     extra: dict = field(default_factory=dict)
+    bound: str = ""  # what bounds the target, from this run's figures (`_bounds.annotate`)
+    tried: str = ""  # what was tried against it
 
     @property
     def passed(self):
@@ -91,7 +96,9 @@ class Prepared:
 
     def __init__(self, fn, *args):
         t0 = time.perf_counter()
-        self.compiled = jax.jit(fn).lower(*args).compile()
+        lowered = jax.jit(fn).lower(*args)
+        self.lower_s = time.perf_counter() - t0
+        self.compiled = lowered.compile()
         self.compile_s = time.perf_counter() - t0
         self.args = args
         self.out = None
@@ -116,4 +123,4 @@ def interleave(preps, rounds: int = 5, min_total_s: float = 0.5, max_rounds: int
         for p, r in zip(preps, runs):
             r.append(p.run())
         k += 1
-    return [Timing(p.compile_s, min(r), r) for p, r in zip(preps, runs)]
+    return [Timing(p.compile_s, min(r), r, p.lower_s) for p, r in zip(preps, runs)]

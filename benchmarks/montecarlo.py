@@ -30,6 +30,7 @@ def _run(samples: int, devices=None, chunk_size=None) -> dict:
     t = res.summary["timing"]
     return dict(
         samples=samples,
+        fine_steps_per_sample=int(round(cfg.scenario.t1 / cfg.scenario.dt)),
         devices=t["devices"],
         compile_s=t["compile_s"],
         run_s=t["run_s"],

@@ -16,7 +16,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
-FILES = (ROOT / "README.md", ROOT / "benchmarks" / "README.md")
+#: the files that quote the run, and whether each also quotes the unmet-target analysis and
+#: the baseline sweep (README.md: the table only)
+FILES = {
+    ROOT / "README.md": False,
+    ROOT / "benchmarks" / "README.md": True,
+    ROOT / "docs" / "performance.md": True,
+}
 
 
 def _ratio(c) -> str:
@@ -59,7 +65,7 @@ def _sweep(run: dict) -> list[str]:
     return out
 
 
-def render(run: dict, source: str = "benchmarks/latest.json") -> str:
+def render(run: dict, source: str = "benchmarks/latest.json", full: bool = True) -> str:
     """The Markdown block quoted by the docs: one row per case of the run."""
     if run.get("mode") != "full":
         raise ValueError("quote a full run (python -m benchmarks --json FILE), not --quick")
@@ -79,7 +85,27 @@ def render(run: dict, source: str = "benchmarks/latest.json") -> str:
         ours = "" if c["unit"] == "s" else c["ours"]
         cells = (c["name"], _ratio(c), target + verdict, ours, c["baseline"])
         lines.append("| " + " | ".join(str(x).replace("|", "\\|") for x in cells) + " |")
-    return "\n".join(lines + _sweep(run))
+    return "\n".join(lines + (_unmet(run) + _sweep(run) if full else []))
+
+
+def _unmet(run: dict) -> list[str]:
+    """One row per target the run does not meet: its figure, what bounds it (computed from
+    the same run by `benchmarks/_bounds.py`) and what was tried."""
+    rows = [c for c in run["cases"] if c["passed"] is False]
+    if not rows:
+        return ["", "Every target of this run is met."]
+    out = [
+        "",
+        "Unmet targets: what bounds each, from the figures of this run, and what was tried "
+        "(the measurements behind *tried*, with their dates, are in docs/performance.md):",
+        "",
+        "| case | measured | bound (this run) | tried |",
+        "|---|---|---|---|",
+    ]
+    for c in rows:
+        cells = (c["name"], _ratio(c), c.get("bound", ""), c.get("tried", ""))
+        out.append("| " + " | ".join(str(x).replace("|", "\\|") for x in cells) + " |")
+    return out
 
 
 def replace_block(text: str, block: str) -> str:
@@ -96,13 +122,12 @@ def main(argv=None) -> int:
     run = json.loads(Path(a.json).read_text())
     if a.note:
         run["note"] = a.note
-    block = render(run)
     if not a.write:
-        print(block)
+        print(render(run))
         return 0
     (ROOT / "benchmarks" / "latest.json").write_text(json.dumps(run, indent=2) + "\n")
-    for f in FILES:
-        f.write_text(replace_block(f.read_text(), block))
+    for f, full in FILES.items():
+        f.write_text(replace_block(f.read_text(), render(run, full=full)))
     return 0
 
 

@@ -121,7 +121,7 @@ def host_baselines(rs, t1: float, ref_peaks) -> list[dict]:
     return rows
 
 
-def member_fn(p0, t1, dt, substeps, recurrence="sequential"):
+def member_fn(p0, t1, dt, substeps, recurrence="sequential", checkpoint="auto"):
     """θ = (log K/K₀, log C/C₀, η, log k/k₀) ↦ simulation result of the prototype.
     `recurrence`: "blocked" is what a single run uses (the CLI's choice, 2-3× faster alone),
     "sequential" what a batch uses (the library default: faster per member under vmap)."""
@@ -148,7 +148,7 @@ def member_fn(p0, t1, dt, substeps, recurrence="sequential"):
     def member(theta):
         return aj.simulate(
             params(theta), drive, t1, dt=dt, substeps=substeps, save_history=False,
-            recurrence=recurrence,
+            recurrence=recurrence, checkpoint=checkpoint,
         )
 
     return member
@@ -313,7 +313,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             t0 = time.perf_counter()
             exact["call"]()
             t_x.append(time.perf_counter() - t0)
-    t_single = Timing(single.compile_s, min(t_j), t_j)
+    t_single = Timing(single.compile_s, min(t_j), t_j, single.lower_s)
     t_best = min(t_b)
     t_exact = min(t_x) if t_x else t_best
 
@@ -350,6 +350,7 @@ def run(quick: bool, results: dict) -> list[Case]:
                 baseline=best["solver"],
                 baseline_rtol=best["rtol"],
                 exact_numpy_s=t_exact,
+                num_steps=results["steps"]["num_steps"],
                 compile_s=t_single.compile_s,
                 dt=dt,
                 substeps=sub,
@@ -477,10 +478,18 @@ def run(quick: bool, results: dict) -> list[Case]:
         upd, state = opt.update(grad, state, th)
         return optax.apply_updates(th, upd), state, val
 
+    # what was tried against the gradient's cost, timed beside it: no rematerialisation
+    member_nr = member_fn(p0, t1, dt, sub, recurrence="blocked", checkpoint=False)
+
+    def objective_nr(th):
+        res = member_nr(th)
+        return res.smooth_peak_elastic_m / 1e-5 + 1e-3 * res.required_preload_n
+
     fwd = Prepared(objective, theta0)
     grad = Prepared(jax.grad(objective), theta0)
     step = Prepared(opt_step, theta0, state0)
-    t_fwd, t_grad, t_step = interleave([fwd, grad, step], rounds=5)
+    grad_nr = Prepared(jax.grad(objective_nr), theta0)
+    t_fwd, t_grad, t_step, t_grad_nr = interleave([fwd, grad, step, grad_nr], rounds=5)
     g = grad.out
     th1, _, val = step.out
     results["grad"] = t_grad
@@ -497,7 +506,12 @@ def run(quick: bool, results: dict) -> list[Case]:
             3.0,
             sense="<=",
             note=f"gradient finite: {bool(np.all(np.isfinite(np.asarray(g))))}",
-            extra=dict(grad_s=t_grad.run_s, forward_s=t_fwd.run_s),
+            extra=dict(
+                grad_s=t_grad.run_s,
+                forward_s=t_fwd.run_s,
+                grad_no_remat_s=t_grad_nr.run_s,
+                num_steps=results["steps"]["num_steps"],
+            ),
         )
     )
     cases.append(
@@ -512,7 +526,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             sense="<=",
             note=f"objective {float(val):.4g}, step finite: "
             f"{bool(np.all(np.isfinite(np.asarray(th1))))}",
-            extra=dict(step_s=t_step.run_s, objective_s=t_fwd.run_s),
+            extra=dict(step_s=t_step.run_s, objective_s=t_fwd.run_s, grad_s=t_grad.run_s),
         )
     )
 
@@ -709,7 +723,7 @@ def compile_cases(results: dict) -> list[Case]:
                 COMPILE_TARGETS[key],
                 sense="<=",
                 unit="s",
-                extra=dict(compile_s=t.compile_s),
+                extra=dict(compile_s=t.compile_s, lower_s=t.lower_s),
             )
         )
     return rows

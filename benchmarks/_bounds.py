@@ -1,0 +1,224 @@
+"""For every target a run does not meet: what bounds it, from that run's own figures, and
+what was tried against it.
+
+`annotate(cases)` sets two fields of each case that has a target:
+
+- `bound`: a sentence computed from the figures of the same run only (what the target
+  would need, beside what this run measured, and the structure that stands in the way);
+- `tried`: what was tried against it. The measurements behind these summaries, with their
+  dates and machines, are in docs/performance.md under the heading each names; this text
+  quotes no figure of another run.
+
+The table prints both under every row that fails, and `python -m benchmarks.quote` renders
+them as the "Unmet targets" table of the docs.
+"""
+
+from __future__ import annotations
+
+from ._common import Case, fmt_s
+
+PERF = "docs/performance.md"
+
+
+def _ns(t: float) -> str:
+    return f"{t * 1e9:.0f} ns"
+
+
+def _find(cases, prefix: str) -> Case | None:
+    return next((c for c in cases if c.name.startswith(prefix)), None)
+
+
+def _single(c: Case, cases) -> tuple[str, str]:
+    first = _find(cases, "single sim vs fastest matched scipy/NumPy")
+    x = first.extra if first else {}
+    steps = x.get("num_steps")
+    jax_s, base_s = c.extra.get("jax_s", x.get("jax_s")), c.extra["baseline_s"]
+    need = base_s / c.target
+    bound = f"{c.target:g}× the baseline's {fmt_s(base_s)} needs {fmt_s(need)}"
+    if steps and jax_s:
+        bound += (
+            f" for the {steps} fine steps that matched accuracy needs here (dt = "
+            f"{x['dt']:g} s): {_ns(need / steps)} a step, against {_ns(jax_s / steps)} a step "
+            "in this run"
+        )
+        lim = _find(cases, "fast-path fine step")
+        if lim is not None:
+            m = lim.extra["one_process_member_step_s"]
+            rel = "above" if m > need / steps else "below"
+            bound += (
+                f". A single run is one chain of 12-state steps, each waiting on the last; "
+                f"with 1024 members side by side filling the vector lanes, a step cost "
+                f"{_ns(m)} per member in one process in this run, {rel} the {_ns(need / steps)} "
+                "needed"
+            )
+    tried = (
+        "the blocked fine-step pass (block-Toeplitz products and recursive doubling: adopted "
+        "for single runs), a two-level block form and a segment recurrence (faster alone, not "
+        "inside the pass: removed); not tried: a modal form (ill-conditioned eigenvectors of "
+        "the stiff contact mode), an FFT convolution (the impulse response does not decay "
+        "without mount damping), exact integration of the profile's edges at a larger dt. "
+        f"{PERF}, 'Recurrence forms tried'"
+    )
+    return bound + ".", tried
+
+
+def _flops(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    need = x["core_matmul_flops_per_s"] / c.target
+    bound = (
+        f"within {c.target:g}× of one core's {x['core_matmul_flops_per_s'] / 1e9:.1f} GFLOP/s "
+        f"needs {need / 1e9:.1f} GFLOP/s, a {x['flops_per_step']}-flop step in "
+        f"{_ns(x['flops_per_step'] / need)}; this run: {_ns(x['single_step_s'])} a step. The "
+        "step is a 12 × 12 matrix-vector product and its outputs, each waiting on the last "
+        "(latency, not arithmetic)"
+    )
+    lim = _find(cases, "fast-path fine step")
+    if lim is not None:
+        gf = x["flops_per_step"] / lim.extra["one_process_member_step_s"] / 1e9
+        bound += f"; with members side by side the same step ran at {gf:.1f} GFLOP/s"
+    tried = (
+        "the blocked forms, which turn steps into products at 2-5× the arithmetic; "
+        f"{PERF}, 'Recurrence forms tried'"
+    )
+    return bound + ".", tried
+
+
+def _batch(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    per_member = x["batch_s"] / 1024
+    need = x["single_s"] / c.target
+    bound = (
+        f"{c.target:g}× needs {fmt_s(need)} per member; this run: {fmt_s(per_member)} per "
+        f"member against a single run of {fmt_s(x['single_s'])}. The single run is the "
+        "blocked pass; the batch runs the per-step scan with the members vectorised (the "
+        "blocked pass is slower per member under vmap), so the ratio compares the best form "
+        "of each"
+    )
+    tried = (
+        "members-last batching rules (kept for the wheel profile; not faster for the LTI loop "
+        "and the input product), an unrolled members-last macro step (slower), chunk sizes "
+        "32-256 (128 kept), the blocked pass under vmap (slower per member). "
+        f"{PERF}, 'Targets' and benchmarks/README.md, 'How the batching target is read'"
+    )
+    return bound + ".", tried
+
+
+def _grad(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    bound = (
+        f"≤ {c.target:g}× needs the gradient in {fmt_s(c.target * x['forward_s'])}; this run: "
+        f"{fmt_s(x['grad_s'])} against a forward pass of {fmt_s(x['forward_s'])}. The reverse "
+        "pass runs the forward, rematerialises each chunk's forward (checkpoint='auto': the "
+        "10-s run's residuals exceed the 32 MB budget) and the transposed block products and "
+        "statistics"
+    )
+    if "grad_no_remat_s" in x:
+        nr = x["grad_no_remat_s"]
+        bound += (
+            f"; without rematerialisation (checkpoint=False) it took {fmt_s(nr)} "
+            f"({nr / x['forward_s']:.2f}×) in this run"
+        )
+    tried = (
+        "checkpoint=False (timed in this run, above), a custom JVP of the fine-step "
+        "recurrence (kept: it fixed grad of vmap), a segment recurrence (slower reverse "
+        f"pass); not tried: a reverse recurrence cheaper than the forward. {PERF}, 'Targets'"
+    )
+    return bound + ".", tried
+
+
+def _step(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    bound = (
+        f"the step is a gradient and an optax update: step / gradient = "
+        f"{x['step_s'] / x['grad_s']:.2f} in this run, so it meets ≤ {c.target:g}× only with "
+        "the gradient row"
+        if "grad_s" in x
+        else "the step is a gradient and an optax update: it follows the gradient row"
+    )
+    return bound + ".", "what the gradient row tried"
+
+
+def _compile(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    bound = f"≤ {c.target:g} s; this run: {x['compile_s']:.2f} s"
+    if x.get("lower_s") is not None:
+        bound += (
+            f" = {x['lower_s']:.2f} s tracing and lowering + "
+            f"{x['compile_s'] - x['lower_s']:.2f} s XLA compile"
+        )
+    tried = (
+        "the φ-function step in N × N arithmetic instead of the 36 × 36 block exponential "
+        "(adopted), a fixed-order Padé exponential (small gain, not adopted); the persistent "
+        "compilation cache (the CLI's default) removes the compile from warm runs "
+        f"(benchmarks/cold_warm.py). {PERF}, 'Targets'"
+    )
+    return bound + ".", tried
+
+
+def _montecarlo(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    need = 1e6 / (c.target * 60.0)
+    rate = x["samples_per_s"]
+    bound = (
+        f"10⁶ samples in {c.target:g} min needs {need:.0f} samples/s, "
+        f"{1e6 / need:.0f} µs a sample; this run: {rate:.0f} samples/s, {1e6 / rate:.0f} µs"
+    )
+    if x.get("fine_steps_per_sample"):
+        n = x["fine_steps_per_sample"]
+        bound += (
+            f" a sample, {_ns(1 / rate / n)} per fine step of its {n}-step run (every member "
+            "has its own model, wheel profile and placement)"
+        )
+    tried = (
+        "the φ-function step (adopted: the per-member discretisation no longer computes "
+        "five Padé orders and 16 squarings of a 36 × 36 matrix under vmap), two forms of the "
+        "per-member excitation-by-map product (slower), 2 host devices (no gain on 2 cores: "
+        f"the scaling row). {PERF}, 'Targets'"
+    )
+    return bound + ".", tried
+
+
+def _robust(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    S = x["samples"]
+    bound = (
+        f"≥ {c.target:g}× needs a robust step within {fmt_s(S * x['nominal_step_s'] / c.target)}; "
+        f"this run: {fmt_s(x['robust_step_s'])}. Each part runs a forward pass (its terms) "
+        "and a reverse pass (its gradient), a nominal step's work; vmapping the parts gains "
+        "what the batch row gains"
+    )
+    tried = (
+        "per-part gradients in chunks (kept: memory per chunk); not tried: one reverse pass "
+        "through a vmap over all parts (memory grows with S), reusing the forward pass's "
+        f"residuals. {PERF}, 'Targets'"
+    )
+    return bound + ".", tried
+
+
+RULES = (
+    ("single sim vs fastest matched", _single),
+    ("fine-step cost, single simulation", _flops),
+    ("batch of 1024 differing members, per core", _batch),
+    ("reverse-mode grad vs forward", _grad),
+    ("optimisation step vs forward", _step),
+    ("cold compile", _compile),
+    ("default study, 1e+06 samples", _montecarlo),
+    ("robust step", _robust),
+)
+
+
+def annotate(cases: list[Case]) -> list[Case]:
+    """Fill `bound` and `tried` of every case with a target (see the module docstring)."""
+    for c in cases:
+        if c.target is None or c.ratio is None:
+            continue
+        rule = next((f for prefix, f in RULES if c.name.startswith(prefix)), None)
+        if rule is None:
+            c.bound = "no analysis recorded: this row met its target in the runs recorded"
+            c.tried = PERF
+            continue
+        try:
+            c.bound, c.tried = rule(c, cases)
+        except KeyError as e:  # a figure the rule reads is missing from this run
+            c.bound, c.tried = f"not computed: this run has no {e} figure", PERF
+    return cases

@@ -1,0 +1,102 @@
+"""The benchmark report's honesty: every unmet target's *bound* is computed from the figures
+of the same run, every failing row of the quoted run carries one, and the docs quote exactly
+the kept run (`benchmarks/latest.json`), so no figure is typed by hand."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from benchmarks._bounds import annotate  # noqa: E402
+from benchmarks._common import Case  # noqa: E402
+from benchmarks.quote import BEGIN, END, FILES, render  # noqa: E402
+
+LATEST = json.loads((ROOT / "benchmarks" / "latest.json").read_text())
+
+
+def _case(name, ratio, target, sense, extra, unit="x"):
+    return Case("g", name, "", "", "", ratio, target, sense=sense, unit=unit, extra=extra)
+
+
+def test_the_bounds_are_computed_from_the_figures_of_the_run():
+    """Synthetic figures in, the sentence's numbers out: change a figure and the bound
+    changes with it (none is a constant of the text)."""
+    mc = _case(
+        "default study, 1e+06 samples (extrapolated from 100000)",
+        8.33,
+        5.0,
+        "<=",
+        dict(samples_per_s=2000.0, fine_steps_per_sample=1000),
+        unit="min",
+    )
+    grad = _case(
+        "reverse-mode grad vs forward (simulator)",
+        4.0,
+        3.0,
+        "<=",
+        dict(grad_s=0.040, forward_s=0.010, grad_no_remat_s=0.070, num_steps=40000),
+    )
+    comp = _case(
+        "cold compile: simulate", 2.5, 1.0, "<=", dict(compile_s=2.5, lower_s=0.9), unit="s"
+    )
+    step = _case(
+        "optimisation step vs forward objective",
+        4.2,
+        3.0,
+        "<=",
+        dict(step_s=0.042, objective_s=0.010, grad_s=0.040),
+    )
+    annotate([mc, grad, comp, step])
+    # 10⁶ in 5 min: 3333/s = 300 µs a sample; measured 2000/s = 500 µs = 500 ns a fine step
+    for text in ("3333 samples/s", "300 µs a sample", "2000 samples/s, 500 µs", "500 ns per"):
+        assert text in mc.bound, (text, mc.bound)
+    for text in ("30.00 ms", "40.00 ms", "10.00 ms", "70.00 ms (7.00×)"):
+        assert text in grad.bound, (text, grad.bound)
+    assert "2.50 s = 0.90 s tracing and lowering + 1.60 s XLA compile" in comp.bound
+    assert "step / gradient = 1.05" in step.bound
+    mc2 = _case(mc.name, 4.0, 5.0, "<=", dict(samples_per_s=4000.0, fine_steps_per_sample=1000))
+    annotate([mc2])
+    assert "4000 samples/s, 250 µs" in mc2.bound
+    for c in (mc, grad, comp, step):
+        assert c.tried, c.name
+
+
+def test_a_row_without_an_analysis_says_so_instead_of_inventing_one():
+    c = _case("J+slip+xi vs NumPy loop (loop extrapolated)", 50.0, 100.0, ">=", {})
+    annotate([c])
+    assert c.bound.startswith("no analysis recorded")
+
+
+def test_a_missing_figure_is_named_not_raised():
+    c = _case("reverse-mode grad vs forward (simulator)", 4.0, 3.0, "<=", dict(grad_s=0.04))
+    annotate([c])
+    assert "forward_s" in c.bound and c.bound.startswith("not computed")
+
+
+def test_every_unmet_target_of_the_kept_run_has_its_bound_and_what_was_tried():
+    if not any("bound" in c for c in LATEST["cases"]):
+        pytest.fail("benchmarks/latest.json predates the bound analysis: rerun and quote it")
+    failing = [c for c in LATEST["cases"] if c["passed"] is False]
+    assert failing, "the kept run has no unmet target: this test then checks nothing"
+    for c in failing:
+        assert c["bound"] and not c["bound"].startswith(("no analysis", "not computed")), c
+        assert c["tried"], c
+
+
+def test_the_docs_quote_exactly_the_kept_run():
+    """README.md, benchmarks/README.md and docs/performance.md quote `benchmarks/latest.json`
+    through `python -m benchmarks.quote --write`; a hand edit or a stale block fails here."""
+    for path, full in FILES.items():
+        text = path.read_text()
+        a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+        assert text[a:b].strip() == render(LATEST, full=full).strip(), path
+    rendered = render(LATEST)
+    for c in LATEST["cases"]:
+        if c["passed"] is False:
+            assert c["bound"].replace("|", "\\|") in rendered
