@@ -187,6 +187,9 @@ def _robust(c: Case, cases) -> tuple[str, str]:
         "and a reverse pass (its gradient), a nominal step's work; vmapping the parts gains "
         "what the batch row gains"
     )
+    batch = _find(cases, "batch of 1024 differing members, per core")
+    if batch is not None and batch.ratio is not None:
+        bound += f" ({batch.ratio:.2f}× per core in this run)"
     tried = (
         "per-part gradients in chunks (kept: memory per chunk); not tried: one reverse pass "
         "through a vmap over all parts (memory grows with S), reusing the forward pass's "
@@ -208,7 +211,9 @@ RULES = (
 
 
 def annotate(cases: list[Case]) -> list[Case]:
-    """Fill `bound` and `tried` of every case with a target (see the module docstring)."""
+    """Fill `bound` and `tried` of every case with a target (see the module docstring).
+    Also applied by `python -m benchmarks.quote` to a run's JSON: the bounds are a function
+    of the run's figures, so quoting recomputes them from those figures."""
     for c in cases:
         if c.target is None or c.ratio is None:
             continue

@@ -108,6 +108,20 @@ def _unmet(run: dict) -> list[str]:
     return out
 
 
+def reannotate(run: dict) -> dict:
+    """The run with every case's `bound` and `tried` recomputed from its own figures
+    (`benchmarks/_bounds.py`)."""
+    from ._bounds import annotate
+    from ._common import Case
+
+    fields = set(Case.__dataclass_fields__)
+    cases = [Case(**{k: v for k, v in c.items() if k in fields}) for c in run["cases"]]
+    annotate(cases)
+    for c, d in zip(cases, run["cases"]):
+        d["bound"], d["tried"] = c.bound, c.tried
+    return run
+
+
 def replace_block(text: str, block: str) -> str:
     a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
     return text[:a] + "\n" + block + "\n" + text[b:]
@@ -119,7 +133,7 @@ def main(argv=None) -> int:
     ap.add_argument("--write", action="store_true", help="replace the block in the docs")
     ap.add_argument("--note", default=None, help="a note on the run (e.g. the machine load)")
     a = ap.parse_args(argv)
-    run = json.loads(Path(a.json).read_text())
+    run = reannotate(json.loads(Path(a.json).read_text()))
     if a.note:
         run["note"] = a.note
     if not a.write:

@@ -4,6 +4,7 @@ the kept run (`benchmarks/latest.json`), so no figure is typed by hand."""
 
 from __future__ import annotations
 
+import copy
 import json
 import sys
 from pathlib import Path
@@ -15,7 +16,7 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks._bounds import annotate  # noqa: E402
 from benchmarks._common import Case  # noqa: E402
-from benchmarks.quote import BEGIN, END, FILES, render  # noqa: E402
+from benchmarks.quote import BEGIN, END, FILES, reannotate, render  # noqa: E402
 
 LATEST = json.loads((ROOT / "benchmarks" / "latest.json").read_text())
 
@@ -100,3 +101,10 @@ def test_the_docs_quote_exactly_the_kept_run():
     for c in LATEST["cases"]:
         if c["passed"] is False:
             assert c["bound"].replace("|", "\\|") in rendered
+
+
+def test_the_kept_bounds_are_those_its_figures_give():
+    """The bounds stored with the kept run are recomputed from its figures unchanged."""
+    again = reannotate(copy.deepcopy(LATEST))
+    assert [c["bound"] for c in again["cases"]] == [c["bound"] for c in LATEST["cases"]]
+    assert [c["tried"] for c in again["cases"]] == [c["tried"] for c in LATEST["cases"]]
