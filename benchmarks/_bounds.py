@@ -112,7 +112,7 @@ def _grad(c: Case, cases) -> tuple[str, str]:
         "10-s run's residuals exceed the 32 MB budget) and the transposed block products and "
         "statistics"
     )
-    if "grad_no_remat_s" in x:
+    if x.get("grad_no_remat_s") is not None:
         nr = x["grad_no_remat_s"]
         bound += (
             f"; without rematerialisation (checkpoint=False) it took {fmt_s(nr)} "

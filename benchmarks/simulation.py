@@ -488,8 +488,10 @@ def run(quick: bool, results: dict) -> list[Case]:
     fwd = Prepared(objective, theta0)
     grad = Prepared(jax.grad(objective), theta0)
     step = Prepared(opt_step, theta0, state0)
-    grad_nr = Prepared(jax.grad(objective_nr), theta0)
-    t_fwd, t_grad, t_step, t_grad_nr = interleave([fwd, grad, step, grad_nr], rounds=5)
+    preps = [fwd, grad, step]
+    if not quick:  # the 1-s quick run stays within the memory budget: nothing to compare
+        preps.append(Prepared(jax.grad(objective_nr), theta0))
+    t_fwd, t_grad, t_step, *t_nr = interleave(preps, rounds=5)
     g = grad.out
     th1, _, val = step.out
     results["grad"] = t_grad
@@ -509,7 +511,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             extra=dict(
                 grad_s=t_grad.run_s,
                 forward_s=t_fwd.run_s,
-                grad_no_remat_s=t_grad_nr.run_s,
+                grad_no_remat_s=t_nr[0].run_s if t_nr else None,
                 num_steps=results["steps"]["num_steps"],
             ),
         )

@@ -127,19 +127,20 @@ def test_phi_step_beyond_its_range_is_nan():
 
 def test_a_step_beyond_the_exponential_range_is_a_nonfinite_member_not_an_error():
     """A contact stiffness so large that ‖A dt‖₁ exceeds the φ step's range gives NaN maps;
-    `simulate` reports the member as non-finite (`Status.NONFINITE`), and a batch with
-    such a member still returns the others (one bad member never kills a batch)."""
+    `simulate` reports the run as non-finite (`Status.NONFINITE`) instead of raising, so a
+    batch member with it is flagged like any other non-finite member (the per-member
+    status under vmap is tested in tests/test_run_limits.py)."""
     import equinox as eqx
 
     p0 = aj.thesis_orthogonal_params()
     drive = aj.constant_speed_drive(jnp.asarray([0.1, 1.2, 0.3]))
 
+    @jax.jit
     def run(K):
         p = eqx.tree_at(lambda p: p.contact_stiffness, p0, K)
         return aj.simulate(p, drive, 0.05, dt=1e-3, substeps=10, save_history=False)
 
-    Ks = jnp.stack([p0.contact_stiffness, p0.contact_stiffness * 0 + 1e16])
-    res = jax.vmap(run)(Ks)
-    assert int(res.status[0]) == int(aj.Status.OK)
-    assert int(res.status[1]) == int(aj.Status.NONFINITE)
-    assert np.isfinite(float(res.peak_displacement_m[0]))
+    ok, bad = run(p0.contact_stiffness), run(p0.contact_stiffness * 0 + 1e16)
+    assert int(ok.status) == int(aj.Status.OK)
+    assert np.isfinite(float(ok.peak_displacement_m))
+    assert int(bad.status) == int(aj.Status.NONFINITE)
