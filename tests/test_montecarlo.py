@@ -485,3 +485,21 @@ def _to_toml(d: dict) -> str:
     from atlasjax._config.platform import dumps_toml
 
     return dumps_toml(d)
+
+
+def test_simulating_chunks_on_one_cpu_device_are_capped_where_jaxlib_deadlocks(monkeypatch):
+    """On an affected jaxlib, one CPU device, a simulating chunk above `CPU_SIM_BATCH` is
+    capped with a warning that says why (chunks of 1024 of the default study deadlocked in
+    batched LAPACK calls); kinematics-only studies, small chunks and unaffected releases
+    keep the chunk the user asked for."""
+    import atlasjax._xla_workaround as xw
+
+    mesh = mr._mesh(1)
+    cap = mr.CPU_SIM_BATCH
+    monkeypatch.setattr(xw, "affected", lambda v: True)
+    with pytest.warns(RuntimeWarning, match=f"capped at {cap}: jaxlib .* deadlock"):
+        assert mr._cpu_safe_chunk(4 * cap, 1, mesh, True) == cap
+    assert mr._cpu_safe_chunk(cap, 1, mesh, True) == cap
+    assert mr._cpu_safe_chunk(4 * cap, 1, mesh, False) == 4 * cap
+    monkeypatch.setattr(xw, "affected", lambda v: False)
+    assert mr._cpu_safe_chunk(4 * cap, 1, mesh, True) == 4 * cap

@@ -78,35 +78,62 @@ def _mesh(ndev: int):
 
 #: Largest per-device batch on several XLA:CPU devices in one process (see `_cpu_safe_chunk`).
 CPU_DEVICE_BATCH = int(os.environ.get("ATLASJAX_CPU_DEVICE_BATCH", "4"))
+#: Largest batch of simulating samples on one XLA:CPU device of an affected jaxlib.
+CPU_SIM_BATCH = int(os.environ.get("ATLASJAX_CPU_SIM_BATCH", "256"))
 
 
-def _cpu_safe_chunk(chunk: int, ndev: int, mesh) -> int:
-    """Cap the chunk on several CPU devices of one process.
+def _cpu_safe_chunk(chunk: int, ndev: int, mesh, simulate: bool = True) -> int:
+    """Cap the chunk where XLA:CPU is known to deadlock (docs/montecarlo.md, "Devices").
 
-    With jax/jaxlib 0.10.2, XLA:CPU deadlocks when several host devices of one process
-    (`--xla_force_host_platform_device_count`) run the simulator concurrently with more
-    than a few samples each (observed: 16 per device hangs in the matrix exponential of
-    `discretise`, 4 per device runs). Real multi-device hosts (GPUs, one CPU device per
-    process) are not capped. Override with the environment variable
-    ATLASJAX_CPU_DEVICE_BATCH.
+    - Several host devices of one process (`--xla_force_host_platform_device_count`) running
+      the simulator concurrently with more than a few samples each (observed with jaxlib
+      0.10.2: 16 per device hangs, 4 per device runs): capped at `CPU_DEVICE_BATCH` per device
+      (environment variable ATLASJAX_CPU_DEVICE_BATCH).
+    - One CPU device of an affected jaxlib (`atlasjax._xla_workaround.affected`) simulating
+      more than `CPU_SIM_BATCH` samples per chunk: the per-member model set-up's batched
+      solves then exceed the size at which jaxlib splits a LAPACK call across XLA's thread
+      pool, and two such calls at once wait for each other for ever (observed with the
+      default study, jaxlib 0.10.2: chunks of 1024 hung in 8 of 10 runs, and in 2 of 4 runs
+      with the former block-exponential discretisation, the main thread in
+      `BlockUntilReady`, two pool threads in `lapack_dtrsm_ffi` → `ParallelBatchMap` →
+      `BlockingCounter::Wait`; chunks of 256 ran every time). Capped at `CPU_SIM_BATCH`
+      (environment variable ATLASJAX_CPU_SIM_BATCH).
+
+    GPUs and one CPU device per process (several processes) are otherwise not capped; the
+    results do not depend on the chunk size (tested).
     """
+    import warnings
+
+    import jaxlib
+
+    from .._xla_workaround import affected
+
     devs = list(mesh.devices.flat)
     local = [d for d in devs if d.process_index == jax.process_index()]
-    if len(local) <= 1 or devs[0].platform != "cpu":
+    if devs[0].platform != "cpu":
         return chunk
-    cap = CPU_DEVICE_BATCH * ndev
-    if chunk > cap:
-        import warnings
-
-        warnings.warn(
-            f"chunk_size {chunk} capped at {cap} ({CPU_DEVICE_BATCH} per device): XLA:CPU can "
-            "deadlock running several host devices of one process concurrently with larger "
-            "batches (docs/montecarlo.md); results do not depend on the chunk size.",
-            RuntimeWarning,
-            stacklevel=3,
+    if len(local) <= 1:
+        if not (simulate and affected(jaxlib.__version__)) or chunk <= CPU_SIM_BATCH * ndev:
+            return chunk
+        cap, why = CPU_SIM_BATCH * ndev, (
+            f"jaxlib {jaxlib.__version__} can deadlock in batched LAPACK calls of more "
+            f"than about {CPU_SIM_BATCH} simulating samples on one CPU device"
         )
-        return cap
-    return chunk
+    else:
+        cap = CPU_DEVICE_BATCH * ndev
+        if chunk <= cap:
+            return chunk
+        why = (
+            "XLA:CPU can deadlock running several host devices of one process concurrently "
+            f"with more than {CPU_DEVICE_BATCH} samples per device"
+        )
+    warnings.warn(
+        f"chunk_size {chunk} capped at {cap}: {why} (docs/montecarlo.md); results do not "
+        "depend on the chunk size.",
+        RuntimeWarning,
+        stacklevel=3,
+    )
+    return cap
 
 
 def _chunk_body(model, scenario, key_data, indices):
@@ -289,7 +316,7 @@ def run_montecarlo(
         len(jax.devices()) if jax.process_count() > 1 else jax.local_device_count()
     )
     mesh = _mesh(ndev)
-    chunk = _cpu_safe_chunk(int(config.chunk_size), ndev, mesh)
+    chunk = _cpu_safe_chunk(int(config.chunk_size), ndev, mesh, bool(scenario.simulate))
     chunk_pad = -(-chunk // ndev) * ndev
     host = jax.process_index() == 0
     # replicated inputs as host arrays: valid on one or many processes
