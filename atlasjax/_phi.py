@@ -20,7 +20,7 @@ Why not `jax.scipy.linalg.expm` of the block matrix: under `vmap` (every Monte C
 batch member has its own model) its `switch` over five Padé orders and its conditional
 squarings become selects, so each member computes all five Padé approximants and all 16
 squarings of a 36 × 36 matrix (about 36 products of 36 × 36, ≈ 970 products of 12 × 12),
-against 13 + 3·s products of 12 × 12 here (s ≈ 11 for the Monte Carlo study's step). The
+against 14 + 3·s products of 12 × 12 here (s ≈ 11 for the Monte Carlo study's step). The
 result agrees with SciPy's `expm` of the block matrix to ~1e-14 (tests/test_phi.py).
 
 Pure, jit/vmap-able, differentiable in both modes (a `scan` over the doublings, each a

@@ -146,6 +146,11 @@ def _compile(c: Case, cases) -> tuple[str, str]:
             f" = {x['lower_s']:.2f} s tracing and lowering + "
             f"{x['compile_s'] - x['lower_s']:.2f} s XLA compile"
         )
+    bound += (
+        ". The program holds the model set-up, the rigid path and the blocked pass, whose "
+        "doubling levels and block matrices are unrolled at trace time (a gradient also holds "
+        "the rematerialised forward and the transposed pass)"
+    )
     tried = (
         "the φ-function step in N × N arithmetic instead of the 36 × 36 block exponential "
         "(adopted), a fixed-order Padé exponential (small gain, not adopted); the persistent "
