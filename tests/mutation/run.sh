@@ -29,6 +29,7 @@ case "$MOD" in
   _wheel_shape) TESTS="tests/test_wheel_shape.py tests/test_unequal_wheels.py tests/test_simulate.py::test_members_last_profile_matches_profile_value_rate" ;;
   _montecarlo/model) TESTS="tests/test_tolerance_model.py tests/test_montecarlo.py" ;;
   _vibration)  TESTS="tests/test_vibration_inputs.py tests/test_coupled.py tests/test_rolling_inertia.py tests/test_reference_scipy.py tests/test_simulate.py::test_printed_and_kinematic_forcing_agree_for_smooth_profile tests/test_simulate.py::test_printed_eq_3_3_forcing_reproduces_notes_prototype" ;;
+  _phi)        TESTS="tests/test_phi.py" ;;
   _simulate)   TESTS="tests/test_simulate.py tests/test_blocked_recurrence.py tests/test_run_limits.py tests/test_rolling_rate.py tests/test_reference_scipy.py" ;;
   *) echo "no test mapping for $MOD (edit tests/mutation/run.sh)" >&2; exit 2 ;;
 esac
