@@ -20,7 +20,7 @@ Why not `jax.scipy.linalg.expm` of the block matrix: under `vmap` (every Monte C
 batch member has its own model) its `switch` over five Padé orders and its conditional
 squarings become selects, so each member computes all five Padé approximants and all 16
 squarings of a 36 × 36 matrix (about 36 products of 36 × 36, ≈ 970 products of 12 × 12),
-against 14 + 3·s products of 12 × 12 here (s ≈ 11 for the Monte Carlo study's step). The
+against 13 + 3·s products of 12 × 12 here (s ≈ 11 for the Monte Carlo study's step). The
 result agrees with SciPy's `expm` of the block matrix to ~1e-14 (tests/test_phi.py).
 
 Pure, jit/vmap-able, differentiable in both modes (a `scan` over the doublings, each a
@@ -61,9 +61,9 @@ def phi_step(A, h):
     X = A * h0
     eye = jnp.eye(n, dtype=A.dtype)
     # Taylor: Φ = Σ X^k/k!, φ₁ = Σ X^k/(k+1)!, φ₂ = Σ X^k/(k+2)!
-    phi0, phi1, phi2 = eye, eye, eye * 0.5
-    P = eye
-    for k in range(1, DEGREE + 1):
+    P = X
+    phi0, phi1, phi2 = eye + X, eye + X / 2.0, eye * 0.5 + X / 6.0
+    for k in range(2, DEGREE + 1):
         P = P @ X
         phi0 = phi0 + P / math.factorial(k)
         phi1 = phi1 + P / math.factorial(k + 1)
