@@ -22,6 +22,7 @@ independent scipy implementation (atlasjax/_reproduce/_scipy_reference.py) cross
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 
 import diffrax
@@ -269,9 +270,8 @@ def _rigid_speed_path(params, maps, drive, q0, H, n_macro):
     a = jax.vmap(drive.platform_force)(ts) / params.total_mass
     Om_mid = jax.vmap(drive.wheel)(ts[:-1] + 0.5 * H) @ maps.J.T
 
-    # attitude: q_{k+1} = exp(½ H Ω_mid,k) ∘ q_k (exponential midpoint), i.e. the running
-    # product E_k ∘ … ∘ E_0 ∘ q0 — an associative scan (log-depth, vectorised), whose reverse
-    # pass is a few large operations instead of one small step per macro step
+    # attitude: q_{k+1} = exp(½ H Ω_mid,k) ∘ q_k (exponential midpoint), the running
+    # product E_k ∘ … ∘ E_0 ∘ q0
     qs = _attitude_path(q0, Om_mid, H)
     q = jnp.concatenate([q0[None], qs], 0)
     lam = jax.vmap(
@@ -282,17 +282,21 @@ def _rigid_speed_path(params, maps, drive, q0, H, n_macro):
     return _Macro(ts, q, Om, th, w, lam, a, Rl, Vl)
 
 
-@jax.jit
 def _attitude_path(q0, Om_mid, H):
-    """q_1..q_n of q_{k+1} = exp(½ H Ω_mid,k) ∘ q_k by an associative scan, normalised.
-    Jitted so that eager callers compile its log-depth graph once, not op by op."""
-    E = quat_exp(0.5 * H * Om_mid)
-    P = jax.lax.associative_scan(lambda a, b: quat_mul(b, a), E)
-    qs = quat_mul(P, q0)
+    """q_1..q_n of q_{k+1} = exp(½ H Ω_mid,k) ∘ q_k, normalised: a sequential scan of the
+    products. (An associative scan, log-depth, was replaced: on CPU, for 1000 steps, it
+    compiled in 0.72 s against 0.12 s and its gradient in 2.65 s against 0.29 s, and ran
+    slower: 81 against 74 µs, gradient 207 against 161 µs; results agree to 1.2e-15.)"""
+
+    def step(q, e):
+        q = quat_mul(e, q)
+        return q, q
+
+    qs = jax.lax.scan(step, q0, quat_exp(0.5 * H * Om_mid))[1]
     return qs / safe_norm(qs)[:, None]
 
 
-def simulate(
+def _simulate(
     params: PlatformParams,
     drive: Drive,
     t1: float,
@@ -314,6 +318,8 @@ def simulate(
     - `params`: `PlatformParams`; `drive`: `Drive`.
     - `t1`, `dt` [s], `substeps`: Python numbers (they fix the scan lengths: changing them
       recompiles). The vibration step is `dt`; the rigid part steps every `substeps`·dt.
+      Each call is compiled as one program, cached on the array shapes and these and the
+      other keyword options (`progress` by identity); under an outer `jit` it is inlined.
     - `save_history`: keep a `Trajectory` sampled every macro step (off for batches).
     - `smooth_p`: exponent of the smooth peak (a time-averaged p-norm, ≤ the true peak).
     - `X0`: initial reduced vibration state (default: rest in static equilibrium).
@@ -348,8 +354,6 @@ def simulate(
     half the machine's (`_limits.py`; the message names `t1` and the estimate), before
     anything is compiled.
     """
-    if not (isinstance(t1, (int, float)) and isinstance(dt, (int, float))):
-        raise ValueError("`t1` and `dt` must be Python numbers (they fix the number of steps).")
     if not (math.isfinite(t1) and math.isfinite(dt)) or t1 <= 0 or dt <= 0:
         raise ValueError(f"time span must be non-empty and forward: got t1={t1}, dt={dt}.")
     if dt > t1:
@@ -694,6 +698,29 @@ def simulate(
     )
 
 
+#: The keyword options of `simulate` that fix the compiled program (hashable, static).
+_STATIC_OPTIONS = (
+    "t1", "dt", "substeps", "save_history", "smooth_p", "unroll", "checkpoint", "progress",
+    "recurrence",
+)  # fmt: skip
+_simulate_jit = jax.jit(_simulate, static_argnames=_STATIC_OPTIONS)
+
+
+_DEFAULT_DT = inspect.signature(_simulate).parameters["dt"].default
+
+
+@functools.wraps(_simulate)
+def simulate(params, drive, t1, **options):
+    # One compiled program per (shapes, static options), cached: an eager call compiles the
+    # whole run once instead of dispatching its glue operation by operation (a first 0.3-s
+    # run on 2 cores: 16 s against 4.2 s), and a repeated call compiles nothing. Under an
+    # outer jit/vmap/grad the inner jit is inlined: the numbers are the same.
+    dt = options.get("dt", _DEFAULT_DT)
+    if not (isinstance(t1, (int, float)) and isinstance(dt, (int, float))):
+        raise ValueError("`t1` and `dt` must be Python numbers (they fix the number of steps).")
+    return _simulate_jit(params, drive, t1, **options)
+
+
 def _roller_pass_rate(w, num_rollers):
     """max over the wheels (and leading axes) of nᵢ |ωᵢ| [rad/s]: 2π × the fastest roller
     pass. A diagnostic (it sets `Status.UNRESOLVED`): no gradient flows through it."""
@@ -713,9 +740,12 @@ def _rate_statistics(traj) -> dict:
     dev = jnp.where(moving, jax.vmap(safe_norm)(Om_roll - Om_kin) / den, 0.0)
     ratio = jnp.where(moving, jax.vmap(safe_norm)(Om_roll) / den, 1.0)
     kin_norm = safe_norm(mean_kin)
+    # the mean of the difference, not the difference of the means: no cancellation, and
+    # exactly 0 when the two rates are equal sample by sample (two separate reductions may
+    # be compiled into differently vectorised loops and differ in the last bit)
     err = jnp.where(
         kin_norm > 0.0,
-        safe_norm(mean_roll - mean_kin) / jnp.where(kin_norm > 0, kin_norm, 1.0),
+        safe_norm(jnp.mean(Om_roll - Om_kin, 0)) / jnp.where(kin_norm > 0, kin_norm, 1.0),
         0.0,
     )
     return dict(

@@ -688,7 +688,14 @@ def test_progress_callback_reports_macro_steps_without_changing_results(recurren
     jax.block_until_ready(r.peak_displacement_m)
     jax.effects_barrier()
     r0 = _sim(p, d, 0.5, **kw)
-    assert float(r.peak_displacement_m) == float(r0.peak_displacement_m)
+    if recurrence == "sequential":
+        assert float(r.peak_displacement_m) == float(r0.peak_displacement_m)
+    else:
+        # the callback is an operation of the compiled program: at XLA's default level the
+        # blocked pass's products fuse differently around it, 2 ulp apart measured
+        # (4.665257875763892e-4 against ...944); at -O0 and on the sequential scan, equal
+        assert float(r.peak_displacement_m) == pytest.approx(float(r0.peak_displacement_m),
+                                                             rel=2e-15, abs=0)  # fmt: skip
     if recurrence == "sequential":  # 50 macro steps: every step reported, ending at 50 of 50
         assert sorted(calls) == [(k, 50) for k in range(1, 51)]
     else:  # 500 fine steps make one chunk of the blocked pass: one report, at the end
