@@ -387,6 +387,48 @@ def test_flags_override_the_file(tmp_path):
     assert opt.steps == 4
 
 
+# ---------------------------------------------------------------------------- layering
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _imports(path: Path) -> set[str]:
+    """Absolute names of the modules a file imports (relative imports resolved)."""
+    import ast
+
+    pkg = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1])
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = pkg.rsplit(".", node.level - 1)[0] if node.level else ""
+            mod = ".".join(x for x in (base, node.module or "") if x)
+            out |= {mod} | {f"{mod}.{a.name}" for a in node.names}
+    return out
+
+
+def test_the_library_never_imports_the_cli_and_the_scripts_use_the_public_api():
+    """Layering: no module of the library outside `atlasjax/cli/` (and the `python -m`
+    entry point) imports `atlasjax.cli`; the `optimize/` scripts import `atlasjax` only, no
+    private module."""
+
+    def offending(paths, prefix):
+        return {
+            str(p.relative_to(ROOT)): hits
+            for p in paths
+            if (hits := sorted(m for m in _imports(p) if m.startswith(prefix)))
+        }
+
+    lib = [p for p in (ROOT / "atlasjax").rglob("*.py") if "cli" not in p.relative_to(ROOT).parts]
+    lib = [p for p in lib if p.name != "__main__.py"]
+    assert len(lib) > 40
+    assert offending(lib, "atlasjax.cli") == {}
+    scripts = list((ROOT / "optimize").glob("*.py"))
+    assert scripts and offending(scripts, "atlasjax.") == {}
+    # the check sees an upward import where there is one (the entry point's)
+    assert offending([ROOT / "atlasjax" / "__main__.py"], "atlasjax.cli")
+
+
 # ---------------------------------------------------------------------------- status
 def test_one_status_enum_for_every_layer():
     S = aj.Status
