@@ -101,10 +101,12 @@ def main(argv=None) -> int:
     total = time.perf_counter() - t0
     annotate(cases)
     mode = "quick" if args.quick else "full"
+    xla_flags = os.environ.get("XLA_FLAGS", "")
     print(
         f"atlasjax {atlasjax.__version__} benchmarks ({mode}), jax {jax.__version__}, "
         f"{jax.devices()[0].platform} x{jax.device_count()}, {os.cpu_count()} cores, "
         f"total {total:.0f} s"
+        + (f"\nXLA_FLAGS={xla_flags}: not the default compilation" if xla_flags else "")
     )
     print(_table(cases))
     npass = sum(c.passed is True for c in cases)
@@ -121,6 +123,7 @@ def main(argv=None) -> int:
                     platform=platform.platform(),
                     cpu_count=os.cpu_count(),
                     devices=[str(d) for d in jax.devices()],
+                    xla_flags=xla_flags,
                     cases=[c.to_dict() for c in cases],
                     errors=errors,
                 ),

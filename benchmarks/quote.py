@@ -69,6 +69,10 @@ def render(run: dict, source: str = "benchmarks/latest.json", full: bool = True)
     """The Markdown block quoted by the docs: one row per case of the run."""
     if run.get("mode") != "full":
         raise ValueError("quote a full run (python -m benchmarks --json FILE), not --quick")
+    if run.get("xla_flags"):
+        raise ValueError(
+            f"quote a run at the default compilation, not XLA_FLAGS={run['xla_flags']!r}"
+        )
     lines = [
         f"Latest full run (`{source}`: atlasjax {run['atlasjax']}, jax {run['jax']}, "
         f"{run['cpu_count']} cores, {run['total_s']:.0f} s"

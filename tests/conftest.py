@@ -7,6 +7,17 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 # tests/test_config.py, runs the CLI in a subprocess with a fresh cache folder)
 os.environ.setdefault("ATLASJAX_NO_COMPILE_CACHE", "1")
 
+# The test programs are compiled with LLVM's lowest optimisation level. The suite is
+# compile-bound (most programs run for milliseconds and compile for seconds): level 0 cut
+# the whole run by 18 % on 2 cores (930 -> 765 s) and a single simulation's compile from
+# 5.8 to 3.6 s. It changes the machine code XLA emits, not the HLO program or its
+# operations, and every tolerance in the suite holds at both levels (both were run in full);
+# set ATLASJAX_TEST_XLA_OPT=default to compile as users do.
+if os.environ.get("ATLASJAX_TEST_XLA_OPT", "0") != "default":
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
+    ).strip()
+
 import tempfile  # noqa: E402
 
 # One persistent compilation cache for the whole run, shared by the xdist workers (they
@@ -54,3 +65,18 @@ def tree_allclose(a, b, *, rtol=None, atol=None):
 @pytest.fixture
 def allclose():
     return tree_allclose
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under xdist (`--dist loadgroup`), tests are spread over the workers one by one, so
+    that the heaviest file does not run alone at the end (with whole files as units, the
+    2-core run spent minutes on test_simulate.py with one worker idle); the tests that share
+    a module-scoped fixture (the reduced reproduction report, the Monte Carlo reference
+    runs, ...) stay on one worker, so each such fixture is computed once."""
+    for item in items:
+        defs = getattr(item, "_fixtureinfo", None)
+        defs = {} if defs is None else defs.name2fixturedefs
+        if any(
+            d and d[-1].scope == "module" and d[-1].baseid.endswith(".py") for d in defs.values()
+        ):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))

@@ -108,3 +108,13 @@ def test_the_kept_bounds_are_those_its_figures_give():
     again = reannotate(copy.deepcopy(LATEST))
     assert [c["bound"] for c in again["cases"]] == [c["bound"] for c in LATEST["cases"]]
     assert [c["tried"] for c in again["cases"]] == [c["tried"] for c in LATEST["cases"]]
+
+
+def test_only_a_full_run_at_the_default_compilation_is_quoted():
+    """A quick run, or one compiled with XLA_FLAGS (the CI smoke runs at LLVM -O0), is
+    refused: its speeds are not the product's."""
+    with pytest.raises(ValueError, match="not --quick"):
+        render({**LATEST, "mode": "quick"})
+    with pytest.raises(ValueError, match="default compilation"):
+        render({**LATEST, "xla_flags": "--xla_backend_optimization_level=0"})
+    assert render({**LATEST, "xla_flags": ""}) == render(LATEST)

@@ -154,38 +154,44 @@ def test_blocked_pass_equals_sequential_scan(name):
     assert float(a.peak_displacement_m) > 0.0
 
 
-def test_blocked_gradients_and_forward_mode_equal_sequential():
-    """Reverse-mode gradient (residuals stored and per-chunk remat) and forward-mode
-    derivative of an objective of the statistics, w.r.t. (log K, log C, η)."""
-    base = aj.thesis_orthogonal_params(contact_damping=8500.0)
-    drive = aj.constant_speed_drive(W)
+def _objective(x, rec, checkpoint=False):
+    """An objective of the statistics of one run, of x = (log K, log C, η)."""
+    p = eqx.tree_at(
+        lambda q: (q.contact_stiffness, q.contact_damping, q.shape.roundness),
+        aj.thesis_orthogonal_params(contact_damping=8500.0),
+        (188208.0 * jnp.exp(x[0]) * jnp.ones(3), 8500.0 * jnp.exp(x[1]) * jnp.ones(3),
+         x[2] * jnp.ones(3)),
+    )  # fmt: skip
+    r = aj.simulate(p, aj.constant_speed_drive(W), 0.3, dt=1e-3, substeps=10,
+                    save_history=False, recurrence=rec, checkpoint=checkpoint)  # fmt: skip
+    return r.smooth_peak_elastic_m * 1e4 + 1e-3 * r.required_preload_n + r.peak_displacement_m * 1e3
 
-    def f(x, rec, checkpoint=False):
-        p = eqx.tree_at(
-            lambda q: (q.contact_stiffness, q.contact_damping, q.shape.roundness),
-            base,
-            (188208.0 * jnp.exp(x[0]) * jnp.ones(3), 8500.0 * jnp.exp(x[1]) * jnp.ones(3),
-             x[2] * jnp.ones(3)),
-        )  # fmt: skip
-        r = aj.simulate(p, drive, 0.3, dt=1e-3, substeps=10, save_history=False,
-                        recurrence=rec, checkpoint=checkpoint)  # fmt: skip
-        return (
-            r.smooth_peak_elastic_m * 1e4
-            + 1e-3 * r.required_preload_n
-            + r.peak_displacement_m * 1e3
-        )
 
-    x0 = jnp.array([0.1, -0.2, 0.4485])
-    g_seq = jax.jit(jax.grad(lambda x: f(x, "sequential")))(x0)
-    g_blk = jax.jit(jax.grad(lambda x: f(x, "blocked")))(x0)
-    g_rem = jax.jit(jax.grad(lambda x: f(x, "blocked", True)))(x0)
+X0_GRAD = (0.1, -0.2, 0.4485)
+
+
+def test_blocked_gradients_equal_sequential():
+    """Reverse-mode gradient of the blocked pass (residuals stored) = the sequential scan's."""
+    x0 = jnp.array(X0_GRAD)
+    g_seq = jax.jit(jax.grad(lambda x: _objective(x, "sequential")))(x0)
+    g_blk = jax.jit(jax.grad(lambda x: _objective(x, "blocked")))(x0)
     assert bool(jnp.all(jnp.isfinite(g_seq))) and float(jnp.min(jnp.abs(g_seq))) > 1e-8
     np.testing.assert_allclose(g_blk, g_seq, rtol=1e-9)
+
+
+# -m slow (2 more gradient compiles, ~15 s): per-chunk remat and forward mode reuse the
+# blocked chunk function that the default run differentiates above
+@pytest.mark.slow
+def test_blocked_remat_and_forward_mode_equal_the_stored_gradient():
+    """Per-chunk rematerialisation gives the stored-residual gradient to 1e-12, and forward
+    mode the same directional derivative (accumulated in another order) to 1e-9."""
+    x0 = jnp.array(X0_GRAD)
+    g_blk = jax.jit(jax.grad(lambda x: _objective(x, "blocked")))(x0)
+    g_rem = jax.jit(jax.grad(lambda x: _objective(x, "blocked", True)))(x0)
     np.testing.assert_allclose(g_rem, g_blk, rtol=1e-12)
     v = jnp.array([0.3, -1.0, 0.5])
-    d_blk = jax.jit(lambda y: jax.jvp(lambda x: f(x, "blocked"), (y,), (v,))[1])(x0)
-    # forward and reverse mode: the same derivative accumulated in other orders
-    assert float(d_blk) == pytest.approx(float(g_seq @ v), rel=1e-9)
+    d_blk = jax.jit(lambda y: jax.jvp(lambda x: _objective(x, "blocked"), (y,), (v,))[1])(x0)
+    assert float(d_blk) == pytest.approx(float(g_blk @ v), rel=1e-9)
 
 
 def test_blocked_pass_does_not_retrace_and_rejects_unknown_recurrence():
