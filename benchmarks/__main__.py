@@ -66,6 +66,7 @@ def main(argv=None) -> int:
     from . import kinematics, montecarlo, robust, simulation
     from ._bounds import annotate
     from ._common import Case
+    from .quote import nondefault_flags
 
     only = None if args.only is None else set(args.only.split(","))
     t0 = time.perf_counter()
@@ -106,7 +107,11 @@ def main(argv=None) -> int:
         f"atlasjax {atlasjax.__version__} benchmarks ({mode}), jax {jax.__version__}, "
         f"{jax.devices()[0].platform} x{jax.device_count()}, {os.cpu_count()} cores, "
         f"total {total:.0f} s"
-        + (f"\nXLA_FLAGS={xla_flags}: not the default compilation" if xla_flags else "")
+        + (
+            f"\nXLA_FLAGS={xla_flags}: not the default compilation"
+            if nondefault_flags(xla_flags)
+            else ""
+        )
     )
     print(_table(cases))
     npass = sum(c.passed is True for c in cases)

@@ -25,6 +25,17 @@ FILES = {
 }
 
 
+#: The flag that importing atlasjax adds to XLA_FLAGS on the jaxlib releases with the batched
+#: LAPACK deadlock (atlasjax/_xla_workaround.py; a test checks the two agree): part of the
+#: product's default compilation, so a run that carries only it is quoted.
+GUARD_FLAG = "--xla_cpu_enable_concurrency_optimized_scheduler=false"
+
+
+def nondefault_flags(flags: str | None) -> str:
+    """The XLA flags of a run other than atlasjax's own guard ("" at the default)."""
+    return " ".join(f for f in (flags or "").split() if f != GUARD_FLAG)
+
+
 def _ratio(c) -> str:
     if c["ratio"] is None:
         return c["ours"] if c["unit"] == "s" else "-"
@@ -69,7 +80,7 @@ def render(run: dict, source: str = "benchmarks/latest.json", full: bool = True)
     """The Markdown block quoted by the docs: one row per case of the run."""
     if run.get("mode") != "full":
         raise ValueError("quote a full run (python -m benchmarks --json FILE), not --quick")
-    if run.get("xla_flags"):
+    if nondefault_flags(run.get("xla_flags")):
         raise ValueError(
             f"quote a run at the default compilation, not XLA_FLAGS={run['xla_flags']!r}"
         )

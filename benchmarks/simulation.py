@@ -147,8 +147,14 @@ def member_fn(p0, t1, dt, substeps, recurrence="sequential", checkpoint="auto"):
 
     def member(theta):
         return aj.simulate(
-            params(theta), drive, t1, dt=dt, substeps=substeps, save_history=False,
-            recurrence=recurrence, checkpoint=checkpoint,
+            params(theta),
+            drive,
+            t1,
+            dt=dt,
+            substeps=substeps,
+            save_history=False,
+            recurrence=recurrence,
+            checkpoint=checkpoint,
         )
 
     return member

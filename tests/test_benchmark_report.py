@@ -118,3 +118,35 @@ def test_only_a_full_run_at_the_default_compilation_is_quoted():
     with pytest.raises(ValueError, match="default compilation"):
         render({**LATEST, "xla_flags": "--xla_backend_optimization_level=0"})
     assert render({**LATEST, "xla_flags": ""}) == render(LATEST)
+    # atlasjax's own deadlock guard, which importing it adds on affected jaxlib releases, is
+    # the product's default compilation: a run that carries only it is quoted
+    from atlasjax._xla_workaround import FLAG
+    from benchmarks.quote import GUARD_FLAG
+
+    assert GUARD_FLAG == FLAG
+    assert render({**LATEST, "xla_flags": FLAG}) == render({**LATEST, "xla_flags": ""})
+    with pytest.raises(ValueError, match="default compilation"):
+        render({**LATEST, "xla_flags": FLAG + " --xla_backend_optimization_level=0"})
+
+
+def test_the_cold_warm_table_quotes_exactly_the_kept_run():
+    """benchmarks/README.md quotes `benchmarks/cold_warm.json` through
+    `python -m benchmarks.cold_warm --write`; every verdict there follows from the times of
+    that run (warm / cold against the target), and a run compiled with XLA_FLAGS is refused."""
+    from benchmarks import cold_warm
+
+    kept = json.loads(cold_warm.KEPT.read_text())
+    text = cold_warm.QUOTED_IN.read_text()
+    a, b = text.index(cold_warm.BEGIN) + len(cold_warm.BEGIN), text.index(cold_warm.END)
+    assert text[a:b].strip() == cold_warm.render(kept).strip()
+    assert "optimize" in kept["commands"]
+    for name, r in kept["commands"].items():
+        assert r["warm_over_cold"] == pytest.approx(r["warm_s"] / r["cold_s"], rel=1e-12)
+        if name in cold_warm.TARGETS:
+            assert r["passed"] == (r["warm_s"] / r["cold_s"] <= cold_warm.TARGETS[name])
+    # the verdict is read from the run, not from the text: flip it and the quote changes
+    flipped = copy.deepcopy(kept)
+    flipped["commands"]["optimize"]["passed"] = not kept["commands"]["optimize"]["passed"]
+    assert cold_warm.render(flipped) != cold_warm.render(kept)
+    with pytest.raises(ValueError, match="XLA_FLAGS"):
+        cold_warm.render({**kept, "meta": {**kept["meta"], "xla_flags": "--xla_cpu_x=1"}})
