@@ -11,8 +11,8 @@ kink times are known and are passed as `jump_ts` so the solver restarts there.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -25,6 +25,9 @@ from ._quaternion import quat_derivative
 from ._simulate import Drive
 from ._vibration import build_linear_model, equilibrium_state, outputs, state_space
 from ._wheel_shape import excitation, kink_angles, radius_profile
+
+if TYPE_CHECKING:  # imported where used: diffrax costs 0.4 s of every command's start
+    import diffrax
 
 
 class ReferenceResult(eqx.Module):
@@ -104,6 +107,8 @@ def simulate_reference(
     jump_ts=None,
 ) -> ReferenceResult:
     """Tight-tolerance diffrax solve of the whole model; peaks from samples every `save_dt`."""
+    import diffrax
+
     lay = params.layout
     model = build_linear_model(params)
     ss = state_space(model)

@@ -25,7 +25,6 @@ import functools
 import inspect
 import math
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -393,6 +392,8 @@ def _simulate(
     maps = _RigidMaps(jacobian(lay), N0, traction_map(params))
     scale = excitation_scale(params)
     A_rows = constraint_rows(lay)
+    import diffrax  # here, not at the top: diffrax costs 0.4 s of every command's start
+
     term = diffrax.ODETerm(rigid_vector_field)
     solver = diffrax.Tsit5()
     args = (params, drive)

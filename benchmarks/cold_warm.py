@@ -181,17 +181,17 @@ def render(run: dict) -> str:
         verdicts.append(
             "Where the warm `optimize` spends its {:.1f} s (from its own result.json): {:.1f} s "
             "starting the interpreter, importing and writing the outputs, {:.1f} s building "
-            "the study, {:.1f} s in the first call (tracing and lowering the vmapped loss "
-            "gradient, loading its compiled program: the persistent cache skips XLA's "
-            "compilation, not JAX's tracing), {:.1f} s in the other optimiser steps and {:.1f} "
-            "s in the before/after traces and the plots (cold: first call {:.1f} s).".format(
+            "the study, {:.1f} s in the first call (loading the kept traced loss gradient and "
+            "its compiled program; the cold run traces, lowers and compiles it: {:.1f} s), "
+            "{:.1f} s in the other optimiser steps and {:.1f} s in the before/after traces "
+            "and the plots.".format(
                 r["warm_s"],
                 split["outside"],
                 split["setup"],
                 split["first_call"],
+                r["cold_split_s"]["first_call"],
                 split["steps"],
                 split["plots"],
-                r["cold_split_s"]["first_call"],
             )
         )
         t = r.get("target_warm_over_cold")

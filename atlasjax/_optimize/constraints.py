@@ -45,6 +45,7 @@ import numpy as np
 
 from .._kinematics import constraint_rows, no_slip_condition
 from .._params import PlatformParams
+from .._trace_cache import cached_jit
 from .design import DesignSpace
 
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)
@@ -131,7 +132,18 @@ def violations(params: PlatformParams, constraints: Constraints, gravity=None) -
     return out
 
 
-_violations_jit = jax.jit(violations, static_argnums=(1,))
+_violation_programs = {}
+
+
+def _violations_jit(params: PlatformParams, constraints: Constraints) -> dict:
+    """`violations` as one compiled call per `constraints` (kept across processes with the
+    persistent cache on: `cached_jit`)."""
+    fn = _violation_programs.get(constraints)
+    if fn is None:
+        fn = _violation_programs[constraints] = cached_jit(
+            lambda q: violations(q, constraints), name="constraint-violations", closure=constraints
+        )
+    return fn(params)
 
 
 def _static_normal(params, F):

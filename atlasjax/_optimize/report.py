@@ -103,6 +103,7 @@ def vibration_traces(problem, res, cfg):
 
     from .._kinematics import inverse_kinematics
     from .._simulate import constant_speed_drive, simulate
+    from .._trace_cache import cached_jit
 
     duty = problem.objective.duty
     t1 = float(cfg["optimize"]["duty_cycle"].get("trace_t_end_s", 1.0))
@@ -124,7 +125,9 @@ def vibration_traces(problem, res, cfg):
         d = r.trajectory.displacement
         return r.trajectory.ts, jnp.sqrt(jnp.sum(d * d, -1)), r.peak_displacement_m
 
-    trace = jax.jit(jax.vmap(one, in_axes=(None, 0)))
+    # `one` reads exactly `phase`, `t1` and the duty cycle's step and smoothing
+    closure = (phase, t1, duty.dt, duty.smooth_p)
+    trace = cached_jit(jax.vmap(one, in_axes=(None, 0)), name="vibration-traces", closure=closure)
     space = problem.space
     p0 = space.to_params(space.initial_vector())
     out = {}

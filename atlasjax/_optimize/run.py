@@ -34,6 +34,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from .._trace_cache import cached_jit, check_once
 from .constraints import Constraints, check_feasible, penalty
 from .design import DesignSpace
 from .objectives import Objective
@@ -131,10 +132,21 @@ class Problem:
         self.objective = objective
         self.constraints = constraints if constraints is not None else Constraints()
         check_feasible(space, self.constraints)
-        # structural errors of the terms (wrong wheel count, n = 3 slip, ...) at trace time:
-        jax.eval_shape(lambda x: objective.evaluate(space.to_params(x)), space.initial_vector())
+        # structural errors of the terms (wrong wheel count, n = 3 slip, ...) at trace time
+        # (a pass is remembered with the persistent cache on: `check_once`)
+        check_once(
+            lambda x: objective.evaluate(space.to_params(x)),
+            space.initial_vector(),
+            name="objective-structure",
+            closure=(space, objective),
+        )
         self.term_names = objective.names
-        self._vg = jax.jit(jax.vmap(jax.value_and_grad(self.loss, has_aux=True), in_axes=(0, None)))
+        vg = jax.vmap(jax.value_and_grad(self.loss, has_aux=True), in_axes=(0, None))
+        if type(self) is Problem:  # `loss` reads exactly these (a subclass may read more)
+            closure = (self.space, self.objective, self.constraints, self.term_names)
+            self._vg = cached_jit(vg, name="optimize-value-and-grad", closure=closure)
+        else:
+            self._vg = jax.jit(vg)
         self._scales = None
 
     def loss(self, x, coeffs):

@@ -1,0 +1,230 @@
+"""Traced programs kept across processes (`jax.export`), beside the persistent compilation
+cache.
+
+JAX's persistent compilation cache skips XLA's compilation on a second run, not JAX's
+tracing and lowering, which it needs to compute the cache key. For the optimiser's vmapped
+loss gradient of the flagship study those are about 4 s of a warm 13-s run.
+`cached_jit(fn, name=..., closure=...)` behaves as `jax.jit(fn)`; when the persistent
+compilation cache is on (the CLI's default), it also keeps the *traced* program, exported
+with `jax.export` to `<cache dir>/atlasjax-traced/`, and a later process deserialises it
+instead of tracing `fn` (the compiled program then comes from the compilation cache).
+
+**The key** of a kept program is a SHA-256 of
+
+- the source of every module of the installed atlasjax and the versions of Python, jax,
+  jaxlib, numpy, equinox, optax and diffrax (any code change is a miss);
+- the JAX settings that change a trace (x64, dtype and rank promotion, default matmul
+  precision, the backend);
+- `name`, the arguments' tree structure, shapes and dtypes;
+- the *content* of `closure`: everything `fn` reads besides its arguments and atlasjax's
+  code (numbers, strings, arrays, containers and atlasjax objects, field by field).
+
+Anything it cannot hash by content (a user function, an object of another library, a tree
+structure whose text names a memory address or elides values) makes the call a plain
+`jax.jit`: a miss costs time, never a wrong program. So does a program `jax.export` cannot
+serialise (host callbacks) and a call under an outer transformation (tracer arguments).
+The caller must list the whole closure; the callers in atlasjax are the optimiser's loss
+gradient (`Problem`) and the before/after vibration traces of an optimisation report.
+
+`check_once` is the same idea for a structural check (`jax.eval_shape`): a pass is recorded
+under the same kind of key and not traced again; a failure is never recorded.
+"""
+
+from __future__ import annotations
+
+import enum
+import hashlib
+import importlib.metadata
+import os
+import sys
+from pathlib import Path
+
+import jax
+import numpy as np
+
+SUBDIR = "atlasjax-traced"
+_PACKAGES = ("jax", "jaxlib", "numpy", "equinox", "optax", "diffrax")
+_CONFIG = (
+    "jax_enable_x64",
+    "jax_numpy_dtype_promotion",
+    "jax_numpy_rank_promotion",
+    "jax_default_matmul_precision",
+)
+_code = {}
+
+
+class _Uncacheable(Exception):
+    pass
+
+
+def cache_dir() -> Path | None:
+    """Where traced programs are kept: inside the persistent compilation cache, when on."""
+    d = jax.config.jax_compilation_cache_dir
+    return None if not d else Path(d) / SUBDIR
+
+
+def code_version() -> str:
+    """Hash of atlasjax's source files and the versions of the libraries it traces with."""
+    if "v" not in _code:
+        h = hashlib.sha256(sys.version.encode())
+        for p in _PACKAGES:
+            h.update(f"{p}={importlib.metadata.version(p)};".encode())
+        root = Path(__file__).resolve().parent
+        for f in sorted(root.rglob("*.py")):
+            h.update(str(f.relative_to(root)).encode())
+            h.update(f.read_bytes())
+        _code["v"] = h.hexdigest()
+    return _code["v"]
+
+
+def _feed(h, obj, stack=()) -> None:
+    """Hash `obj` by content into `h`; raise `_Uncacheable` for what has no content hash."""
+    if any(obj is s for s in stack):
+        raise _Uncacheable("a cycle")
+    stack = stack + (obj,)
+    t = type(obj)
+    if obj is None or t in (bool, int, float, complex, str, bytes):
+        h.update(f"{t.__name__}:{obj!r};".encode())
+    elif isinstance(obj, enum.Enum):
+        h.update(f"enum:{t.__module__}.{t.__qualname__}.{obj.name};".encode())
+    elif isinstance(obj, (np.ndarray, np.generic, jax.Array)):
+        if isinstance(obj, jax.core.Tracer):
+            raise _Uncacheable("a tracer")
+        a = np.asarray(obj)
+        h.update(f"array:{a.dtype.str}:{a.shape};".encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    elif t in (tuple, list):
+        h.update(f"{t.__name__}:{len(obj)}(".encode())
+        for x in obj:
+            _feed(h, x, stack)
+        h.update(b")")
+    elif t is dict:
+        h.update(f"dict:{len(obj)}(".encode())
+        for k in sorted(obj, key=repr):
+            if type(k) not in (str, int):
+                raise _Uncacheable(f"a dict key of type {type(k).__name__}")
+            _feed(h, k, stack)
+            _feed(h, obj[k], stack)
+        h.update(b")")
+    elif isinstance(obj, type) and obj.__module__.split(".")[0] == "atlasjax":
+        h.update(f"type:{obj.__module__}.{obj.__qualname__};".encode())
+    elif t.__module__.split(".")[0] == "atlasjax" and hasattr(obj, "__dict__"):
+        if getattr(t, "__slots__", ()):
+            raise _Uncacheable(f"{t.__qualname__} has slots")
+        h.update(f"object:{t.__module__}.{t.__qualname__}(".encode())
+        fields = vars(obj)
+        for k in sorted(fields):
+            _feed(h, k, stack)
+            _feed(h, fields[k], stack)
+        h.update(b")")
+    else:
+        raise _Uncacheable(f"no content hash for {t.__module__}.{t.__qualname__}")
+
+
+def program_key(name: str, closure, treedef, avals) -> str | None:
+    """The key of a traced program (module docstring), or None when it has none."""
+    tree = str(treedef)
+    if "0x" in tree or "..." in tree:  # a repr of an object, or elided array values
+        return None
+    h = hashlib.sha256(code_version().encode())
+    h.update(repr([(k, getattr(jax.config, k)) for k in _CONFIG]).encode())
+    h.update(f"{jax.default_backend()};{name};{tree};{avals};".encode())
+    try:
+        _feed(h, closure)
+    except _Uncacheable:
+        return None
+    return h.hexdigest()[:32]
+
+
+def check_once(fn, *args, name: str, closure) -> None:
+    """`jax.eval_shape(fn, *args)` as a structural check (its errors raise at trace time),
+    skipped when the same check (same key: code, settings, `closure` content, argument
+    shapes) passed before with the cache on; only a pass is recorded, as an empty file."""
+    d = cache_dir()
+    leaves, treedef = jax.tree_util.tree_flatten(args)
+    key = None
+    if d is not None and not any(isinstance(x, jax.core.Tracer) for x in leaves):
+        avals = tuple((tuple(jax.numpy.shape(x)), jax.numpy.result_type(x).str) for x in leaves)
+        key = program_key(name, closure, treedef, avals)
+    marker = None if key is None else d / f"{name}-{key}.passed"
+    if marker is not None and marker.is_file():
+        return
+    jax.eval_shape(fn, *args)
+    if marker is not None:
+        d.mkdir(parents=True, exist_ok=True)
+        marker.touch()
+
+
+def _strong(x):
+    """`x` without JAX's weak type (a Python scalar's), as the kept program expects."""
+    return jax.lax.convert_element_type(x, x.dtype) if x.weak_type else x
+
+
+class cached_jit:  # noqa: N801 (used like jax.jit)
+    """`jax.jit(fn)` whose traced program is kept across processes (module docstring).
+
+    **Arguments:** `fn` (positional arguments: pytrees of arrays; outputs: tuples, lists,
+    dicts and arrays), `name` (a label, part of the key and of the file name), `closure`
+    (everything `fn` reads besides its arguments and atlasjax's code).
+
+    `last` says what the latest new argument signature did: `"plain"` (`jax.jit`),
+    `"exported"` (traced, then written) or `"loaded"` (read, not traced).
+    """
+
+    def __init__(self, fn, *, name: str, closure):
+        self._fn = fn
+        self._jit = jax.jit(fn)
+        self._name = name
+        self._closure = closure
+        self._calls = {}
+        self.last = None
+
+    def __call__(self, *args):
+        d = cache_dir()
+        leaves, treedef = jax.tree_util.tree_flatten(args)
+        if d is None or any(isinstance(x, jax.core.Tracer) for x in leaves):
+            return self._jit(*args)
+        leaves = [_strong(jax.numpy.asarray(x)) for x in leaves]
+        avals = tuple((tuple(x.shape), x.dtype.str) for x in leaves)
+        call = self._calls.get((treedef, avals))
+        if call is None:
+            call = self._calls[(treedef, avals)] = self._program(d, treedef, leaves, avals)
+        return call(*leaves)
+
+    def _program(self, d: Path, treedef, leaves, avals):
+        def plain(*flat):
+            return self._jit(*jax.tree_util.tree_unflatten(treedef, flat))
+
+        key = program_key(self._name, self._closure, treedef, avals)
+        if key is None:
+            self.last = "plain"
+            return plain
+        path = d / f"{self._name}-{key}.jaxexport"
+        exp = None
+        if path.is_file():
+            try:
+                exp = jax.export.deserialize(bytearray(path.read_bytes()))
+                self.last = "loaded"
+            except Exception:  # a truncated or foreign file: trace again and replace it
+                exp = None
+        if exp is None:
+
+            def flat_fn(*flat):
+                return self._fn(*jax.tree_util.tree_unflatten(treedef, flat))
+
+            specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
+            try:
+                exp = jax.export.export(jax.jit(flat_fn))(*specs)
+                blob = exp.serialize()
+            except Exception:  # e.g. a host callback or an output tree export cannot write
+                self.last = "plain"
+                return plain
+            d.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+            tmp.write_bytes(bytes(blob))
+            os.replace(tmp, path)
+            self.last = "exported"
+        specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
+        # compiled ahead of time: one executable whether the arguments are committed to a
+        # device or not (a jitted `exp.call` lowers each case apart, with different HLO)
+        return jax.jit(exp.call).lower(*specs).compile()
