@@ -24,7 +24,8 @@ structure whose text names a memory address or elides values) makes the call a p
 `jax.jit`: a miss costs time, never a wrong program. So does a program `jax.export` cannot
 serialise (host callbacks) and a call under an outer transformation (tracer arguments).
 The caller must list the whole closure; the callers in atlasjax are the optimiser's loss
-gradient (`Problem`) and the before/after vibration traces of an optimisation report.
+gradient (`Problem`), the constraint violations of its feasibility check and the
+before/after vibration traces of an optimisation report.
 
 `check_once` is the same idea for a structural check (`jax.eval_shape`): a pass is recorded
 under the same kind of key and not traced again; a failure is never recorded.
@@ -196,6 +197,7 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
             return self._jit(*jax.tree_util.tree_unflatten(treedef, flat))
 
         key = program_key(self._name, self._closure, treedef, avals)
+        specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
         if key is None:
             self.last = "plain"
             return plain
@@ -212,7 +214,6 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
             def flat_fn(*flat):
                 return self._fn(*jax.tree_util.tree_unflatten(treedef, flat))
 
-            specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
             try:
                 exp = jax.export.export(jax.jit(flat_fn))(*specs)
                 blob = exp.serialize()
@@ -224,7 +225,6 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
             tmp.write_bytes(bytes(blob))
             os.replace(tmp, path)
             self.last = "exported"
-        specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
         # compiled ahead of time: one executable whether the arguments are committed to a
         # device or not (a jitted `exp.call` lowers each case apart, with different HLO)
         return jax.jit(exp.call).lower(*specs).compile()
