@@ -81,6 +81,12 @@ from ._simulate import gradient_memory_estimate as gradient_memory_estimate
 from ._simulate import rigid_vector_field as rigid_vector_field
 from ._simulate import simulate as simulate
 from ._simulate import status_message as simulation_status_message  # noqa: E402
+from ._steady_state import PeriodicResponse as PeriodicResponse  # noqa: E402
+from ._steady_state import SteadyStateRun as SteadyStateRun
+from ._steady_state import WorstPhase as WorstPhase
+from ._steady_state import periodic_response as periodic_response
+from ._steady_state import superposition_run as superposition_run
+from ._steady_state import worst_phase_vibration as worst_phase_vibration
 from ._triple_race import contact_set as contact_set  # noqa: E402
 from ._triple_race import triple_race_condition as triple_race_condition
 from ._triple_race import triple_race_motion as triple_race_motion

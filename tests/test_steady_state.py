@@ -1,0 +1,293 @@
+"""Periodic steady state per wheel, superposition at any horizon and the worst roller phase
+(atlasjax/_steady_state.py), against the simulator's recurrence and brute force."""
+
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import atlasjax as aj
+from atlasjax._reproduce._common import profile_kw
+
+N_ROLLERS = 14
+DT = 2e-4
+M = 64
+#: a speed whose roller pitch lasts exactly M steps of DT: the tables' nodes are then the
+#: recurrence's own fine steps, and the two must agree to rounding
+V = 2 * math.pi / N_ROLLERS / (M * DT)
+
+
+def _atlas(model="coupled", **kw):
+    return aj.thesis_atlas_params(contact_damping=8500.0, vibration_model=model, **kw)
+
+
+def _rel(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+@pytest.mark.parametrize("model", ["thesis", "coupled"])
+def test_the_periodic_response_closes_and_equals_a_long_recurrence(model):
+    p = _atlas(model)
+    w = jnp.array([0.0, V, 0.0])
+    pr = aj.periodic_response(p, w, wheel_angles0=jnp.zeros(3), samples_per_pitch=M)
+    # x(P) = x(0): the second pass from the solved initial state returns to it
+    assert float(jnp.max(pr.periodicity_residual)) < 1e-12
+    # the recurrence from rest, after its transient has decayed (the slowest mode decays
+    # at 15 s⁻¹: e^{-15 · 2.56} ≈ 2e-17)
+    periods = 200
+    res = aj.simulate(p, aj.constant_speed_drive(w), periods * M * DT, dt=DT, substeps=8)
+    tr = res.trajectory
+    last = slice(-(M // 8) - 1, None)  # the macro points of the last pitch
+    y = pr.outputs_at(np.asarray(tr.wheel_angles)[last])
+    assert _rel(tr.displacement[last], y[:, :3]) < 1e-9
+    assert _rel(tr.elastic_displacement[last], y[:, 3:6]) < 1e-9
+    dN = np.asarray(tr.normal_forces[last]) - np.asarray(res.static_normal_forces_n)
+    assert _rel(dN, y[:, 6:]) < 1e-9
+
+
+@pytest.mark.parametrize("model", ["thesis", "coupled"])
+def test_superposition_with_the_transient_equals_the_recurrence_from_rest(model):
+    """Three moving wheels (one backwards) at arbitrary initial phases, from rest in static
+    equilibrium: the transient is the modal part e^{At}(X(0) − X_ss(0))."""
+    p = _atlas(model)
+    w = jnp.array([V, -V, V])
+    th0 = jnp.array([0.3, 1.1, -0.7])
+    t1 = 0.3
+    res = aj.simulate(p, aj.constant_speed_drive(w, wheel_angles0=th0), t1, dt=DT, substeps=10)
+    sr = aj.superposition_run(
+        p, w, t1, dt=DT, wheel_angles0=th0, samples_per_pitch=M, block=512, nodes_at="start"
+    )
+    assert sr.num_points == res.num_steps
+    assert _rel(sr.peak_displacement_m, res.peak_displacement_m) < 1e-9
+    assert _rel(sr.peak_elastic_displacement_m, res.peak_elastic_displacement_m) < 1e-9
+    assert _rel(sr.smooth_peak_displacement_m, res.smooth_peak_displacement_m) < 1e-9
+    assert _rel(sr.max_dynamic_normal_force_n, res.max_dynamic_normal_force_n) < 1e-9
+    assert _rel(sr.final_state, res.final_state) < 1e-9
+    # the transient matters here: the same run without it (started in steady state) differs
+    pr = aj.periodic_response(p, w, wheel_angles0=th0, samples_per_pitch=M)
+    ss = aj.superposition_run(
+        p, w, t1, dt=DT, wheel_angles0=th0, X0=pr.state_at(th0), samples_per_pitch=M,
+        nodes_at="start",
+    )
+    assert _rel(ss.max_dynamic_normal_force_n, res.max_dynamic_normal_force_n) > 1e-3
+
+
+def test_a_wheel_at_rest_contributes_its_static_response():
+    p = _atlas()
+    th0 = jnp.array([0.3, 0.05, -0.7])
+    w = jnp.array([V, 0.0, -V])
+    res = aj.simulate(p, aj.constant_speed_drive(w, wheel_angles0=th0), 0.2, dt=DT, substeps=10)
+    sr = aj.superposition_run(
+        p, w, 0.2, dt=DT, wheel_angles0=th0, samples_per_pitch=M, nodes_at="start"
+    )
+    assert _rel(sr.peak_displacement_m, res.peak_displacement_m) < 1e-9
+    assert _rel(sr.final_state, res.final_state) < 1e-9
+    # alone, the resting wheel's output is the static response to its excitation, constant
+    pr = aj.periodic_response(p, jnp.zeros(3), wheel_angles0=th0, samples_per_pitch=M)
+    e = aj.excitation(p.shape, th0, p.layout.sphere_radius)
+    static = aj.simulate(p, aj.constant_speed_drive(jnp.zeros(3), wheel_angles0=th0), 0.01)
+    y = pr.outputs_at(jnp.stack([th0, th0]))
+    np.testing.assert_allclose(y[0], y[1], rtol=0, atol=0)
+    np.testing.assert_allclose(y[0, :3], static.trajectory.displacement[-1], rtol=1e-9)
+    assert float(jnp.max(jnp.abs(e))) > 0  # the angles sit in gaps: a non-trivial check
+
+
+def test_superposition_and_recurrence_converge_to_each_other_at_second_order():
+    """Incommensurate speeds: no common grid, so the two discretisations differ; both are
+    second order (first-order hold), so the recurrence's gap to a fine table shrinks 4×
+    per halving of its step (the printed profile: kinks, no cusp)."""
+    p = aj.thesis_orthogonal_params(
+        contact_damping=8500.0, vibration_model="coupled", **profile_kw(aj.thesis_orthogonal_params)
+    )
+    w = jnp.array([0.7, 1.2 * math.sqrt(2), -0.9])
+    t1 = 0.5
+    ref = aj.superposition_run(p, w, t1, dt=1e-4, samples_per_pitch=2048, refine=4)
+    gaps = []
+    for dt in (8e-4, 4e-4, 2e-4):
+        res = aj.simulate(p, aj.constant_speed_drive(w), t1, dt=dt, substeps=5)
+        gap = jnp.linalg.norm(res.final_state - ref.final_state) / jnp.linalg.norm(ref.final_state)
+        gaps.append(float(gap))
+    orders = np.log2(np.array(gaps[:-1]) / np.array(gaps[1:]))
+    assert np.all(np.abs(orders - 2) < 0.2), (gaps, orders)  # measured 2.00, 1.99
+
+
+def _torus_brute_force(curves, const):
+    """max over every combination of points of |c + Σ yᵢ| for three curves (L, 3)."""
+    a = curves[0][:, None] + curves[1][None, :] + const  # (L, L, 3)
+    best = 0.0
+    for y3 in curves[2]:
+        best = max(best, float(np.max(np.sum((a + y3) ** 2, -1))))
+    return math.sqrt(best)
+
+
+@pytest.mark.parametrize("speeds", [(0.1, 1.2, 0.9), (1.0, 1.0, 1.0), (0.0, 1.2, 0.0)])
+def test_the_worst_phase_is_the_brute_force_torus_maximum(speeds):
+    p = _atlas()
+    w = jnp.asarray(speeds)
+    refine = 2
+    wp = aj.worst_phase_vibration(p, w, samples_per_pitch=M, refine=refine)
+    pr = aj.periodic_response(p, w, samples_per_pitch=M)
+    fine_pr = pr.refined(refine)
+    curves, theta = np.asarray(fine_pr.node_outputs[..., :3]), fine_pr.node_angles()
+    # brute force over every combination of the searched points (M·refine per wheel)
+    brute = _torus_brute_force(curves, np.asarray(pr.constant[:3]))
+    assert abs(float(wp.peak_m) / brute - 1) < 1e-12
+    # its phases are among those points and reach it (a certificate)
+    idx = [int(np.argmin(np.abs(np.asarray(theta[i]) - float(wp.phases[i])))) for i in range(3)]
+    at = np.linalg.norm(sum(curves[i, idx[i]] for i in range(3)) + np.asarray(pr.constant[:3]))
+    assert abs(at / float(wp.peak_m) - 1) < 1e-12
+    # the response's maxima lie between the nodes (its cusps lag the excitation's): the
+    # node torus alone finds less, a finer search a little more
+    nodes = _torus_brute_force(np.asarray(pr.node_outputs[..., :3]), np.asarray(pr.constant[:3]))
+    assert nodes <= float(wp.peak_m) * (1 + 1e-12)
+    fine = aj.worst_phase_vibration(p, w, samples_per_pitch=4 * M, refine=4)
+    assert abs(float(fine.peak_m) / float(wp.peak_m) - 1) < 5e-3
+    assert float(wp.peak_elastic_m) > 0
+    np.testing.assert_allclose(float(jnp.linalg.norm(wp.direction)), 1.0, rtol=1e-12)
+
+
+def test_normal_force_extremes_are_sums_of_wheel_extremes():
+    p = _atlas()
+    w = jnp.array([0.1, 1.2, 0.9])
+    wp = aj.worst_phase_vibration(p, w, samples_per_pitch=M, refine=2)
+    pr = aj.periodic_response(p, w, samples_per_pitch=M)
+    # separable: over every combination of the searched points the extremes of ΔNₖ are
+    # the sums of the wheels' extremes
+    ys = np.asarray(pr.refined(2).node_outputs[..., 6:])  # (wheel, L, k)
+    tot = ys[0][:, None, None] + ys[1][None, :, None] + ys[2][None, None, :]
+    tot = tot + np.asarray(pr.constant[6:])
+    np.testing.assert_allclose(tot.max((0, 1, 2)), wp.max_normal_force_change_n, rtol=1e-12)
+    np.testing.assert_allclose(tot.min((0, 1, 2)), wp.min_normal_force_change_n, rtol=1e-12)
+    assert np.all(np.asarray(wp.max_normal_force_change_n) > 0)
+    assert np.all(np.asarray(wp.min_normal_force_change_n) < 0)
+
+
+def _steady_runs(p, w, t1, seeds, dt):
+    f = jax.jit(
+        lambda th0: aj.superposition_run(
+            p,
+            w,
+            t1,
+            dt=dt,
+            wheel_angles0=th0,
+            X0="steady",
+            samples_per_pitch=128,
+        ).peak_displacement_m
+    )
+    rng = np.random.default_rng(seeds)
+    return [float(f(jnp.asarray(rng.uniform(0, 2 * np.pi, 3)))) for _ in range(8)]
+
+
+def test_the_worst_phase_bounds_simulated_steady_peaks_from_random_phases():
+    """`simulate` started in the steady state (no transient) at random phases: its peaks
+    stay below the worst-phase peak. The margin 2e-4 is the discretisation difference of
+    the recurrence at dt = 1e-4 against the 128-node tables (measured: < 5e-5)."""
+    p = _atlas()
+    w = jnp.array([0.5, 1.2, -0.9])
+    wp = aj.worst_phase_vibration(p, w)
+    rng = np.random.default_rng(7)
+    peaks = []
+    for _ in range(3):
+        th0 = jnp.asarray(rng.uniform(0, 2 * np.pi, 3))
+        X0 = aj.periodic_response(p, w, wheel_angles0=th0, samples_per_pitch=512).state_at(th0)
+        drive = aj.constant_speed_drive(w, wheel_angles0=th0)
+        res = aj.simulate(p, drive, 2.0, dt=1e-4, substeps=20, X0=X0, save_history=False)
+        peaks.append(float(res.peak_displacement_m))
+    assert max(peaks) <= float(wp.peak_m) * (1 + 2e-4)
+    assert max(peaks) >= 0.8 * float(wp.peak_m)  # the bound is not vacuous
+
+
+@pytest.mark.slow
+def test_the_worst_phase_is_the_supremum_of_long_incommensurate_runs():
+    """Eight 400-s runs with incommensurate speeds from random phases (steady state, the
+    printed profile, whose maxima are smooth): their largest peak is within 0.5 % of the
+    worst phase, and none exceeds it (measured: 0.9991)."""
+    p = aj.thesis_orthogonal_params(
+        contact_damping=8500.0, vibration_model="coupled", **profile_kw(aj.thesis_orthogonal_params)
+    )
+    w = jnp.array([1.0, math.sqrt(2), -math.sqrt(3)]) * 2
+    wp = float(aj.worst_phase_vibration(p, w).peak_m)
+    peaks = _steady_runs(p, w, 400.0, 1, 5e-4)
+    assert max(peaks) <= wp * (1 + 1e-4)
+    assert max(peaks) >= wp * (1 - 5e-3)
+
+
+def test_commensurate_speeds_reach_the_worst_phase_from_its_offsets():
+    """Equal speeds visit one closed curve of the torus: the run started at the worst
+    phases reaches the worst peak (at t = 0), a run from other offsets stays below it."""
+    p = _atlas()
+    w = jnp.full(3, 1.0)
+    wp = aj.worst_phase_vibration(p, w, samples_per_pitch=M)
+    run = aj.superposition_run(
+        p, w, 0.01, dt=1e-6, wheel_angles0=wp.phases, X0="steady", samples_per_pitch=M
+    )
+    # the first output point is one step (1 µs, 1e-6 rad) after t = 0, near a cusp
+    assert float(run.peak_displacement_m) >= float(wp.peak_m) * (1 - 1e-3)
+    off = wp.phases + jnp.array([0.0, 0.11, 0.23])
+    run_off = aj.superposition_run(
+        p, w, 0.5, dt=1e-4, wheel_angles0=off, X0="steady", samples_per_pitch=M
+    )
+    assert float(run_off.peak_displacement_m) <= float(wp.peak_m) * (1 + 1e-6)
+
+
+def test_worst_phase_gradients_match_finite_differences():
+    p = _atlas()
+    w = jnp.array([0.1, 1.2, 0.9])
+
+    def f(K, which):
+        q = eqx.tree_at(lambda q: q.contact_stiffness, p, jnp.full(3, K))
+        r = aj.worst_phase_vibration(q, w, samples_per_pitch=M)
+        return r.smooth_peak_m if which == "smooth" else r.peak_m
+
+    K0 = 188208.0
+    for which in ("smooth", "peak"):
+        g = float(jax.grad(f)(K0, which))
+        h = 0.02 * K0
+        fd = (float(f(K0 + h, which)) - float(f(K0 - h, which))) / (2 * h)
+        assert np.isfinite(g) and g != 0
+        assert abs(g / fd - 1) < 2e-2, (which, g, fd)
+    # the smooth form tracks the true maximum
+    r = aj.worst_phase_vibration(p, w, samples_per_pitch=M)
+    assert abs(float(r.smooth_peak_m) / float(r.peak_m) - 1) < 2e-2
+
+
+def test_periodic_response_gradient_matches_finite_differences():
+    p = _atlas()
+    w = jnp.array([V, 0.4, -V])
+
+    def f(C):
+        q = eqx.tree_at(lambda q: q.contact_damping, p, jnp.full(3, C))
+        pr = aj.periodic_response(q, w, samples_per_pitch=M)
+        return jnp.sum(pr.node_outputs[..., 3:6] ** 2)
+
+    C0 = 8500.0
+    g = float(jax.grad(f)(C0))
+    h = 1e-3 * C0
+    fd = (float(f(C0 + h)) - float(f(C0 - h))) / (2 * h)
+    assert abs(g / fd - 1) < 1e-5
+
+
+def test_worst_phase_does_not_retrace_for_new_values():
+    p = _atlas()
+    f = eqx.debug.assert_max_traces(
+        lambda q, w: aj.worst_phase_vibration(q, w, samples_per_pitch=16), max_traces=1
+    )
+    g = jax.jit(f)
+    g(p, jnp.array([0.1, 1.2, 0.9]))
+    q = eqx.tree_at(lambda q: q.contact_stiffness, p, p.contact_stiffness * 1.5)
+    g(q, jnp.array([0.3, -1.0, 0.2]))
+
+
+def test_bad_inputs_are_refused_with_the_field_named():
+    p = _atlas()
+    with pytest.raises(ValueError, match="samples_per_pitch"):
+        aj.periodic_response(p, jnp.ones(3), samples_per_pitch=7)
+    with pytest.raises(ValueError, match="wheel_speeds"):
+        aj.worst_phase_vibration(p, jnp.ones(4))
+    printed = aj.thesis_atlas_params(excitation_form="eq_3_3")
+    with pytest.raises(ValueError, match="excitation_form"):
+        aj.periodic_response(printed, jnp.ones(3))
