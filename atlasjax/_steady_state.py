@@ -425,8 +425,9 @@ def superposition_run(
     grid), `X0` the initial reduced state (default: rest in static equilibrium with the
     initial excitation, as `simulate`; "steady" starts in the periodic steady state, with
     no transient), `refine` exact sub-steps per node interval between which the state part
-    is interpolated linearly (`PeriodicResponse.refined`), `block` output points evaluated at once (a scan over
-    blocks carries the running statistics, never the history), `smooth_p` as `simulate`,
+    is interpolated linearly (`PeriodicResponse.refined`), `block` output points evaluated
+    at once (a scan over blocks carries the running statistics, never the history),
+    `smooth_p` as `simulate`,
     `nodes_at`: where the tables' nodes start, "kinks" (default: every wheel's first kink,
     so the hold never cuts a cusp) or "start" (the run's initial angles: with every pitch
     period a whole number of `dt`, the output points are nodes and the run is the
