@@ -50,6 +50,44 @@ of an active contact obeys r̈ + (2/τ) ṙ + r/τ² ≈ 0 for d → 1) and the 
 under a normal load N is (1 − d) N/(d M k) with k = 1/(d² τ²), a fraction of a micrometre for
 the defaults. Newton solver, implicit-in-velocity integrator (`implicitfast`).
 
+**Compliant contacts** (`contact="compliant"`, for parameters with `rigid_contact=False`):
+each sphere-roller contact is the spring Kᵢ [N/m] and dashpot Cᵢ [N s/m] of eq. 3.41 along
+its normal. MuJoCo's contact is a soft constraint: in the quadratic zone of its cone (a
+pressed, sticking contact) every row (normal, two tangents) has the force f with
+R f = a_ref − a, a = J q̈ the row's acceleration, a_ref = −b v − k d r the reference
+acceleration (r the signed distance, negative in penetration, v = ṙ), d the impedance
+(`solimp`) and R = (1 − d) Â/d the regulariser, where Â is MuJoCo's *approximate* inverse mass
+of the row (`efc_diagA`): the sum of the two bodies' translational `body_invweight0` (the mean
+diagonal of J M⁻¹ Jᵀ at the body's centre of mass), computed once at the reference
+configuration. The force law is therefore exactly f = −(k d/R) r − (b/R) ṙ − (1/R) r̈, a spring,
+a dashpot and an inerter in parallel, whose coefficients do not change with the configuration
+or with the contact's true effective mass (J M⁻¹ Jᵀ, which does). The direct `solref` form
+(−k′, −b′) sets k = k′/d_max², b = b′/d_max; with a constant impedance d = d_min = d_max =
+`compliant_impedance` (default 10⁻³) the spring is k′/((1 − d) Â) and the dashpot
+b′/((1 − d) Â), so the export writes solref = (−Kᵢ (1 − d) Âᵢ, −Cᵢ (1 − d) Âᵢ): the static
+deflection under a normal load N is N/Kᵢ and a mode of mass m rings at √(K/m)/(2π) whatever
+the platform. The one parasitic term is the inerter 1/R = d/((1 − d) Âᵢ)
+(`MjcfInfo.contact_inertance`: about 10⁻⁴ of the sphere mass for the thesis platform, it
+lowers the frequencies by about half that). Âᵢ is computed here from the wheel's mass matrix
+(hub, rollers, mount slide) as MuJoCo computes `body_invweight0`, the same for every roller
+of a wheel (the tests compare it with MuJoCo's). The spring stays unilateral: it exists only
+in penetration (its free length is the touching geometry) and releases instead of pulling.
+
+The tangential (friction) rows of an elliptic cone have R_t = R/`impratio` and no position
+term. A soft normal row would make them soft too, so the export keeps them exactly those of
+the stiff export: `impratio` is multiplied by (1 − d) d_s/(d (1 − d_s)) (d_s = `impedance`)
+and `solreffriction` = (0, −2 d/(d_s τ)), so that R_t and b_t = 2/(d_s τ) are the stiff
+export's: friction stays hard (slip decays at the rate b_t), the contact has no tangential
+compliance (the thesis has none). Two consequences of the roller meshes: under load a faceted
+roller turns from a vertex towards a face and loses up to the chordal error of penetration,
+so for compliant contacts the chordal tolerance is `facet_tolerance` × min(Δr, N⁰ᵢ/Kᵢ) (N⁰
+the static normal forces under the load F below); and a contact on a vertex is a knife edge,
+whose normal force leaves the roller axis when the roller turns, so with friction each
+contact adds a destabilising stiffness of about N⁰ᵢ/ρ along the roller's rolling direction
+(a smooth barrel has none). `to_mjcf` refuses a `timestep` with √(Kᵢ/m) dt > 0.5 or
+Cᵢ dt/m > 1 (m the sphere, or the wheel on a compliant mount): MuJoCo integrates the
+constraint force explicitly in r and ṙ.
+
 **Drive.** One `<velocity>` actuator per hub, force = kv (ctrl − θ̇), kv = `kv`
 (default 1000 N m s/rad: a 1 N m load changes the speed by 1 mrad/s; implicitfast integrates
 it unconditionally stably). Control values are the library's wheel speeds ω [rad/s].
@@ -91,6 +129,8 @@ from .._params import PlatformParams
 
 #: Default sphere load when both `gravity` and `preload` are zero [m/s²].
 DEFAULT_LOAD_ACCELERATION = 9.81
+#: Sphere-roller contact models of `to_mjcf(contact=...)`.
+CONTACT_MODELS = ("stiff", "compliant")
 
 
 class MjcfInfo(NamedTuple):
@@ -111,6 +151,13 @@ class MjcfInfo(NamedTuple):
     - `facets`: (wheels,) vertices around a barrel roller's axis (0 for primitives).
     - `facet_error`: (wheels,) bound on the mesh's chordal error [m] (0 for primitives).
     - `depth`: (wheels,) gap depth Δr (eq. 3.6) or Mecanum depth (eq. 4.4) [m].
+    - `diag_approx`: (wheels,) MuJoCo's approximate inverse mass Â of the wheel's
+      sphere-roller contacts, the sum of the two bodies' translational `body_invweight0`
+      (identical for all rollers of a wheel) [1/kg].
+    - `contact_solref`: (wheels, 2) the normal `solref` written for the wheel's contacts.
+    - `contact_inertance`: (wheels,) the inerter 1/R that MuJoCo's soft constraint puts in
+      parallel with each contact along its normal, d/((1 − d) Â) [kg] (module docstring).
+    - `impratio`: the `impratio` option written into the model.
     """
 
     hub_positions: np.ndarray
@@ -126,6 +173,10 @@ class MjcfInfo(NamedTuple):
     facets: np.ndarray
     facet_error: np.ndarray
     depth: np.ndarray
+    diag_approx: np.ndarray
+    contact_solref: np.ndarray
+    contact_inertance: np.ndarray
+    impratio: float
 
 
 def _np(x) -> np.ndarray:
@@ -214,6 +265,41 @@ def _load(params: PlatformParams) -> np.ndarray:
     return F
 
 
+def _roller_invweight(h, normal, centres, axes, m_hub, I_hub, m_r, I_perp, I_ax, slide):
+    """MuJoCo's translational `body_invweight0` of each roller of one wheel: the mean of the
+    diagonal of J M⁻¹ Jᵀ for the roller's centre of mass at the reference configuration, J its
+    Jacobian and M the mass matrix of the wheel's degrees of freedom (mount slide along
+    `normal` when `slide`, hub hinge about `h`, one hinge per roller about its axis; no
+    armature). Returns (rollers,) [1/kg]."""
+    nr = len(centres)
+    off = 1 if slide else 0
+    nv = off + 1 + nr
+    M = np.zeros((nv, nv))
+
+    def add(mass, inertia, Jv, Jw):
+        M[:] += mass * Jv.T @ Jv + Jw.T @ inertia @ Jw
+
+    Jv = np.zeros((3, nv))
+    Jw = np.zeros((3, nv))
+    if slide:
+        Jv[:, 0] = normal
+    Jw[:, off] = h
+    add(m_hub, I_hub * np.eye(3), Jv, Jw)
+    jac = []
+    for k, (c, a) in enumerate(zip(centres, axes)):
+        Jv = np.zeros((3, nv))
+        Jw = np.zeros((3, nv))
+        if slide:
+            Jv[:, 0] = normal
+        Jv[:, off] = np.cross(h, c)
+        Jw[:, off] = h
+        Jw[:, off + 1 + k] = a
+        add(m_r, I_perp * np.eye(3) + (I_ax - I_perp) * np.outer(a, a), Jv, Jw)
+        jac.append(Jv)
+    Minv = np.linalg.inv(M)
+    return np.asarray([np.trace(J @ Minv @ J.T) / 3.0 for J in jac])
+
+
 def _build(params: PlatformParams, opts: dict):
     lay, sh = params.layout, params.shape
     n = lay.num_wheels
@@ -239,14 +325,45 @@ def _build(params: PlatformParams, opts: dict):
     )
 
     compliant = bool(opts["compliant_mounts"])
+    soft = opts["contact"] == "compliant"
+    K_c, C_c = _np(params.contact_stiffness), _np(params.contact_damping)
+    d_s, d_c = float(opts["impedance"]), float(opts["compliant_impedance"])
+    if soft:
+        if params.rigid_contact:
+            raise ValueError(
+                "`contact='compliant'` needs parameters with rigid_contact=False (the "
+                "parameters describe a rigid contact: export it with contact='stiff')."
+            )
+        if np.any(K_c <= 0.0):
+            raise ValueError(
+                f"`contact_stiffness` must be positive for contact='compliant', got {K_c.tolist()}."
+            )
+        # semi-implicit Euler on the stiffest contact mode: keep ω dt ≤ 0.5 (frequency error
+        # (ω dt)²/24 ≤ 1 %) and the damping rate C dt/m ≤ 1
+        m_min = np.full(n, float(params.sphere_mass))
+        if compliant:
+            m_min = np.minimum(m_min, _np(params.wheel_masses))
+        w_dt = np.sqrt(K_c / m_min) * float(opts["timestep"])
+        c_dt = C_c / m_min * float(opts["timestep"])
+        if np.any(w_dt > 0.5) or np.any(c_dt > 1.0):
+            raise ValueError(
+                f"`timestep` {opts['timestep']:g} s is too long for the compliant contacts: "
+                f"sqrt(K/m) dt = {float(np.max(w_dt)):.3g} (at most 0.5) and C dt/m = "
+                f"{float(np.max(c_dt)):.3g} (at most 1), m the lightest body a contact "
+                "moves along its normal."
+            )
+    impratio = float(opts["impratio"])
+    if soft:
+        impratio *= (1.0 - d_c) * d_s / (d_c * (1.0 - d_s))
     if compliant and params.rigid_mount:
         raise ValueError("`compliant_mounts` needs parameters with rigid_mount=False.")
-    if compliant:
+    if compliant or soft:
         # static normal forces under the model's own load F (the default load included)
         loaded = eqx.tree_at(
             lambda p: (p.preload, p.gravity), params, (jnp.asarray(F), jnp.zeros(3))
         )
         N0 = _np(static_normal_forces(loaded))
+    if compliant:
         k_m, c_m = _np(params.mount_stiffness), _np(params.mount_damping)
         if np.any(k_m <= 0.0):
             raise ValueError(
@@ -321,6 +438,9 @@ def _build(params: PlatformParams, opts: dict):
                     f"end radius {end_rho:.4g} m and half-length."
                 )
             tol = tol_frac * depth if depth > 0 else 1e-6
+            if soft and N0[i] > 0.0:
+                # the mesh must also resolve the static contact deflection N⁰/K
+                tol = min(tol, tol_frac * float(N0[i]) / float(K_c[i]))
             facets = opts["facets"] or _facets_for(rho, tol)
             dbeta = math.sqrt(8.0 * tol / r_b)
             n_arc = max(int(math.ceil(cover / dbeta)) + 1, 9)
@@ -386,18 +506,37 @@ def _build(params: PlatformParams, opts: dict):
                     'rgba="0.2 0.3 0.8 1"/>',
                     "      </body>",
                 ]
-                mu = float(params.friction[i])
-                pairs.append(
-                    f'    <pair geom1="sphere_geom" geom2="{rname}_geom" condim="3" '
-                    f'friction="{_fmt([mu, mu, 0.0, 0.0, 0.0])}" '
-                    f'solref="{_fmt([opts["contact_timeconst"], 1.0])}" '
-                    f'solimp="{_fmt([opts["impedance"], opts["impedance"], 0.001, 0.5, 2])}"/>'
-                )
                 names.append(rname)
                 centres.append(hub + centre)
                 axes.append(a)
                 psis.append(psi)
         lines.append("    </body>")
+        rel = [c - hub for c in centres]
+        w_r = _roller_invweight(h, Rh[i], rel, axes, m_hub, I_hub, m_r, I_r_perp, I_r_ax, compliant)
+        diag = 1.0 / float(params.sphere_mass) + float(np.max(w_r))
+        mu = float(params.friction[i])
+        fr = f'friction="{_fmt([mu, mu, 0.0, 0.0, 0.0])}"'
+        if soft:
+            solref = [0.0 - K_c[i] * (1.0 - d_c) * diag, 0.0 - C_c[i] * (1.0 - d_c) * diag]
+            tang = [0.0, -2.0 * d_c / (d_s * float(opts["contact_timeconst"]))]
+            sol = (
+                f'solref="{_fmt(solref)}" solreffriction="{_fmt(tang)}" '
+                f'solimp="{_fmt([d_c, d_c, 0.001, 0.5, 2])}"'
+            )
+            d_n = d_c
+        else:
+            solref = [float(opts["contact_timeconst"]), 1.0]
+            sol = f'solref="{_fmt(solref)}" solimp="{_fmt([d_s, d_s, 0.001, 0.5, 2])}"'
+            d_n = d_s
+        for rname, wk in zip(names, w_r):
+            if abs(wk - w_r[0]) > 1e-9 * abs(w_r[0]):  # pragma: no cover - geometry invariant
+                raise AssertionError("rollers of one wheel with different inverse weights")
+            pairs.append(
+                f'    <pair geom1="sphere_geom" geom2="{rname}_geom" condim="3" {fr} {sol}/>'
+            )
+        info["diag_approx"].append(diag)
+        info["contact_solref"].append(solref)
+        info["contact_inertance"].append(d_n / ((1.0 - d_n) * diag))
         bodies.append("\n".join(lines))
         acts.append(
             f'    <velocity name="{wname}_drive" joint="{wname}_hinge" kv="{opts["kv"]:.17g}"/>'
@@ -424,7 +563,7 @@ def _build(params: PlatformParams, opts: dict):
             '<mujoco model="atlasjax_platform">',
             '  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>',
             f'  <option timestep="{opts["timestep"]:.17g}" gravity="{_fmt(g_mj)}" '
-            f'integrator="implicitfast" cone="elliptic" impratio="{opts["impratio"]:.17g}" '
+            f'integrator="implicitfast" cone="elliptic" impratio="{impratio:.17g}" '
             f'solver="Newton" iterations="{int(opts["iterations"])}" '
             f'tolerance="{opts["tolerance"]:.17g}" '
             f'noslip_iterations="{int(opts["noslip_iterations"])}" '
@@ -462,6 +601,9 @@ def _build(params: PlatformParams, opts: dict):
             "facets",
             "facet_error",
             "depth",
+            "diag_approx",
+            "contact_solref",
+            "contact_inertance",
         )
     }
     meta = MjcfInfo(
@@ -471,6 +613,7 @@ def _build(params: PlatformParams, opts: dict):
         roller_psi=info["roller_psi"],
         gravity=g_mj,
         load=F,
+        impratio=impratio,
         **arr,
     )
     return xml, meta
@@ -500,6 +643,8 @@ def _options(**kw) -> dict:
         dual_race_gap=0.4,
         noslip_iterations=0,
         compliant_mounts=False,
+        contact="stiff",
+        compliant_impedance=1.0e-3,
         iterations=100,
         tolerance=1e-10,
         ccd_tolerance=1e-10,
@@ -515,6 +660,14 @@ def _options(**kw) -> dict:
             raise ValueError(f"`{k}` must be a positive number, got {opts[k]!r}.")
     if not 0.0 < opts["impedance"] < 1.0:
         raise ValueError(f"`impedance` must lie in (0, 1), got {opts['impedance']!r}.")
+    if opts["contact"] not in CONTACT_MODELS:
+        raise ValueError(f"`contact` must be one of {CONTACT_MODELS}, got {opts['contact']!r}.")
+    if not 1.0e-4 <= opts["compliant_impedance"] <= 0.1:
+        raise ValueError(
+            "`compliant_impedance` must lie in [1e-4, 0.1] (MuJoCo clamps below 1e-4; larger "
+            f"values make the parallel inerter d/(1 − d) Â⁻¹ heavy), got "
+            f"{opts['compliant_impedance']!r}."
+        )
     if opts["contact_timeconst"] < 2.0 * opts["timestep"]:
         raise ValueError(
             f"`contact_timeconst` ({opts['contact_timeconst']:g} s) must be at least twice the "
@@ -542,6 +695,8 @@ def to_mjcf(
     impratio: float = 1.0,
     noslip_iterations: int = 0,
     compliant_mounts: bool = False,
+    contact: str = "stiff",
+    compliant_impedance: float = 1.0e-3,
 ) -> str:
     """A roller-level MuJoCo model (MJCF text) of the platform `params` (see the module
     docstring for the geometry, contact, drive, mass and load conventions).
@@ -566,6 +721,13 @@ def to_mjcf(
       friction; the validation measures the creep this leaves).
     - `compliant_mounts`: hubs on pre-tensioned slide joints with the mount springs and
       dampers of `params` (needs `rigid_mount=False`); default: hubs fixed.
+    - `contact`: `"stiff"` (default: the geometric contact of the validation, solref =
+      (`contact_timeconst`, 1)) or `"compliant"`: every sphere-roller contact is the spring
+      Kᵢ = `contact_stiffness` [N/m] and dashpot Cᵢ = `contact_damping` [N s/m] of eq. 3.41
+      along its normal (MuJoCo's direct solref, mapping in the module docstring; needs
+      `rigid_contact=False` and K > 0).
+    - `compliant_impedance`: the constant impedance d of the compliant contacts'
+      normal rows, in [1e-4, 0.1]; it sets the parallel inerter d/((1 − d) Â) [kg].
 
     **Returns:**
 
@@ -574,8 +736,9 @@ def to_mjcf(
     **Raises:**
 
     `ValueError` naming the option for a non-positive step, gain or tolerance, a contact
-    time constant under two time steps, or a roller that cannot be built (end radius ≤ 0, a
-    fillet larger than the roller end).
+    time constant under two time steps, a roller that cannot be built (end radius ≤ 0, a
+    fillet larger than the roller end), an unknown `contact`, or compliant contacts that the
+    parameters do not allow (`rigid_contact=True`, K ≤ 0) or the `timestep` cannot resolve.
     """
     opts = _options(
         timestep=timestep,
@@ -590,6 +753,8 @@ def to_mjcf(
         impratio=impratio,
         noslip_iterations=noslip_iterations,
         compliant_mounts=compliant_mounts,
+        contact=contact,
+        compliant_impedance=compliant_impedance,
     )
     return _build(params, opts)[0]
 
