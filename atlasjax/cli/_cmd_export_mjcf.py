@@ -3,7 +3,8 @@
 Without arguments: the thesis' chapter-4 Atlas platform (40° elevation, standard wheels:
 R = 1.22 m, r_b = 7.58 cm, 14 rollers, η = 0.4485, M_s = 5 kg; `aj.thesis_atlas_params`).
 `--config` takes the same TOML file as every command (docs/config.md); only its platform
-tables are used here. The model conventions are those of
+tables are used here. `--contact compliant` writes the platform's contact stiffness and
+damping into the contacts (docs/validation.md). The model conventions are those of
 `atlasjax._export.mjcf` (docs/validation.md).
 """
 
@@ -13,7 +14,7 @@ from pathlib import Path
 
 from .._config.platform import load_config
 from .._errors import ConfigError
-from .._export.mjcf import to_mjcf_with_info
+from .._export.mjcf import CONTACT_MODELS, to_mjcf_with_info
 from .._params import thesis_atlas_params
 from ._output import dump_json
 
@@ -44,6 +45,14 @@ def register(sub):
         metavar="S",
         help="contact solref time constant [s] (>= 2 time steps)",
     )
+    p.add_argument(
+        "--contact",
+        choices=CONTACT_MODELS,
+        default="stiff",
+        help="sphere-roller contacts: 'stiff' (default, the geometric contact of `atlasjax "
+        "validate`) or 'compliant' (the platform's contact stiffness K and damping C along "
+        "each normal; needs a platform with non-rigid contacts)",
+    )
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=run)
 
@@ -57,11 +66,15 @@ def run(args) -> int:
         source = "built-in thesis Atlas platform (40°, standard wheels)"
     try:
         xml, info = to_mjcf_with_info(
-            params, timestep=args.timestep, contact_timeconst=args.contact_timeconst
+            params,
+            timestep=args.timestep,
+            contact_timeconst=args.contact_timeconst,
+            contact=args.contact,
         )
     except ValueError as e:
         msg = str(e).replace("`timestep`", "`--timestep`")
         msg = msg.replace("`contact_timeconst`", "`--contact-timeconst`")
+        msg = msg.replace("`contact='compliant'`", "`--contact compliant`")
         raise ConfigError(msg) from e
     out = Path(args.out)
     if out.parent and not out.parent.exists():
@@ -79,6 +92,8 @@ def run(args) -> int:
         "sphere_load_n": info.load,
         "timestep_s": args.timestep,
         "contact_timeconst_s": args.contact_timeconst,
+        "contact": args.contact,
+        "contact_solref": info.contact_solref,
     }
     if args.json:
         print(dump_json(summary))
