@@ -300,6 +300,25 @@ def _roller_invweight(h, normal, centres, axes, m_hub, I_hub, m_r, I_perp, I_ax,
     return np.asarray([np.trace(J @ Minv @ J.T) / 3.0 for J in jac])
 
 
+def _lightest(params: PlatformParams, compliant_mounts: bool) -> np.ndarray:
+    """(wheels,) the lightest body each contact moves along its normal [kg]."""
+    m = np.full(params.num_wheels, float(params.sphere_mass))
+    return np.minimum(m, _np(params.wheel_masses)) if compliant_mounts else m
+
+
+def compliant_timestep_limit(params: PlatformParams, *, compliant_mounts: bool = False) -> float:
+    """The longest MuJoCo `timestep` [s] that `to_mjcf(params, contact="compliant")` accepts:
+    MuJoCo integrates the contact force explicitly in r and ṙ (semi-implicit Euler), so every
+    contact needs √(Kᵢ/m) dt ≤ 0.5 (frequency error (ω dt)²/24 ≤ 1 %) and Cᵢ dt/m ≤ 1, m the
+    lightest body the contact moves along its normal (the sphere, or the wheel on a compliant
+    mount)."""
+    m = _lightest(params, compliant_mounts)
+    K, C = _np(params.contact_stiffness), _np(params.contact_damping)
+    with np.errstate(divide="ignore"):
+        lim = np.minimum(0.5 / np.sqrt(K / m), np.where(C > 0, m / C, np.inf))
+    return float(np.min(lim))
+
+
 def _build(params: PlatformParams, opts: dict):
     lay, sh = params.layout, params.shape
     n = lay.num_wheels
@@ -338,16 +357,14 @@ def _build(params: PlatformParams, opts: dict):
             raise ValueError(
                 f"`contact_stiffness` must be positive for contact='compliant', got {K_c.tolist()}."
             )
-        # semi-implicit Euler on the stiffest contact mode: keep ω dt ≤ 0.5 (frequency error
-        # (ω dt)²/24 ≤ 1 %) and the damping rate C dt/m ≤ 1
-        m_min = np.full(n, float(params.sphere_mass))
-        if compliant:
-            m_min = np.minimum(m_min, _np(params.wheel_masses))
-        w_dt = np.sqrt(K_c / m_min) * float(opts["timestep"])
-        c_dt = C_c / m_min * float(opts["timestep"])
-        if np.any(w_dt > 0.5) or np.any(c_dt > 1.0):
+        limit = compliant_timestep_limit(params, compliant_mounts=compliant)
+        if float(opts["timestep"]) > limit:
+            m_min = _lightest(params, compliant)
+            w_dt = np.sqrt(K_c / m_min) * float(opts["timestep"])
+            c_dt = C_c / m_min * float(opts["timestep"])
             raise ValueError(
-                f"`timestep` {opts['timestep']:g} s is too long for the compliant contacts: "
+                f"`timestep` {opts['timestep']:g} s is too long for the compliant contacts "
+                f"(at most {limit:.3g} s): "
                 f"sqrt(K/m) dt = {float(np.max(w_dt)):.3g} (at most 0.5) and C dt/m = "
                 f"{float(np.max(c_dt)):.3g} (at most 1), m the lightest body a contact "
                 "moves along its normal."

@@ -5,6 +5,13 @@ irrational speed ratios, Mecanum 45°, a four-wheel layout) on both simulators, 
 MuJoCo's time step and contact time constant, and writes report.md, summary.json and PNG
 plots into --out. `--quick` runs a reduced set (about 1-2 minutes on two cores).
 
+`--design design.toml` checks a design instead: that platform and its starting point
+(`--start`, a platform config file or a preset name; default the design's own preset) run the
+optimiser's constant-speed duty motions in MuJoCo, with the platforms' contact compliance
+exported, and in atlasjax (`atlasjax._validate._design`); prints and writes summary.json:
+peak |ΔR|, per-axis peak-to-peak, mean rates and the improvement ratios start/design in both
+engines. `--t-end` sets its horizon (default 1 s).
+
 Exit codes: 0 every target met; 1 a target missed (the report says which and by how much);
 2 bad input; 4 MuJoCo is not installed (pip install 'atlasjax[mujoco]').
 """
@@ -30,6 +37,26 @@ def register(sub):
     p.add_argument("--quick", action="store_true", help="reduced cases and sweep (1-2 min)")
     p.add_argument("--out", default="out/validate", metavar="DIR", help="output folder")
     p.add_argument("--json", action="store_true", help="print the verdicts as JSON")
+    p.add_argument(
+        "--design",
+        default=None,
+        metavar="FILE.toml",
+        help="check this platform config (e.g. an optimiser's design.toml) against --start",
+    )
+    p.add_argument(
+        "--start",
+        default=None,
+        metavar="FILE.toml|PRESET",
+        help="the starting point of --design: a platform config or a preset name (default: "
+        "the design's preset)",
+    )
+    p.add_argument(
+        "--t-end",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="simulated seconds per motion with --design (default 1)",
+    )
     p.set_defaults(func=run)
 
 
@@ -50,6 +77,8 @@ def run(args) -> int:
             file=sys.stderr,
         )
         return 4
+    if args.design is not None:
+        return _run_design(args)
     from .._validate import run_validation
 
     bar = tqdm(
@@ -83,3 +112,63 @@ def run(args) -> int:
             print(v["sentence"])
         print(f"wrote {args.out}/report.md, summary.json and plots ({summary['wall_s']:.0f} s)")
     return 0 if summary["all_targets_met"] else 1
+
+
+def _load_start(start, design_cfg):
+    from pathlib import Path
+
+    from .._config.platform import SIM_PRESETS, load_config
+    from .._errors import ConfigError
+
+    if start is None:
+        return load_config(None, preset=design_cfg.preset), design_cfg.preset
+    if Path(start).is_file():
+        return load_config(start), start
+    if start in SIM_PRESETS:
+        return load_config(None, preset=start), start
+    raise ConfigError(
+        f"`--start` {start!r} is neither a config file nor a preset ({', '.join(SIM_PRESETS)})."
+    )
+
+
+def _run_design(args) -> int:
+    from pathlib import Path
+
+    from .._config.platform import load_config
+    from .._errors import ConfigError
+    from .._validate._design import design_motions, summary_lines, validate_design
+
+    design = load_config(args.design)
+    start, start_src = _load_start(args.start, design)
+    if not (args.t_end > 0):
+        raise ConfigError(f"`--t-end` must be a positive number of seconds, got {args.t_end!r}.")
+    bar = tqdm(
+        total=2 * len(design_motions()),
+        desc="validate --design",
+        unit="run",
+        file=sys.stderr,
+        disable=not sys.stderr.isatty(),
+    )
+
+    def progress(label):
+        bar.set_postfix_str(label)
+        bar.update(1)
+
+    try:
+        summary = validate_design(design.params, start.params, t_end=args.t_end, progress=progress)
+    except ValueError as e:
+        raise ConfigError(str(e)) from e
+    finally:
+        bar.close()
+    summary["design"] = str(args.design)
+    summary["start"] = str(start_src)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    text = dump_json(summary, out / "summary.json")
+    if args.json:
+        print(text)
+    else:
+        for line in summary_lines(summary):
+            print(line)
+        print(f"wrote {out}/summary.json ({summary['wall_s']:.0f} s)")
+    return 0
