@@ -62,4 +62,10 @@ def test_cli_validate_design(tmp_path):
         for eng in ("mujoco", "atlasjax"):
             p2p = s["motions"]["about_z"][k][eng]["displacement"]["p2p_axis_m"]
             assert max(p2p[0], p2p[1]) < 1e-3 * p2p[2]
+    # ... and at 12 rad/s per wheel under gravity alone the cusps throw it off its wheels: both
+    # engines say so (MuJoCo's unilateral contacts open, atlasjax's springs would pull)
+    r = s["motions"]["about_z"]["start"]
+    assert r["contact_lost"]
+    assert max(r["mujoco"]["contact_fraction"]) < 1.0
+    assert max(r["atlasjax"]["min_normal_force_n"]) < 0.0
     assert main([*args[:-4], "--start", "no_such_preset", "--out", str(out)]) == 2

@@ -15,7 +15,8 @@ class AtlasjaxRun(NamedTuple):
     """Time series of one atlasjax simulation (sampled every `dt`): `t` (T,) [s],
     `displacement` (T, 3) ΔR [m], `omega` (T, 3) the sphere's rate [rad/s] (the rolling rate
     `Trajectory.Omega_rolling` when the simulator has it, else J ω), `omega_kinematic`
-    (T, 3) J ω [rad/s], `rolling` whether `omega` is the rolling rate, `wall_s`."""
+    (T, 3) J ω [rad/s], `rolling` whether `omega` is the rolling rate, `wall_s`,
+    `normal_forces` (T, wheels) the contact normal forces [N] (None where not saved)."""
 
     t: np.ndarray
     displacement: np.ndarray
@@ -23,6 +24,7 @@ class AtlasjaxRun(NamedTuple):
     omega_kinematic: np.ndarray
     rolling: bool
     wall_s: float
+    normal_forces: np.ndarray | None = None
 
 
 def run_atlasjax(
@@ -41,4 +43,5 @@ def run_atlasjax(
     om_k = np.asarray(tr.Omega)
     rolling = hasattr(tr, "Omega_rolling")
     om = np.asarray(tr.Omega_rolling) if rolling else om_k
-    return AtlasjaxRun(np.asarray(tr.ts), x, om, om_k, rolling, wall)
+    nf = np.asarray(tr.normal_forces) if hasattr(tr, "normal_forces") else None
+    return AtlasjaxRun(np.asarray(tr.ts), x, om, om_k, rolling, wall, nf)

@@ -13,6 +13,12 @@ vibration model) from the same wheel angles. Per platform, motion and engine: th
 |ΔR| and the per-axis peak-to-peak of the sphere-centre displacement, and the mean sphere
 rate against J ω (`displacement_metrics`, `rate_metrics`); per motion and engine the
 improvement ratio start/design of the peak |ΔR| and of the worst-axis peak-to-peak.
+
+Contact loss is reported, not hidden: MuJoCo's contacts are unilateral, so at the gaps'
+cusps a fast or lightly loaded sphere lifts off its wheels (`contact_fraction` < 1), while
+atlasjax's linear contact springs also pull (its `min_normal_force_n` < 0 marks the same
+event); where either happens the two engines describe different motions and their figures
+should not be compared.
 """
 
 from __future__ import annotations
@@ -76,11 +82,14 @@ def _one(params: PlatformParams, Om: np.ndarray, t_end: float) -> dict:
         "mujoco": {
             "displacement": displacement_metrics(mj_x),
             "rate": rate_metrics(mj.omega, Jw),
+            "contact_fraction": mj.contact_fraction,
         },
         "atlasjax": {
             "displacement": displacement_metrics(aj.displacement),
             "rate": rate_metrics(aj.omega, aj.omega_kinematic),
+            "min_normal_force_n": np.min(aj.normal_forces, 0),
         },
+        "contact_lost": bool(np.min(mj.contact_fraction) < 1.0 or np.min(aj.normal_forces) < 0.0),
         "wall_s": time.perf_counter() - t0,
     }
 
@@ -157,6 +166,15 @@ def summary_lines(summary: dict) -> list[str]:
                 + ", ".join(f"{1e6 * v:.4g}" for v in aj["displacement"]["p2p_axis_m"])
                 + f" um; mean rate error vs J w MuJoCo {mj['rate']['mean_rate_error_pct']:.3g} %"
                 f", atlasjax {aj['rate']['mean_rate_error_pct']:.3g} %"
+                + (
+                    "; CONTACT LOST (MuJoCo in contact "
+                    + ", ".join(f"{100 * v:.0f}" for v in mj["contact_fraction"])
+                    + " % of the time; atlasjax min normal force "
+                    + ", ".join(f"{v:.3g}" for v in aj["min_normal_force_n"])
+                    + " N)"
+                    if r["contact_lost"]
+                    else ""
+                )
             )
         imp = runs["improvement"]
         out.append(

@@ -36,6 +36,8 @@ class MujocoRun(NamedTuple):
       (the static penetration of the soft contact, subtracted from `position`).
     - `penetration` (wheels,): contact penetration at that equilibrium [m].
     - `steps`, `wall_s`: MuJoCo steps and wall time of the driven run.
+    - `contact_fraction` (wheels,): share of the samples in which wheel i touches the sphere
+      (at least one active sphere-roller contact); below 1 the sphere lifted off that wheel.
     """
 
     t: np.ndarray
@@ -47,6 +49,7 @@ class MujocoRun(NamedTuple):
     penetration: np.ndarray
     steps: int
     wall_s: float
+    contact_fraction: np.ndarray | None = None
 
 
 def _hinge_adr(mujoco, model, name):
@@ -127,6 +130,11 @@ def run_mujoco(
     thd = np.zeros((m, n))
     qa_idx = [qa for qa, _ in hubs]
     va_idx = [va for _, va in hubs]
+    geom_wheel = np.full(model.ngeom, -1)
+    for i, names in enumerate(info.roller_names):
+        for name in names:
+            geom_wheel[model.geom(f"{name}_geom").id] = i
+    touching = np.zeros(n)
 
     def record(k):
         t[k] = data.time
@@ -134,6 +142,8 @@ def run_mujoco(
         om[k] = data.xmat[model.body("sphere").id].reshape(3, 3) @ data.qvel[3:6]
         th[k] = data.qpos[qa_idx]
         thd[k] = data.qvel[va_idx]
+        if data.ncon:
+            touching[np.unique(geom_wheel[data.contact.geom2[: data.ncon]])] += 1
 
     record(0)
     t0 = time.perf_counter()
@@ -144,7 +154,7 @@ def run_mujoco(
     wall = time.perf_counter() - t0
     if not np.all(np.isfinite(pos)):
         raise FloatingPointError("the MuJoCo run diverged (non-finite sphere position)")
-    return MujocoRun(t, pos, om, th, thd, eq, pen, steps, wall)
+    return MujocoRun(t, pos, om, th, thd, eq, pen, steps, wall, touching / m)
 
 
 def geometric_radius(shape_n, eta, r_b, R, theta):
