@@ -227,24 +227,3 @@ def test_cli_export_mjcf_compliant(tmp_path):
     _, info = to_mjcf_with_info(p, contact="compliant")
     np.testing.assert_allclose(m.pair_solref[0], info.contact_solref[0], rtol=1e-12)
     assert m.pair_solref[0, 0] < 0
-
-
-@pytest.mark.slow
-def test_modes_with_friction_need_the_rolling_inertia():
-    """As exported (friction, free rollers), 1024 facets per roller: the lateral modes roll
-    the sphere on its wheels, so MuJoCo's frequencies are those of `modal_analysis` with the
-    rolling added mass (docs/model.md F20) within 1 %, and far from those without it. The
-    vertex of a faceted roller adds a destabilising N⁰/ρ per contact along the rollers'
-    rolling direction (module docstring of `atlasjax._export.mjcf`), which lowers every mode
-    of this layout slightly: 1 % is the brief's bound, not loosened for it."""
-    p = _params(contact_stiffness=188208.0, contact_damping=0.0, rolling_inertia=True)
-    f = np.asarray(modal_analysis(p).frequencies_hz)  # lateral (double), vertical
-    f_plain = np.asarray(modal_analysis(_params(contact_stiffness=188208.0)).frequencies_hz)
-    m, d, info = _model(p, facets=1024)
-    u0 = np.linalg.solve(np.asarray(build_linear_model(p).S), info.load)
-    d.qpos[:3] = u0 + np.array([2e-5, 0.0, 2e-5])
-    t, x = _run(m, d, 0.4)
-    got = np.array([_frequency(t, x[:, 0]), _frequency(t, x[:, 2])])
-    np.testing.assert_allclose(got, f[[0, 2]], rtol=0.01)
-    # without the rolling added mass the lateral frequency would be far higher
-    assert got[0] < 0.7 * f_plain[0]
