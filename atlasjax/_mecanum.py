@@ -328,19 +328,29 @@ def roller_profile(rollers: MecanumRollers, u: Float[ArrayLike, "..."]):
 
 
 def _newton_1d(f, x0, lo, hi, steps=_NEWTON_STEPS):
-    """Maximise f by Newton's method from x0, iterates kept in [lo, hi]; the last step is
-    differentiable (implicit-function derivative of the stopped solution)."""
+    """Maximise f by Newton's method from x0, iterates kept in [lo, hi] (a gradient step
+    where f is not concave). Call it on a closure of stopped (`jax.lax.stop_gradient`)
+    inputs, so that no derivative is traced through the loop; `_polish` then makes the
+    solution differentiable. Returns the maximiser and f′ there (≈ 0 when converged)."""
     g = jax.grad(f)
     h = jax.grad(g)
 
-    def step(x):
+    def step(_, x):
         hx = h(x)
-        safe = jnp.where(hx < 0.0, hx, -1.0)  # off a maximum: a bounded gradient step
-        return jnp.clip(x - g(x) / safe, lo, hi)
+        return jnp.clip(x - g(x) / jnp.where(hx < 0.0, hx, -1.0), lo, hi)
 
-    x = jax.lax.stop_gradient(jax.lax.fori_loop(0, steps, lambda _, x: step(x), x0))
-    x = x - g(x) / jnp.where(h(x) < 0.0, h(x), -1.0)
+    x = jax.lax.fori_loop(0, steps, step, x0)
     return x, g(x)
+
+
+def _polish(f, x):
+    """One Newton step x − f′(x)/f″(x) from a converged maximiser x of the live closure f,
+    with f″ stopped: the same point, now carrying the implicit-function derivative
+    dx = −∂f′/f″ (exact at a stationary point; f′ = 0 there, so the stopped f″ changes no
+    first or second derivative of f(x))."""
+    g = jax.grad(f)
+    h = jax.lax.stop_gradient(jax.grad(g)(x))
+    return x - g(x) / jnp.where(h < 0.0, h, -1.0)
 
 
 class _Geom(NamedTuple):
@@ -369,33 +379,40 @@ def _geom(rollers: MecanumRollers) -> _Geom:
     )
 
 
+def _fillet_centre(kind: str, g: _Geom, u):
+    """(s_c, r_c, ω) of the circle of radius ρ_f tangent to the profile at u from inside
+    (the profile's outward normal at u is ball u's radius ((s − u)/t, ρ/t) at the angle ω
+    from the radial direction towards +s, so the centre is (u, 0) + (t − ρ_f) n(u))."""
+    s, rho, t = _profile_point(kind, g.r_b, g.alpha, g.rho0, g.d, g.kappa, u)
+    k = 1.0 - g.rho_f / t
+    return u + k * (s - u), k * rho, jnp.arctan2(s - u, rho)
+
+
 def _end_geometry(kind: str, g: _Geom):
     """(s_e, edge radius, u_f, fillet centre (s_c, r_c), arc start angle ω_t) of the + end.
 
-    The fillet of radius ρ_f is tangent to the end face s = s_e and to the profile at u_f:
-    the profile's outward normal at u is the ball's radial direction ((s − u)/t, ρ/t), so
-    its centre is (u, 0) + (t − ρ_f) n(u); u_f solves u + (1 − ρ_f/t)(s − u) = s_e − ρ_f
-    (Newton from u_e).
+    The fillet of radius ρ_f is tangent to the end face s = s_e and to the profile at u_f,
+    the root of s_c(u) = s_e − ρ_f (`_fillet_centre`; Newton from u_e on stopped inputs, then
+    one live step for the implicit-function derivative).
     """
-    args = (kind, g.r_b, g.alpha, g.rho0, g.d, g.kappa)
-    s_e, rho_e, _ = _profile_point(*args, g.u_e)
+    s_e, rho_e, _ = _profile_point(kind, g.r_b, g.alpha, g.rho0, g.d, g.kappa, g.u_e)
 
-    def centre(u):
-        s, rho, t = _profile_point(*args, u)
-        k = 1.0 - g.rho_f / t
-        return u + k * (s - u), k * rho, jnp.arctan2(s - u, rho)
+    def residual(geom, u):
+        s_end = _profile_point(kind, geom.r_b, geom.alpha, geom.rho0, geom.d, geom.kappa, geom.u_e)[
+            0
+        ]
+        return _fillet_centre(kind, geom, u)[0] - (s_end - geom.rho_f)
 
-    def residual(u):
-        return centre(u)[0] - (s_e - g.rho_f)
-
-    def newton(_, u):
-        r, dr = jax.jvp(residual, (u,), (jnp.ones_like(u),))
+    def newton(geom, u, stop):
+        r, dr = jax.jvp(lambda v: residual(geom, v), (u,), (jnp.ones_like(u),))
+        dr = jax.lax.stop_gradient(dr) if stop else dr
         return u - r / jnp.where(dr == 0.0, 1.0, dr)
 
-    u = jax.lax.stop_gradient(jax.lax.fori_loop(0, 8, newton, g.u_e))
-    u = newton(0, u)  # differentiable last step (implicit-function derivative)
+    fixed = jax.lax.stop_gradient(g)
+    u = jax.lax.fori_loop(0, 8, lambda _, u: newton(fixed, u, False), fixed.u_e)
+    u = newton(g, u, True)
     u_f = jnp.where(g.rho_f > 0.0, u, g.u_e)
-    s_c, r_c, omega_t = centre(u_f)
+    s_c, r_c, omega_t = _fillet_centre(kind, g, u_f)
     edge = jnp.where(g.rho_f > 0.0, r_c, rho_e)
     return s_e, edge, u_f, s_c, r_c, omega_t
 
@@ -404,14 +421,15 @@ def _end_geometry(kind: str, g: _Geom):
 # The contact envelope.
 
 
-def _roller_excitation(kind: str, g: _Geom, ends, phi, R):
-    """r_w − r_b for one roller whose middle is φ from the sphere's direction (scalars)."""
-    s_e, edge, u_f, s_c, r_c, omega_t = ends
+def _pieces(kind: str, g: _Geom, ends, phi, R):
+    """The three candidate functions of one roller whose middle is φ from the sphere's
+    direction, each λ − R − r_b of a point set: `lateral(u)` (axis ball u) and
+    `circle(γ, s, r, pad)` (the point at γ on the circle at axial s of radius r, for a
+    sphere padded by `pad`), plus the starts u₀ and γ₀."""
     phi = jnp.abs(phi)  # the mirror (y, z) → (−y, −z) maps the roller onto itself
     sa, ca = jnp.sin(g.alpha), jnp.cos(g.alpha)
     cp, sp = jnp.cos(phi), jnp.sin(phi)
     d = g.d
-    neg = jnp.full_like(cp, -jnp.inf)
 
     def excess(pc, p_perp2, radius):
         """λ − R − r_b for a sphere of radius R + `radius` touching a point p (pc = p·b,
@@ -419,49 +437,79 @@ def _roller_excitation(kind: str, g: _Geom, ends, phi, R):
         num = 2.0 * R * radius + radius * radius - p_perp2
         return pc - g.r_b + num / (_safe_sqrt((R + radius) ** 2 - p_perp2) + R)
 
-    # lateral surface: the axis balls at p(u) = (d, u sin α, u cos α)
+    # the lateral surface: the axis balls at p(u) = (d, u sin α, u cos α)
     def lateral(u):
         t = _ball_radius(kind, g.r_b, g.alpha, g.rho0, d, g.kappa, u)
         pc = d * cp + u * sa * sp
         p_perp2 = (d * sp - u * sa * cp) ** 2 + (u * ca) ** 2
         return excess(pc, p_perp2, t)
 
-    u0 = jnp.clip(d * jnp.tan(phi) / sa, -u_f, u_f)
-    u_star, g_u = _newton_1d(lateral, u0, -u_f, u_f)
-    stationary = jnp.abs(g_u) < 1e-9 * (1.0 + R)
-    e_lat = jnp.where((jnp.abs(u_star) < u_f) & stationary, lateral(u_star), neg)
-
     # circles about the axis at axial s, radius r: Y(γ) = p(s) + r (cos γ e1 + sin γ e2),
     # e1 = e_r, e2 = (0, cos α, −sin α); p(s)·e2 = 0, so |Y|² = d² + s² + r² + 2 r d cos γ
     bx, by = cp, sp * ca  # the sphere direction's components on e1, e2
-    gamma0 = jnp.arctan2(by, bx)
 
-    def circle(s, r, pad):
-        def f(gamma):
-            cg, sg = jnp.cos(gamma), jnp.sin(gamma)
-            pc = d * cp + s * sa * sp + r * (cg * bx + sg * by)
-            y2 = d * d + s * s + r * r + 2.0 * r * d * cg
-            return excess(pc, y2 - pc * pc, pad)
+    def circle(gamma, s, r, pad):
+        cg, sg = jnp.cos(gamma), jnp.sin(gamma)
+        pc = d * cp + s * sa * sp + r * (cg * bx + sg * by)
+        y2 = d * d + s * s + r * r + 2.0 * r * d * cg
+        return excess(pc, y2 - pc * pc, pad)
 
-        gamma, _ = _newton_1d(f, gamma0, gamma0 - 0.5 * jnp.pi, gamma0 + 0.5 * jnp.pi)
-        return f(gamma), gamma
+    u_f = ends[2]
+    u0 = jnp.clip(d * jnp.tan(phi) / sa, -u_f, u_f)
+    return lateral, circle, u0, jnp.arctan2(by, bx)
 
-    e_edge, _ = circle(s_e, edge, jnp.zeros_like(R))
 
-    # the fillet: a torus about the circle of fillet centres; valid where the contact normal
-    # (from the centre circle to the sphere centre) lies within the fillet's arc [ω_t, π/2]
-    e_torus, gamma = circle(s_c, r_c, g.rho_f)
-    lam = e_torus + R + g.r_b
-    cg, sg = jnp.cos(gamma), jnp.sin(gamma)
+def _circles(g: _Geom, ends, R):
+    """(s, r, pad) of the end edge (pad 0) and of the fillet's torus (the circle of fillet
+    centres, the sphere padded by ρ_f), stacked."""
+    s_e, edge, _, s_c, r_c, _ = ends
+    return jnp.stack([s_e, s_c]), jnp.stack([edge, r_c]), jnp.stack([jnp.zeros_like(R), g.rho_f])
+
+
+def _solve(kind: str, g: _Geom, ends, phi, R):
+    """The maximisers (u*, γ* of the edge and of the torus) and which candidates are real
+    surface contacts, on stopped inputs (no derivatives traced through the loops)."""
+    g, ends, phi, R = jax.lax.stop_gradient((g, ends, phi, R))
+    lateral, circle, u0, gamma0 = _pieces(kind, g, ends, phi, R)
+    s_e, edge, u_f, s_c, r_c, omega_t = ends
+    u, g_u = _newton_1d(lateral, u0, -u_f, u_f)
+    # an interior stationary point of the ball family is a contact on the lateral surface
+    on_lateral = (jnp.abs(u) < u_f) & (jnp.abs(g_u) < 1e-9 * (1.0 + R))
+
+    def circle_max(s, r, pad):
+        f = lambda gamma: circle(gamma, s, r, pad)  # noqa: E731
+        return _newton_1d(f, gamma0, gamma0 - 0.5 * jnp.pi, gamma0 + 0.5 * jnp.pi)[0]
+
+    gammas = jax.vmap(circle_max)(*_circles(g, ends, R))
+    # the torus point is on the fillet where the contact normal (from the centre circle to
+    # the sphere centre) lies within the fillet's arc [ω_t, π/2]
+    phi = jnp.abs(phi)
+    sa, ca = jnp.sin(g.alpha), jnp.cos(g.alpha)
+    cp, sp = jnp.cos(phi), jnp.sin(phi)
+    lam = circle(gammas[1], s_c, r_c, g.rho_f) + R + g.r_b
+    cg, sg = jnp.cos(gammas[1]), jnp.sin(gammas[1])
     ny = lam * sp - (s_c * sa + r_c * sg * ca)
     nz = -(s_c * ca - r_c * sg * sa)
-    nx = lam * cp - (d + r_c * cg)
-    axial = ny * sa + nz * ca
-    radial = nx * cg + (ny * ca - nz * sa) * sg
-    omega = jnp.arctan2(axial, radial)
+    nx = lam * cp - (g.d + r_c * cg)
+    omega = jnp.arctan2(ny * sa + nz * ca, nx * cg + (ny * ca - nz * sa) * sg)
     on_fillet = (g.rho_f > 0.0) & (omega >= omega_t) & (omega <= 0.5 * jnp.pi)
-    e_fil = jnp.where(on_fillet, e_torus, neg)
+    return u, gammas, on_lateral, on_fillet
 
+
+def _roller_excitation(kind: str, g: _Geom, ends, phi, R):
+    """r_w − r_b for one roller whose middle is φ from the sphere's direction (scalars): the
+    largest real candidate, each evaluated at its polished (differentiable) maximiser."""
+    u, gammas, on_lateral, on_fillet = _solve(kind, g, ends, phi, R)
+    lateral, circle, _, _ = _pieces(kind, g, ends, phi, R)
+    neg = jnp.full_like(u, -jnp.inf)
+    e_lat = jnp.where(on_lateral, lateral(_polish(lateral, u)), neg)
+
+    def circle_value(gamma, s, r, pad):
+        f = lambda x: circle(x, s, r, pad)  # noqa: E731
+        return f(_polish(f, gamma))
+
+    e_edge, e_torus = jax.vmap(circle_value)(gammas, *_circles(g, ends, R))
+    e_fil = jnp.where(on_fillet, e_torus, neg)
     return jnp.maximum(jnp.maximum(e_lat, e_edge), e_fil)
 
 
@@ -470,8 +518,9 @@ def _excitation_scalar(kind: str, g: _Geom, theta, R):
     pitch = 2.0 * jnp.pi / g.n
     x = theta - 1.5 * jnp.pi / g.n  # roller middles at ψ_k = 3π/(2N) + k 2π/N
     phi = x - pitch * jnp.round(x / pitch)
-    vals = [_roller_excitation(kind, g, ends, phi + k * pitch, R) for k in (-1, 0, 1)]
-    return jnp.maximum(jnp.maximum(vals[0], vals[1]), vals[2])
+    # the nearest roller and its two neighbours, in one traced program
+    phis = phi + pitch * jnp.array([-1.0, 0.0, 1.0])
+    return jnp.max(jax.vmap(lambda p: _roller_excitation(kind, g, ends, p, R))(phis))
 
 
 def handover_angles(rollers: MecanumRollers) -> Array:
