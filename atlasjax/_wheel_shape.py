@@ -14,6 +14,10 @@ In a gap the sphere rests on the nearer roller edge, so it sinks by at most the 
 printed eq. 3.11 (a dip followed by a bump above r_b) stays selectable as `profile="thesis"`
 for the reproduction of the thesis' figures, and a single-dip sine as `"half_sine"`.
 
+Mecanum wheels default to eq. 4.6; `WheelShape.mecanum(..., profile="geometric")` selects
+the 3-D contact envelope of ideal 45° rollers (`_mecanum.py`: rollers whose surface touches
+the wheel's cylindrical envelope, the sphere resting on whichever reaches farthest).
+
 Units: lengths in metres, angles in radians. Everything is pure JAX and safe under
 `jax.jit`, `jax.vmap` and `jax.grad`; gradients are finite everywhere, including at
 η = 0, at the gap edges and at η = 1.
@@ -29,10 +33,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._custom_types import Array, ArrayLike, Bool, Float, ScalarLike, WheelVec
+from ._mecanum import MecanumRollers, envelope_excitation
 
 _KINDS = ("standard", "mecanum")
 _PROFILES = ("geometric", "thesis", "half_sine")
-_FORMS = ("geometric", "sine", "mecanum")
+_FORMS = ("geometric", "sine", "mecanum", "mecanum_geometric")
 _ARRAY_FIELDS = ("num_rollers", "roundness", "base_radius", "roller_radius", "fillet_radius")
 
 
@@ -77,7 +82,9 @@ class WheelShape(eqx.Module):
       circle (see `radius_profile`): the sphere rests on the nearer roller edge in a gap.
       `"thesis"` is the printed eqs. 3.8/3.11, a full sine period inside the gap (a dip, then
       a bump above r_b, which rollers cannot produce). `"half_sine"` is a single sine dip
-      that never exceeds r_b. Ignored for Mecanum wheels. Static.
+      that never exceeds r_b. Mecanum wheels: `"thesis"` (eq. 4.6, the default) or
+      `"geometric"` (the 3-D contact envelope of ideal 45° rollers, see `radius_profile`).
+      Static.
     - `num_rollers`: rollers per wheel n_i (float, so it can be a design variable).
     - `roundness`: the roundness ratio η_i = θ_s/(θ_s + θ_b) in [0, 1] (eq. 3.10);
       1 for Mecanum wheels.
@@ -86,7 +93,7 @@ class WheelShape(eqx.Module):
       standard wheels.
     - `fillet_radius`: ρ (m), the radius of the rounded roller ends of the geometric
       profile (0 = sharp ends); tangent to the rim arc and to the flat end face. Unused by
-      the other profiles and by Mecanum wheels.
+      the other profiles; for a geometric Mecanum wheel the end fillet of its rollers.
 
     The array fields have shape (wheels,) (or a common shape with leading batch axes when
     a batch of shapes is built for `jax.vmap`). Build instances with `WheelShape.standard`
@@ -139,6 +146,10 @@ class WheelShape(eqx.Module):
             raise ValueError(f"base_radius must be positive, got {r_b}")
         if self.kind == "mecanum" and np.any(r_r <= 0.0):
             raise ValueError(f"roller_radius must be positive for Mecanum wheels, got {r_r}")
+        if self.kind == "mecanum" and self.profile == "geometric" and np.all(r_r < r_b):
+            _mecanum_rollers(self.num_rollers, r_b, r_r, rho)  # fillet checks, naming the field
+        elif self.kind == "mecanum" and self.profile == "geometric":
+            raise ValueError(f"roller_radius {r_r} must be below base_radius {r_b}")
         if np.any(rho < 0.0):
             raise ValueError(f"fillet_radius must be >= 0, got {rho}")
         half_chord = r_b * np.sin(0.5 * (1.0 - eta) * 2.0 * np.pi / n)
@@ -152,9 +163,10 @@ class WheelShape(eqx.Module):
     def form(self) -> str:
         """The profile family the hot loop evaluates (static): `"geometric"` (roller
         envelope), `"sine"` (the printed eq. 3.11 and the half sine, both a sine of the gap
-        angle) or `"mecanum"` (eq. 4.6)."""
+        angle), `"mecanum"` (eq. 4.6) or `"mecanum_geometric"` (the ideal rollers' 3-D
+        envelope)."""
         if self.kind == "mecanum":
-            return "mecanum"
+            return "mecanum_geometric" if self.profile == "geometric" else "mecanum"
         return "geometric" if self.profile == "geometric" else "sine"
 
     @classmethod
@@ -210,7 +222,9 @@ class WheelShape(eqx.Module):
         num_rollers: Float[ArrayLike, "..."] | Sequence[float],
         roller_radius: Float[ArrayLike, "..."] | Sequence[float],
         base_radius: Float[ArrayLike, "..."] | Sequence[float],
+        profile: Literal["thesis", "geometric"] = "thesis",
         *,
+        fillet_radius: Float[ArrayLike, "..."] | Sequence[float] = 0.0,
         num_wheels: int | None = None,
     ) -> "WheelShape":
         """Mecanum wheels with 45° rollers (eqs. 4.1-4.6); η = 1 (continuous contact).
@@ -220,6 +234,12 @@ class WheelShape(eqx.Module):
         - `num_rollers`: rollers per wheel N, scalar or one per wheel.
         - `roller_radius`: r_r (m), scalar or one per wheel.
         - `base_radius`: r_b (m), scalar or one per wheel.
+        - `profile`: `"thesis"` (eq. 4.6, the default) or `"geometric"`: ideal rollers of
+          radius r_r at their middle, shaped to touch the wheel's cylindrical envelope of
+          radius r_b, each spanning one pitch, and the sphere's exact 3-D contact envelope on
+          them (`radius_profile`).
+        - `fillet_radius`: ρ_f (m), the rollers' end fillets (geometric profile only; 0 =
+          sharp ends).
         - `num_wheels`: the number of wheels that scalars are broadcast to. Defaults to the
           length of any sequence argument, else 3.
 
@@ -232,17 +252,24 @@ class WheelShape(eqx.Module):
         `ValueError` naming the argument when sequence lengths disagree, plus those of
         `WheelShape`.
         """
+        if profile not in ("thesis", "geometric"):
+            raise ValueError(
+                f"profile must be 'thesis' or 'geometric' for Mecanum wheels, got {profile!r}"
+            )
         arrays = _broadcast_fields(
             num_wheels,
             num_rollers=num_rollers,
             roller_radius=roller_radius,
             base_radius=base_radius,
+            fillet_radius=fillet_radius,
         )
+        if profile == "thesis" and not isinstance(arrays["fillet_radius"], jax.core.Tracer):
+            if np.any(np.asarray(arrays["fillet_radius"]) != 0.0):
+                raise ValueError('fillet_radius applies to profile="geometric" Mecanum wheels')
         return cls(
             kind="mecanum",
-            profile="thesis",
+            profile=profile,
             roundness=jnp.ones_like(arrays["base_radius"]),
-            fillet_radius=jnp.zeros_like(arrays["base_radius"]),
             **arrays,
         )
 
@@ -250,6 +277,15 @@ class WheelShape(eqx.Module):
     def num_wheels(self) -> int:
         """The number of wheels (the last axis of the array fields)."""
         return self.num_rollers.shape[-1]
+
+
+def _mecanum_rollers(num_rollers, base_radius, roller_radius, fillet_radius):
+    """The rollers of `profile="geometric"` Mecanum wheels: α = π/4, each roller spanning
+    one pitch (coverage 1), a cylindrical envelope of radius r_b (κ = 0: the envelope of a
+    Mecanum wheel made for floors), radius r_r at the middle."""
+    return MecanumRollers.ideal(
+        num_rollers, base_radius, roller_radius, 0.25 * jnp.pi, fillet_radius=fillet_radius
+    )
 
 
 def _safe_sqrt(x: Array) -> Array:
@@ -331,7 +367,9 @@ class ProfileConstants(NamedTuple):
       seen from the wheel centre (geometric profile; 0 otherwise).
     - `inner`, `outer`: a = r_b − ρ and b = R + ρ, the distances of the envelope's pivot (the
       fillet centre, or the corner when ρ = 0) from the wheel centre and from the sphere
-      centre (geometric profile; 0 otherwise).
+      centre (geometric profile; 0 otherwise). Geometric Mecanum wheels: the roller radius
+      r_r at the middle and the sphere radius R.
+    - `base`, `fillet`: r_b and the fillet radius (geometric Mecanum wheels; 0 otherwise).
     """
 
     pitch: WheelVec
@@ -341,6 +379,30 @@ class ProfileConstants(NamedTuple):
     offset: WheelVec
     inner: WheelVec
     outer: WheelVec
+    base: WheelVec
+    fillet: WheelVec
+
+
+def _mecanum_geometric(consts: ProfileConstants, theta: Array) -> Array:
+    """e(θ) of a geometric Mecanum wheel from its constants (elementwise)."""
+    rollers = _mecanum_rollers(consts.k, consts.base, consts.inner, consts.fillet)
+    return envelope_excitation(rollers, theta, consts.outer)
+
+
+def _mecanum_geometric_derivatives(consts: ProfileConstants, theta: Array, order: int = 2):
+    """(e, de/dθ[, d²e/dθ²]) of the geometric Mecanum envelope by forward differentiation
+    of the elementwise envelope (smooth between the hand-over cusps)."""
+
+    def e(t):
+        return _mecanum_geometric(consts, t)
+
+    def e_de(t):
+        return jax.jvp(e, (t,), (jnp.ones_like(t),))
+
+    if order == 1:
+        return e_de(theta)
+    (value, slope), (_, curvature) = jax.jvp(e_de, (theta,), (jnp.ones_like(theta),))
+    return value, slope, curvature
 
 
 def _check_form(form: str) -> None:
@@ -369,10 +431,25 @@ def profile_constants(shape: WheelShape, sphere_radius: ScalarLike) -> ProfileCo
     """
     n = jnp.asarray(shape.num_rollers, dtype=float)
     R = jnp.asarray(sphere_radius, dtype=float)
+    if shape.kind == "mecanum" and shape.profile == "geometric":
+        zero = jnp.zeros_like(shape.base_radius)
+        consts = ProfileConstants(
+            2.0 * jnp.pi / n,
+            zero,
+            n,
+            zero,
+            zero,
+            shape.roller_radius,
+            R + zero,
+            shape.base_radius,
+            shape.fillet_radius,
+        )
+        depth = -_mecanum_geometric(consts, 0.5 * jnp.pi / n)  # at the hand-over cusp
+        return consts._replace(depth=depth)
     if shape.kind == "mecanum":
         depth = mecanum_depth(shape.roller_radius, sphere_radius)
         zero = jnp.zeros_like(depth)
-        return ProfileConstants(zero, zero, n + zero, depth, zero, zero, zero)
+        return ProfileConstants(zero, zero, n + zero, depth, zero, zero, zero, zero, zero)
     pitch = 2.0 * jnp.pi / n  # θ_s + θ_b, eq. 3.9
     gap = shape.roundness * pitch  # θ_s, eq. 3.10
     zero = jnp.zeros_like(gap)
@@ -386,12 +463,12 @@ def profile_constants(shape: WheelShape, sphere_radius: ScalarLike) -> ProfileCo
         offset = jnp.where(rho > 0.0, half_roller - corner, 0.0)
         width = gap + 2.0 * offset
         depth = -_geometric_value(inner, outer, 0.5 * width)
-        return ProfileConstants(pitch, width, zero, depth, offset, inner, outer)
+        return ProfileConstants(pitch, width, zero, depth, offset, inner, outer, zero, zero)
     safe_gap = jnp.where(gap > 0.0, gap, 1.0)  # double where: no division by zero anywhere
     cycles = 2.0 if shape.profile == "thesis" else 1.0
     k = cycles * jnp.pi / safe_gap
     depth = gap_depth(n, shape.roundness, shape.base_radius, sphere_radius)
-    return ProfileConstants(pitch, gap, k, depth, zero, zero, zero)
+    return ProfileConstants(pitch, gap, k, depth, zero, zero, zero, zero, zero)
 
 
 def _gap_phase(
@@ -443,6 +520,8 @@ def profile_derivatives(
     """(e, de/dθ, d²e/dθ²) from precomputed `profile_constants` (the hot-loop form);
     `form` is `WheelShape.form`."""
     _check_form(form)
+    if form == "mecanum_geometric":
+        return _mecanum_geometric_derivatives(consts, theta)
     if form == "mecanum":
         s = jnp.sin(consts.k * theta)
         c = jnp.cos(consts.k * theta)
@@ -467,6 +546,9 @@ def profile_value_rate(
     simulator's hot loop; same values as `profile_derivatives` to rounding (the sine forms
     take cos x = sin(x + π/2), so one sine evaluation serves both)."""
     _check_form(form)
+    if form == "mecanum_geometric":
+        e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
+        return jnp.concatenate([e, de * theta_dot], -1)
     if form == "geometric":
         e, de, _, _, _ = _geometric_derivatives(consts, theta)
         return jnp.concatenate([e, de * theta_dot], -1)
@@ -532,6 +614,9 @@ def profile_value_rate_members_last(
     `exact=False` takes the vectorised phase reduction of `_gap_phase` (within ~1e-13,
     tested)."""
     _check_form(form)
+    if form == "mecanum_geometric":
+        e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
+        return jnp.concatenate([e, de * theta_dot], -2)
     if form == "mecanum":
         x = consts.k * theta
         d = -consts.depth
@@ -568,6 +653,9 @@ def profile_value_rate_fast(
     phase reduction) and ~1e-15 of the depth (the polynomial) (tested); differentiable like
     any JAX function (the polynomial's own derivative)."""
     _check_form(form)
+    if form == "mecanum_geometric":
+        e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
+        return e, de * theta_dot
     if form == "mecanum":
         e, de, _ = profile_derivatives(form, consts, theta)
         return e, de * theta_dot
@@ -653,7 +741,10 @@ def radius_profile(
       dip of depth Δr that never exceeds r_b.
 
     with Δr from `gap_depth`. At η = 0 (and ρ = 0), r_w = r_b exactly. Mecanum wheels follow
-    eq. 4.6, r_w = r_b − Δr sin(n θ), with Δr from `mecanum_depth` (smooth everywhere).
+    eq. 4.6, r_w = r_b − Δr sin(n θ), with Δr from `mecanum_depth` (smooth everywhere), or
+    with `profile="geometric"` the exact 3-D contact envelope of ideal 45° rollers
+    (`_mecanum.envelope_excitation`: r_w = r_b over each roller middle, a cusp at each
+    hand-over θ = π/(2N) + k 2π/N, where eq. 4.6 has its minima).
 
     The standard profiles have slope discontinuities (see `kink_angles`); the derivatives
     are analytic on each smooth piece and take the one-sided value from the right at a kink.
@@ -739,7 +830,8 @@ def kink_angles(shape: WheelShape) -> KinkAngles:
     the half-sine profile keeps one kink at 0. The geometric envelope is C¹ at the roller
     edges (only its curvature jumps there) and has one kink, the cusp at the gap centre
     φ = θ_s/2, whenever its interval is not empty (η > 0 or a fillet). η = 0 (sharp ends)
-    and Mecanum wheels have none.
+    and eq. 4.6 Mecanum wheels have none; the geometric Mecanum envelope has one cusp per
+    pitch, at the hand-over θ = π/(2N) (column 0).
 
     **Arguments:**
 
@@ -751,6 +843,11 @@ def kink_angles(shape: WheelShape) -> KinkAngles:
     """
     gap = shape.roundness * 2.0 * jnp.pi / shape.num_rollers
     angles = jnp.stack([jnp.zeros_like(gap), gap], axis=-1)
+    if shape.kind == "mecanum" and shape.profile == "geometric":
+        cusp = 0.5 * jnp.pi / shape.num_rollers  # the hand-over between rollers
+        angles = jnp.stack([cusp, jnp.zeros_like(cusp)], axis=-1)
+        has = jnp.ones(cusp.shape, dtype=bool)
+        return KinkAngles(angles, jnp.stack([has, jnp.zeros_like(has)], axis=-1))
     if shape.kind == "mecanum":
         return KinkAngles(angles, jnp.zeros(angles.shape, dtype=bool))
     if shape.profile == "geometric":
@@ -802,6 +899,20 @@ def peak_excitation(shape: WheelShape, sphere_radius: ScalarLike) -> PeakExcitat
     A `PeakExcitation` of (wheels,) arrays.
     """
     n = shape.num_rollers
+    if shape.kind == "mecanum" and shape.profile == "geometric":
+        consts = profile_constants(shape, sphere_radius)
+        cusp = 0.5 * jnp.pi / n
+        # the slope is steepest just before the cusp; the curvature is sampled on the smooth
+        # half pitch from a roller middle (3π/(2N)) to the cusp
+        frac = jnp.linspace(0.0, 1.0 - 1e-9, 65)[:, None]
+        theta = 1.5 * jnp.pi / n + frac * jnp.pi / n
+        _, de, d2e = _mecanum_geometric_derivatives(consts, theta)
+        _, de_cusp = _mecanum_geometric_derivatives(consts, cusp * (1.0 - 1e-9), order=1)
+        return PeakExcitation(
+            consts.depth,
+            jnp.maximum(jnp.abs(de_cusp), jnp.max(jnp.abs(de), 0)),
+            jnp.max(jnp.abs(d2e), 0),
+        )
     if shape.kind == "mecanum":
         depth = mecanum_depth(shape.roller_radius, sphere_radius)
         return PeakExcitation(depth, depth * n, depth * n**2)

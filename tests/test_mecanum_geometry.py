@@ -385,3 +385,65 @@ def test_validation_errors_name_the_field():
         mec.MecanumRollers.ideal(16.0, R_B, RHO, fillet_radius=RHO)
     with pytest.raises(ValueError, match="kind"):
         mec.MecanumRollers("barrel", *(jnp.ones(()),) * 8)
+
+
+# ------------------------------------------------------------------------------------------
+# The thesis' chapter-4 wheel and the registry hook
+
+
+def test_thesis_wheel_depth_against_eq_4_4():
+    """The chapter-4 Mecanum wheel (N = 16, r_b = 7.58 cm, r_r = 9 mm, α = 45°, R = 1.22 m)
+    with ideal rollers on a cylindrical envelope: zero depth over each roller middle, the
+    deepest point at the hand-over, and that depth bounded by the sphere's sag over the
+    contact curve's end, which lies on the envelope at height z_e = d tan(π/N) cot α above
+    the wheel plane (the sphere rests at least as high as that point: depth ≤ R − √(R² − z_e²)).
+    It is deeper than eq. 4.4's planar Δr: the 3-D contact is not the ellipse chain."""
+    rollers = mec.MecanumRollers.ideal(16.0, R_B, RHO)
+    n = 16
+    theta = 1.5 * math.pi / n + jnp.linspace(0.0, 2.0, 81) * math.pi / n
+    depth = -np.asarray(_excite(rollers, theta, R))
+    assert abs(depth[0]) < 1e-15 and abs(depth[-1]) < 1e-15
+    assert np.argmax(depth) == 40  # the hand-over, π/N from the middle
+    z_e = (R_B - RHO) * math.tan(math.pi / n) / math.tan(math.pi / 4)
+    assert depth[40] <= z_e**2 / (R + math.sqrt(R * R - z_e**2))
+    assert depth[40] > float(aj.mecanum_depth(RHO, R))
+    assert np.all(np.diff(depth[:41]) > 0.0)  # monotonic from the middle to the cusp
+
+
+def test_registry_keeps_eq_4_6_and_selects_the_geometric_envelope():
+    from atlasjax._wheel_shape import (
+        kink_angles,
+        profile_constants,
+        profile_value_rate,
+        profile_value_rate_members_last,
+    )
+
+    thesis = aj.WheelShape.mecanum(16.0, RHO, R_B, num_wheels=3)
+    assert thesis.profile == "thesis" and thesis.form == "mecanum"  # the default is eq. 4.6
+    shape = aj.WheelShape.mecanum(16.0, RHO, R_B, profile="geometric", num_wheels=3)
+    assert shape.form == "mecanum_geometric"
+    kinks = kink_angles(shape)
+    np.testing.assert_allclose(kinks.angles[:, 0], 0.5 * math.pi / 16)
+    assert kinks.mask.tolist() == [[True, False]] * 3
+
+    consts = jax.jit(profile_constants)(shape, R)
+    rollers = mec.MecanumRollers.ideal(16.0, R_B, RHO)
+    np.testing.assert_allclose(consts.depth, -float(_excite(rollers, 0.5 * math.pi / 16, R)))
+    theta = jnp.array([[0.11, 0.52, 1.9], [0.2, 0.3, 0.4]])
+    theta_dot = jnp.array([[1.0, -2.0, 0.5], [0.3, 0.2, -1.0]])
+    ev = jax.jit(lambda c, t, w: profile_value_rate("mecanum_geometric", c, t, w))(
+        consts, theta, theta_dot
+    )
+    want = _excite(rollers, theta, R)
+    slope = jax.jit(jax.vmap(jax.vmap(jax.grad(lambda t: mec.envelope_excitation(rollers, t, R)))))
+    np.testing.assert_allclose(ev[:, :3], want, rtol=0, atol=1e-17)
+    np.testing.assert_allclose(ev[:, 3:], slope(theta) * theta_dot, rtol=1e-12, atol=1e-20)
+    # members last: constants (wheels, B), angles (…, wheels, B)
+    last = jax.jit(lambda c, t, w: profile_value_rate_members_last("mecanum_geometric", c, t, w))
+    cl = type(consts)(*[jnp.stack([x, x], -1) for x in consts])
+    out = last(cl, jnp.stack([theta, theta], -1), jnp.stack([theta_dot, theta_dot], -1))
+    np.testing.assert_allclose(out[..., 0], ev, rtol=0, atol=1e-17)
+    with pytest.raises(ValueError, match="profile"):
+        aj.WheelShape.mecanum(16.0, RHO, R_B, profile="half_sine")
+    with pytest.raises(ValueError, match="fillet_radius"):
+        aj.WheelShape.mecanum(16.0, RHO, R_B, fillet_radius=1e-3)
