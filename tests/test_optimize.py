@@ -456,8 +456,10 @@ def test_resume_equals_uninterrupted(tmp_path):
 
 def test_convergence_criterion_stops_early():
     prob = _iso_problem((("isotropy", 1.0),))
-    res = optimize(prob, OptimizeConfig(steps=500, learning_rate=0.05, ftol=1e-9, patience=3))
-    assert res.reason == "converged" and res.num_steps < 500
+    res = optimize(
+        prob, OptimizeConfig(steps=500, learning_rate=0.05, gtol=0.0, ftol=1e-9, window=3)
+    )
+    assert res.reason == "converged: loss change" and res.num_steps < 500
     assert res.converged.all()
 
 
@@ -533,7 +535,7 @@ def test_example_config_is_the_flagship():
     }
     full = merge_study(None)
     assert merge_study(file["optimize"]) == full
-    assert full["duty_cycle"]["num_phases"] == 8 and full["optimizer"]["steps"] == 150
+    assert full["duty_cycle"]["num_phases"] == 8 and full["optimizer"]["steps"] == 2500
     for k, v in FLAGSHIP_STUDY.items():  # what the flagship sets beyond the defaults
         assert full[k] == v if not isinstance(v, dict) else {**full[k], **v} == full[k]
 
@@ -607,7 +609,8 @@ def test_cli_outputs_and_resume(tmp_path, capsys):
     printed = json.loads(capsys.readouterr().out)
     r = json.loads((a / "result.json").read_text())
     assert printed["objective"] == r["objective"]
-    for f in ("history.csv", "report.md", "checkpoint.npz", "checkpoint.json", "config_used.toml"):
+    files = ("history.csv", "report.md", "checkpoint.npz", "checkpoint.json", "config_used.toml")
+    for f in files + ("design.toml",):
         assert (a / f).is_file(), f
     assert r["objective"]["after"] < r["objective"]["before"]
     assert set(r["terms"]) == {"isotropy", "xi"}
@@ -617,7 +620,8 @@ def test_cli_outputs_and_resume(tmp_path, capsys):
         r["parameters"]["after"]["elevation_deg"][0] == r["variables"]["elevation[0,1,2]"]["after"]
     )
     lines = (a / "history.csv").read_text().splitlines()
-    assert len(lines) == 21 and lines[0] == "step,start,objective,grad_norm,lr,penalty,isotropy,xi"
+    head = "step,start,objective,grad_norm,pg_norm,lr,penalty,isotropy,xi"
+    assert len(lines) == 21 and lines[0] == head
     assert "| isotropy [-] |" in (a / "report.md").read_text()
     capsys.readouterr()
     # a resume with another configuration is refused before anything is compiled

@@ -253,6 +253,8 @@ RENAMED = {
     "optimizer": "[optimize.optimizer]",
     "study": "[optimize] `study`",
     "preset": 'the top-level `preset` (e.g. preset = "atlas")',
+    "patience": "`window` (the loss change is measured over `window` steps)",
+    "start_scale": "unused: the starts are a scrambled Halton sequence in the bounds",
 }
 
 
@@ -519,18 +521,34 @@ class ConstraintsTable(Table):
 class OptimizerTable(Table):
     """`[optimize.optimizer]`: `aj.OptimizeConfig`."""
 
-    method: Choice("adam", "lbfgs") = key('"adam" or "lbfgs"', value="adam")
-    steps: Int("ge1") = key("maximum number of steps (`--steps` overrides)", value=150)
+    method: Choice("adam", "lbfgs", "adam+lbfgs") = key(
+        '"adam", "lbfgs" (optax.lbfgs, zoom line search) or "adam+lbfgs" (`adam_steps` Adam '
+        "steps, then L-BFGS)", value="adam")
+    steps: Int("ge1") = key(
+        "maximum number of steps, the cap (`--steps` overrides; why 2500: optimize/README.md)",
+        value=2500)
+    adam_steps: Int("nonneg") = key("Adam steps before L-BFGS (method \"adam+lbfgs\")", value=50)
     learning_rate: Number("pos") = key("Adam peak rate (unconstrained units)", value=0.05)
-    schedule: Choice("cosine", "constant") = key("learning-rate schedule", value="cosine")
+    schedule: Choice("cosine", "constant") = key(
+        "learning-rate schedule (decays over the Adam steps)", value="cosine")
     final_lr_fraction: Number("nonneg") = key("final rate / peak rate (cosine)", value=0.01)
     warmup_steps: Int("nonneg") = key("linear warm-up steps", value=0)
-    num_starts: Int("ge1") = key("starts optimised together under vmap", value=1)
-    start_scale: Number("nonneg") = key("spread of the random starts", value=0.5)
-    seed: Int() = key("seed of the random starts", value=0)
-    gtol: Number("nonneg") = key("converged below this gradient norm", value=1e-8)
-    ftol: Number("nonneg") = key("converged below this relative change", value=0.0)
-    patience: Int("ge1") = key("steps below `ftol` before stopping", value=5)
+    num_starts: Int("ge1") = key(
+        "starts optimised together under vmap: the start design, then a scrambled Halton "
+        "sequence in the bounds", value=1)
+    seed: Int() = key("seed of the Halton scrambling", value=0)
+    gtol: Number("nonneg") = key(
+        "stop when the projected-gradient norm (scaled variables: box position, turns, "
+        "decades) of the normalised loss is below this (0: off)", value=1e-6)
+    ftol: Number("nonneg") = key(
+        "stop when the loss range over the last `window` steps, relative to max(|f|, 1), is "
+        "below this (0: off)", value=1e-7)
+    window: Int("ge1") = key("steps over which the loss change is measured", value=10)
+    cluster_distance: Number("nonneg") = key(
+        "starts ending within this distance (scaled variables) and `cluster_loss` reached "
+        "one optimum", value=0.02)
+    cluster_loss: Number("nonneg") = key(
+        "relative loss difference (to max(|f|, 1)) within which two optima are one", value=1e-4)
     checkpoint_every: Int("nonneg") = key("steps between checkpoints (0: at the end)", value=25)
 
 

@@ -125,6 +125,16 @@ def _logit(p):
     return np.log(p) - np.log1p(-p)
 
 
+def _expit(u):
+    """σ(u) = 1/(1 + e^−u), without overflow warnings for large |u|."""
+    u = np.asarray(u, dtype=float)
+    e = np.exp(-np.abs(u))
+    return np.where(u >= 0, 1 / (1 + e), e / (1 + e))
+
+
+LN10 = math.log(10.0)
+
+
 class _Kind:
     """Static description of one kind: bounds per wheel and the transform."""
 
@@ -420,6 +430,87 @@ class DesignSpace:
             raise ValueError(f"`num_starts` must be >= 1, got {num_starts}.")
         noise = scale * jax.random.normal(key, (num_starts - 1, self.size), dtype=x0.dtype)
         return jnp.concatenate([x0[None], x0[None] + noise], 0)
+
+    # ---------------------------------------------------------------- scaled variables
+    def _scaled_kinds(self) -> np.ndarray:
+        """Per design variable: 0 bounded (sigmoid), 1 unbounded angle, 2 unbounded log."""
+        return np.array(
+            [0 if self.kinds[k].bounded else (2 if k in LOG_KINDS else 1) for k, _ in self.owners]
+        )
+
+    def scaled(self, x) -> np.ndarray:
+        """The design's **scaled variables** s (numpy, any leading batch shape): the position
+        σ(u) ∈ (0, 1) inside the box for a bounded variable (in log space for the positive
+        quantities), turns u/2π for an unbounded angle and decades u/ln 10 for an unbounded
+        log-space quantity. Stopping rule, multi-start and clustering work in them."""
+        u = np.asarray(x, dtype=float)
+        k = self._scaled_kinds()
+        return np.where(k == 0, _expit(u), np.where(k == 1, u / (2 * math.pi), u / LN10))
+
+    def scaled_gradient(self, x, g) -> np.ndarray:
+        """∂f/∂s from the gradient g = ∂f/∂u of the design vector x (chain rule:
+        ∂u/∂s = 1/(σ(u) σ(−u)), 2π or ln 10); inf where σ(u) σ(−u) underflows."""
+        u, g = np.asarray(x, dtype=float), np.asarray(g, dtype=float)
+        k = self._scaled_kinds()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dsdu = np.where(
+                k == 0, _expit(u) * _expit(-u), np.where(k == 1, 1 / (2 * math.pi), 1 / LN10)
+            )
+            return np.where(g == 0, 0.0, g / dsdu)
+
+    def projected_gradient(self, x, g) -> np.ndarray:
+        """The projected gradient over the box bounds in the scaled variables,
+        pgᵢ = sᵢ − clip(sᵢ − ∂f/∂sᵢ, 0, 1) for a bounded variable (the measure of
+        L-BFGS-B, Byrd, Lu, Nocedal & Zhu 1995: a component that pushes against a bound
+        counts only the distance left to it, so it vanishes at an active bound) and
+        ∂f/∂sᵢ for an unbounded one. Zero exactly at a stationary point inside the box and
+        at a bound the gradient pushes against."""
+        s = self.scaled(x)
+        gs = self.scaled_gradient(x, g)
+        k = self._scaled_kinds()
+        with np.errstate(invalid="ignore"):
+            boxed = s - np.clip(s - gs, 0.0, 1.0)
+        return np.where(k == 0, np.where(np.isfinite(boxed), boxed, 0.0), gs)
+
+    def from_scaled(self, s) -> np.ndarray:
+        """Design vector u of scaled variables s (inverse of `scaled`; a bounded s is
+        clipped into [10⁻⁹, 1 − 10⁻⁹] so u stays finite)."""
+        s = np.asarray(s, dtype=float)
+        k = self._scaled_kinds()
+        sc = np.clip(s, 1e-9, 1 - 1e-9)
+        return np.where(k == 0, _logit(sc), np.where(k == 1, s * 2 * math.pi, s * LN10))
+
+    def scaled_distance(self, a, b) -> np.ndarray:
+        """Euclidean distance of design vectors in the scaled variables (unbounded angles
+        wrapped: a full turn is the same design)."""
+        d = self.scaled(a) - self.scaled(b)
+        k = self._scaled_kinds()
+        d = np.where(k == 1, d - np.round(d), d)
+        return np.sqrt(np.sum(d * d, axis=-1))
+
+    def halton_starts(self, num_starts: int, seed: int = 0, margin: float = 0.02) -> np.ndarray:
+        """`num_starts` design vectors (numpy): the start design, then the points of a
+        scrambled Halton sequence (`scipy.stats.qmc.Halton`, seeded) in the scaled
+        variables: uniform in the box of a bounded variable (the box shrunk by `margin` at
+        each end, so that no start sits where the sigmoid is flat), within half a turn of
+        the start for an unbounded angle and within a decade of it for an unbounded
+        log-space quantity. Deterministic in `seed`."""
+        from scipy.stats import qmc
+
+        if num_starts < 1:
+            raise ValueError(f"`num_starts` must be >= 1, got {num_starts}.")
+        x0 = np.asarray(self._x0)
+        if num_starts == 1:
+            return x0[None].copy()
+        h = qmc.Halton(d=self.size, scramble=True, seed=int(seed)).random(num_starts - 1)
+        k = self._scaled_kinds()
+        s0 = self.scaled(x0)
+        s = np.where(
+            k == 0,
+            margin + (1 - 2 * margin) * h,
+            np.where(k == 1, s0 + (h - 0.5), s0 + (2 * h - 1)),
+        )
+        return np.concatenate([x0[None], self.from_scaled(s)], 0)
 
     def depends(self, kinds: Sequence[str]) -> bool:
         """True when any of `kinds` is free on some wheel."""

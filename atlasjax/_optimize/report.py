@@ -78,6 +78,25 @@ def result_dict(problem, res, cfg, timing) -> dict:
         "reason": res.reason,
         "best_start": res.best_start,
         "converged": res.converged,
+        "stopping": stopping_dict(res, cfg),
+        "starts": {
+            "num_starts": int(len(res.values_starts)),
+            "values": res.values_starts,
+            "reasons": list(res.reasons),
+            "stop_steps": res.stop_steps,
+            "pg_norm": res.pg_norm,
+        },
+        "optima": [
+            {
+                "value": o["value"],
+                "starts": o["starts"],
+                "count": o["count"],
+                "design_vector": o["x"],
+                "variables": _physical(space, o["x"]),
+            }
+            for o in res.optima
+        ],
+        "multistart": multistart_sentence(res.optima, len(res.values_starts)),
         # the shared status codes (`aj.Status`): a non-finite objective stops the run before
         # a result is written (`NonFiniteObjectiveError`, exit code 3), so a result is ok
         "status": int(Status.OK),
@@ -85,6 +104,50 @@ def result_dict(problem, res, cfg, timing) -> dict:
         "timing_s": {k: v for k, v in timing.items() if k != "trace_peaks"},
         "config": cfg,
     }
+
+
+def _physical(space, x) -> dict:
+    """Free design variables by name, in the report's units (degrees for angles)."""
+    from .design import ANGLE_KINDS
+
+    return {
+        name: math.degrees(v) if kind in ANGLE_KINDS else v
+        for (name, v), (kind, _) in zip(space.describe(x).items(), space.owners)
+    }
+
+
+def stopping_dict(res, cfg) -> dict:
+    """Why and where the run stopped, with the final measures of the best start."""
+    ib = res.best_start
+    rel = float(res.rel_change[ib])
+    return {
+        "reason": res.reason,
+        "step": int(res.stop_steps[ib]),
+        "max_steps": cfg.get("optimize", {}).get("optimizer", {}).get("steps"),
+        "method": cfg.get("optimize", {}).get("optimizer", {}).get("method"),
+        "pg_norm": float(res.pg_norm[ib]),
+        "rel_change": rel if math.isfinite(rel) else None,
+        **res.tolerances,
+    }
+
+
+def multistart_sentence(optima: list, num_starts: int) -> str:
+    """One computed sentence: how many starts reached the best optimum."""
+    if num_starts == 1:
+        return "One start (`num_starts` = 1): no multi-start."
+    if not optima:
+        return f"None of the {num_starts} starts reached a finite loss."
+    best = optima[0]
+    found = (
+        f"from {best['count']} of the {num_starts} starts "
+        f"(starts {', '.join(str(i) for i in best['starts'])})"
+        if best["count"] > 1
+        else f"from one start only (start {best['starts'][0]}) of the {num_starts}"
+    )
+    others = len(optima) - 1
+    return f"The best optimum (loss {best['value']:.6g}) was found {found}; " + (
+        f"the starts reached {others} other optimum(s)." if others else "no other optimum."
+    )
 
 
 def space_unit(kind):
@@ -231,8 +294,27 @@ def write_plots(out: Path, problem, res, traces, Om) -> list[str]:
 def report_markdown(result: dict, files: list[str]) -> str:
     lines = [f"# atlasjax optimize: {result['study']}", ""]
     t = result["timing_s"]
+    st = result.get("stopping")
+    if st:
+        cap = f" of at most {st['max_steps']}" if st.get("max_steps") else ""
+        how = f" ({st['method']})" if st.get("method") else ""
+        rel = (
+            "n/a (fewer steps than the window)"
+            if st["rel_change"] is None
+            else (f"{st['rel_change']:.3g}")
+        )
+        lines += [
+            f"- stopped: {st['reason']} after {st['step']} steps{cap}{how}",
+            f"- projected-gradient norm (scaled variables): {st['pg_norm']:.3g} (gtol "
+            f"{st['gtol']:g}); relative loss change over the last {st['window']} steps: "
+            f"{rel} (ftol {st['ftol']:g})",
+            "- the stopping rule measures the smooth loss the optimiser minimises (soft-min, "
+            "soft-max and p-norm surrogates); the true extremes (Diagnostics) are reported, "
+            "not optimised",
+        ]
     lines += [
-        f"- steps: {result['num_steps']} ({result['reason']}); best start {result['best_start']}",
+        f"- steps run: {result['num_steps']} ({result['reason']}); best start "
+        f"{result['best_start']}",
         f"- wall time: {t.get('total', float('nan')):.1f} s (first call, i.e. compile + first "
         f"evaluation: {t.get('first_call', float('nan')):.1f} s)",
         f"- objective (weighted, normalised): {result['objective']['before']:.6g} → "
@@ -260,6 +342,14 @@ def report_markdown(result: dict, files: list[str]) -> str:
             f"True peak |ΔR| of the vibration traces (vibration.png, longer runs than the "
             f"objective's): {1e3 * tp['before']:.4f} mm → {1e3 * tp['after']:.4f} mm.",
         ]
+    if result.get("optima") is not None and result.get("multistart"):
+        lines += ["", "## Starts", "", result["multistart"]]
+        if result["starts"]["num_starts"] > 1:
+            lines += ["", "| optimum | loss | starts | design |", "|---|---|---|---|"]
+            for i, o in enumerate(result["optima"]):
+                design = ", ".join(f"{k} = {v:.5g}" for k, v in o["variables"].items())
+                starts = ", ".join(str(j) for j in o["starts"])
+                lines.append(f"| {i + 1} | {o['value']:.6g} | {starts} | {design} |")
     lines += ["", "## Design variables", "", "| variable | before | after |", "|---|---|---|"]
     for k, v in result["variables"].items():
         lines.append(f"| {k} [{v['unit']}] | {v['before']:.6g} | {v['after']:.6g} |")

@@ -1,5 +1,14 @@
-"""The optimiser loop: optax Adam (with a schedule) or L-BFGS, multi-start under `vmap`,
-convergence criteria, a progress bar, checkpoints and exact resume.
+"""The optimiser loop: optax Adam (with a schedule), L-BFGS or Adam then L-BFGS, multi-start
+under `vmap`, a stopping rule, a progress bar, checkpoints and exact resume.
+
+Stopping rule (per start; a stopped start stops moving, the run ends when every start has
+stopped or after `steps`): the norm of the projected gradient over the box bounds, in the
+design's scaled variables (`DesignSpace.projected_gradient`), below `gtol`
+("converged: projected gradient"), or the relative change of the loss over the last `window` steps,
+(max − min of fⱼ, j = k − window … k) / max(maxⱼ |fⱼ|, 1) (the range, so that an Adam run
+oscillating about or overshooting its optimum is not taken as converged; the scaling of
+SciPy's L-BFGS-B `ftol`), below `ftol` ("converged: loss change"); otherwise
+"max_steps". 0 switches either test off.
 
 Determinism: the loop is a pure function of the step index. Step k evaluates the loss and
 its gradient at xₖ for every start (one jitted, vmapped `value_and_grad`), records them,
@@ -39,10 +48,15 @@ from .constraints import Constraints, check_feasible, penalty
 from .design import DesignSpace
 from .objectives import Objective
 
-METHODS = ("adam", "lbfgs")
+METHODS = ("adam", "lbfgs", "adam+lbfgs")
+STOP_GRADIENT = "converged: projected gradient"
+STOP_LOSS = "converged: loss change"
+#: The stop reasons of a start by code (0: still running when the loop ended).
+STOP_REASONS = {1: STOP_GRADIENT, 2: STOP_LOSS}
 SCHEDULES = ("cosine", "exponential", "constant")
 CHECKPOINT_NPZ = "checkpoint.npz"
 CHECKPOINT_JSON = "checkpoint.json"
+HISTORY_KEYS = ("step", "value", "grad_norm", "pg_norm", "terms", "penalty", "lr")
 
 
 class NonFiniteObjectiveError(FloatingPointError):
@@ -53,30 +67,39 @@ class NonFiniteObjectiveError(FloatingPointError):
 class OptimizeConfig:
     """Settings of the optimiser loop.
 
-    - `method`: "adam" (default) or "lbfgs" (`optax.lbfgs` with its zoom line search).
-    - `steps`: maximum number of steps; `learning_rate` (Adam peak rate, in unconstrained
-      units); `schedule`: "cosine" (decay to `final_lr_fraction` of the peak over `steps`,
-      default), "exponential" or "constant"; `warmup_steps` linear warm-up.
+    - `method`: "adam", "lbfgs" (`optax.lbfgs` with its zoom line search, on the smooth
+      loss) or "adam+lbfgs" (`adam_steps` Adam steps, then L-BFGS from where Adam ended:
+      Adam first for a start far from the optimum, where the line search of a quasi-Newton
+      method on the surrogates' sharp features wastes evaluations).
+    - `steps`: maximum number of steps (the cap); `learning_rate` (Adam peak rate, in
+      unconstrained units); `schedule`: "cosine" (decay to `final_lr_fraction` of the peak
+      over the Adam steps, default), "exponential" or "constant"; `warmup_steps` linear
+      warm-up.
     - `num_starts`: starts optimised together under `vmap`; start 0 is the given design,
-      the others are Gaussian perturbations of std `start_scale` in the unconstrained
-      coordinates drawn from `seed`.
-    - Convergence (per start; a converged start stops moving): gradient norm below `gtol`,
-      or relative objective change below `ftol` for `patience` consecutive steps.
+      the others a scrambled Halton sequence in the box (`DesignSpace.halton_starts`,
+      seeded by `seed`).
+    - Stopping rule (module docstring): `gtol` (projected-gradient norm, scaled
+      variables, of the normalised loss), `ftol` (relative change of the best loss over
+      `window` steps); 0 turns a test off.
+    - `cluster_distance` (scaled variables) and `cluster_loss` (relative): two starts'
+      results are one optimum when both are within these (`cluster_optima`).
     - `checkpoint_every`: steps between checkpoints (0 = only at the end).
     """
 
     method: str = "adam"
     steps: int = 200
+    adam_steps: int = 50
     learning_rate: float = 0.05
     schedule: str = "cosine"
     final_lr_fraction: float = 0.01
     warmup_steps: int = 0
     num_starts: int = 1
-    start_scale: float = 0.5
     seed: int = 0
-    gtol: float = 1e-8
-    ftol: float = 0.0
-    patience: int = 5
+    gtol: float = 1e-6
+    ftol: float = 1e-7
+    window: int = 10
+    cluster_distance: float = 0.02
+    cluster_loss: float = 1e-4
     checkpoint_every: int = 25
 
     def __post_init__(self):
@@ -84,22 +107,33 @@ class OptimizeConfig:
             raise ValueError(f"`method` must be one of {METHODS}, got {self.method!r}.")
         if self.schedule not in SCHEDULES:
             raise ValueError(f"`schedule` must be one of {SCHEDULES}, got {self.schedule!r}.")
-        if int(self.steps) < 1:
-            raise ValueError(f"`steps` must be >= 1, got {self.steps}.")
+        for name in ("steps", "num_starts", "window"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"`{name}` must be >= 1, got {getattr(self, name)}.")
         if not (self.learning_rate > 0 and math.isfinite(self.learning_rate)):
             raise ValueError(f"`learning_rate` must be > 0, got {self.learning_rate}.")
-        if int(self.num_starts) < 1:
-            raise ValueError(f"`num_starts` must be >= 1, got {self.num_starts}.")
-        for name in ("gtol", "ftol", "start_scale", "final_lr_fraction"):
-            if getattr(self, name) < 0:
+        for name in ("gtol", "ftol", "final_lr_fraction", "cluster_distance", "cluster_loss"):
+            v = getattr(self, name)
+            if not (v >= 0 and math.isfinite(v)):
+                raise ValueError(f"`{name}` must be a finite number >= 0, got {v}.")
+        for name in ("checkpoint_every", "warmup_steps", "adam_steps"):
+            if int(getattr(self, name)) < 0:
                 raise ValueError(f"`{name}` must be >= 0, got {getattr(self, name)}.")
-        if self.patience < 1 or self.checkpoint_every < 0 or self.warmup_steps < 0:
-            raise ValueError("`patience` must be >= 1, `checkpoint_every`/`warmup_steps` >= 0.")
+
+    @property
+    def phases(self) -> tuple[str, ...]:
+        """The optimisers of the run, in order ("adam", "lbfgs" or both)."""
+        return ("adam", "lbfgs") if self.method == "adam+lbfgs" else (self.method,)
+
+    def phase_at(self, step: int) -> int:
+        """Index into `phases` of the optimiser that makes step `step`."""
+        return int(self.method == "adam+lbfgs" and step >= self.adam_steps)
 
     def schedule_fn(self):
         """The Adam learning-rate schedule (an optax schedule of the step count)."""
         lr = self.learning_rate
-        decay_steps = max(1, self.steps - self.warmup_steps)
+        adam = self.adam_steps if self.method == "adam+lbfgs" else self.steps
+        decay_steps = max(1, adam - self.warmup_steps)
         if self.schedule == "cosine":
             sched = optax.cosine_decay_schedule(lr, decay_steps, alpha=self.final_lr_fraction)
         elif self.schedule == "exponential":
@@ -112,8 +146,9 @@ class OptimizeConfig:
             )
         return sched
 
-    def optimizer(self) -> optax.GradientTransformation:
-        if self.method == "lbfgs":
+    def optimizer(self, phase: str | None = None) -> optax.GradientTransformation:
+        """The optax optimiser of `phase` (default: the first of `phases`)."""
+        if (phase or self.phases[0]) == "lbfgs":
             return optax.lbfgs()
         return optax.adam(self.schedule_fn())
 
@@ -248,8 +283,15 @@ class OptimizeResult:
     `best_start`; `x_starts`/`values_starts` (the best per start); `terms_before` and
     `terms_after` ({term: raw value} at the start design and at `x`), `diagnostics_before`/
     `_after` (true peak, ...), `penalty_before`/`_after`, `violations_before`/`_after`;
-    `history` (arrays: `step`, `value` (steps, starts), `grad_norm`, `terms` (steps, starts,
-    terms), `penalty`, `lr`); `num_steps`, `converged` (per start), `reason`, `scales`,
+    `history` (arrays: `step`, `value` (steps, starts), `grad_norm`, `pg_norm` (projected
+    gradient, scaled variables), `terms` (steps, starts, terms),
+    `penalty`, `lr`); `num_steps`, `converged` (per start), `reason` (the best start's:
+    "converged: projected gradient", "converged: loss change", "max_steps" or
+    "interrupted"), `reasons` and `stop_steps` (per start: why and after how many updates it
+    stopped), `pg_norm` (per start: projected-gradient norm at `x_starts`), `rel_change`
+    (per start: the last relative loss change over the window, NaN before `window`
+    steps), `tolerances` ({gtol, ftol, window}), `optima` (the distinct optima of the
+    starts, best first: {value, x, starts, count}; `cluster_optima`), `scales`,
     `term_names`, `variable_names`, `wall_time_s`, `first_call_s` (compile + first eval).
     """
 
@@ -271,6 +313,12 @@ class OptimizeResult:
     num_steps: int
     converged: np.ndarray
     reason: str
+    reasons: tuple
+    stop_steps: np.ndarray
+    pg_norm: np.ndarray
+    rel_change: np.ndarray
+    tolerances: dict
+    optima: list
     scales: np.ndarray
     term_names: tuple
     variable_names: tuple
@@ -350,12 +398,6 @@ def optimize(
     names = problem.term_names
     S = int(config.num_starts)
     key = jax.random.key(config.seed)
-    if x0 is None:
-        X0 = space.random_starts(jax.random.fold_in(key, 1), S, config.start_scale)
-    else:
-        X0 = jnp.asarray(x0, dtype=float).reshape(S, space.size)
-    opt = config.optimizer()
-    sched = config.schedule_fn() if config.method == "adam" else None
     out = Path(out_dir) if out_dir is not None else None
     if mask is None:
         mask_np = np.ones(space.size, bool)
@@ -370,10 +412,18 @@ def optimize(
         mask_np = np.asarray(mask, dtype=bool).reshape(space.size)
     if not mask_np.any():
         raise ValueError("nothing to optimise: `mask` freezes every design variable.")
+    if x0 is None:  # frozen (masked) entries keep their start values in every start
+        starts = space.halton_starts(S, config.seed)
+        X0 = jnp.asarray(np.where(mask_np, starts, np.asarray(space.initial_vector())))
+    else:
+        X0 = jnp.asarray(x0, dtype=float).reshape(S, space.size)
+    phases = config.phases
+    sched = config.schedule_fn() if "adam" in phases else None
     gmask = jnp.asarray(mask_np.astype(float))
     fp = problem.fingerprint(config, weights) + ("" if mask is None else _hash_tree(mask_np))
     total_steps = int(config.steps)
     stop_at = total_steps if max_steps is None else min(total_steps, int(max_steps))
+    window = int(config.window)
 
     ck = None
     if resume:  # before any compilation: a missing or foreign checkpoint fails fast
@@ -401,15 +451,21 @@ def optimize(
             raise ValueError(f"`scales` must be positive and finite, got {scales.tolist()}.")
     coeffs = problem.coefficients(scales, weights)
 
-    with _optax_promotion():
-        state = opt.init(X0[0])
-    state = jax.tree_util.tree_map(lambda a: jnp.broadcast_to(a, (S,) + jnp.shape(a)), state)
+    with _optax_promotion():  # one state per optimiser of the run (Adam, L-BFGS or both)
+        state = tuple(config.optimizer(ph).init(X0[0]) for ph in phases)
+    # strong types: the line search's info scalars start weak-typed, and an update that
+    # returns them strong would otherwise compile the L-BFGS step a second time
+    state = jax.tree_util.tree_map(
+        lambda a: jnp.broadcast_to(jnp.asarray(a, dtype=jnp.asarray(a).dtype), (S,) + jnp.shape(a)),
+        state,
+    )
     X = X0
     step = 0
-    hist = {"step": [], "value": [], "grad_norm": [], "terms": [], "penalty": [], "lr": []}
+    hist = {k: [] for k in HISTORY_KEYS}
     active = np.ones(S, bool)
-    stall = np.zeros(S, np.int64)
-    prev = np.full(S, np.nan)
+    stop_code = np.zeros(S, np.int64)  # STOP_REASONS
+    stop_step = np.full(S, -1, np.int64)
+    last_rel = np.full(S, np.nan)
     best_x = np.asarray(X0).copy()
     best_f = np.full(S, np.inf)
     reason = "max_steps"
@@ -426,8 +482,9 @@ def optimize(
         X = jnp.asarray(ck["x"])
         step = int(ck["meta"]["step"])
         active = ck["active"].astype(bool)
-        stall = ck["stall"].astype(np.int64)
-        prev = ck["prev"]
+        stop_code = ck["stop_code"].astype(np.int64)
+        stop_step = ck["stop_step"].astype(np.int64)
+        last_rel = ck["last_rel"]
         best_x, best_f = ck["best_x"], ck["best_f"]
         scales = ck["scales"]
         coeffs = problem.coefficients(scales, weights)
@@ -435,7 +492,7 @@ def optimize(
         ckpt_step = step
         reason = ck["meta"].get("reason", "max_steps")
 
-    update = _update_fn(problem, config)
+    updates = [_update_fn(problem, config, ph) for ph in phases]
 
     def save(step_now, reason_now):
         if out is None:
@@ -445,8 +502,9 @@ def optimize(
         arrays = {
             "x": np.asarray(X),
             "active": active,
-            "stall": stall,
-            "prev": prev,
+            "stop_code": stop_code,
+            "stop_step": stop_step,
+            "last_rel": last_rel,
             "best_x": best_x,
             "best_f": best_f,
             "scales": np.asarray(scales),
@@ -485,30 +543,40 @@ def optimize(
                 )
             aux = _np_tree(aux)
             gn = np.linalg.norm(g_np, axis=1)
+            pgn = np.linalg.norm(space.projected_gradient(np.asarray(X), g_np), axis=1)
+            ph = config.phase_at(step)
             with _optax_promotion():
-                lr = float(sched(step)) if sched is not None else float("nan")
+                lr = float(sched(step)) if phases[ph] == "adam" else float("nan")
             better = active & (f_np < best_f)
             best_f_new = np.where(better, f_np, best_f)
             best_x_new = np.where(better[:, None], np.asarray(X), best_x)
-            # convergence (host side, per start)
-            rel = np.abs(f_np - prev) / np.maximum(np.abs(f_np), 1e-300)
-            stall_new = np.where(rel < config.ftol, stall + 1, 0)
-            conv = (gn < config.gtol) | (stall_new >= config.patience)
-            now_active = active & ~conv
-            X_new, state_new = update(X, state, g, f, jnp.asarray(now_active), coeffs_k)
+            # the stopping rule (host side, per start; module docstring)
+            rel = np.full(S, np.nan)
+            if step >= window:
+                w = np.stack(hist["value"][step - window :] + [f_np])  # (window + 1, S)
+                den = np.maximum(np.max(np.abs(w), axis=0), 1.0)
+                rel = (np.max(w, axis=0) - np.min(w, axis=0)) / den
+            conv_pg = active & (pgn < config.gtol)
+            conv_f = active & ~conv_pg & (rel < config.ftol)
+            now_active = active & ~(conv_pg | conv_f)
+            X_new, sub = updates[ph](X, state[ph], g, f, jnp.asarray(now_active), coeffs_k)
             jax.block_until_ready(X_new)
             # commit the step as a whole (an interrupt leaves a consistent state to save)
             for k, v in zip(
-                ("step", "value", "grad_norm", "terms", "penalty", "lr"),
-                (step, f_np, gn, aux["terms"], aux["penalty"], lr),
+                HISTORY_KEYS,
+                (step, f_np, gn, pgn, aux["terms"], aux["penalty"], lr),
             ):
                 hist[k].append(v)
-            X, state, active, stall, prev = X_new, state_new, now_active, stall_new, f_np
+            stop_code = np.where(conv_pg, 1, np.where(conv_f, 2, stop_code))
+            stop_step = np.where(conv_pg | conv_f, step, stop_step)
+            last_rel = np.where(active, rel, last_rel)
+            X, active = X_new, now_active
+            state = state[:ph] + (sub,) + state[ph + 1 :]
             best_f, best_x = best_f_new, best_x_new
             step += 1
             if bar is not None:
                 i = int(np.argmin(best_f))
-                post = {"f": f"{f_np[i]:.5g}"}
+                post = {"f": f"{f_np[i]:.5g}", "pg": f"{pgn[i]:.2g}"}
                 post.update({k: f"{aux['terms'][i, j]:.4g}" for j, k in enumerate(names)})
                 post["pen"] = f"{aux['penalty'][i]:.2g}"
                 bar.set_postfix(post, refresh=False)
@@ -540,9 +608,14 @@ def optimize(
         best_x = np.where(better[:, None], np.asarray(X), best_x)
     save(step, reason)
     ib = int(np.argmin(best_f))
-    (_, aux_b), _ = _call(problem, jnp.asarray(best_x), coeffs)
+    (_, aux_b), g_b = _call(problem, jnp.asarray(best_x), coeffs)
+    pg_final = np.linalg.norm(space.projected_gradient(best_x, np.asarray(g_b) * mask_np), axis=1)
     after = _aux_at(_np_tree(aux_b), ib, names)
     history = {k: np.asarray(v) for k, v in hist.items()}
+    tail = "interrupted" if reason == "interrupted" else "max_steps"
+    reasons = tuple(STOP_REASONS.get(int(c), tail) for c in stop_code)
+    if reason == "converged":
+        reason = reasons[ib]
     return OptimizeResult(
         x=np.asarray(best_x[ib]),
         params=space.to_params(jnp.asarray(best_x[ib])),
@@ -562,12 +635,40 @@ def optimize(
         num_steps=step,
         converged=~np.asarray(active),
         reason=reason,
+        reasons=reasons,
+        stop_steps=np.where(stop_step >= 0, stop_step, step),
+        pg_norm=pg_final,
+        rel_change=np.asarray(last_rel),
+        tolerances={"gtol": config.gtol, "ftol": config.ftol, "window": window},
+        optima=cluster_optima(space, best_x, best_f, config.cluster_distance, config.cluster_loss),
         scales=np.asarray(scales),
         term_names=tuple(names),
         variable_names=tuple(space.names),
         wall_time_s=time.perf_counter() - t_start,
         first_call_s=first_call,
     )
+
+
+def cluster_optima(space: DesignSpace, X, F, distance: float, loss_tol: float) -> list[dict]:
+    """The distinct optima among the starts' results `X` (starts, size) with losses `F`:
+    greedily from the best, a result joins the first optimum whose best point is within
+    `distance` in the scaled variables (`DesignSpace.scaled_distance`) and within
+    `loss_tol`·max(1, |f|) in loss, else it founds a new one. Returns
+    [{value, x, starts, count}], best first (non-finite results are left out)."""
+    X, F = np.asarray(X), np.asarray(F)
+    optima: list[dict] = []
+    for i in np.argsort(F, kind="stable"):
+        if not np.isfinite(F[i]):
+            continue
+        for o in optima:
+            same_x = space.scaled_distance(X[i], o["x"]) <= distance
+            if same_x and abs(F[i] - o["value"]) <= loss_tol * max(1.0, abs(o["value"])):
+                o["starts"].append(int(i))
+                o["count"] += 1
+                break
+        else:
+            optima.append({"value": float(F[i]), "x": X[i].copy(), "starts": [int(i)], "count": 1})
+    return optima
 
 
 def _optax_promotion():
@@ -580,13 +681,20 @@ def _call(problem, X, coeffs):
     return problem.value_and_grad(X, coeffs)
 
 
-def _update_fn(problem, config: OptimizeConfig):
-    """Jitted, vmapped optax update `(X, state, G, F, active, coeffs) -> (X, state)`;
-    converged starts (`active` False) stay put. Cached on the problem per optimiser
-    settings, so repeated and resumed runs reuse the compiled update."""
+def _update_fn(problem, config: OptimizeConfig, phase: str):
+    """Jitted, vmapped optax update of one optimiser of the run (`phase`: "adam" or
+    "lbfgs") `(X, state, G, F, active, coeffs) -> (X, state)`; stopped starts (`active`
+    False) stay put. The box bounds need nothing here: they are the parameterisation's
+    (design.py), so both optimisers work on unconstrained variables. L-BFGS is given the
+    value and gradient the loop evaluated at X (what `optax.value_and_grad_from_state`
+    would return there; the loop needs the aux terms of every step anyway) and the loss as
+    the zoom line search's `value_fn`. Cached on the problem per optimiser settings, so
+    repeated and resumed runs reuse the compiled update."""
     key = (
+        phase,
         config.method,
         config.steps,
+        config.adam_steps,
         config.learning_rate,
         config.schedule,
         config.final_lr_fraction,
@@ -595,12 +703,11 @@ def _update_fn(problem, config: OptimizeConfig):
     cache = problem.__dict__.setdefault("_update_cache", {})
     if key in cache:
         return cache[key]
-    opt = config.optimizer()
-    method = config.method
+    opt = config.optimizer(phase)
 
     def one(x, st, g, f, act, coeffs):
         with _optax_promotion():
-            if method == "lbfgs":
+            if phase == "lbfgs":
                 value_fn = lambda y: problem.loss(y, coeffs)[0]
                 upd, new = opt.update(g, st, x, value=f, grad=g, value_fn=value_fn)
             else:
@@ -634,17 +741,15 @@ def load_checkpoint(out_dir) -> dict:
         "meta": meta,
         "x": arrays["x"],
         "active": arrays["active"],
-        "stall": arrays["stall"],
-        "prev": arrays["prev"],
+        "stop_code": arrays["stop_code"],
+        "stop_step": arrays["stop_step"],
+        "last_rel": arrays["last_rel"],
         "best_x": arrays["best_x"],
         "best_f": arrays["best_f"],
         "scales": arrays["scales"],
         "rng": arrays["rng"],
         "opt_leaves": [arrays[f"opt_{i}"] for i in range(k)],
-        "history": {
-            h: list(arrays[f"hist_{h}"])
-            for h in ("step", "value", "grad_norm", "terms", "penalty", "lr")
-        },
+        "history": {h: list(arrays[f"hist_{h}"]) for h in HISTORY_KEYS},
     }
 
 
@@ -694,9 +799,11 @@ def _nonfinite_message(problem, X, f, g, aux, active, step, out, ckpt_step) -> s
 
 
 def write_history_csv(result: OptimizeResult, path) -> None:
-    """One row per (step, start): step, start, objective, grad_norm, lr, penalty, terms."""
+    """One row per (step, start): step, start, objective, grad_norm, pg_norm (projected
+    gradient, scaled variables), lr, penalty, terms."""
     h = result.history
-    cols = ["step", "start", "objective", "grad_norm", "lr", "penalty", *result.term_names]
+    cols = ["step", "start", "objective", "grad_norm", "pg_norm", "lr", "penalty"]
+    cols += list(result.term_names)
     lines = [",".join(cols)]
     for k in range(len(h["step"])):
         for s in range(h["value"].shape[1]):
@@ -705,6 +812,7 @@ def write_history_csv(result: OptimizeResult, path) -> None:
                 str(s),
                 repr(float(h["value"][k, s])),
                 repr(float(h["grad_norm"][k, s])),
+                repr(float(h["pg_norm"][k, s])),
                 repr(float(h["lr"][k])),
                 repr(float(h["penalty"][k, s])),
             ] + [repr(float(v)) for v in h["terms"][k, s]]
@@ -727,6 +835,7 @@ def make_problem(
 
 __all__ = [
     "NonFiniteObjectiveError",
+    "cluster_optima",
     "OptimizeConfig",
     "OptimizeResult",
     "Problem",

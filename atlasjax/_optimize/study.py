@@ -4,7 +4,8 @@ parses its arguments and prints).
 `run_study(config, out)` builds the study of a resolved `Config` (its `[optimize]` section
 merged over the flagship study, `[robust]` when present), runs `optimize` with its
 checkpoint in `out`, and writes `history.csv`, the plots (`convergence.png`, `layout.png`,
-`vibration.png`), `result.json`, `config_used.toml` and `report.md`. A non-finite
+`vibration.png`), `result.json`, `config_used.toml`, `report.md` and `design.toml` (the
+optimised platform as a config file: `design_toml`). A non-finite
 objective raises `NonFiniteObjectiveError` (the last good checkpoint is kept); bad input
 raises `ConfigError` naming the key.
 """
@@ -17,7 +18,7 @@ import time
 import numpy as np
 
 from .._config.optimize import build_study
-from .._config.platform import Config, dumps_toml, resolve
+from .._config.platform import Config, config_to_dict, dumps_toml, resolve
 from .._config.robust import build_robust
 from .._errors import ConfigError
 from .._io.output import dump_json, ensure_dir
@@ -86,4 +87,25 @@ def run_study(
     dump_json(result, out / "result.json")
     (out / "config_used.toml").write_text(dumps_toml(cfg))
     (out / "report.md").write_text(report_markdown(result, files))
+    (out / "design.toml").write_text(design_toml(config, res.params, result["study"]))
     return result, files
+
+
+def design_toml(config: Config, params, study: str) -> str:
+    """The optimised platform `params` as a config file of the one schema (docs/config.md):
+    every platform table written out in full (`[[wheel]]` tables with the optimised
+    contact and actuation directions, `[wheel_shape]`, `[platform]`), the file's own
+    `[drive]` and `[run]` (the same wheel speeds or torques as the start design), its
+    `[montecarlo]` section if it had one, and no `[optimize]` section (the optimum may sit
+    closer to a bound than a start may). `atlasjax simulate`, `montecarlo`, `export-mjcf`,
+    `validate` and `config check` accept it as written."""
+    cfg = {"preset": config.preset}
+    cfg.update(config_to_dict(params, config.drive, config.run, title=f"optimised: {study}"))
+    if "montecarlo" in config.tables:
+        cfg["montecarlo"] = config.tables["montecarlo"]
+    head = (
+        f"# The optimised platform of `atlasjax optimize` ({study}): every platform key\n"
+        "# written out, the start file's [drive] and [run]. Run it with\n"
+        "#   atlasjax simulate --config design.toml (or montecarlo, export-mjcf, validate).\n"
+    )
+    return head + dumps_toml(cfg)
