@@ -690,15 +690,19 @@ def _update_fn(problem, config: OptimizeConfig, phase: str):
     would return there; the loop needs the aux terms of every step anyway) and the loss as
     the zoom line search's `value_fn`. Cached on the problem per optimiser settings, so
     repeated and resumed runs reuse the compiled update."""
-    key = (
-        phase,
-        config.method,
-        config.steps,
-        config.adam_steps,
-        config.learning_rate,
-        config.schedule,
-        config.final_lr_fraction,
-        config.warmup_steps,
+    key = (  # L-BFGS has no settings here; Adam's schedule reads these
+        ("lbfgs",)
+        if phase == "lbfgs"
+        else (
+            phase,
+            config.method,
+            config.steps,
+            config.adam_steps,
+            config.learning_rate,
+            config.schedule,
+            config.final_lr_fraction,
+            config.warmup_steps,
+        )
     )
     cache = problem.__dict__.setdefault("_update_cache", {})
     if key in cache:

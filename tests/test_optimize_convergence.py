@@ -1,0 +1,242 @@
+"""Convergence of `optimize`: the stopping rule (projected gradient over the box bounds in
+the scaled variables, loss range over a window, the cap), L-BFGS against Adam, multi-start
+from a scrambled Halton sequence with clustered optima, and the design.toml of the optimum.
+
+The problems have known optima: the isotropic Atlas elevation tan θ = √2 (closed form,
+optimize/README.md), the same with the box's upper bound below it (the optimum is the
+bound), and a double well in the elevation with its minima at 30° and 60° exactly.
+"""
+
+import functools
+import json
+import math
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import atlasjax as aj
+from atlasjax._optimize.constraints import Constraints
+from atlasjax._optimize.design import DesignSpace
+from atlasjax._optimize.objectives import DutyCycle, Objective
+from atlasjax._optimize.report import multistart_sentence, report_markdown, result_dict
+from atlasjax._optimize.run import (
+    STOP_GRADIENT,
+    STOP_LOSS,
+    OptimizeConfig,
+    Problem,
+    optimize,
+)
+
+THETA_ISO = math.atan(math.sqrt(2.0))
+NO_CONSTRAINTS = Constraints(separation=False, min_normal_fraction=None, sigma_min=None)
+
+
+def atlas(**kw):
+    kw.setdefault("vibration_model", "coupled")
+    kw.setdefault("gravity", (0.0, 0.0, -9.81))
+    return aj.thesis_atlas_params(**kw)
+
+
+@functools.cache
+def iso_problem(upper_deg=85.0):
+    """Isotropy of the Atlas ring over its tied elevation (optimum tan θ = √2 inside
+    [5°, 85°]; with `upper_deg` < 54.7° the optimum is the upper bound)."""
+    space = DesignSpace(
+        atlas(),
+        free={"elevation": "tied"},
+        bounds={"elevation": (math.radians(5.0), math.radians(upper_deg))},
+    )
+    return Problem(space, Objective({"isotropy": 1.0}, DutyCycle.default(3, directions=6)), None)
+
+
+def elevation(problem, x):
+    return problem.space.describe(x)["elevation[0,1,2]"]
+
+
+# ---------------------------------------------------------------------------- stopping rule
+def test_projected_gradient_vanishes_only_against_an_active_bound():
+    sp = DesignSpace(atlas(), free={"elevation": "tied", "tilt": "tied"})
+    x_in = np.array([0.3, 0.2])  # inside the box
+    g = np.array([0.04, -0.7])
+    s = sp.scaled(x_in)
+    ds = 1 / (np.exp(-0.3) / (1 + np.exp(-0.3)) ** 2)  # ∂u/∂s of the sigmoid at u = 0.3
+    pg = sp.projected_gradient(x_in, g)
+    # inside the box (a small step stays inside): the gradient in the scaled variables
+    assert pg[0] == pytest.approx(0.04 * ds, rel=1e-12)
+    # a step that would leave the box is cut at the bound: pg is the distance to it
+    assert sp.projected_gradient(x_in, np.array([0.4, 0.0]))[0] == pytest.approx(s[0], rel=1e-12)
+    assert pg[1] == pytest.approx(-0.7 * 2 * math.pi, rel=1e-12)  # tilt: turns
+    assert 0 < s[0] < 1 and s[1] == pytest.approx(0.2 / (2 * math.pi), rel=1e-12)
+    # at the upper bound (u = 40: s = 1 − 4e-18): pushing outwards counts the distance
+    # left (~0), pushing inwards the full scaled gradient, capped by the box
+    up = np.array([40.0, 0.0])
+    assert abs(sp.projected_gradient(up, np.array([-1e-3, 0.0]))[0]) < 1e-15
+    assert sp.projected_gradient(up, np.array([1e-3, 0.0]))[0] == pytest.approx(1.0, rel=1e-12)
+    # `from_scaled` inverts `scaled`
+    np.testing.assert_allclose(sp.from_scaled(sp.scaled(x_in)), x_in, rtol=1e-12)
+
+
+def test_stops_on_the_projected_gradient_at_the_known_optimum():
+    prob = iso_problem()
+    res = optimize(prob, OptimizeConfig(steps=400, learning_rate=0.1, gtol=1e-5, ftol=0.0))
+    assert res.reason == STOP_GRADIENT and res.reasons == (STOP_GRADIENT,)
+    k = int(res.stop_steps[0])
+    assert 0 < k < 400 and res.num_steps == k + 1 and res.converged.all()
+    pg = res.history["pg_norm"][:, 0]
+    # it stopped at the first step where the criterion held, with that step's measure
+    assert pg[k] < 1e-5 and np.all(pg[:k] >= 1e-5)
+    assert res.pg_norm[0] < 1e-5
+    assert abs(elevation(prob, res.x) - THETA_ISO) < 1e-5
+    # the cap: the same run cut at 20 steps reports max_steps and a large gradient
+    cut = optimize(prob, OptimizeConfig(steps=20, learning_rate=0.1, gtol=1e-5, ftol=0.0))
+    assert cut.reason == "max_steps" and cut.stop_steps[0] == 20 and cut.pg_norm[0] > 1e-3
+
+
+def test_stops_on_the_loss_change_and_reports_it():
+    prob = iso_problem()
+    cfg = OptimizeConfig(steps=1000, learning_rate=0.1, gtol=0.0, ftol=1e-10, window=5)
+    res = optimize(prob, cfg)
+    assert res.reason == STOP_LOSS
+    k = int(res.stop_steps[0])
+    f = res.history["value"][:, 0]
+    # the measure, recomputed from the history: the loss range over steps k−5 … k
+    w = f[k - 5 : k + 1]
+    rel = (w.max() - w.min()) / max(np.abs(w).max(), 1.0)
+    assert res.rel_change[0] == pytest.approx(rel, rel=1e-12) and rel < 1e-10
+    w = f[k - 6 : k]
+    assert (w.max() - w.min()) / max(np.abs(w).max(), 1.0) >= 1e-10  # not one step earlier
+    assert abs(elevation(prob, res.x) - THETA_ISO) < 1e-4
+    r = result_dict(prob, res, {"optimize": {"optimizer": {"steps": 1000}}}, {"total": 1.0})
+    assert r["stopping"]["reason"] == STOP_LOSS and r["stopping"]["step"] == k
+    text = report_markdown(r, [])
+    assert f"- stopped: {STOP_LOSS} after {k} steps of at most 1000" in text
+    assert f"{rel:.3g} (ftol 1e-10)" in text
+
+
+@pytest.mark.slow  # a second problem, so a second L-BFGS compile (~20 s on 2 loaded cores)
+def test_optimum_on_a_bound_converges_on_the_projected_gradient():
+    """Upper bound 45° below the isotropic 54.7°: the gradient never vanishes, the projected
+    gradient does (L-BFGS runs the sigmoid towards the bound; Adam, whose steps are scaled
+    by its memory of the large early gradients, crawls there)."""
+    prob = iso_problem(upper_deg=45.0)
+    res = optimize(prob, OptimizeConfig(method="lbfgs", steps=200, gtol=1e-6, ftol=0.0))
+    assert res.reason == STOP_GRADIENT
+    el = elevation(prob, res.x)
+    assert math.radians(45.0) - 1e-5 < el < math.radians(45.0)
+    assert res.history["grad_norm"][-1, 0] > 0
+
+
+# ---------------------------------------------------------------------------- L-BFGS
+def test_lbfgs_reaches_the_known_optimum_in_fewer_steps_than_adam():
+    prob = iso_problem()
+    tol = dict(gtol=1e-6, ftol=0.0)
+    adam = optimize(prob, OptimizeConfig(method="adam", steps=600, learning_rate=0.1, **tol))
+    lbfgs = optimize(prob, OptimizeConfig(method="lbfgs", steps=600, **tol))
+    both = optimize(prob, OptimizeConfig(method="adam+lbfgs", adam_steps=5, steps=600, **tol))
+    for r in (adam, lbfgs, both):
+        assert r.reason == STOP_GRADIENT
+        assert abs(elevation(prob, r.x) - THETA_ISO) < 1e-6
+    assert lbfgs.num_steps < adam.num_steps / 5
+    assert abs(elevation(prob, lbfgs.x) - THETA_ISO) < 1e-8
+    # adam+lbfgs: Adam's learning rate for the first 5 steps, the line search after
+    lr = both.history["lr"]
+    assert np.all(np.isfinite(lr[:5])) and np.all(np.isnan(lr[5:]))
+    assert both.num_steps < adam.num_steps
+
+
+# ---------------------------------------------------------------------------- multi-start
+A, B = math.radians(30.0), math.radians(60.0)
+
+
+def well(params):
+    """A double well in the elevation θ: (θ − 30°)²(θ − 60°)² / (15°)⁴, minima 0 at 30°
+    and 60° exactly, a maximum of 1 at 45°."""
+    th = -jnp.arcsin(params.layout.contact_dirs[0, 2])
+    return ((th - A) * (th - B)) ** 2 / math.radians(15.0) ** 4
+
+
+def test_multistart_finds_both_minima_of_a_double_well():
+    space = DesignSpace(
+        atlas(),
+        free={"elevation": "tied"},
+        bounds={"elevation": (math.radians(10.0), math.radians(80.0))},
+    )
+    obj = Objective(
+        {"well": 1.0},
+        DutyCycle.default(3, directions=6),
+        custom_terms={"well": well},
+        normalise=False,
+    )
+    prob = Problem(space, obj, NO_CONSTRAINTS)
+    cfg = OptimizeConfig(method="lbfgs", steps=100, num_starts=6, seed=1, gtol=1e-8, ftol=0.0)
+    res = optimize(prob, cfg)
+    # the starts: the configured design first (40°), then Halton points inside the box
+    start_el = np.degrees([elevation(prob, x) for x in space.halton_starts(6, seed=1)])
+    assert start_el[0] == pytest.approx(40.0, abs=1e-9)
+    assert np.all((start_el > 10.0) & (start_el < 80.0)) and len(set(start_el.round(6))) == 6
+    assert (start_el < 45).any() and (start_el > 45).any()
+    assert res.converged.all()
+    found = sorted(math.degrees(elevation(prob, o["x"])) for o in res.optima)
+    assert len(res.optima) == 2
+    np.testing.assert_allclose(found, [30.0, 60.0], atol=1e-5)
+    assert all(o["value"] < 1e-12 for o in res.optima)
+    assert sum(o["count"] for o in res.optima) == 6
+    assert sorted(i for o in res.optima for i in o["starts"]) == list(range(6))
+    # the computed sentence
+    best = res.optima[0]
+    r = result_dict(prob, res, {"optimize": {}}, {"total": 1.0})
+    n = best["count"]
+    assert r["multistart"] == multistart_sentence(res.optima, 6)
+    expect = f"from {n} of the 6 starts" if n > 1 else "from one start only"
+    assert expect in r["multistart"] and "1 other optimum" in r["multistart"]
+    assert len(r["optima"]) == 2 and "## Starts" in report_markdown(r, [])
+    # one start: said so
+    assert multistart_sentence(res.optima[:1], 1).startswith("One start")
+
+
+# ---------------------------------------------------------------------------- design.toml
+STUDY = """
+preset = "atlas"
+[platform]
+gravity_m_per_s2 = [0.0, 0.0, -9.81]
+[optimize]
+study = "design.toml test"
+[optimize.objective]
+isotropy = 1.0
+xi = 1.0
+[optimize.duty_cycle]
+directions = 6
+[optimize.optimizer]
+steps = 15
+"""
+
+
+def test_design_toml_round_trips_through_simulate(tmp_path, capsys):
+    from atlasjax.cli import main
+
+    cfg = tmp_path / "study.toml"
+    cfg.write_text(STUDY)
+    out = tmp_path / "opt"
+    assert main(["optimize", "--config", str(cfg), "--out", str(out), "--json", "--no-plots"]) == 0
+    r = json.loads((out / "result.json").read_text())
+    capsys.readouterr()
+    el = r["variables"]["elevation[0,1,2]"]["after"]
+    assert abs(el - 40.0) > 1.0  # the design moved
+    design = aj.load_config(out / "design.toml")
+    lay = design.params.layout
+    np.testing.assert_allclose(
+        np.degrees(-np.arcsin(np.asarray(lay.contact_dirs)[:, 2])), el, rtol=1e-12
+    )
+    after = r["parameters"]["after"]
+    np.testing.assert_allclose(design.params.contact_stiffness, after["contact_stiffness_n_per_m"])
+    # `config check` accepts it and `simulate` runs the optimised geometry
+    assert main(["config", "check", str(out / "design.toml")]) == 0
+    capsys.readouterr()
+    sim = tmp_path / "sim"
+    argv = ["simulate", "--config", str(out / "design.toml"), "--out", str(sim)]
+    assert main(argv + ["--t-end", "0.05", "--no-plots", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["status"] == 0
+    used = aj.load_config(sim / "config_used.toml")
+    np.testing.assert_allclose(used.params.layout.contact_dirs, lay.contact_dirs, rtol=1e-12)
