@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-#: stage 1 runs the flagship's optimiser settings to convergence (its default 150 steps stop
-#: short: the nominal loss still falls from -0.031 to -0.079 by 1500 steps, and another 150
-#: steps at a fifth of the rate then change it by 0.7 %)
+#: stage 1 runs the flagship's optimiser settings for 1500 steps at most (the stopping rule
+#: may end it sooner; the former default of 150 steps stopped short: the nominal loss still
+#: fell from -0.031 to -0.079 by 1500 steps, docs/robust.md)
 STAGE1_STEPS = 1500
 #: stage 2 (both designs): a refinement from the stage-1 optimum
 REFINE_STEPS, REFINE_LR = 150, 0.01
@@ -83,8 +83,14 @@ def main(argv=None) -> int:
     # start instead, the robust optimiser settles in another local minimum whose robust
     # loss is higher than the nominal optimum's on the optimiser's own parts
     # (docs/robust.md): the comparison would then measure the basin, not robustness.
+    # the stopping rule off in stage 2: both designs get exactly the same steps
     refine = dataclasses.replace(
-        config, steps=int(args.refine_steps), learning_rate=REFINE_LR, checkpoint_every=0
+        config,
+        steps=int(args.refine_steps),
+        learning_rate=REFINE_LR,
+        checkpoint_every=0,
+        gtol=0.0,
+        ftol=0.0,
     )
     print(f"nominal optimisation, stage 1 ({config.steps} steps) ...")
     r_nom0 = aj.optimize(nominal, config, progress=True)

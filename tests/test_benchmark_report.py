@@ -150,3 +150,26 @@ def test_the_cold_warm_table_quotes_exactly_the_kept_run():
     assert cold_warm.render(flipped) != cold_warm.render(kept)
     with pytest.raises(ValueError, match="XLA_FLAGS"):
         cold_warm.render({**kept, "meta": {**kept["meta"], "xla_flags": "--xla_cpu_x=1"}})
+
+
+def test_the_optimiser_methods_table_quotes_exactly_the_kept_run():
+    """optimize/README.md quotes `benchmarks/optimize_methods.json` through
+    `python -m benchmarks.optimize_methods --write`; its first case is the schema's default
+    optimiser (what the table calls the default), and the lowest-loss sentence is read from
+    the run."""
+    from atlasjax._config.optimize import merge_study
+    from benchmarks import optimize_methods as om
+
+    kept = json.loads(om.KEPT.read_text())
+    text = om.QUOTED_IN.read_text()
+    a, b = text.index(om.BEGIN) + len(om.BEGIN), text.index(om.END)
+    assert text[a:b].strip() == om.render(kept).strip()
+    default = merge_study(None)["optimizer"]
+    first = kept["cases"][0]
+    assert first["keys"] == {} and first["label"].startswith("default")
+    assert (first["method"], first["steps_cap"]) == (default["method"], default["steps"])
+    assert [c["label"] for c in kept["cases"]] == [label for label, _ in om.CASES]
+    # the verdict follows the figures: make another case the lowest and the sentence moves
+    other = copy.deepcopy(kept)
+    other["cases"][-1]["loss"] = min(c["loss"] for c in kept["cases"]) - 1.0
+    assert f"Lowest loss: {other['cases'][-1]['label']}" in om.render(other)

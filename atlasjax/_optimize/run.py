@@ -4,11 +4,11 @@ under `vmap`, a stopping rule, a progress bar, checkpoints and exact resume.
 Stopping rule (per start; a stopped start stops moving, the run ends when every start has
 stopped or after `steps`): the norm of the projected gradient over the box bounds, in the
 design's scaled variables (`DesignSpace.projected_gradient`), below `gtol`
-("converged: projected gradient"), or the relative change of the loss over the last `window` steps,
-(max − min of fⱼ, j = k − window … k) / max(maxⱼ |fⱼ|, 1) (the range, so that an Adam run
-oscillating about or overshooting its optimum is not taken as converged; the scaling of
-SciPy's L-BFGS-B `ftol`), below `ftol` ("converged: loss change"); otherwise
-"max_steps". 0 switches either test off.
+("converged: projected gradient"), or the relative change of the loss over the last
+`window` steps, (max − min of fⱼ, j = k − window … k) / max(maxⱼ |fⱼ|, 1), below `ftol`
+("converged: loss change"): the range, so that an Adam run oscillating about or
+overshooting its optimum is not taken as converged, scaled as SciPy's L-BFGS-B `ftol`;
+otherwise "max_steps". 0 switches either test off.
 
 Determinism: the loop is a pure function of the step index. Step k evaluates the loss and
 its gradient at xₖ for every start (one jitted, vmapped `value_and_grad`), records them,

@@ -14,8 +14,10 @@ every objective term becomes a risk measure over parts drawn from the file's
 `[montecarlo.parameters]` tolerances (docs/robust.md).
 
 Writes to `--out` (default `optimize_out`): `result.json`, `history.csv`,
-`convergence.png`, `layout.png`, `vibration.png`, `report.md`, the checkpoint, and
-`config_used.toml` (reloadable with `--config`). Exit codes: 0 ok; 2 bad input (message
+`convergence.png`, `layout.png`, `vibration.png`, `report.md` (why and where the run
+stopped, the distinct optima of a multi-start), the checkpoint, `config_used.toml`
+(reloadable with `--config`) and `design.toml` (the optimised platform, for `simulate`,
+`montecarlo`, `export-mjcf` and `validate`). Exit codes: 0 ok; 2 bad input (message
 names the key); 3 non-finite objective (message names term and variables; the last good
 checkpoint is kept).
 """
@@ -42,7 +44,9 @@ def register(sub):
         description="Optimise wheel layout, wheel type and compliance by gradients through "
         "the kinematics and the simulator. Without arguments: the flagship study (the "
         "three-wheel Atlas demonstrator layout, standard wheels, coupled vibration model), "
-        "under 2 minutes on 2 cores. Writes result.json, history.csv, report.md and PNG plots.",
+        "run until its stopping rule or the step cap: a minute or two on 2 cores "
+        "(optimize/README.md). Writes result.json, history.csv, report.md (with why it "
+        "stopped), design.toml (the optimised platform) and PNG plots.",
     )
     p.add_argument("--config", default=None, metavar="FILE.toml", help="study config (TOML)")
     p.add_argument("--out", default="optimize_out", metavar="DIR", help="output folder")
