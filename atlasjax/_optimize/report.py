@@ -359,7 +359,8 @@ def report_markdown(result: dict, files: list[str]) -> str:
     lines += [
         f"- penalty: {result['penalty']['before']:.4g} → {result['penalty']['after']:.4g}",
         "",
-        "Files: result.json, history.csv" + "".join(f", {f}" for f in files) + ".",
+        "Files: result.json, history.csv, config_used.toml, design.toml (the optimised "
+        "platform, for `atlasjax simulate --config`)" + "".join(f", {f}" for f in files) + ".",
         "",
     ]
     return "\n".join(lines)

@@ -68,10 +68,10 @@ class OptimizeConfig:
     """Settings of the optimiser loop.
 
     - `method`: "adam", "lbfgs" (`optax.lbfgs` with its zoom line search, on the smooth
-      loss) or "adam+lbfgs" (`adam_steps` Adam steps, then L-BFGS from where Adam ended:
-      Adam first for a start far from the optimum, where the line search of a quasi-Newton
-      method on the surrogates' sharp features wastes evaluations).
-    - `steps`: maximum number of steps (the cap); `learning_rate` (Adam peak rate, in
+      loss) or "adam+lbfgs" (`adam_steps` Adam steps from a start far from the optimum,
+      then L-BFGS's fast local convergence from where Adam ended).
+    - `steps`: maximum number of steps (the cap; 200 here, the config's default is the
+      flagship's, `[optimize.optimizer]`); `learning_rate` (Adam peak rate, in
       unconstrained units); `schedule`: "cosine" (decay to `final_lr_fraction` of the peak
       over the Adam steps, default), "exponential" or "constant"; `warmup_steps` linear
       warm-up.
@@ -79,7 +79,7 @@ class OptimizeConfig:
       the others a scrambled Halton sequence in the box (`DesignSpace.halton_starts`,
       seeded by `seed`).
     - Stopping rule (module docstring): `gtol` (projected-gradient norm, scaled
-      variables, of the normalised loss), `ftol` (relative change of the best loss over
+      variables, of the normalised loss), `ftol` (relative range of the loss over the last
       `window` steps); 0 turns a test off.
     - `cluster_distance` (scaled variables) and `cluster_loss` (relative): two starts'
       results are one optimum when both are within these (`cluster_optima`).
