@@ -239,6 +239,53 @@ def _check(params: PlatformParams, wheel_speeds, samples_per_pitch):
     return M
 
 
+def _block_length(M: int) -> int:
+    """The divisor of M closest to √M from below (at least 1): the blocks of
+    `_affine_pass`."""
+    L = max(1, int(math.isqrt(M)))
+    while M % L:
+        L -= 1
+    return L
+
+
+def _periodic_pass(Phi, u):
+    """The periodic solution of X_{k+1} = Φ X_k + u_k, k = 0..M−1, X_M = X_0: returns
+    X_0..X_M (M + 1, N).
+
+    The M steps are cut into B blocks of L (L·B = M, L ≈ √M). Every block runs its L steps
+    from zero at once (L sequential steps of a batch of B, which also give Φ^{l+1}); the
+    block starts from zero follow by B steps of Φᴸ and give Z_M, the state after one period
+    from zero; the periodic start solves (I − Φᴹ) X_0 = Z_M; the true block starts follow
+    from X_0 by B more steps of Φᴸ, and each point adds Φ^{l+1} times its block's start.
+    A sequential depth of L + 2B instead of 2M, with the step-by-step recurrence's
+    arithmetic up to rounding (tests/test_steady_state.py compares it with the
+    simulator's)."""
+    M, N = u.shape
+    L = _block_length(M)
+    B = M // L
+    ub = jnp.swapaxes(u.reshape(B, L, N), 0, 1)  # (L, B, N)
+
+    def local(carry, u_l):
+        x, P = carry
+        x = x @ Phi.T + u_l
+        P = Phi @ P
+        return (x, P), (x, P)
+
+    eye = jnp.eye(N, dtype=u.dtype)
+    (_, PL), (loc, Ps) = jax.lax.scan(local, (jnp.zeros((B, N), u.dtype), eye), ub)
+    # loc (L, B, N): block-local states from zero; Ps (L, N, N) = Φ^{l+1}; PL = Φᴸ
+
+    def chain(S, z):
+        return PL @ S + z, S
+
+    ZM, _ = jax.lax.scan(chain, jnp.zeros(N, u.dtype), loc[-1])
+    PhiM = jnp.linalg.matrix_power(PL, B) if B > 1 else PL
+    X0 = jnp.linalg.solve(eye - PhiM, ZM)
+    XM, starts = jax.lax.scan(chain, X0, loc[-1])  # (B, N) true block starts
+    X = loc + jnp.einsum("lnm,bm->lbn", Ps, starts)
+    return jnp.concatenate([X0[None], jnp.swapaxes(X, 0, 1).reshape(M, N)], 0)
+
+
 def first_kinks(params: PlatformParams) -> Array:
     """Each wheel's first kink angle (the geometric envelope's cusp at the gap centre, the
     sine profiles' gap start; 0 for Mecanum wheels): the default node 0 of the tables."""
@@ -311,19 +358,10 @@ def periodic_response(
             Phi, G1, G2 = phi_step(A, hi)
             w0 = G1 @ bi - G2 @ bi / hi - G1 @ bvi / hi
             w1 = G2 @ bi / hi + G1 @ bvi / hi
-
-            def step(X, e01):
-                X1 = Phi @ X + w0 * e01[0] + w1 * e01[1]
-                return X1, X1
-
-            pairs = (ei[:-1], ei[1:])
-            ZM, _ = jax.lax.scan(step, jnp.zeros(N, dtype=A.dtype), pairs)
-            PhiP = phi_step(A, hi * M)[0]
-            X0 = jnp.linalg.solve(jnp.eye(N, dtype=A.dtype) - PhiP, ZM)
-            XM, Xs = jax.lax.scan(step, X0, pairs)
-            X = jnp.concatenate([X0[None], Xs], 0)  # nodes 0..M
+            u = ei[:-1, None] * w0 + ei[1:, None] * w1  # (M, N): X_{j+1} = Φ X_j + u_j
+            X = _periodic_pass(Phi, u)  # nodes 0..M
             scale_X = jnp.max(jnp.abs(X)) + jnp.finfo(A.dtype).tiny
-            return X, jnp.max(jnp.abs(XM - X0)) / scale_X
+            return X, jnp.max(jnp.abs(X[-1] - X[0])) / scale_X
 
         X, resid = jax.vmap(table)(h, ss.B_e.T, ss.B_v.T, e)
         rest_state = -jnp.linalg.solve(A, ss.B_e).T  # (n, N): per unit e of a wheel at rest
@@ -393,14 +431,16 @@ class SteadyStateRun(eqx.Module):
 
 
 def _transient_powers(A, dt, block):
-    """Φ(dt)^j for j = 0..block−1 and Φ(dt)^block."""
+    """Φ(dt)^j for j = 0..block−1, (block, N, N), and Φ(dt)^block, by doubling: each round
+    appends the powers so far times Φ^{count} (log₂ block rounds of batched products instead
+    of a chain of `block` dependent ones)."""
     Phi = phi_step(A, dt)[0]
-
-    def step(P, _):
-        return P @ Phi, P
-
-    Pb, Ps = jax.lax.scan(step, jnp.eye(A.shape[0], dtype=A.dtype), None, length=block)
-    return Ps, Pb
+    P = jnp.eye(A.shape[0], dtype=A.dtype)[None]
+    Q = Phi  # Φ^{len(P)}
+    while P.shape[0] < block:
+        P = jnp.concatenate([P, P @ Q], 0)
+        Q = Q @ Q
+    return P[:block], jnp.linalg.matrix_power(Phi, block)
 
 
 def superposition_run(
@@ -413,10 +453,11 @@ def superposition_run(
     X0=None,
     samples_per_pitch: int = 256,
     refine: int = 8,
-    block: int = 2000,
+    block: int = 500,
     smooth_p: float = 16.0,
     platform_acceleration=None,
     nodes_at: str = "kinks",
+    direct: str = "exact",
 ) -> SteadyStateRun:
     """A constant-speed run from t = 0 to `t1` on the output grid t_k = k·dt, evaluated as
     the sum of the per-wheel periodic responses and the transient (module docstring).
@@ -431,7 +472,13 @@ def superposition_run(
     `nodes_at`: where the tables' nodes start, "kinks" (default: every wheel's first kink,
     so the hold never cuts a cusp) or "start" (the run's initial angles: with every pitch
     period a whole number of `dt`, the output points are nodes and the run is the
-    simulator's recurrence to rounding).
+    simulator's recurrence to rounding), `direct`: "exact" (default: the state part
+    interpolated between the nodes, the direct e, ė terms of the profile at the point) or
+    "tabulated" (every output interpolated from its table, no profile evaluated per point:
+    the fast form; exact at the nodes, second order between them and first order over
+    the one interval that holds a kink, so the nodes must be fine: the benchmark's 10-s
+    case matches its converged reference with 8192 nodes a pitch). The transient is
+    added while it exceeds 1e-14 of the steady state and skipped after it.
 
     **Returns:** `SteadyStateRun`.
     """
@@ -442,6 +489,8 @@ def superposition_run(
         raise ValueError(f"need 0 < dt <= t1, got t1={t1}, dt={dt}.")
     if nodes_at not in ("kinks", "start"):
         raise ValueError(f"`nodes_at` must be 'kinks' or 'start', got {nodes_at!r}.")
+    if direct not in ("exact", "tabulated"):
+        raise ValueError(f"`direct` must be 'exact' or 'tabulated', got {direct!r}.")
     n = params.num_wheels
     th0 = jnp.zeros(n) if wheel_angles0 is None else jnp.asarray(wheel_angles0, dtype=float)
     pr = periodic_response(
@@ -477,6 +526,37 @@ def superposition_run(
         Pb = jnp.zeros((0, 0))
         CP = jnp.zeros((block, pr.constant.shape[0], 0))
     offs = jnp.arange(block, dtype=float)
+    ny = pr.constant.shape[0]
+    if direct == "tabulated":
+        Mt = pr.num_nodes
+        moving = w != 0
+        e_rest = profile_value_rate(pr.form, pr.consts, th0, jnp.zeros(n))[:n]
+        tab = jnp.concatenate([pr.node_outputs, pr.node_outputs[:, :1]], 1)  # (n, M+1, ny)
+        tab = jnp.where(moving[:, None, None], tab, (e_rest[:, None] * pr.rest_gain)[:, None])
+        packed = jnp.concatenate([tab[:, :-1], tab[:, 1:] - tab[:, :-1]], -1)
+        packed = packed.reshape(n * Mt, 2 * ny)  # rows: y_j and y_{j+1} − y_j
+        sign = jnp.where(w < 0, -1.0, 1.0)
+        pos0 = (th0 - pr.phase0) * sign / pr.pitch * Mt  # (n,) in nodes
+        rate = jnp.abs(w) * dt / pr.pitch * Mt  # nodes per output step (0 at rest)
+        row0 = jnp.arange(n, dtype=jnp.int32) * Mt
+
+        def steady(k, th):
+            pos = pos0 + k[:, None] * rate
+            pos = pos - Mt * jnp.floor(pos / Mt)
+            j = jnp.clip(jnp.floor(pos), 0, Mt - 1)
+            frac = (pos - j)[..., None]
+            rows = jnp.take(packed, j.astype(jnp.int32) + row0, axis=0)  # (block, n, 2ny)
+            return jnp.sum(rows[..., :ny] + frac * rows[..., ny:], 1) + pr.constant
+
+    else:
+
+        def steady(k, th):
+            return pr.outputs_at(th)
+
+    # the transient is added while it matters (1e-14 of the steady state), then skipped
+    tiny = 1e-14 * (jnp.max(jnp.abs(pr.states)) + jnp.max(jnp.abs(d0)) + 1e-300)
+    half_p = 0.5 * smooth_p
+    int_pow = float(half_p).is_integer()
 
     def body(carry, b):
         d, st = carry
@@ -484,7 +564,14 @@ def superposition_run(
         t = k * dt
         valid = (k >= 1) & (k <= K)  # as simulate: the fine steps after t = 0
         th = th0 + t[:, None] * w
-        y = pr.outputs_at(th) + CP @ d  # (block, ny)
+        y = steady(k, th)
+        if nz:
+            y = y + jax.lax.cond(
+                jnp.max(jnp.abs(d)) > tiny,
+                lambda d: CP @ d,
+                lambda d: jnp.zeros((block, ny), d.dtype),
+                d,
+            )
         r2 = jnp.where(valid, jnp.sum(y[:, :3] ** 2, -1), 0.0)
         e2 = jnp.where(valid, jnp.sum(y[:, 3:6] ** 2, -1), 0.0)
         dN = y[:, 6:]
@@ -493,7 +580,7 @@ def superposition_run(
         st = (
             jnp.maximum(st[0], jnp.max(r2)),
             jnp.maximum(st[1], jnp.max(e2)),
-            st[2] + jnp.sum(jnp.where(valid, (r2 / scale**2) ** (0.5 * smooth_p), 0.0)),
+            st[2] + jnp.sum(jnp.where(valid, _pow(r2 / scale**2, half_p, int_pow), 0.0)),
             jnp.maximum(st[3], jnp.max(big, 0)),
             jnp.minimum(st[4], jnp.min(low, 0)),
         )
@@ -515,6 +602,11 @@ def superposition_run(
         final_state=final,
         num_points=K,
     )
+
+
+def _pow(x, a, integer):
+    """x**a, as repeated multiplication where a is a whole number (no log/exp per point)."""
+    return x ** int(a) if integer else x**a
 
 
 def _sqrt(x):

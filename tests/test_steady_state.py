@@ -67,6 +67,14 @@ def test_superposition_with_the_transient_equals_the_recurrence_from_rest(model)
     assert _rel(sr.smooth_peak_displacement_m, res.smooth_peak_displacement_m) < 1e-9
     assert _rel(sr.max_dynamic_normal_force_n, res.max_dynamic_normal_force_n) < 1e-9
     assert _rel(sr.final_state, res.final_state) < 1e-9
+    # the tabulated form interpolates every output between nodes: on the nodes it is exact
+    tab = aj.superposition_run(
+        p, w, t1, dt=DT, wheel_angles0=th0, samples_per_pitch=M, block=512, nodes_at="start",
+        direct="tabulated",
+    )
+    assert _rel(tab.peak_displacement_m, res.peak_displacement_m) < 1e-9
+    assert _rel(tab.peak_elastic_displacement_m, res.peak_elastic_displacement_m) < 1e-9
+    assert _rel(tab.max_dynamic_normal_force_n, res.max_dynamic_normal_force_n) < 1e-9
     # the transient matters here: the same run without it (started in steady state) differs
     pr = aj.periodic_response(p, w, wheel_angles0=th0, samples_per_pitch=M)
     ss = aj.superposition_run(
