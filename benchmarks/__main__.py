@@ -55,7 +55,8 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--only",
         default=None,
-        help="comma-separated groups: kinematics,simulation,limit,compile,montecarlo,scaling,"
+        help="comma-separated groups: kinematics,simulation,limit,compile,steady,montecarlo,"
+        "scaling,"
         "robust",
     )
     args = ap.parse_args(argv)
@@ -63,7 +64,7 @@ def main(argv=None) -> int:
 
     import atlasjax
 
-    from . import kinematics, montecarlo, robust, simulation
+    from . import kinematics, montecarlo, robust, simulation, steady_state
     from ._bounds import annotate
     from ._common import Case
     from .quote import nondefault_flags
@@ -76,13 +77,14 @@ def main(argv=None) -> int:
         ("simulation", lambda: simulation.run(args.quick, results)),
         ("limit", lambda: simulation.flop_cases(args.quick, results)),
         ("compile", lambda: simulation.compile_cases(results)),
+        ("steady", lambda: steady_state.run(args.quick, results)),
         ("montecarlo", lambda: montecarlo.run(args.quick)),
         ("scaling", lambda: montecarlo.scaling(args.quick)),
         # robust steps compile the flagship objective's per-part gradient (minutes on 2
         # cores): full runs only, or `--only robust`
         ("robust", lambda: robust.run(args.quick)),
     ]
-    needs = {"limit": "simulation", "compile": "simulation"}
+    needs = {"limit": "simulation", "compile": "simulation", "steady": "simulation"}
     for name, fn in groups:
         if only is not None and name not in only:
             continue

@@ -376,6 +376,11 @@ def run(quick: bool, results: dict) -> list[Case]:
     ]
     best_sp = min(scipy_rows, key=lambda r: r["wall_s"])
     t_sp = best_sp["wall_s"] if best_sp is not best else t_best
+    # what the steady-state group compares against (benchmarks/steady_state.py)
+    results["case"] = dict(
+        t1=t1, horizon=horizon, ref_peaks=ref_peaks, scipy_call=best_sp["call"],
+        scipy_label=label(best_sp), scipy_matched=bool(best_sp["matched"]),
+    )  # fmt: skip
     cases.append(
         Case(
             "simulation",
