@@ -60,6 +60,7 @@ from ._wheel_shape import (
     ProfileConstants,
     gap_depth,
     mecanum_depth,
+    peak_excitation,
     profile_constants,
     profile_derivatives,
     profile_value_rate,
@@ -214,6 +215,8 @@ def excitation_scale(params: PlatformParams):
     R = params.layout.sphere_radius
     if sh.kind == "mecanum":
         dr = mecanum_depth(sh.roller_radius, R)
+    elif sh.form == "races":  # the races' envelope (F23): far shallower than one race's gap
+        dr = peak_excitation(sh, R).position
     else:
         dr = gap_depth(sh.num_rollers, sh.roundness, sh.base_radius, R)
     return jnp.sqrt(float(params.num_wheels)) * jnp.max(dr) + 1e-12

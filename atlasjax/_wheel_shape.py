@@ -18,6 +18,12 @@ Mecanum wheels default to eq. 4.6; `WheelShape.mecanum(..., profile="geometric")
 the 3-D contact envelope of ideal 45° rollers (`_mecanum.py`: rollers whose surface touches
 the wheel's cylindrical envelope, the sphere resting on whichever reaches farthest).
 
+Dual- and triple-race wheels (`WheelShape.multi_race`, form `"races"`, docs/model.md F23):
+the upper envelope of the races' geometric envelopes, each race's derived from F19's with
+its offset along the axle (`_races.py`), the race in contact chosen by the kinematics' rule
+(eqs. 2.55-2.58, `active_race`). A multi-race wheel described by `WheelShape.standard`
+keeps the single-contact envelope of F19.
+
 Units: lengths in metres, angles in radians. Everything is pure JAX and safe under
 `jax.jit`, `jax.vmap` and `jax.grad`; gradients are finite everywhere, including at
 η = 0, at the gap edges and at η = 1.
@@ -34,10 +40,12 @@ import numpy as np
 
 from ._custom_types import Array, ArrayLike, Bool, Float, ScalarLike, WheelVec
 from ._mecanum import MecanumRollers, envelope_excitation
+from ._races import middle_setdown, race_phase, race_reach
 
 _KINDS = ("standard", "mecanum")
 _PROFILES = ("geometric", "thesis", "half_sine")
-_FORMS = ("geometric", "sine", "mecanum", "mecanum_geometric")
+_FORMS = ("geometric", "sine", "mecanum", "mecanum_geometric", "races")
+_RACES = (1, 2, 3)
 _ARRAY_FIELDS = ("num_rollers", "roundness", "base_radius", "roller_radius", "fillet_radius")
 
 
@@ -94,6 +102,12 @@ class WheelShape(eqx.Module):
     - `fillet_radius`: ρ (m), the radius of the rounded roller ends of the geometric
       profile (0 = sharp ends); tangent to the rim arc and to the flat end face. Unused by
       the other profiles; for a geometric Mecanum wheel the end fillet of its rollers.
+    - `races`: 1 (single race, the default), 2 (dual race) or 3 (triple race, §2.2.3).
+      Static. With 2 or 3 races (`WheelShape.multi_race`) `num_rollers` counts the rollers
+      N of one race, `roundness` is one race's gap share, `roller_radius` the race rollers'
+      radius r_r at their middle and `race_offset` the distance d between the (outer)
+      races (eq. 2.59); docs/model.md F23.
+    - `race_offset`: d (m), shape (wheels,); `None` for single-race wheels.
 
     The array fields have shape (wheels,) (or a common shape with leading batch axes when
     a batch of shapes is built for `jax.vmap`). Build instances with `WheelShape.standard`
@@ -105,7 +119,10 @@ class WheelShape(eqx.Module):
     and, when the values are concrete (not traced), for NaN, η outside [0, 1],
     `num_rollers` < 1, `base_radius` <= 0, a Mecanum `roller_radius` <= 0, a negative
     `fillet_radius`, or a fillet that does not fit on the roller (ρ ≥ the roller's half
-    chord r_b sin(θ_b/2), θ_b = (1 − η) 2π/n).
+    chord r_b sin(θ_b/2), θ_b = (1 − η) 2π/n). Multi-race wheels: `races` not 1, 2 or 3,
+    a kind or profile other than standard / geometric, a missing or negative
+    `race_offset`, a `roller_radius` not in (0, r_b) or too small for a barrel roller with
+    an end face (r_b cos(θ_b/2) − (r_b − r_r) ≤ 0), or a fillet not below that end radius.
     """
 
     kind: str = eqx.field(static=True)
@@ -115,12 +132,17 @@ class WheelShape(eqx.Module):
     base_radius: WheelVec = eqx.field(converter=_as_float_array)
     roller_radius: WheelVec = eqx.field(converter=_as_float_array)
     fillet_radius: WheelVec = eqx.field(converter=_as_float_array)
+    races: int = eqx.field(static=True, default=1)
+    race_offset: WheelVec | None = eqx.field(
+        default=None, converter=lambda x: None if x is None else _as_float_array(x)
+    )
 
     def __check_init__(self):
         if self.kind not in _KINDS:
             raise ValueError(f"kind must be one of {_KINDS}, got {self.kind!r}")
         if self.profile not in _PROFILES:
             raise ValueError(f"profile must be one of {_PROFILES}, got {self.profile!r}")
+        self._check_races()
         reference = self.num_rollers.shape
         if len(reference) < 1:
             raise ValueError("num_rollers must have shape (wheels,), got a scalar")
@@ -159,12 +181,57 @@ class WheelShape(eqx.Module):
                 f"the roller half chord r_b sin(θ_b/2) = {half_chord}"
             )
 
+    def _check_races(self):
+        if self.races not in _RACES:
+            raise ValueError(f"races must be one of {_RACES}, got {self.races!r}")
+        if self.races == 1:
+            if self.race_offset is not None:
+                raise ValueError(
+                    "race_offset applies to multi-race wheels (races = 2 or 3), got races = 1"
+                )
+            return
+        if self.kind != "standard" or self.profile != "geometric":
+            raise ValueError(
+                f"races = {self.races} needs kind 'standard' and profile 'geometric' (the "
+                f"races' roller envelopes), got kind {self.kind!r}, profile {self.profile!r}"
+            )
+        if self.race_offset is None or self.race_offset.shape != self.num_rollers.shape:
+            got = None if self.race_offset is None else self.race_offset.shape
+            raise ValueError(
+                f"race_offset must have shape {self.num_rollers.shape} for races = "
+                f"{self.races}, got {got}"
+            )
+        values = (self.num_rollers, self.roundness, self.base_radius, self.roller_radius)
+        values += (self.fillet_radius, self.race_offset)
+        if any(isinstance(v, jax.core.Tracer) for v in values):
+            return
+        n, eta, r_b, r_r, rho, d = (np.asarray(v) for v in values)
+        if np.any(np.isnan(d)) or np.any(d < 0.0):
+            raise ValueError(f"race_offset must be >= 0, got {d}")
+        if np.any((r_r <= 0.0) | (r_r >= r_b)):
+            raise ValueError(
+                f"roller_radius (the race rollers' r_r) must lie in (0, base_radius), got {r_r}"
+            )
+        end = r_b * np.cos(0.5 * (1.0 - eta) * 2.0 * np.pi / n) - (r_b - r_r)
+        if np.any(end <= 0.0):
+            raise ValueError(
+                f"roller_radius {r_r} is too small for barrel rollers covering (1 − η) of a "
+                f"race pitch: the end radius r_b cos(θ_b/2) − (r_b − r_r) = {end} must be > 0"
+            )
+        if np.any((rho > 0.0) & (rho >= end)):
+            raise ValueError(
+                f"fillet_radius {rho} must be smaller than the roller end radius {end}"
+            )
+
     @property
     def form(self) -> str:
         """The profile family the hot loop evaluates (static): `"geometric"` (roller
         envelope), `"sine"` (the printed eq. 3.11 and the half sine, both a sine of the gap
-        angle), `"mecanum"` (eq. 4.6) or `"mecanum_geometric"` (the ideal rollers' 3-D
-        envelope)."""
+        angle), `"mecanum"` (eq. 4.6), `"mecanum_geometric"` (the ideal rollers' 3-D
+        envelope) or `"races"` (the upper envelope of a dual- or triple-race wheel's races,
+        docs/model.md F23)."""
+        if self.races > 1:
+            return "races"
         if self.kind == "mecanum":
             return "mecanum_geometric" if self.profile == "geometric" else "mecanum"
         return "geometric" if self.profile == "geometric" else "sine"
@@ -273,6 +340,95 @@ class WheelShape(eqx.Module):
             **arrays,
         )
 
+    @classmethod
+    def multi_race(
+        cls,
+        races: int,
+        rollers_per_race: Float[ArrayLike, "..."] | Sequence[float],
+        roundness: Float[ArrayLike, "..."] | Sequence[float],
+        base_radius: Float[ArrayLike, "..."] | Sequence[float],
+        roller_radius: Float[ArrayLike, "..."] | Sequence[float],
+        race_offset: Float[ArrayLike, "..."] | Sequence[float],
+        *,
+        fillet_radius: Float[ArrayLike, "..."] | Sequence[float] = 0.0,
+        num_wheels: int | None = None,
+    ) -> "WheelShape":
+        """Dual- or triple-race standard wheels (§2.2.2-2.2.3), excitation by the races'
+        upper envelope (form `"races"`, docs/model.md F23).
+
+        Each race is a ring of N barrel rollers like the geometric standard wheel's (F19),
+        radius r_r at the middle, the rim arc of radius r_b, covering (1 − η) of the race
+        pitch 2π/N. Dual race: two races at ±d/2 along the axle, race 2 turned by half a
+        pitch; triple race: a centre race in the mid-plane and two outer races at ±d/2 that
+        touch together, turned by half a pitch from it, their reach raised so that they take
+        over at the switching angle (F23). The race in contact follows eqs. 2.56-2.58
+        (`active_race`), as in the kinematics: race 1 (dual) or the centre race (triple) on
+        [0, π/N) modulo 2π/N. The excitation e = r_w − r_b is measured from the sphere's
+        rest position on the middle of a roller of race 1 (dual) or of the centre race
+        (triple); the constant set-down (R + r_r)(1 − cos Δθ) of an offset race (eq. 2.59)
+        belongs to the nominal geometry, as the tilted contacts R̂ᵢⱼ of the kinematics do.
+
+        **Arguments:**
+
+        - `races`: 2 or 3.
+        - `rollers_per_race`: N (the wheel has 2N rollers on a dual-race wheel, eq. 2.56).
+        - `roundness`: η of one race (its gap share of the race pitch), in [0, 1].
+        - `base_radius`: r_b (m), the wheel radius (`Layout.wheel_radii`).
+        - `roller_radius`: the race rollers' r_r (m, eq. 2.59, `Layout.roller_radii`).
+        - `race_offset`: d (m), the distance between the (outer) races (eq. 2.59).
+        - `fillet_radius`: ρ (m) of the rollers' rounded ends (0 = sharp).
+        - `num_wheels`: the number of wheels that scalars are broadcast to.
+
+        **Returns:**
+
+        A `WheelShape` with `kind="standard"`, `profile="geometric"` and `races` set.
+
+        **Raises:**
+
+        `ValueError` naming the argument (see `WheelShape`).
+        """
+        arrays = _broadcast_fields(
+            num_wheels,
+            num_rollers=rollers_per_race,
+            roundness=roundness,
+            base_radius=base_radius,
+            roller_radius=roller_radius,
+            fillet_radius=fillet_radius,
+            race_offset=race_offset,
+        )
+        return cls(kind="standard", profile="geometric", races=races, **arrays)
+
+    @classmethod
+    def from_races(
+        cls,
+        layout,
+        roundness: Float[ArrayLike, "..."] | Sequence[float] = 0.4,
+        *,
+        fillet_radius: Float[ArrayLike, "..."] | Sequence[float] = 0.0,
+    ) -> "WheelShape":
+        """`multi_race` with the geometry of a `Layout` whose wheels are all dual or all
+        triple race: N = `rollers_per_race`, r_b = `wheel_radii`, r_r = `roller_radii`,
+        d = `race_offsets`. `roundness` defaults to 0.4, the MJCF export's `dual_race_gap`.
+
+        **Raises:** `ValueError` naming `race_types` for single-race or mixed layouts.
+        """
+        kinds = set(layout.race_types)
+        if len(kinds) != 1 or kinds == {"single"}:
+            raise ValueError(
+                "race_types must be all 'dual' or all 'triple' for WheelShape.from_races, "
+                f"got {layout.race_types}"
+            )
+        return cls.multi_race(
+            2 if kinds == {"dual"} else 3,
+            layout.rollers_per_race,
+            roundness,
+            layout.wheel_radii,
+            layout.roller_radii,
+            layout.race_offsets,
+            fillet_radius=fillet_radius,
+            num_wheels=layout.num_wheels,
+        )
+
     @property
     def num_wheels(self) -> int:
         """The number of wheels (the last axis of the array fields)."""
@@ -370,6 +526,14 @@ class ProfileConstants(NamedTuple):
       centre (geometric profile; 0 otherwise). Geometric Mecanum wheels: the roller radius
       r_r at the middle and the sphere radius R.
     - `base`, `fillet`: r_b and the fillet radius (geometric Mecanum wheels; 0 otherwise).
+    - `axial1`, `axial2`: the axial offsets z of race 1 (dual) or the centre race (triple)
+      and of race 2 or the outer races from the sphere centre's plane: d/2, d/2 (dual) or
+      0, d/2 (triple) (races form; 0 otherwise). For the races form `k` is N, `pitch` the
+      race pitch 2π/N and `gap`, `offset`, `inner`, `outer` those of one race's geometric
+      envelope.
+    - `axis`: a₀ = r_b − r_r, the race roller axes' distance from the wheel axis (races).
+    - `lift2`: the raise of the outer races' reach of a triple-race wheel (0 otherwise).
+    - `ref`: the reach at the reference roller middle minus R + r_b (races; 0 otherwise).
     """
 
     pitch: WheelVec
@@ -381,6 +545,11 @@ class ProfileConstants(NamedTuple):
     outer: WheelVec
     base: WheelVec
     fillet: WheelVec
+    axial1: WheelVec
+    axial2: WheelVec
+    axis: WheelVec
+    lift2: WheelVec
+    ref: WheelVec
 
 
 def _mecanum_geometric(consts: ProfileConstants, theta: Array) -> Array:
@@ -443,32 +612,102 @@ def profile_constants(shape: WheelShape, sphere_radius: ScalarLike) -> ProfileCo
             R + zero,
             shape.base_radius,
             shape.fillet_radius,
+            *(zero,) * 5,
         )
         depth = -_mecanum_geometric(consts, 0.5 * jnp.pi / n)  # at the hand-over cusp
         return consts._replace(depth=depth)
     if shape.kind == "mecanum":
         depth = mecanum_depth(shape.roller_radius, sphere_radius)
         zero = jnp.zeros_like(depth)
-        return ProfileConstants(zero, zero, n + zero, depth, zero, zero, zero, zero, zero)
+        return ProfileConstants(zero, zero, n + zero, depth, *(zero,) * 10)
     pitch = 2.0 * jnp.pi / n  # θ_s + θ_b, eq. 3.9
     gap = shape.roundness * pitch  # θ_s, eq. 3.10
     zero = jnp.zeros_like(gap)
     if shape.profile == "geometric":
         rho = shape.fillet_radius
         r_b = shape.base_radius
-        half_roller = 0.5 * (pitch - gap)  # θ_b / 2
         inner = r_b - rho
         outer = R + rho + zero
-        corner = jnp.arcsin(jnp.clip((r_b * jnp.sin(half_roller) - rho) / inner, -1.0, 1.0))
-        offset = jnp.where(rho > 0.0, half_roller - corner, 0.0)
+        offset = _fillet_offset(r_b, rho, 0.5 * (pitch - gap))
         width = gap + 2.0 * offset
+        if shape.races > 1:
+            return _race_constants(shape, R, pitch, width, offset, inner, outer)
         depth = -_geometric_value(inner, outer, 0.5 * width)
-        return ProfileConstants(pitch, width, zero, depth, offset, inner, outer, zero, zero)
+        return ProfileConstants(pitch, width, zero, depth, offset, inner, outer, *(zero,) * 7)
     safe_gap = jnp.where(gap > 0.0, gap, 1.0)  # double where: no division by zero anywhere
     cycles = 2.0 if shape.profile == "thesis" else 1.0
     k = cycles * jnp.pi / safe_gap
     depth = gap_depth(n, shape.roundness, shape.base_radius, sphere_radius)
-    return ProfileConstants(pitch, gap, k, depth, zero, zero, zero, zero, zero)
+    return ProfileConstants(pitch, gap, k, depth, *(zero,) * 10)
+
+
+def _fillet_offset(r_b, rho, half_roller):
+    """δ = θ_b/2 − asin((r_b sin(θ_b/2) − ρ)/(r_b − ρ)): how far a fillet centre lies
+    inside the sharp corner's angle (0 for sharp ends), see `profile_constants`."""
+    corner = jnp.arcsin(jnp.clip((r_b * jnp.sin(half_roller) - rho) / (r_b - rho), -1.0, 1.0))
+    return jnp.where(rho > 0.0, half_roller - corner, 0.0)
+
+
+def _race_constants(shape, R, pitch, width, offset, inner, outer) -> ProfileConstants:
+    """The races form's constants (docs/model.md F23): one race's geometric envelope (the
+    race pitch 2π/N), the axial offsets, the roller axis radius a₀ = r_b − r_r, the outer
+    races' raise (triple) and the reference reach (see `_races_value`)."""
+    zero = jnp.zeros_like(width)
+    z = 0.5 * shape.race_offset
+    axis = shape.base_radius - shape.roller_radius
+    n = shape.num_rollers + zero
+    dual = shape.races == 2
+    consts = ProfileConstants(
+        pitch, width, n, zero, offset, inner, outer, zero, zero,
+        z if dual else zero, z, axis, zero,
+        -middle_setdown(R, shape.roller_radius, z) if dual else zero,
+    )  # fmt: skip
+    if not dual:
+        # the outer races take over at the switching angle π/(2N) from both middles
+        half = 0.5 * jnp.pi / n
+        reach = lambda zz: race_reach(lambda x: _race_plane_reach(consts, x), half, axis, zz)  # noqa: E731
+        consts = consts._replace(lift2=reach(zero) - reach(z))
+    return consts._replace(depth=-_races_value(consts, zero))  # θ = 0: a switch
+
+
+def _race_plane_reach(consts: ProfileConstants, x: Array) -> tuple[Array, Array]:
+    """ℓ(φ') = R + r_b + e₁(φ') and dℓ/dφ': one roller's planar geometric envelope (F19) in
+    polar coordinates about O', φ' from the roller middle (the pivot interval starts at
+    |φ'| = (2π/N − w)/2, w = `gap`)."""
+    start = 0.5 * (consts.pitch - consts.gap)
+    ax = jnp.abs(x)
+    over = ax > start
+    psi = jnp.where(over, ax - start, 0.0)
+    a, b = consts.inner, consts.outer
+    s, c = jnp.sin(psi), jnp.cos(psi)
+    q = jnp.sqrt(b**2 - (a * s) ** 2)
+    de = -a * s - a**2 * s * c / q
+    return a + b + _geometric_value(a, b, psi), jnp.where(x < 0.0, -de, de)
+
+
+def _races_value(consts: ProfileConstants, theta: Array) -> Array:
+    """e(θ) of a dual- or triple-race wheel (elementwise; docs/model.md F23): the active race
+    (`active_race`, eqs. 2.56-2.58) and the angle from its nearest roller middle, then that
+    race's reach (`race_reach`) with its axial offset, raise and the reference subtracted."""
+    index, phi = race_phase(theta, consts.k)
+    second = index == 1
+    z = jnp.where(second, consts.axial2, consts.axial1)
+    lam = race_reach(lambda x: _race_plane_reach(consts, x), phi, consts.axis, z)
+    lift = jnp.where(second, consts.lift2, 0.0)
+    return (lam - (consts.inner + consts.outer)) + lift - consts.ref
+
+
+def _races_derivatives(consts: ProfileConstants, theta: Array, order: int = 2):
+    """(e, de/dθ[, d²e/dθ²]) of the races form by forward differentiation of the elementwise
+    envelope (smooth between the switches; one-sided from the right at a switch)."""
+
+    def e_de(t):
+        return jax.jvp(lambda u: _races_value(consts, u), (t,), (jnp.ones_like(t),))
+
+    if order == 1:
+        return e_de(theta)
+    (value, slope), (_, curvature) = jax.jvp(e_de, (theta,), (jnp.ones_like(theta),))
+    return value, slope, curvature
 
 
 def _gap_phase(
@@ -520,6 +759,8 @@ def profile_derivatives(
     """(e, de/dθ, d²e/dθ²) from precomputed `profile_constants` (the hot-loop form);
     `form` is `WheelShape.form`."""
     _check_form(form)
+    if form == "races":
+        return _races_derivatives(consts, theta)
     if form == "mecanum_geometric":
         return _mecanum_geometric_derivatives(consts, theta)
     if form == "mecanum":
@@ -546,6 +787,9 @@ def profile_value_rate(
     simulator's hot loop; same values as `profile_derivatives` to rounding (the sine forms
     take cos x = sin(x + π/2), so one sine evaluation serves both)."""
     _check_form(form)
+    if form == "races":
+        e, de = _races_derivatives(consts, theta, order=1)
+        return jnp.concatenate([e, de * theta_dot], -1)
     if form == "mecanum_geometric":
         e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
         return jnp.concatenate([e, de * theta_dot], -1)
@@ -614,6 +858,9 @@ def profile_value_rate_members_last(
     `exact=False` takes the vectorised phase reduction of `_gap_phase` (within ~1e-13,
     tested)."""
     _check_form(form)
+    if form == "races":
+        e, de = _races_derivatives(consts, theta, order=1)
+        return jnp.concatenate([e, de * theta_dot], -2)
     if form == "mecanum_geometric":
         e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
         return jnp.concatenate([e, de * theta_dot], -2)
@@ -653,6 +900,9 @@ def profile_value_rate_fast(
     phase reduction) and ~1e-15 of the depth (the polynomial) (tested); differentiable like
     any JAX function (the polynomial's own derivative)."""
     _check_form(form)
+    if form == "races":
+        e, de = _races_derivatives(consts, theta, order=1)
+        return e, de * theta_dot
     if form == "mecanum_geometric":
         e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
         return e, de * theta_dot
@@ -843,6 +1093,14 @@ def kink_angles(shape: WheelShape) -> KinkAngles:
     """
     gap = shape.roundness * 2.0 * jnp.pi / shape.num_rollers
     angles = jnp.stack([jnp.zeros_like(gap), gap], axis=-1)
+    if shape.races > 1:
+        pitch = 2.0 * jnp.pi / shape.num_rollers
+        offset = _fillet_offset(shape.base_radius, shape.fillet_radius, 0.5 * (pitch - gap))
+        # a slope jump at a switch: the races' reach falls along an offset roller (d > 0),
+        # or both races are in their gaps there (the excitation interval w > π/N)
+        has = (shape.race_offset > 0.0) | (gap + 2.0 * offset > 0.5 * pitch)
+        angles = jnp.stack([jnp.zeros_like(gap), 0.5 * pitch], axis=-1)
+        return KinkAngles(angles, jnp.stack([has, has], axis=-1))
     if shape.kind == "mecanum" and shape.profile == "geometric":
         cusp = 0.5 * jnp.pi / shape.num_rollers  # the hand-over between rollers
         angles = jnp.stack([cusp, jnp.zeros_like(cusp)], axis=-1)
@@ -899,6 +1157,14 @@ def peak_excitation(shape: WheelShape, sphere_radius: ScalarLike) -> PeakExcitat
     A `PeakExcitation` of (wheels,) arrays.
     """
     n = shape.num_rollers
+    if shape.races > 1:
+        consts = profile_constants(shape, sphere_radius)
+        # both half pitches (two races), sampled up to 1e-9 of them from the switches
+        frac = jnp.linspace(1e-9, 1.0 - 1e-9, 129)
+        frac = jnp.concatenate([frac, 1.0 + frac])[:, None]
+        e, de, d2e = _races_derivatives(consts, frac * jnp.pi / n)
+        position = jnp.maximum(jnp.abs(consts.depth), jnp.max(jnp.abs(e), 0))
+        return PeakExcitation(position, jnp.max(jnp.abs(de), 0), jnp.max(jnp.abs(d2e), 0))
     if shape.kind == "mecanum" and shape.profile == "geometric":
         consts = profile_constants(shape, sphere_radius)
         cusp = 0.5 * jnp.pi / n
