@@ -24,6 +24,7 @@ import numpy as np
 from ._kinematics import constraint_rows, forward_kinematics, inverse_jacobian, jacobian
 from ._layout import Layout
 from ._metrics import safe_norm
+from ._races import active_race
 from ._schedule import Schedule
 
 
@@ -43,10 +44,10 @@ def race_contact_dirs(layout: Layout):
 
 
 def race_indices(layout: Layout, wheel_angles):
-    """Race in contact (0 = race 1, 1 = race 2) from wheel angles φ (eqs. 2.56-2.58)."""
-    phi = jnp.asarray(wheel_angles)
-    k = jnp.floor(layout.rollers_per_race * phi / jnp.pi)
-    return jnp.mod(k, 2.0).astype(jnp.int32)
+    """Race in contact (0 = race 1, 1 = race 2) from wheel angles φ (eqs. 2.56-2.58), by the
+    rule the vibration model's multi-race envelope uses too (`active_race`, docs/model.md
+    F23)."""
+    return active_race(wheel_angles, layout.rollers_per_race)
 
 
 def race_rows(layout: Layout, indices):

@@ -25,13 +25,14 @@ from ._kinematics import (
     safe_ratio,
 )
 from ._layout import Layout
+from ._races import active_race
 
 
 def triple_race_phase(layout: Layout, wheel_angles):
     """0 when the centre race touches, 1 when the two outer races touch (alternating every
-    roller pitch π/N, as eqs. 2.56-2.58)."""
-    k = jnp.floor(layout.rollers_per_race * jnp.asarray(wheel_angles) / jnp.pi)
-    return jnp.mod(k, 2.0).astype(jnp.int32)
+    half pitch π/N, as eqs. 2.56-2.58), by the rule the vibration model's multi-race
+    envelope uses too (`active_race`, docs/model.md F23)."""
+    return active_race(wheel_angles, layout.rollers_per_race)
 
 
 def contact_set(layout: Layout, phases):
