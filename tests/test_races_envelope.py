@@ -410,3 +410,55 @@ def test_bad_inputs_name_the_field():
         )  # fmt: skip
     with pytest.raises(ValueError, match="race_types"):
         WheelShape.from_races(aj.presets.atlas())
+
+
+def test_exported_dual_race_wheel_settles_on_the_envelope():
+    """MuJoCo, the exported dual-race wheel (`to_mjcf`: both races' barrel rollers, planes
+    ±d/2, race 1 centred at π/(2N)), a wide wheel (d = 0.1 m on the demonstrator, so the
+    excitation is 21 µm, above the mesh and contact resolution; the demonstrator's own
+    0.32 µm is not): the sphere settled with all hubs at θ sinks, relative to the same race's
+    roller middle, by ΔC solving (R̂ᵢ ∓ tan Δθ Ω̂ᵢ)·ΔC = −eᵢ(θ), the new envelope through the
+    active race's tilted contact normal (eq. 2.59), within 2 %. The vibration model's rows
+    R̂ᵢ (F13) are 30-70 % off for this wheel: a finding of F23, not modelled."""
+    mujoco = pytest.importorskip("mujoco")
+    from atlasjax._dual_race import race_offset_angle
+    from atlasjax._export.mjcf import to_mjcf_with_info
+
+    lay = aj.presets.atlas(
+        math.radians(40.0), sphere_radius=R, wheel_radius=R_B, race_type="dual",
+        race_offsets=0.1, roller_radii=R_R, rollers_per_race=N,
+    )  # fmt: skip
+    sh = WheelShape.from_races(lay, 0.4)  # the export's dual_race_gap
+    xml, _ = to_mjcf_with_info(aj.make_params(lay, sh), facet_tolerance=0.001)
+    model = mujoco.MjModel.from_xml_string(xml)
+    hinge = [model.jnt_qposadr[model.joint(f"wheel{i}_hinge").id] for i in range(3)]
+    Rh, Om = np.asarray(lay.contact_dirs), np.asarray(lay.induced_dirs)
+    tilt = np.tan(np.asarray(race_offset_angle(lay)))[:, None]
+
+    def settle(theta):
+        data = mujoco.MjData(model)
+        data.qpos[hinge] = theta
+        for _ in range(1500):
+            mujoco.mj_step(model, data)
+        th = data.qpos[hinge].copy()  # the hubs' servos hold them to ~1e-6 rad
+        e = _e(sh, th)  # one wheel's shape serves all three (identical wheels)
+        race = np.asarray(race_indices(lay, jnp.asarray(th)))
+        rows = Rh + np.where(race[:, None] == 0, -tilt, tilt) * Om
+        return data.qpos[:3].copy(), np.linalg.solve(rows, -e), np.linalg.solve(Rh, -e)
+
+    q = math.pi / N
+    for middle, points in (
+        (0.5 * q, (0.25 * q, 0.75 * q, 0.95 * q)),
+        (1.5 * q, (1.25 * q, 1.75 * q)),
+    ):
+        x0, _, _ = settle(middle)  # the race's own contact penetration, subtracted
+        for theta in points:
+            x, tilted, plain = settle(theta)
+            got = x - x0
+            assert np.linalg.norm(tilted) > 5e-6
+            assert np.linalg.norm(got - tilted) < 0.02 * np.linalg.norm(tilted), (
+                theta,
+                got,
+                tilted,
+            )
+            assert np.linalg.norm(got - plain) > 0.25 * np.linalg.norm(plain)
