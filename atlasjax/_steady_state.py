@@ -352,7 +352,6 @@ def periodic_response(
     if nz:
         ss = state_space(model)
         A = ss.A
-        N = A.shape[0]
 
         def table(hi, bi, bvi, ei):
             Phi, G1, G2 = phi_step(A, hi)
