@@ -203,7 +203,31 @@ def _robust(c: Case, cases) -> tuple[str, str]:
     return bound + ".", tried
 
 
+def _superposition(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    need = x["baseline_s"] / c.target
+    pts = x["num_points"]
+    per = max(x["single_s"] - x["table_s"], 0.0) / pts
+    bound = (
+        f"{c.target:g}× the baseline's {fmt_s(x['baseline_s'])} needs {fmt_s(need)}; this run "
+        f"took {fmt_s(x['jax_s'])}: the {x['nodes']}-node pitch tables {fmt_s(x['table_s'])} "
+        f"and {pts} output points at {_ns(per)} a point (one interpolation in each wheel's "
+        "table, gather-bound on XLA:CPU). The output grid is set by the elastic peak's "
+        f"sampling error (dt = {x['dt']:g} s), so the points cannot be fewer; the tables "
+        f"alone take {x['table_s'] / need:.2g}× the time budget"
+    )
+    tried = (
+        "block sizes of the output scan (500 kept), the pitch table in blocks of √M instead "
+        "of a 2M-step chain, transient powers by doubling and skipped after decay, the "
+        "tabulated direct terms (no profile per point), take modes of the gather; not tried: "
+        "windows of contiguous table rows per block (a table spaced at the output step), a "
+        f"continuous peak by local refinement of a coarser grid. {PERF}, 'Targets'"
+    )
+    return bound + ".", tried
+
+
 RULES = (
+    ("10-s case by superposition vs fastest matched scipy", _superposition),
     ("single sim vs fastest matched", _single),
     ("fine-step cost, single simulation", _flops),
     ("batch of 1024 differing members, per core", _batch),

@@ -135,8 +135,11 @@ def run(quick: bool, results: dict) -> list[Case]:
         ).peak_displacement_m,
         p0,
     )  # fmt: skip
+    table = Prepared(
+        lambda p: aj.periodic_response(p, jnp.asarray(W), samples_per_pitch=M).node_outputs, p0
+    )
     reps = 3 if quick else 5
-    (t_sup, t_sim), (t_loop,) = _interleave_host([sup, sim], [loop], reps)
+    (t_sup, t_sim, t_tab), (t_loop,) = _interleave_host([sup, sim, table], [loop], reps)
     # the scipy solver takes seconds a call: fewer rounds, the same statistic on both sides
     sp_rounds = 2 if quick else 3
     (t_sup_sp,), (t_sp,) = _interleave_host([sup], [case["scipy_call"]], sp_rounds)
@@ -167,7 +170,9 @@ def run(quick: bool, results: dict) -> list[Case]:
                 jax_rel_total=d_j[0],
                 jax_rel_elastic=d_j[1],
                 num_points=int(round(t1 / dt)),
-            ),  # fmt: skip
+                table_s=t_tab.run_s,
+                single_s=t_sup.run_s,
+            ),
         )
     )
     n_loop = int(round(t1 / h_l))
@@ -218,7 +223,9 @@ def run(quick: bool, results: dict) -> list[Case]:
     thetas = jnp.asarray(batch_thetas(nb))
     mk = _members(p0, thetas)
     sup_fn = _superposition(p0, t1, dt, M)
-    batch = Prepared(jax.vmap(lambda th: sup_fn(mk(th))), thetas)
+    # members in turn (lax.map): under vmap the table lookups become batched gathers, slower
+    # per member than one member alone
+    batch = Prepared(lambda ths: jax.lax.map(lambda th: sup_fn(mk(th)), ths), thetas)
     member_arrays = [_numba_loop.model_arrays(mk(th)) for th in thetas]
 
     def loop_batch():
@@ -233,8 +240,8 @@ def run(quick: bool, results: dict) -> list[Case]:
         Case(
             "steady",
             f"batch of {nb} differing members by superposition, per member, vs the compiled loop's",
-            horizon + "; K, C, eta, k differ per member; one vmap (atlasjax), members in turn "
-            "(numba), one core each",
+            horizon + "; K, C, eta, k differ per member; members in turn on one core on both sides "
+            "(lax.map, numba's loop)",
             f"jax {fmt_s(per_j)}/member",
             f"numba {fmt_s(per_l)}/member",
             per_l / per_j,
