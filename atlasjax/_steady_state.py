@@ -57,6 +57,11 @@ from ._phi import phi_step
 from ._vibration import build_linear_model, output_maps, state_space
 from ._wheel_shape import ProfileConstants, kink_angles, profile_constants, profile_value_rate
 
+#: ‖A h‖₁ above which a wheel's node step h is not taken: the wheel is quasi-static (its
+#: pitch lasts more than this many times the fastest mode's time scale; `phi_step` itself
+#: holds to about 8·10⁶)
+QUASI_STATIC_NORM = 1e5
+
 
 class PeriodicResponse(eqx.Module):
     """Per-wheel periodic steady state of the outputs, tabulated on one roller pitch.
@@ -76,6 +81,10 @@ class PeriodicResponse(eqx.Module):
       wheel at rest (its static response, exact at any angle);
     - `constant` (ny,), `state_constant` (2m,): the response to the platform acceleration;
     - `periodicity_residual` (n,): |Xᵢ(P) − Xᵢ(0)| / max |Xᵢ| of the second pass (rounding);
+    - `moving` (n,) bool: whether a wheel's table is its dynamic periodic response; a wheel
+      at rest, or so slow that one node step would exceed ‖A h‖₁ = `QUASI_STATIC_NORM`
+      (the pitch lasts far longer than every mode's decay), has the quasi-static response
+      gᵢ eᵢ(θᵢ) instead (its ė terms are of the order of its speed and are dropped);
     - `A`, `b_e`, `b_v`, `C`, `direct_e`, `direct_v`: the state-space model the tables solve
       (Ẋ = A X + b_e e + b_v ė per wheel, y = C X + d_e e + d_v ė).
     """
@@ -93,6 +102,7 @@ class PeriodicResponse(eqx.Module):
     constant: Array
     state_constant: Array
     periodicity_residual: Array
+    moving: Array
     A: Array
     b_e: Array
     b_v: Array
@@ -116,7 +126,7 @@ class PeriodicResponse(eqx.Module):
         return j, pos - j.astype(pos.dtype)
 
     def _moving(self):
-        return (self.wheel_speeds != 0)[:, None]
+        return self.moving[:, None]
 
     def state_at(self, wheel_angles) -> Array:
         """Steady-state reduced vibration state at wheel angles (n,) [rad] (exact at the
@@ -332,12 +342,18 @@ def periodic_response(
     omap = output_maps(model)
     consts = profile_constants(params.shape, R)
     form = params.shape.form
-    pitch = 2.0 * jnp.pi / jnp.broadcast_to(
-        jnp.asarray(params.shape.num_rollers, dtype=float), (n,)
+    pitch = (
+        2.0 * jnp.pi / jnp.broadcast_to(jnp.asarray(params.shape.num_rollers, dtype=float), (n,))
     )
-    moving = w != 0
+    nz = model.num_dof
+    if nz:
+        normA = jnp.max(jnp.sum(jnp.abs(state_space(model).A), axis=0))
+        # quasi-static below the speed where a node step h = P/M has ‖A h‖₁ > the limit
+        moving = jnp.abs(w) * (M * QUASI_STATIC_NORM) > pitch * normA
+    else:
+        moving = w != 0
     w_safe = jnp.where(moving, w, 1.0)
-    direction = jnp.where(w_safe < 0, -1.0, 1.0)
+    direction = jnp.where(w < 0, -1.0, 1.0)
     h = pitch / (M * jnp.abs(w_safe))
     j = jnp.arange(M + 1, dtype=float)
     theta = th0[:, None] + direction[:, None] * (pitch / M)[:, None] * j[None, :]  # (n, M+1)
@@ -348,7 +364,6 @@ def periodic_response(
     ed = ed.at[:, M].set(ed[:, 0])
     ny = omap.C.shape[0]
     acc = jnp.zeros(3) if platform_acceleration is None else jnp.asarray(platform_acceleration)
-    nz = model.num_dof
     if nz:
         ss = state_space(model)
         A = ss.A
@@ -379,9 +394,7 @@ def periodic_response(
     De, Dv = omap.D_e, omap.D_v
     rest_gain = De.T + (rest_state @ omap.C.T if nz else 0.0)  # (n, ny)
     direct = e[:, :M, None] * De.T[:, None, :] + ed[:, :M, None] * Dv.T[:, None, :]
-    node = jnp.where(
-        moving[:, None, None], CX[:, :M] + direct, e[:, :M, None] * rest_gain[:, None]
-    )
+    node = jnp.where(moving[:, None, None], CX[:, :M] + direct, e[:, :M, None] * rest_gain[:, None])
     return PeriodicResponse(
         wheel_speeds=w,
         phase0=th0,
@@ -395,7 +408,8 @@ def periodic_response(
         rest_state=rest_state,
         constant=omap.C @ X_const if nz else jnp.zeros(ny),
         state_constant=X_const,
-        periodicity_residual=resid,
+        periodicity_residual=jnp.where(moving, resid, 0.0),
+        moving=moving,
         A=A,
         b_e=b_e,
         b_v=b_v,
@@ -528,10 +542,8 @@ def superposition_run(
     ny = pr.constant.shape[0]
     if direct == "tabulated":
         Mt = pr.num_nodes
-        moving = w != 0
-        e_rest = profile_value_rate(pr.form, pr.consts, th0, jnp.zeros(n))[:n]
-        tab = jnp.concatenate([pr.node_outputs, pr.node_outputs[:, :1]], 1)  # (n, M+1, ny)
-        tab = jnp.where(moving[:, None, None], tab, (e_rest[:, None] * pr.rest_gain)[:, None])
+        # (n, M+1, ny); a wheel at rest or quasi-static has its static curve gᵢ eᵢ(θ) here
+        tab = jnp.concatenate([pr.node_outputs, pr.node_outputs[:, :1]], 1)
         packed = jnp.concatenate([tab[:, :-1], tab[:, 1:] - tab[:, :-1]], -1)
         packed = packed.reshape(n * Mt, 2 * ny)  # rows: y_j and y_{j+1} − y_j
         sign = jnp.where(w < 0, -1.0, 1.0)

@@ -69,7 +69,14 @@ def test_superposition_with_the_transient_equals_the_recurrence_from_rest(model)
     assert _rel(sr.final_state, res.final_state) < 1e-9
     # the tabulated form interpolates every output between nodes: on the nodes it is exact
     tab = aj.superposition_run(
-        p, w, t1, dt=DT, wheel_angles0=th0, samples_per_pitch=M, block=512, nodes_at="start",
+        p,
+        w,
+        t1,
+        dt=DT,
+        wheel_angles0=th0,
+        samples_per_pitch=M,
+        block=512,
+        nodes_at="start",
         direct="tabulated",
     )
     assert _rel(tab.peak_displacement_m, res.peak_displacement_m) < 1e-9
@@ -78,7 +85,13 @@ def test_superposition_with_the_transient_equals_the_recurrence_from_rest(model)
     # the transient matters here: the same run without it (started in steady state) differs
     pr = aj.periodic_response(p, w, wheel_angles0=th0, samples_per_pitch=M)
     ss = aj.superposition_run(
-        p, w, t1, dt=DT, wheel_angles0=th0, X0=pr.state_at(th0), samples_per_pitch=M,
+        p,
+        w,
+        t1,
+        dt=DT,
+        wheel_angles0=th0,
+        X0=pr.state_at(th0),
+        samples_per_pitch=M,
         nodes_at="start",
     )
     assert _rel(ss.max_dynamic_normal_force_n, res.max_dynamic_normal_force_n) > 1e-3
@@ -102,6 +115,44 @@ def test_a_wheel_at_rest_contributes_its_static_response():
     np.testing.assert_allclose(y[0], y[1], rtol=0, atol=0)
     np.testing.assert_allclose(y[0, :3], static.trajectory.displacement[-1], rtol=1e-9)
     assert float(jnp.max(jnp.abs(e))) > 0  # the angles sit in gaps: a non-trivial check
+
+
+def test_a_wheel_at_round_off_speed_is_quasi_static_not_nan():
+    """Inverse kinematics leaves ~1e-15 rad/s on a wheel that should rest (pitch about y on
+    the Atlas layout): its node step would be ~1e12 s. Such a wheel, and any wheel whose
+    pitch outlasts every mode by `QUASI_STATIC_NORM`, takes its quasi-static response;
+    the result is finite and equals the exact rest to the order of its speed."""
+    from atlasjax._steady_state import QUASI_STATIC_NORM
+
+    p = _atlas()
+    w_rest = jnp.array([0.0, 9.0, -9.0])
+    w_tiny = jnp.array([1e-15, 9.0, -9.0])
+    a = aj.worst_phase_vibration(p, w_rest, samples_per_pitch=64, refine=2)
+    b = aj.worst_phase_vibration(p, w_tiny, samples_per_pitch=64, refine=2)
+    assert np.isfinite(float(b.peak_m)) and float(b.peak_m) > 0
+    assert _rel(b.peak_m, a.peak_m) < 1e-12
+    pr = aj.periodic_response(p, w_tiny, samples_per_pitch=64)
+    assert np.all(np.isfinite(np.asarray(pr.node_outputs)))
+    assert list(np.asarray(pr.moving)) == [False, True, True]
+    # the threshold: below it quasi-static, above it the dynamic table (both finite)
+    pitch = 2 * math.pi / float(p.shape.num_rollers[0])
+    from atlasjax._vibration import build_linear_model, state_space
+
+    A = np.asarray(state_space(build_linear_model(p)).A)
+    w_edge = pitch * np.abs(A).sum(0).max() / (64 * QUASI_STATIC_NORM)
+    for f, moving in ((0.5, False), (2.0, True)):
+        q = aj.periodic_response(p, jnp.array([f * w_edge, 9.0, -9.0]), samples_per_pitch=64)
+        assert bool(q.moving[0]) is moving
+        assert np.all(np.isfinite(np.asarray(q.node_outputs)))
+    # just above the edge the dynamic table is already the static curve (the pitch lasts
+    # 10⁵ fast time scales): the two forms meet
+    lo = aj.periodic_response(p, jnp.array([0.999 * w_edge, 9.0, -9.0]), samples_per_pitch=64)
+    hi = aj.periodic_response(p, jnp.array([1.001 * w_edge, 9.0, -9.0]), samples_per_pitch=64)
+    scale = float(jnp.max(jnp.abs(hi.node_outputs[0, :, :6])))
+    assert (
+        float(jnp.max(jnp.abs(lo.node_outputs[0, :, :6] - hi.node_outputs[0, :, :6])))
+        < 1e-2 * scale
+    )
 
 
 def test_superposition_and_recurrence_converge_to_each_other_at_second_order():
@@ -176,15 +227,17 @@ def test_normal_force_extremes_are_sums_of_wheel_extremes():
 
 def _steady_runs(p, w, t1, seeds, dt):
     f = jax.jit(
-        lambda th0: aj.superposition_run(
-            p,
-            w,
-            t1,
-            dt=dt,
-            wheel_angles0=th0,
-            X0="steady",
-            samples_per_pitch=128,
-        ).peak_displacement_m
+        lambda th0: (
+            aj.superposition_run(
+                p,
+                w,
+                t1,
+                dt=dt,
+                wheel_angles0=th0,
+                X0="steady",
+                samples_per_pitch=128,
+            ).peak_displacement_m
+        )
     )
     rng = np.random.default_rng(seeds)
     return [float(f(jnp.asarray(rng.uniform(0, 2 * np.pi, 3)))) for _ in range(8)]

@@ -52,6 +52,7 @@ from .._kinematics import (
 from .._metrics import transmission_effectiveness
 from .._params import PlatformParams
 from .._simulate import constant_speed_drive, simulate
+from .._steady_state import worst_phase_vibration
 from .._triple_race import contact_set
 
 SENSE = {
@@ -377,17 +378,42 @@ def vibration_runs(params: PlatformParams, duty: DutyCycle, save_history=False):
     return jax.vmap(one)(Oms, phases)
 
 
-def vibration_term(params: PlatformParams, duty: DutyCycle):
-    """Peak sphere-centre vibration, smooth: the p-mean (p = `smooth_p`) over all simulated
-    (motion, phase) runs of the simulator's `smooth_peak_displacement_m` (itself the p-mean
-    over time of |ΔR|); so it is the p-norm time average over every run, ≤ the true peak.
-    Averaging over initial wheel phases removes the arbitrary dependence of a short run on
-    where the roller gaps start. Use the coupled model (`vibration_model="coupled"`,
-    docs/model.md F13). Diagnostics: the true peak over all runs (`vibration_true_peak`), the peak
-    elastic part and the worst simulator status."""
+def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs"):
+    """Peak sphere-centre vibration, smooth, over the duty's vibration motions.
+
+    - `metric="runs"` (default): the p-mean (p = `smooth_p`) over all simulated (motion,
+      phase) runs of the simulator's `smooth_peak_displacement_m` (itself the p-mean over
+      time of |ΔR|); so it is the p-norm time average over every run, ≤ the true peak.
+      Averaging over initial wheel phases removes the arbitrary dependence of a short run on
+      where the roller gaps start, but the runs are short and few: an optimiser can beat
+      their phases.
+    - `metric="worst_phase"`: the steady-state peak over every initial roller phase
+      (`aj.worst_phase_vibration`, docs/model.md F22) of each motion, independent of the
+      horizon and of the phases; its smooth form (`smooth_peak_m`), p-meaned over the
+      motions. The diagnostics are then the true worst-phase peaks.
+
+    Use the coupled model (`vibration_model="coupled"`, docs/model.md F13). Diagnostics: the
+    true peak over all runs or motions (`vibration_true_peak`), the peak elastic part and the
+    worst simulator status (0 for the steady state, which has no step to fail)."""
+    P = duty.smooth_p
+    if metric == "worst_phase":
+        def one(Om):
+            w = inverse_kinematics(params.layout, Om)
+            return worst_phase_vibration(params, w)
+
+        wp = jax.vmap(one)(duty.vibration_omegas)
+        s = wp.smooth_peak_m
+        m = jax.lax.stop_gradient(jnp.max(s)) + 1e-300
+        val = m * jnp.mean((s / m) ** P) ** (1.0 / P)
+        return val, {
+            "vibration_true_peak": jnp.max(wp.peak_m),
+            "vibration_elastic_peak": jnp.max(wp.peak_elastic_m),
+            "vibration_status": jnp.zeros((), jnp.int32),
+        }
+    if metric != "runs":
+        raise ValueError(f"vibration `metric` must be 'runs' or 'worst_phase', got {metric!r}.")
     res = vibration_runs(params, duty)
     s = res.smooth_peak_displacement_m
-    P = duty.smooth_p
     m = jax.lax.stop_gradient(jnp.max(s)) + 1e-300
     val = m * jnp.mean((s / m) ** P) ** (1.0 / P)
     return val, {
@@ -454,7 +480,7 @@ TERM_OPTIONS = {
     "slip": (),
     "race_error": ("temperature",),
     "triple_slip": (),
-    "vibration": (),
+    "vibration": ("metric",),
     "preload": ("temperature",),
     "slip_margin": ("temperature",),
 }
