@@ -106,10 +106,7 @@ from ._xla_workaround import status as xla_guard_status  # noqa: E402
 
 __version__ = "0.1.0"
 
-from ._config.montecarlo import config_from_dict as montecarlo_config_from_dict
-from ._config.montecarlo import default_config as default_montecarlo_config
 from ._config.optimize import FLAGSHIP as FLAGSHIP_STUDY
-from ._config.optimize import build_study as build_optimize_study
 from ._config.platform import load_config as load_config
 from ._errors import ConfigError as ConfigError
 from ._montecarlo.model import PARAMETER_PATHS as PARAMETER_PATHS
@@ -124,6 +121,8 @@ from ._montecarlo.run import MonteCarloConfig as MonteCarloConfig
 from ._montecarlo.run import MonteCarloResult as MonteCarloResult
 from ._montecarlo.run import StopRun as StopRun
 from ._montecarlo.run import run_montecarlo as run_montecarlo
+from ._montecarlo_case import config_from_dict as montecarlo_config_from_dict
+from ._montecarlo_case import default_config as default_montecarlo_config
 from ._optimize.constraints import Constraints as Constraints
 from ._optimize.constraints import check_feasible as check_feasible
 from ._optimize.constraints import min_separation_angle as min_separation_angle
@@ -140,7 +139,8 @@ from ._optimize.run import Problem as LayoutProblem
 from ._optimize.run import load_checkpoint as load_checkpoint
 from ._optimize.run import optimize as optimize
 from ._optimize.run import write_history_csv as write_history_csv
-from ._optimize.study import run_study as run_optimize_study
+from ._optimize_case import build_study as build_optimize_study
+from ._optimize_case import run_study as run_optimize_study
 from ._robust.problem import ChanceConstraint as ChanceConstraint
 from ._robust.problem import RobustProblem as RobustProblem
 from ._robust.problem import RobustSpec as RobustSpec

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._dynamics import torque_drive_acceleration
 from ._kinematics import constraint_rows, forward_kinematics
 from ._metrics import safe_norm
 from ._params import PlatformParams
@@ -50,8 +51,6 @@ def _field(t, y, args):
         Om_use = forward_kinematics(lay, w)
         dOm = forward_kinematics(lay, drive.wheel.rate(t))
     else:
-        from ._dynamics import torque_drive_acceleration
-
         Om_use = Om
         w = (lay.sphere_radius / lay.wheel_radii) * (constraint_rows(lay) @ Om)
         dOm = torque_drive_acceleration(params, q, Om, drive.wheel(t), a)

@@ -44,6 +44,7 @@ from ._limits import MIN_STEPS_PER_PASS, estimate, out_of_reach
 from ._metrics import safe_norm
 from ._params import PlatformParams
 from ._quaternion import quat_derivative, quat_exp, quat_mul
+from ._recurrence import blocked_maps, chunk_plan, chunk_recurrence
 from ._schedule import Schedule
 from ._status import Status
 from ._status import status_message as _status_message
@@ -961,8 +962,6 @@ def _blocked_speed_pass(
 
     **Returns:** (final Z, final u, stats, history records per macro step or None).
     """
-    from ._recurrence import blocked_maps, chunk_plan, chunk_recurrence
-
     (sj, h00, h10, h01, h11, dh00, dh10, dh01, dh11, d2h00, d2h10, d2h01, d2h11) = hermite
     K = substeps
     n = params.num_wheels

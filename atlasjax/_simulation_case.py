@@ -243,7 +243,7 @@ def run_case(
     elif not finite:
         plots_note = "skipped: the trajectory is not finite"
     else:
-        from ._io.plots import write_simulation_plots
+        from ._io.plots import write_simulation_plots  # here: matplotlib is slow to import
 
         figures = write_simulation_plots(out, traj, figure_refs=refs, label=config.title)
     run = CaseRun({}, res, modes, kin, out)

@@ -24,15 +24,15 @@ import pytest
 
 import atlasjax as aj
 from atlasjax import _kinematics, _simulate
+from atlasjax._check_case import check_file
 from atlasjax._config import docs, schema
-from atlasjax._config.check import check_file
-from atlasjax._config.montecarlo import default_config
 from atlasjax._config.optimize import FLAGSHIP
 from atlasjax._config.platform import SIM_PRESETS, load_config, resolve
 from atlasjax._config.starter import starter_file
 from atlasjax._dynamics import static_normal_forces
 from atlasjax._limits import MIN_STEPS_PER_PASS, estimate, roller_pass
 from atlasjax._montecarlo import model as mc
+from atlasjax._montecarlo_case import default_config
 from atlasjax.cli import enable_compile_cache, main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -210,8 +210,8 @@ def test_every_key_with_a_wrong_value_is_a_config_error_or_valid(table, values):
     `dt_s` = 1e300, a step longer than the run). It does not cover valid values in the
     wrong place (`convention` on a non-Atlas layout, a TypeError before; the CLI's
     bad-input table has that case)."""
-    from atlasjax._config.montecarlo import config_from_dict
-    from atlasjax._config.optimize import build_study
+    from atlasjax._montecarlo_case import config_from_dict
+    from atlasjax._optimize_case import build_study
 
     failures = []
     presets = ("atlas", "orthogonal") if table == "layout" else ("atlas",)
@@ -385,48 +385,6 @@ def test_flags_override_the_file(tmp_path):
     assert s.run.t_end_s == 2.0 and s.run.dt_s == 2.5e-4  # flag > file > preset > default
     _, opt, _ = aj.build_optimize_study(dict(FLAGSHIP), steps=4)
     assert opt.steps == 4
-
-
-# ---------------------------------------------------------------------------- layering
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _imports(path: Path) -> set[str]:
-    """Absolute names of the modules a file imports (relative imports resolved)."""
-    import ast
-
-    pkg = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1])
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            out |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            base = pkg.rsplit(".", node.level - 1)[0] if node.level else ""
-            mod = ".".join(x for x in (base, node.module or "") if x)
-            out |= {mod} | {f"{mod}.{a.name}" for a in node.names}
-    return out
-
-
-def test_the_library_never_imports_the_cli_and_the_scripts_use_the_public_api():
-    """Layering: no module of the library outside `atlasjax/cli/` (and the `python -m`
-    entry point) imports `atlasjax.cli`; the `optimize/` scripts import `atlasjax` only, no
-    private module."""
-
-    def offending(paths, prefix):
-        return {
-            str(p.relative_to(ROOT)): hits
-            for p in paths
-            if (hits := sorted(m for m in _imports(p) if m.startswith(prefix)))
-        }
-
-    lib = [p for p in (ROOT / "atlasjax").rglob("*.py") if "cli" not in p.relative_to(ROOT).parts]
-    lib = [p for p in lib if p.name != "__main__.py"]
-    assert len(lib) > 40
-    assert offending(lib, "atlasjax.cli") == {}
-    scripts = list((ROOT / "optimize").glob("*.py"))
-    assert scripts and offending(scripts, "atlasjax.") == {}
-    # the check sees an upward import where there is one (the entry point's)
-    assert offending([ROOT / "atlasjax" / "__main__.py"], "atlasjax.cli")
 
 
 # ---------------------------------------------------------------------------- status

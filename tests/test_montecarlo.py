@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import atlasjax as aj
-from atlasjax._config import montecarlo as mcfg
+from atlasjax import _montecarlo_case as mcfg
 from atlasjax._errors import ConfigError
 from atlasjax._montecarlo import model as mc
 from atlasjax._montecarlo import run as mr
@@ -49,7 +49,7 @@ import numpy as np
 import jax
 import atlasjax as aj
 from atlasjax._montecarlo import run as mr
-from atlasjax._config import montecarlo as mcfg
+from atlasjax import _montecarlo_case as mcfg
 cfg = json.load(open(sys.argv[1]))
 out = {"device_count": jax.device_count()}
 for chunk in (6, 8):   # 6 is padded to 8 = 2 samples per device
@@ -492,14 +492,12 @@ def test_simulating_chunks_on_one_cpu_device_are_capped_where_jaxlib_deadlocks(m
     capped with a warning that says why (chunks of 1024 of the default study deadlocked in
     batched LAPACK calls); kinematics-only studies, small chunks and unaffected releases
     keep the chunk the user asked for."""
-    import atlasjax._xla_workaround as xw
-
     mesh = mr._mesh(1)
     cap = mr.CPU_SIM_BATCH
-    monkeypatch.setattr(xw, "affected", lambda v: True)
+    monkeypatch.setattr(mr, "affected", lambda v: True)
     with pytest.warns(RuntimeWarning, match=f"capped at {cap}: jaxlib .* deadlock"):
         assert mr._cpu_safe_chunk(4 * cap, 1, mesh, True) == cap
     assert mr._cpu_safe_chunk(cap, 1, mesh, True) == cap
     assert mr._cpu_safe_chunk(4 * cap, 1, mesh, False) == 4 * cap
-    monkeypatch.setattr(xw, "affected", lambda v: False)
+    monkeypatch.setattr(mr, "affected", lambda v: False)
     assert mr._cpu_safe_chunk(4 * cap, 1, mesh, True) == 4 * cap

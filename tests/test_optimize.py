@@ -360,7 +360,8 @@ def _reduced_flagship_all_kinds():
     """The flagship study reduced (6 directions, 2 phases, 0.05 s runs) with every kind free
     and tied: its one compiled loss serves the gradient checks of the simulator term and,
     masked to the flagship's own variables, the improvement test."""
-    from atlasjax._config.optimize import FLAGSHIP, build_study
+    from atlasjax._config.optimize import FLAGSHIP
+    from atlasjax._optimize_case import build_study
 
     study = {**REDUCED_FLAGSHIP, "variables": {k: "tied" for k in KINDS}}
     problem, opt, _ = build_study({**FLAGSHIP, "optimize": study})

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io.output import dump_json
-from .run import MonteCarloResult
+from .study import MonteCarloResult
 
 
 def write_outputs(result: MonteCarloResult, out_dir) -> dict:

@@ -22,46 +22,27 @@ the pure core `model.py`; see docs/montecarlo.md).
 
 from __future__ import annotations
 
-import hashlib
+import io
 import json
 import os
 import time
+import warnings
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import jax
+import jaxlib
 import numpy as np
 from jax.sharding import NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from .._errors import ConfigError
+from .._io.output import write_atomic
+from .._xla_workaround import affected
 from . import model as mc
-
-
-@dataclass
-class MonteCarloConfig:
-    """A complete Monte Carlo study.
-
-    - `model`: `UncertaintyModel` (nominal platform + spreads); `scenario`: `Scenario`.
-    - `samples`, `seed`, `chunk_size`: sample count, PRNG seed, samples per chunk.
-    - `sensitivities`: compute gradient-based sensitivities at the nominal.
-    - `devices`: number of devices to shard each chunk over (None: all devices).
-    - `description`: the parsed configuration, echoed in summary.json.
-    - `checks`: the pre-run estimate and the roller-pass resolution (`_limits.py`),
-      echoed in summary.json.
-    """
-
-    model: mc.UncertaintyModel
-    scenario: mc.Scenario
-    samples: int = 1000
-    seed: int = 0
-    chunk_size: int = 256
-    sensitivities: bool = True
-    devices: int | None = None
-    description: dict = field(default_factory=dict)
-    checks: dict = field(default_factory=dict)
-
+from .outputs import write_outputs
+from .study import MonteCarloConfig, MonteCarloResult, fingerprint
+from .summary import summarize
 
 _AXIS = "samples"
 _COMPILED: dict = {}
@@ -102,12 +83,6 @@ def _cpu_safe_chunk(chunk: int, ndev: int, mesh, simulate: bool = True) -> int:
     GPUs and one CPU device per process (several processes) are otherwise not capped; the
     results do not depend on the chunk size (tested).
     """
-    import warnings
-
-    import jaxlib
-
-    from .._xla_workaround import affected
-
     devs = list(mesh.devices.flat)
     local = [d for d in devs if d.process_index == jax.process_index()]
     if devs[0].platform != "cpu":
@@ -115,9 +90,12 @@ def _cpu_safe_chunk(chunk: int, ndev: int, mesh, simulate: bool = True) -> int:
     if len(local) <= 1:
         if not (simulate and affected(jaxlib.__version__)) or chunk <= CPU_SIM_BATCH * ndev:
             return chunk
-        cap, why = CPU_SIM_BATCH * ndev, (
-            f"jaxlib {jaxlib.__version__} can deadlock in batched LAPACK calls of more "
-            f"than about {CPU_SIM_BATCH} simulating samples on one CPU device"
+        cap, why = (
+            CPU_SIM_BATCH * ndev,
+            (
+                f"jaxlib {jaxlib.__version__} can deadlock in batched LAPACK calls of more "
+                f"than about {CPU_SIM_BATCH} simulating samples on one CPU device"
+            ),
         )
     else:
         cap = CPU_DEVICE_BATCH * ndev
@@ -197,26 +175,10 @@ def _to_host(x):
     return np.asarray(jax.device_get(x))
 
 
-def fingerprint(config: MonteCarloConfig) -> str:
-    """Hash of everything that defines the samples (not their count or the chunking)."""
-    h = hashlib.sha256()
-    leaves, treedef = jax.tree_util.tree_flatten((config.model, config.scenario))
-    h.update(str(treedef).encode())
-    for x in leaves:
-        a = np.ascontiguousarray(np.asarray(x))
-        h.update(a.dtype.str.encode() + str(a.shape).encode() + a.tobytes())
-    h.update(str(int(config.seed)).encode())
-    return h.hexdigest()[:16]
-
-
 _FIELDS = ("index", "variates", "values", "metrics", "status", "sim_status", "kinematic_status")
 
 
 def _write_npz_atomic(path: Path, **arrays):
-    import io
-
-    from .._io.output import write_atomic
-
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     write_atomic(path, buf.getvalue())
@@ -250,38 +212,8 @@ def load_checkpoint(out_dir, config: MonteCarloConfig | None = None) -> dict:
     return {k: v[first] for k, v in out.items()}
 
 
-@dataclass
-class MonteCarloResult:
-    """Per-sample outputs (sorted by sample index) and the summary of a run."""
-
-    index: np.ndarray
-    variates: np.ndarray
-    values: np.ndarray
-    metrics: np.ndarray
-    status: np.ndarray
-    sim_status: np.ndarray
-    kinematic_status: np.ndarray
-    draw_names: list
-    parameter_names: list
-    metric_names: list
-    summary: dict
-    complete: bool
-
-    def metric(self, name: str) -> np.ndarray:
-        return self.metrics[:, self.metric_names.index(name)]
-
-    def parameter(self, name: str) -> np.ndarray:
-        return self.values[:, self.parameter_names.index(name)]
-
-
 class StopRun(Exception):
     """Raise from an `on_chunk` callback to stop a run after a checkpoint (as a kill would)."""
-
-
-def summarize(result, config, sens, timing) -> dict:
-    from .summary import summarize as _summarize
-
-    return _summarize(result, config, sens, timing)
 
 
 def run_montecarlo(
@@ -430,7 +362,5 @@ def run_montecarlo(
     )
     result.summary = summarize(result, config, sens, timing)
     if complete and out_dir is not None and write_files and host:
-        from .outputs import write_outputs
-
         write_outputs(result, out_dir)
     return result

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from . import model as mc
-from .run import MonteCarloConfig, MonteCarloResult, fingerprint
+from .study import MonteCarloConfig, MonteCarloResult, fingerprint
 
 QUANTILES = (1, 5, 25, 50, 75, 95, 99)
 MAX_LISTED_FAILURES = 100

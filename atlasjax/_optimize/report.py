@@ -6,14 +6,20 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._kinematics import inverse_kinematics
+from .._simulate import constant_speed_drive, simulate
 from .._status import Status
+from .._trace_cache import cached_jit
+from . import design, objectives
+from .design import ANGLE_KINDS
+from .objectives import SENSE
 
 
 def _per_wheel(space, x):
-    import numpy as np
-
-    from .design import ANGLE_KINDS, UNITS
-
     vals = space.values(x)
     out = {}
     for kind, v in vals.items():
@@ -21,17 +27,12 @@ def _per_wheel(space, x):
         if kind in ANGLE_KINDS:
             out[f"{kind}_deg"] = np.degrees(v)
         else:
-            unit = {"m": "m", "N/m": "n_per_m", "N s/m": "n_s_per_m", "-": ""}[UNITS[kind]]
+            unit = {"m": "m", "N/m": "n_per_m", "N s/m": "n_s_per_m", "-": ""}[design.UNITS[kind]]
             out[f"{kind}_{unit}" if unit else kind] = v
     return out
 
 
 def result_dict(problem, res, cfg, timing) -> dict:
-    import numpy as np
-
-    from .design import ANGLE_KINDS
-    from .objectives import SENSE, UNITS
-
     space = problem.space
     x0 = np.asarray(space.initial_vector())
     d0, d1 = space.describe(x0), space.describe(res.x)
@@ -49,7 +50,7 @@ def result_dict(problem, res, cfg, timing) -> dict:
         terms[k] = {
             "before": b,
             "after": a,
-            "unit": UNITS.get(k, "-"),
+            "unit": objectives.UNITS.get(k, "-"),
             "sense": "maximise" if SENSE.get(k, 1.0) < 0 else "minimise",
             "weight": problem.objective.weights[k],
             "scale": float(res.scales[i]),
@@ -108,8 +109,6 @@ def result_dict(problem, res, cfg, timing) -> dict:
 
 def _physical(space, x) -> dict:
     """Free design variables by name, in the report's units (degrees for angles)."""
-    from .design import ANGLE_KINDS
-
     return {
         name: math.degrees(v) if kind in ANGLE_KINDS else v
         for (name, v), (kind, _) in zip(space.describe(x).items(), space.owners)
@@ -151,23 +150,13 @@ def multistart_sentence(optima: list, num_starts: int) -> str:
 
 
 def space_unit(kind):
-    from .design import UNITS
-
-    return UNITS[kind]
+    return design.UNITS[kind]
 
 
 def vibration_traces(problem, res, cfg):
     """|ΔR|(t) of every vibration motion of the duty cycle, from the duty cycle's second
     initial phase sample (a generic roller phase; sample 0 has all rollers aligned), for
     `trace_t_end_s`, before and after. One compile (the motions are vmapped)."""
-    import jax
-    import jax.numpy as jnp
-    import numpy as np
-
-    from .._kinematics import inverse_kinematics
-    from .._simulate import constant_speed_drive, simulate
-    from .._trace_cache import cached_jit
-
     duty = problem.objective.duty
     t1 = float(cfg["optimize"]["duty_cycle"].get("trace_t_end_s", 1.0))
     k = min(1, duty.vibration_phases.shape[0] - 1)
@@ -205,7 +194,6 @@ def write_plots(out: Path, problem, res, traces, Om) -> list[str]:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     files = []
     h = res.history
@@ -347,9 +335,9 @@ def report_markdown(result: dict, files: list[str]) -> str:
         if result["starts"]["num_starts"] > 1:
             lines += ["", "| optimum | loss | starts | design |", "|---|---|---|---|"]
             for i, o in enumerate(result["optima"]):
-                design = ", ".join(f"{k} = {v:.5g}" for k, v in o["variables"].items())
+                design_text = ", ".join(f"{k} = {v:.5g}" for k, v in o["variables"].items())
                 starts = ", ".join(str(j) for j in o["starts"])
-                lines.append(f"| {i + 1} | {o['value']:.6g} | {starts} | {design} |")
+                lines.append(f"| {i + 1} | {o['value']:.6g} | {starts} | {design_text} |")
     lines += ["", "## Design variables", "", "| variable | before | after |", "|---|---|---|"]
     for k, v in result["variables"].items():
         lines.append(f"| {k} [{v['unit']}] | {v['before']:.6g} | {v['after']:.6g} |")

@@ -6,17 +6,16 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from .._io.output import dump_json
 from ._compare import TARGETS as TARGETS
 from ._compare import verdict as verdict
+from ._report import convergence_plot, write_plots, write_report
+from ._run import convergence, run_cases
 
 
 def run_validation(out, *, quick: bool = False, progress=None) -> dict:
     """Run every case and the convergence sweep, write report.md, summary.json and PNGs
     into `out`. **Returns:** the summary dict (also written as summary.json)."""
-    from .._io.output import dump_json
-    from ._report import convergence_plot, write_plots, write_report
-    from ._run import convergence, run_cases
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

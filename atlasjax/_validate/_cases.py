@@ -34,11 +34,14 @@ claims to know.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
+import equinox as eqx
 import numpy as np
 
+from .._kinematics import inverse_kinematics
 from .._layout import Layout
 from .._params import PlatformParams, make_params, thesis_atlas_params
 from .._wheel_shape import WheelShape
@@ -86,11 +89,7 @@ def available_profiles() -> tuple[str, ...]:
 
 def with_profile(params: PlatformParams, profile: str) -> PlatformParams:
     """`params` with its standard wheels' profile replaced (Mecanum shapes unchanged)."""
-    import equinox as eqx
-
     if profile == NO_ROLLING_INERTIA:
-        import dataclasses
-
         return dataclasses.replace(with_profile(params, "geometric"), rolling_inertia=False)
     sh = params.shape
     if sh.kind == "mecanum" or sh.profile == profile:
@@ -122,8 +121,6 @@ def four_wheel_layout() -> Layout:
 
 def build_cases(quick: bool) -> list[Case]:
     """The cases of `atlasjax validate` (quick: one speed set per elevation)."""
-    from .._kinematics import inverse_kinematics
-
     profiles = available_profiles()
     std_profiles = profiles if not quick else tuple(p for p in profiles if p != "half_sine")
     cases = []

@@ -11,8 +11,9 @@ import numpy as np
 
 from .._dynamics import static_normal_forces
 from .._export.mjcf import _load, mjcf_info
+from .._params import thesis_atlas_params
 from ._atlasjax import run_atlasjax
-from ._cases import build_cases, with_profile
+from ._cases import RIGID, SPEED_SETS, build_cases, with_profile
 from ._compare import TARGETS, compare, displacement_metrics, rate_metrics, verdict
 from ._mujoco import run_mujoco
 
@@ -141,9 +142,6 @@ def convergence(quick: bool, progress=None) -> list[dict]:
     """MuJoCo's agreement with the rigid geometric model against its time step and contact
     time constant (case atlas40_s1): relative errors [%] of peak |ΔR|, worst-axis p2p and the
     RMS trace difference [m]."""
-    from .._params import thesis_atlas_params
-    from ._cases import RIGID, SPEED_SETS
-
     t_end = 2.0 if quick else 3.0
     p = with_profile(thesis_atlas_params(elevation_deg=40.0, **RIGID), "geometric")
     w = np.asarray(SPEED_SETS["s1"])

@@ -6,9 +6,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .._config.check import check_file
+from .._check_case import check_file
 from .._config.platform import SIM_PRESETS, dumps_toml
 from .._config.starter import starter_file
+from .._errors import ConfigError
 from ._output import dump_json
 
 
@@ -36,8 +37,6 @@ def register(sub):
 
 
 def run_init(args) -> int:
-    from .._errors import ConfigError
-
     text = starter_file(args.preset, args.study)
     if args.out is None:
         sys.stdout.write(text)

@@ -6,10 +6,11 @@ import math
 import os
 import sys
 
-from .._config.montecarlo import config_from_dict, default_config_dict
+from .._config.montecarlo import default_config_dict
 from .._config.platform import load_config, resolve
 from .._errors import ConfigError
 from .._montecarlo.run import run_montecarlo
+from .._montecarlo_case import config_from_dict
 from ._output import dump_json, ensure_dir
 
 

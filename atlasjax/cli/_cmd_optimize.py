@@ -30,7 +30,7 @@ from .._config.optimize import FLAGSHIP
 from .._config.platform import load_config, resolve
 from .._optimize.report import report_markdown
 from .._optimize.run import NonFiniteObjectiveError
-from .._optimize.study import run_study
+from .._optimize_case import run_study
 from .._status import Status
 from ._output import dump_json
 

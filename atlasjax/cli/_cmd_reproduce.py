@@ -56,6 +56,8 @@ def register(sub):
 
 
 def run(args) -> int:
+    # here, not at the top: the report's modules take 1.4 s to import, and every command
+    # imports every command's module to build the parser
     from .._reproduce.items import ITEM_ORDER
     from .._reproduce.report import run_report, schema_markdown
 

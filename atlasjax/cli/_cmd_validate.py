@@ -19,9 +19,15 @@ Exit codes: 0 every target met; 1 a target missed (the report says which and by 
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from tqdm import tqdm
 
+from .._config.platform import SIM_PRESETS, load_config
+from .._errors import ConfigError
+from .._validate import run_validation
+from .._validate._cases import build_cases
+from .._validate._design import design_motions, summary_lines, validate_design
 from ._output import dump_json
 
 
@@ -61,8 +67,6 @@ def register(sub):
 
 
 def _total(quick: bool) -> int:
-    from .._validate._cases import build_cases
-
     n = sum(len(c.profiles) for c in build_cases(quick))
     return n + (3 if quick else 8)
 
@@ -79,8 +83,6 @@ def run(args) -> int:
         return 4
     if args.design is not None:
         return _run_design(args)
-    from .._validate import run_validation
-
     bar = tqdm(
         total=_total(args.quick),
         desc="validate",
@@ -115,11 +117,6 @@ def run(args) -> int:
 
 
 def _load_start(start, design_cfg):
-    from pathlib import Path
-
-    from .._config.platform import SIM_PRESETS, load_config
-    from .._errors import ConfigError
-
     if start is None:
         return load_config(None, preset=design_cfg.preset), design_cfg.preset
     if Path(start).is_file():
@@ -132,12 +129,6 @@ def _load_start(start, design_cfg):
 
 
 def _run_design(args) -> int:
-    from pathlib import Path
-
-    from .._config.platform import load_config
-    from .._errors import ConfigError
-    from .._validate._design import design_motions, summary_lines, validate_design
-
     design = load_config(args.design)
     start, start_src = _load_start(args.start, design)
     if not (args.t_end > 0):
