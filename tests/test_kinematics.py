@@ -7,7 +7,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from atlasjax import _kinematics as K
@@ -213,33 +213,27 @@ def _ok(lay):
 @given(st.integers(0, 10_000), st.booleans())
 def test_property_J_Jinv_identity(seed, mecanum):
     lay = random_layout(seed, mecanum=mecanum)
-    if not _ok(lay):
-        return
+    assume(_ok(lay))  # a singular draw is discarded, not counted as a pass
     np.testing.assert_allclose(K.jacobian(lay) @ K.inverse_jacobian(lay), np.eye(3), atol=1e-8)
 
 
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000), st.integers(4, 7))
 def test_property_ls_equals_exact_for_n3_and_left_inverse(seed, n):
-    lay = random_layout(seed)
-    if _ok(lay):
-        A = K.constraint_rows(lay)
-        J_exact = np.linalg.inv(np.asarray(A)) @ np.diag(lay.wheel_radii) / float(lay.sphere_radius)
-        np.testing.assert_allclose(K.jacobian(lay), J_exact, rtol=1e-8, atol=1e-12)
-    lay_n = random_layout(seed, n=n)
-    if _ok(lay_n):
-        # J_ls is a left inverse of J^-1 for any n >= 3 (eq. 2.31).
-        np.testing.assert_allclose(
-            K.jacobian(lay_n) @ K.inverse_jacobian(lay_n), np.eye(3), atol=1e-8
-        )
+    lay, lay_n = random_layout(seed), random_layout(seed, n=n)
+    assume(_ok(lay) and _ok(lay_n))
+    A = K.constraint_rows(lay)
+    J_exact = np.linalg.inv(np.asarray(A)) @ np.diag(lay.wheel_radii) / float(lay.sphere_radius)
+    np.testing.assert_allclose(K.jacobian(lay), J_exact, rtol=1e-8, atol=1e-12)
+    # J_ls is a left inverse of J^-1 for any n >= 3 (eq. 2.31).
+    np.testing.assert_allclose(K.jacobian(lay_n) @ K.inverse_jacobian(lay_n), np.eye(3), atol=1e-8)
 
 
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000))
 def test_property_rotation_equivariance(seed):
     lay = random_layout(seed, mecanum=True)
-    if not _ok(lay):
-        return
+    assume(_ok(lay))
     rng = np.random.default_rng(seed + 1)
     Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     Q = Q * np.sign(np.linalg.det(Q))

@@ -425,19 +425,29 @@ def test_every_check_names_its_source_and_thesis_values_are_quoted(report):
                 assert f"{v:g}" in c["quote"], (iid, c["id"], v)
 
 
-def _seed_text():
-    path = os.environ.get("ATLASJAX_THESIS_TEXT")
-    if path:
-        return Path(path).read_text()
-    seeds = sorted((Path(__file__).resolve().parents[2] / "shared" / "seed").glob("*.txt"))
-    return seeds[0].read_text() if seeds else None
+#: The one way the thesis-quote test finds the thesis: the path of its plain text
+#: (docs/testing.md, "The thesis-quote test").
+THESIS_TEXT_VAR = "ATLASJAX_THESIS_TEXT"
 
 
-def test_every_thesis_quote_is_in_the_thesis_text(report):
-    text = _seed_text()
-    if text is None:
-        pytest.skip("thesis text not available (set ATLASJAX_THESIS_TEXT)")
-    seed = _norm(text)
+@pytest.fixture
+def thesis_text() -> str:
+    """The thesis as plain text, read from the file `ATLASJAX_THESIS_TEXT` names; skips
+    the test, saying why, when the variable is unset or names no file (before the
+    report is built)."""
+    path = os.environ.get(THESIS_TEXT_VAR)
+    if not path:
+        pytest.skip(
+            f"{THESIS_TEXT_VAR} is not set: set it to the path of the thesis as plain text "
+            "to check the quotes (docs/testing.md)"
+        )
+    if not Path(path).is_file():
+        pytest.skip(f"{THESIS_TEXT_VAR}={path} names no file (docs/testing.md)")
+    return Path(path).read_text()
+
+
+def test_every_thesis_quote_is_in_the_thesis_text(thesis_text, report):
+    seed = _norm(thesis_text)
     missing = [
         (iid, c["id"], c["quote"])
         for iid, rec in report[1]["items"].items()
