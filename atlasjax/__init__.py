@@ -1,16 +1,17 @@
 """atlasjax: differentiable simulation of spheres driven by omnidirectional wheels.
 
-The public surface is re-exported here; the implementation lives in private modules,
-one thesis concept per file. Importing this package enables float64 (see ``_precision``).
+The public surface is re-exported here, each name as it is defined (no `as` renames): the
+physics at the top level, the study-level APIs in the sub-namespaces `aj.config`,
+`aj.optimize`, `aj.montecarlo`, `aj.robust` and `aj.validate` (docs/api.md lists every
+name). The implementation lives in private modules, one thesis concept per file.
+Importing this package enables float64 (see ``_precision``).
 """
 
-from ._precision import enable_x64 as _enable_x64
-from ._xla_workaround import apply as _apply_xla_guard
+from . import _precision, _xla_workaround
 
-_enable_x64()
-_apply_xla_guard()  # batched-LAPACK deadlock of jaxlib 0.10.x on CPU (_xla_workaround.py)
+_precision.enable_x64()
+_xla_workaround.apply()  # batched-LAPACK deadlock of jaxlib 0.10.x on CPU (_xla_workaround.py)
 
-from . import _presets as presets
 from ._contact import ContactMaterial as ContactMaterial  # noqa: E402
 from ._contact import effective_modulus as effective_modulus
 from ._contact import effective_radius as effective_radius
@@ -80,7 +81,6 @@ from ._simulate import constant_torque_drive as constant_torque_drive
 from ._simulate import gradient_memory_estimate as gradient_memory_estimate
 from ._simulate import rigid_vector_field as rigid_vector_field
 from ._simulate import simulate as simulate
-from ._simulate import status_message as simulation_status_message  # noqa: E402
 from ._steady_state import PeriodicResponse as PeriodicResponse  # noqa: E402
 from ._steady_state import SteadyStateRun as SteadyStateRun
 from ._steady_state import WorstPhase as WorstPhase
@@ -102,55 +102,17 @@ from ._wheel_shape import kink_angles as kink_angles
 from ._wheel_shape import mecanum_depth as mecanum_depth
 from ._wheel_shape import peak_excitation as peak_excitation
 from ._wheel_shape import radius_profile as radius_profile
-from ._xla_workaround import status as xla_guard_status  # noqa: E402
+from ._xla_workaround import xla_guard_status as xla_guard_status  # noqa: E402
 
 __version__ = "0.1.0"
 
-from ._config.optimize import FLAGSHIP as FLAGSHIP_STUDY
-from ._config.platform import load_config as load_config
-from ._errors import ConfigError as ConfigError
-from ._montecarlo.model import PARAMETER_PATHS as PARAMETER_PATHS
-from ._montecarlo.model import ParameterSpread as ParameterSpread
-from ._montecarlo.model import SampleResult as SampleResult
-from ._montecarlo.model import Scenario as MonteCarloScenario
-from ._montecarlo.model import UncertaintyModel as UncertaintyModel
-from ._montecarlo.model import evaluate_batch as montecarlo_evaluate_batch
-from ._montecarlo.model import make_spread as make_spread
-from ._montecarlo.model import nominal_sensitivities as nominal_sensitivities
-from ._montecarlo.run import MonteCarloConfig as MonteCarloConfig
-from ._montecarlo.run import MonteCarloResult as MonteCarloResult
-from ._montecarlo.run import StopRun as StopRun
-from ._montecarlo.run import run_montecarlo as run_montecarlo
-from ._montecarlo_case import config_from_dict as montecarlo_config_from_dict
-from ._montecarlo_case import default_config as default_montecarlo_config
-from ._optimize.constraints import Constraints as Constraints
-from ._optimize.constraints import check_feasible as check_feasible
-from ._optimize.constraints import min_separation_angle as min_separation_angle
-from ._optimize.design import DesignSpace as DesignSpace
-from ._optimize.objectives import DutyCycle as DutyCycle
-from ._optimize.objectives import Objective as Objective
-from ._optimize.objectives import phase_samples as phase_samples
-from ._optimize.objectives import vibration_term as vibration_term
-from ._optimize.objectives import xi_term as xi_term
-from ._optimize.run import NonFiniteObjectiveError as NonFiniteObjectiveError
-from ._optimize.run import OptimizeConfig as OptimizeConfig
-from ._optimize.run import OptimizeResult as OptimizeResult
-from ._optimize.run import Problem as LayoutProblem
-from ._optimize.run import load_checkpoint as load_checkpoint
-from ._optimize.run import optimize as optimize
-from ._optimize.run import write_history_csv as write_history_csv
-from ._optimize_case import build_study as build_optimize_study
-from ._optimize_case import run_study as run_optimize_study
-from ._robust.problem import ChanceConstraint as ChanceConstraint
-from ._robust.problem import RobustProblem as RobustProblem
-from ._robust.problem import RobustSpec as RobustSpec
-from ._robust.problem import evaluate_design as evaluate_robust_design
-from ._robust.study import compare_designs as compare_robust_designs
-from ._robust.study import objective_scores as robust_objective_scores
-from ._robust.study import paired_quantile_difference as paired_quantile_difference
-from ._robust.study import paired_score_difference as paired_score_difference
-from ._robust.study import write_outputs as write_robust_study
-from ._simulation_case import CaseRun as SimulationCaseRun
-from ._simulation_case import run_case as run_simulation_case
-from ._status import Status as Status
+from . import config as config  # noqa: E402
+from . import montecarlo as montecarlo
+from . import optimize as optimize
+from . import presets as presets
+from . import robust as robust
+from . import validate as validate
+from ._simulation_case import SimulationCaseRun as SimulationCaseRun  # noqa: E402
+from ._simulation_case import run_simulation_case as run_simulation_case
+from ._status import Status as Status  # noqa: E402
 from ._status import status_message as status_message

@@ -100,7 +100,7 @@ def velocity_errors(Omega_ideal, Omega_true):
     return mag, jnp.where(ok & (n_tr > 1e-12), ang, 0.0)
 
 
-# Table 2.1: prescribed wheel inputs (time [s], ω1, ω2, ω3 [rad/s]).
+#: Table 2.1: prescribed wheel inputs (time [s], ω1, ω2, ω3 [rad/s]).
 TABLE_2_1 = np.array(
     [
         [0, 1, 0, 0],

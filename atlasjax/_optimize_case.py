@@ -132,8 +132,8 @@ def run_study(
 ) -> tuple[dict, list[str]]:
     """Run the optimisation study of `config`, writing its outputs to `out`.
 
-    **Arguments:** `config`: a resolved `Config` (`aj.load_config`) or a parsed file
-    (e.g. `aj.FLAGSHIP_STUDY`); `steps` overrides `[optimize.optimizer] steps`; `resume`
+    **Arguments:** `config`: a resolved `Config` (`aj.config.load_config`) or a parsed file
+    (e.g. `aj.optimize.FLAGSHIP`); `steps` overrides `[optimize.optimizer] steps`; `resume`
     continues from the checkpoint in `out`; `stop_after` stops after that step as if
     interrupted (the checkpoint is written); `plots=False` skips the PNG plots and the
     before/after traces.

@@ -17,6 +17,7 @@ import jax.numpy as jnp
 
 from ._layout import Layout, contact_frame
 
+#: The names `preset` accepts.
 PRESETS = ("orthogonal", "atlas", "collinear", "orthogonal6", "atlas_demonstrator")
 
 

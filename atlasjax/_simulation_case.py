@@ -2,11 +2,11 @@
 (what `atlasjax simulate` runs; the CLI only parses its arguments, shows progress and
 prints the summary).
 
-`run_case(config, out)` takes a resolved `Config` (`aj.load_config`), compiles
+`run_simulation_case(config, out)` takes a resolved `Config` (`aj.config.load_config`), compiles
 `aj.simulate` together with `modal_analysis` and `no_slip_condition` (cached per run
 settings and pytree structure within the process, so a second case of the same structure
 skips the compile), runs it with the history saved, writes `timeseries.csv`/`.npz`,
-`config_used.toml`, the PNG plots and `summary.json` to `out`, and returns a `CaseRun`.
+`config_used.toml`, the PNG plots and `summary.json` to `out`, and returns a `SimulationCaseRun`.
 
 The status is the simulator's own (`SimulationResult.status`, shared `Status` codes),
 including `Status.UNRESOLVED` when `dt_s` does not resolve the fastest roller pass of the
@@ -63,8 +63,8 @@ RESULT_KEYS = (
 
 
 @dataclasses.dataclass
-class CaseRun:
-    """What `run_case` returns: the summary (as written to summary.json), the simulation
+class SimulationCaseRun:
+    """What `run_simulation_case` returns: the summary (as written to summary.json), the simulation
     result, the modal analysis and the kinematic condition, and the output folder."""
 
     summary: dict
@@ -138,7 +138,7 @@ def resolution_message(result: SimulationResult, dt_s: float) -> str:
     )
 
 
-def case_summary(config: Config, run: CaseRun, *, timing: dict, outputs: dict) -> dict:
+def case_summary(config: Config, run: SimulationCaseRun, *, timing: dict, outputs: dict) -> dict:
     """The summary of a finished case (plain JSON types after `to_jsonable`)."""
     res, modes, kin = run.result, run.modes, run.kinematics
     rs = config.run
@@ -193,7 +193,7 @@ def case_summary(config: Config, run: CaseRun, *, timing: dict, outputs: dict) -
     return s
 
 
-def run_case(
+def run_simulation_case(
     config: Config,
     out,
     *,
@@ -201,7 +201,7 @@ def run_case(
     on_phase=None,
     progress=None,
     report_steps: bool | None = None,
-) -> CaseRun:
+) -> SimulationCaseRun:
     """Run the simulation case `config` and write its outputs to `out` (see the module
     docstring). `report_steps` (default: only for long runs, or without the persistent
     compilation cache) asks the compiled scan for `progress` calls.
@@ -246,7 +246,7 @@ def run_case(
         from ._io.plots import write_simulation_plots  # here: matplotlib is slow to import
 
         figures = write_simulation_plots(out, traj, figure_refs=refs, label=config.title)
-    run = CaseRun({}, res, modes, kin, out)
+    run = SimulationCaseRun({}, res, modes, kin, out)
     outputs = {
         "thesis_figures": refs,
         "figures": figures,

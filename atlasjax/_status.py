@@ -12,6 +12,8 @@ import enum
 
 
 class Status(enum.IntEnum):
+    """The status codes shared by every layer (module docstring); `.message` explains one."""
+
     OK = 0
     NONFINITE = 1
     UNSTABLE = 2

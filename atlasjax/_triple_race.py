@@ -87,6 +87,8 @@ class TripleRaceCondition(eqx.Module):
 
 
 def triple_race_condition(layout: Layout) -> TripleRaceCondition:
+    """Whether a triple-race layout moves without slip: its contacts dependent and its
+    induced directions independent (eqs. 2.83-2.86, `TripleRaceCondition`)."""
     Rh = layout.contact_dirs
     A = constraint_rows(layout)
     dR = jnp.linalg.det(Rh[:3]) if Rh.shape[0] == 3 else jnp.sqrt(jnp.linalg.det(Rh.T @ Rh))

@@ -81,6 +81,6 @@ def apply() -> bool:
     return True
 
 
-def status() -> dict:
+def xla_guard_status() -> dict:
     """{"applied": bool, "reason": str}: whether the batched-LAPACK deadlock guard is on."""
     return dict(_state)

@@ -20,8 +20,7 @@ CHUNK_2DEV = 8
 
 
 def _run(samples: int, devices=None, chunk_size=None) -> dict:
-    from atlasjax._montecarlo.run import run_montecarlo
-    from atlasjax._montecarlo_case import default_config
+    from atlasjax.montecarlo import default_config, run_montecarlo
 
     cfg = default_config(samples=samples, chunk_size=chunk_size)
     cfg.sensitivities = False

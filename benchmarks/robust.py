@@ -20,8 +20,8 @@ from ._common import Case
 def _flagship():
     import atlasjax as aj
 
-    problem = aj.build_optimize_study(aj.FLAGSHIP_STUDY)[0]
-    mc = aj.default_montecarlo_config()
+    problem = aj.optimize.build_study(aj.optimize.FLAGSHIP)[0]
+    mc = aj.montecarlo.default_config()
     return problem, mc.model.spreads
 
 
@@ -57,7 +57,9 @@ def run(quick: bool) -> list[Case]:
         )
     ]
     for S in (16,) if quick else (64, 256):
-        rp = aj.RobustProblem(problem, spreads, aj.RobustSpec(samples=S, chunk_size=min(S, 64)))
+        rp = aj.robust.RobustProblem(
+            problem, spreads, aj.robust.RobustSpec(samples=S, chunk_size=min(S, 64))
+        )
         cr = rp.unit_coefficients()
         first_r, t_rob = _time_step(rp, X, cr, max(1, rep - 2))
         gain = S * t_nom / t_rob

@@ -28,7 +28,7 @@ def validate(out: Path) -> dict:
 
     cfg = tomllib.loads((out / "config_used.toml").read_text())
     result = json.loads((out / "result.json").read_text())
-    problem, *_ = aj.build_optimize_study(cfg)
+    problem, *_ = aj.optimize.build_study(cfg)
     space = problem.space
     designs = {
         "before": space.to_params(jnp.asarray(result["design_vector"]["before"])),
@@ -38,7 +38,7 @@ def validate(out: Path) -> dict:
     dirs = rng.standard_normal((6, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     omegas = np.concatenate([[[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], dirs])
-    phases = jnp.asarray(aj.phase_samples(32, 3))
+    phases = jnp.asarray(aj.optimize.phase_samples(32, 3))
 
     def peaks(params, Om):
         pitch = 2 * jnp.pi / params.shape.num_rollers
@@ -73,11 +73,11 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=None, help="optimiser steps")
     ap.add_argument("--validate", action="store_true")
     args = ap.parse_args(argv)
-    study = aj.load_config(args.config) if args.config else aj.FLAGSHIP_STUDY
+    study = aj.config.load_config(args.config) if args.config else aj.optimize.FLAGSHIP
     t0 = time.perf_counter()
     try:
-        aj.run_optimize_study(study, args.out, steps=args.steps)
-    except aj.NonFiniteObjectiveError as e:
+        aj.optimize.run_study(study, args.out, steps=args.steps)
+    except aj.optimize.NonFiniteObjectiveError as e:
         print(f"flagship study: non-finite objective: {e}", file=sys.stderr)
         return 3
     print((Path(args.out) / "report.md").read_text())

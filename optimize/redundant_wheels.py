@@ -47,17 +47,19 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     params = ring(4)
-    duty = aj.DutyCycle.default(4, num_speed_errors=16, speed_error=0.01)
-    space = aj.DesignSpace(
+    duty = aj.optimize.DutyCycle.default(4, num_speed_errors=16, speed_error=0.01)
+    space = aj.optimize.DesignSpace(
         params,
         free={"elevation": "all", "tilt": "all", "azimuth": [1, 2, 3]},
         bounds={"elevation": (math.radians(5.0), math.radians(80.0))},
     )
-    objective = aj.Objective({"slip": 1.0, "isotropy": 0.5, "xi": 0.5}, duty)
-    problem = aj.LayoutProblem(space, objective, aj.Constraints(sigma_min=0.2))
-    cfg = aj.OptimizeConfig(steps=args.steps, learning_rate=0.05, num_starts=args.starts, seed=0)
-    res = aj.optimize(problem, cfg, out_dir=out, progress=True)
-    aj.write_history_csv(res, out / "history.csv")
+    objective = aj.optimize.Objective({"slip": 1.0, "isotropy": 0.5, "xi": 0.5}, duty)
+    problem = aj.optimize.Problem(space, objective, aj.optimize.Constraints(sigma_min=0.2))
+    cfg = aj.optimize.OptimizeConfig(
+        steps=args.steps, learning_rate=0.05, num_starts=args.starts, seed=0
+    )
+    res = aj.optimize.optimize(problem, cfg, out_dir=out, progress=True)
+    aj.optimize.write_history_csv(res, out / "history.csv")
     x0 = space.initial_vector()
     summary = {
         "terms_before": res.terms_before,

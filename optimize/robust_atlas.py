@@ -38,22 +38,22 @@ def build(samples: int, steps: int | None, seed: int = 0, resample_every: int = 
     """(nominal problem, robust problem, stage-1 optimiser settings) of the study."""
     import atlasjax as aj
 
-    problem, config, *_ = aj.build_optimize_study(aj.FLAGSHIP_STUDY)
-    mc = aj.default_montecarlo_config()
+    problem, config, *_ = aj.optimize.build_study(aj.optimize.FLAGSHIP)
+    mc = aj.montecarlo.default_config()
     config = dataclasses.replace(config, steps=int(STAGE1_STEPS if steps is None else steps))
     # the spreads' scales are absolute (relative tolerances were resolved against the
     # Monte Carlo platform, whose values are the flagship's start values)
     spreads = mc.model.spreads
-    spec = aj.RobustSpec(
+    spec = aj.robust.RobustSpec(
         samples=samples,
         chunk_size=min(samples, 32),
         seed=seed,
         resample_every=resample_every,
         measure="cvar",
         beta=0.95,
-        chance=(aj.ChanceConstraint("slip_margin", 0.0, 0.01),),
+        chance=(aj.robust.ChanceConstraint("slip_margin", 0.0, 0.01),),
     )
-    return problem, aj.RobustProblem(problem, spreads, spec), config
+    return problem, aj.robust.RobustProblem(problem, spreads, spec), config
 
 
 def main(argv=None) -> int:
@@ -93,27 +93,27 @@ def main(argv=None) -> int:
         ftol=0.0,
     )
     print(f"nominal optimisation, stage 1 ({config.steps} steps) ...")
-    r_nom0 = aj.optimize(nominal, config, progress=True)
+    r_nom0 = aj.optimize.optimize(nominal, config, progress=True)
     x1 = np.asarray(r_nom0.x)[None]
     print(f"nominal optimisation, stage 2 ({refine.steps} steps) ...")
-    r_nom = aj.optimize(nominal, refine, progress=True, x0=x1, scales=r_nom0.scales)
+    r_nom = aj.optimize.optimize(nominal, refine, progress=True, x0=x1, scales=r_nom0.scales)
     print(f"robust optimisation, stage 2 ({refine.steps} steps, {args.samples} parts/step) ...")
-    r_rob = aj.optimize(robust, refine, progress=True, x0=x1, scales=r_nom0.scales)
+    r_rob = aj.optimize.optimize(robust, refine, progress=True, x0=x1, scales=r_nom0.scales)
     designs = {
         "start": np.asarray(nominal.space.initial_vector()),
         "nominal": r_nom.x,
         "robust": r_rob.x,
     }
     print(f"independent Monte Carlo: {args.eval_samples} parts, seed {args.eval_seed} ...")
-    cmp, samples = aj.compare_robust_designs(
+    cmp, samples = aj.robust.compare_designs(
         robust, designs, num_samples=args.eval_samples, seed=args.eval_seed
     )
     names = list(robust.term_names)
     weights = robust.weights()
     scales = {k: float(r_nom0.scales[i]) for i, k in enumerate(names)}
-    scores = aj.robust_objective_scores(cmp, weights, scales)
+    scores = aj.robust.objective_scores(cmp, weights, scales)
     senses = {k: robust.objective.sense(k) for k in names}
-    d, lo, hi = aj.paired_score_difference(
+    d, lo, hi = aj.robust.paired_score_difference(
         samples["robust"], samples["nominal"], names, senses, weights, scales, seed=args.eval_seed
     )
     scores["difference"] = {"difference": d, "low": lo, "high": hi}
@@ -121,7 +121,7 @@ def main(argv=None) -> int:
     for k in ("vibration", "xi", "slip_margin"):
         j = names.index(k)
         q = 0.95 if robust.objective.sense(k) > 0 else 0.05
-        d, lo, hi = aj.paired_quantile_difference(
+        d, lo, hi = aj.robust.paired_quantile_difference(
             samples["robust"][:, j], samples["nominal"][:, j], q, seed=args.eval_seed
         )
         paired[k] = {"quantile": q, "difference": d, "low": lo, "high": hi}
@@ -166,7 +166,7 @@ def main(argv=None) -> int:
         "wall_s": time.perf_counter() - t0,
     }
     out = Path(args.out)
-    aj.write_robust_study(out, summary, samples)
+    aj.robust.write_outputs(out, summary, samples)
     print((out / "report.md").read_text())
     return 0
 

@@ -43,8 +43,8 @@ def standard(alpha_deg, eta):
 def sweep(duty):
     @jax.jit
     def metrics(p):
-        xi, dx = aj.xi_term(p, duty)
-        vib, dv = aj.vibration_term(p, duty)
+        xi, dx = aj.optimize.xi_term(p, duty)
+        vib, dv = aj.optimize.vibration_term(p, duty)
         return xi, dx["xi_mean"], vib, dv["vibration_true_peak"]
 
     rows = []
@@ -86,7 +86,7 @@ def sweep(duty):
 
 def pareto(duty, steps):
     base = standard(75.0, 0.4485)
-    space = aj.DesignSpace(
+    space = aj.optimize.DesignSpace(
         base,
         free={"roller_angle": "tied", "roundness": "tied"},
         bounds={
@@ -94,12 +94,14 @@ def pareto(duty, steps):
             "roundness": (0.05, 0.95),
         },
     )
-    objective = aj.Objective({"vibration": 1.0, "xi": 1.0}, duty, options={"xi": {"mode": "mean"}})
-    problem = aj.LayoutProblem(space, objective, aj.Constraints())
-    cfg = aj.OptimizeConfig(steps=steps, learning_rate=0.2)
+    objective = aj.optimize.Objective(
+        {"vibration": 1.0, "xi": 1.0}, duty, options={"xi": {"mode": "mean"}}
+    )
+    problem = aj.optimize.Problem(space, objective, aj.optimize.Constraints())
+    cfg = aj.optimize.OptimizeConfig(steps=steps, learning_rate=0.2)
     front = []
     for wv in (0.2, 1.0, 5.0):
-        res = aj.optimize(problem, cfg, weights={"vibration": wv, "xi": 1.0})
+        res = aj.optimize.optimize(problem, cfg, weights={"vibration": wv, "xi": 1.0})
         d = space.describe(res.x)
         front.append(
             {
@@ -130,7 +132,7 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    duty = aj.DutyCycle.default(3, num_phases=8, t1=0.25)
+    duty = aj.optimize.DutyCycle.default(3, num_phases=8, t1=0.25)
     result = {}
     if not args.no_sweep:
         result["sweep"] = sweep(duty)

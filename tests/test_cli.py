@@ -280,11 +280,11 @@ def test_simulate_config_echo_reloads_to_the_same_case(default_run, allclose):
 def test_simulate_progress_reaches_the_caller(tmp_path):
     """In-scan progress of a case (`report_steps`) arrives at the caller's sink: macro
     steps out of the run's total, up to the last one; without a sink the hook is a no-op."""
-    from atlasjax._simulation_case import _progress_hook, run_case
+    from atlasjax._simulation_case import _progress_hook, run_simulation_case
 
     cfg = load_config(t_end=0.5).build()
     calls = []
-    case = run_case(
+    case = run_simulation_case(
         cfg, tmp_path, plots=False, progress=lambda d, t: calls.append((d, t)), report_steps=True
     )
     n = case.result.num_macro_steps

@@ -80,10 +80,10 @@ def test_atlas_example_is_valid_for_every_command():
     assert cfg["run"]["t_end_s"] == 5.0 and cfg["platform"]["gravity_m_per_s2"][2] == -9.81
     # every study reads the same platform
     c = resolve(tomllib.loads(ATLAS.read_text()))
-    problem, _, _ = aj.build_optimize_study(c)
+    problem, _, _ = aj.optimize.build_study(c)
     start = problem.space.to_params(problem.space.initial_vector())
     np.testing.assert_allclose(start.layout.contact_dirs, c.params.layout.contact_dirs, atol=1e-12)
-    m = aj.montecarlo_config_from_dict(c)
+    m = aj.montecarlo.config_from_dict(c)
     np.testing.assert_array_equal(m.model.nominal.contact_damping, c.params.contact_damping)
     np.testing.assert_array_equal(m.scenario.wheel_speeds, [0.1, 1.2, 0.9])
 
@@ -227,9 +227,9 @@ def test_every_key_with_a_wrong_value_is_a_config_error_or_valid(table, values):
         try:
             c = resolve(cfg).build()
             for build in (config_from_dict, build_study):
-                with contextlib.suppress(aj.ConfigError):
+                with contextlib.suppress(aj.config.ConfigError):
                     build(c)
-        except aj.ConfigError:
+        except aj.config.ConfigError:
             pass
         except Exception as e:  # noqa: BLE001 (the point of the test)
             failures.append(f"{preset}: [{table}] {key} = {value!r}: {type(e).__name__}: {e}")
@@ -305,7 +305,7 @@ def test_unresolved_roller_pass_is_flagged_in_the_status(tmp_path):
 @pytest.mark.parametrize("study", [None, "optimize", "montecarlo"])
 def test_init_writes_a_file_that_checks(preset, study, tmp_path):
     if study and SIM_PRESETS[preset]["drive"]["mode"] == "torque":
-        with pytest.raises(aj.ConfigError, match="speed-driven preset"):
+        with pytest.raises(aj.config.ConfigError, match="speed-driven preset"):
             starter_file(preset, study)
         return
     text = starter_file(preset, study)
@@ -347,7 +347,7 @@ def test_check_builds_the_studies_optimize_would_run(tmp_path):
     run on is valid for the other commands, with the reason noted."""
     f = tmp_path / "r.toml"
     f.write_text('preset = "atlas"\n[optimize]\n[robust]\nsamples = 1\n')
-    with pytest.raises(aj.ConfigError, match=r"\[robust\] `samples` must be >= 2"):
+    with pytest.raises(aj.config.ConfigError, match=r"\[robust\] `samples` must be >= 2"):
         check_file(f)
     rc, _, err = run_cli("optimize", "--config", f, "--steps", "1")
     assert rc == 2 and "[robust] `samples`" in err
@@ -379,11 +379,11 @@ def test_checked_config_reloads_to_itself(source, tmp_path):
 def test_flags_override_the_file(tmp_path):
     f = tmp_path / "f.toml"
     f.write_text('preset = "atlas"\n[run]\nt_end_s = 3.0\n[montecarlo]\nsamples = 7\nseed = 3\n')
-    c = aj.montecarlo_config_from_dict(tomllib.loads(f.read_text()), samples=5)
+    c = aj.montecarlo.config_from_dict(tomllib.loads(f.read_text()), samples=5)
     assert c.samples == 5 and c.seed == 3  # the flag wins, the file's other keys stay
     s = load_config(f, t_end=2.0).build()
     assert s.run.t_end_s == 2.0 and s.run.dt_s == 2.5e-4  # flag > file > preset > default
-    _, opt, _ = aj.build_optimize_study(dict(FLAGSHIP), steps=4)
+    _, opt, _ = aj.optimize.build_study(dict(FLAGSHIP), steps=4)
     assert opt.steps == 4
 
 

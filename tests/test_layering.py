@@ -25,8 +25,9 @@ RUNNERS = ("_simulation_case", "_optimize_case", "_montecarlo_case", "_check_cas
 #: Floors from the bottom: a unit (a top-level module or a subpackage of `atlasjax`)
 #: imports only from its own floor or below, and the imports within a floor form no
 #: cycle. Units not named here are the physics core, floor 0. `atlasjax` is the package's
-#: `__init__` (the public surface); `_reproduce` is a runner over that public surface,
-#: and the CLI (with `__main__`) is the top floor.
+#: `__init__` and, beside it, its public sub-namespaces (`aj.optimize`, ...): the public
+#: surface; `_reproduce` is a runner over that public surface, and the CLI (with
+#: `__main__`) is the top floor.
 FLOORS = {
     "_io": 1,
     "_export": 1,
@@ -34,6 +35,7 @@ FLOORS = {
     **dict.fromkeys(STUDIES, 2),
     **dict.fromkeys(RUNNERS, 3),
     "atlasjax": 4,
+    **dict.fromkeys(("config", "optimize", "montecarlo", "robust", "validate", "presets"), 4),
     "_reproduce": 5,
     "cli": 5,
     "__main__": 5,

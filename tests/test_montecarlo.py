@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import atlasjax as aj
-from atlasjax import _montecarlo_case as mcfg
+from atlasjax import montecarlo as mcfg
 from atlasjax._errors import ConfigError
 from atlasjax._montecarlo import model as mc
 from atlasjax._montecarlo import run as mr
@@ -49,7 +49,7 @@ import numpy as np
 import jax
 import atlasjax as aj
 from atlasjax._montecarlo import run as mr
-from atlasjax import _montecarlo_case as mcfg
+from atlasjax import montecarlo as mcfg
 cfg = json.load(open(sys.argv[1]))
 out = {"device_count": jax.device_count()}
 for chunk in (6, 8):   # 6 is padded to 8 = 2 samples per device

@@ -223,7 +223,7 @@ def test_design_toml_round_trips_through_simulate(tmp_path, capsys):
     capsys.readouterr()
     el = r["variables"]["elevation[0,1,2]"]["after"]
     assert abs(el - 40.0) > 1.0  # the design moved
-    design = aj.load_config(out / "design.toml")
+    design = aj.config.load_config(out / "design.toml")
     lay = design.params.layout
     np.testing.assert_allclose(
         np.degrees(-np.arcsin(np.asarray(lay.contact_dirs)[:, 2])), el, rtol=1e-12
@@ -238,5 +238,5 @@ def test_design_toml_round_trips_through_simulate(tmp_path, capsys):
     assert main(argv + ["--t-end", "0.05", "--no-plots", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["status"] == 0
-    used = aj.load_config(sim / "config_used.toml")
+    used = aj.config.load_config(sim / "config_used.toml")
     np.testing.assert_allclose(used.params.layout.contact_dirs, lay.contact_dirs, rtol=1e-12)

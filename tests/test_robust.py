@@ -130,7 +130,7 @@ def _toy(params):
 @pytest.fixture(scope="module")
 def toy():
     base = aj.thesis_atlas_params(vibration_model="coupled")
-    duty = aj.DutyCycle(
+    duty = aj.optimize.DutyCycle(
         omegas=jnp.array([[0.0, 0.0, 1.0]]),
         omega_dots=jnp.zeros((1, 3)),
         weights=jnp.ones(1),
@@ -138,9 +138,11 @@ def toy():
         vibration_omegas=jnp.zeros((0, 3)),
         vibration_phases=jnp.zeros((1, 3)),
     )
-    obj = aj.Objective({"toy": 1.0}, duty, custom_terms={"toy": _toy}, normalise=False)
-    nominal = aj.LayoutProblem(aj.DesignSpace(base, {"elevation": "tied"}), obj, None)
-    spread = aj.make_spread(base, "placement_latitude_deg", distribution="normal", absolute=2.0)
+    obj = aj.optimize.Objective({"toy": 1.0}, duty, custom_terms={"toy": _toy}, normalise=False)
+    nominal = aj.optimize.Problem(aj.optimize.DesignSpace(base, {"elevation": "tied"}), obj, None)
+    spread = aj.montecarlo.make_spread(
+        base, "placement_latitude_deg", distribution="normal", absolute=2.0
+    )
     return nominal, spread
 
 
@@ -152,8 +154,8 @@ def test_robust_optimum_differs_from_the_nominal_one_as_in_closed_form(toy):
     nominal, spread = toy
     rp = RobustProblem(nominal, [spread], RobustSpec(samples=64, chunk_size=16, measure="mean"))
     # Adam (one compilation of the loss; L-BFGS's line search would compile it twice)
-    cfg = aj.OptimizeConfig(method="adam", steps=300, learning_rate=0.05, num_starts=1)
-    robust = aj.optimize(rp, cfg)
+    cfg = aj.optimize.OptimizeConfig(method="adam", steps=300, learning_rate=0.05, num_starts=1)
+    robust = aj.optimize.optimize(rp, cfg)
     # the latitude deviation δ lowers the elevation: e = x − δ, so the sample average of
     # exp(a (x − δ − e₀)) carries mean exp(−a δ)
     delta = np.radians([float(rp.model.deviations(u)[0][0]) for u in rp.variates(0)])
@@ -200,12 +202,12 @@ def test_chunk_size_does_not_change_the_result(toy):
 def test_resume_after_an_interruption_gives_the_uninterrupted_result(toy, tmp_path):
     nominal, spread = toy
     spec = RobustSpec(samples=16, chunk_size=16, measure="quantile", resample_every=2)
-    cfg = aj.OptimizeConfig(method="adam", steps=6, learning_rate=0.05, num_starts=1)
+    cfg = aj.optimize.OptimizeConfig(method="adam", steps=6, learning_rate=0.05, num_starts=1)
     rp = RobustProblem(nominal, [spread], spec)  # one instance: one compilation
-    full = aj.optimize(rp, cfg)
-    part = aj.optimize(rp, cfg, out_dir=tmp_path, max_steps=3)
+    full = aj.optimize.optimize(rp, cfg)
+    part = aj.optimize.optimize(rp, cfg, out_dir=tmp_path, max_steps=3)
     assert part.num_steps == 3
-    rest = aj.optimize(rp, cfg, out_dir=tmp_path, resume=True)
+    rest = aj.optimize.optimize(rp, cfg, out_dir=tmp_path, resume=True)
     assert rest.num_steps == 6
     np.testing.assert_allclose(rest.history["value"], full.history["value"], rtol=1e-12)
     np.testing.assert_allclose(rest.x, full.x, rtol=1e-12)
@@ -304,25 +306,25 @@ def test_robust_terms_are_weighed_like_the_nominal_ones(toy):
     nominal and robust objectives weigh the terms alike and differ only in the measure),
     and `optimize(..., scales=)` carries one run's weighting into a continued run."""
     nominal, spread = toy
-    obj = aj.Objective(
+    obj = aj.optimize.Objective(
         {"toy": 1.0}, nominal.objective.duty, custom_terms={"toy": _toy}, normalise=True
     )
-    nom = aj.LayoutProblem(nominal.space, obj, None)
+    nom = aj.optimize.Problem(nominal.space, obj, None)
     rp = RobustProblem(nom, [spread], RobustSpec(samples=16, chunk_size=16, measure="mean"))
-    cfg = aj.OptimizeConfig(method="adam", steps=2, learning_rate=0.05, num_starts=1)
+    cfg = aj.optimize.OptimizeConfig(method="adam", steps=2, learning_rate=0.05, num_starts=1)
     x0 = jnp.asarray([[0.3]])
-    r_nom = aj.optimize(nom, cfg, x0=x0)
-    r_rob = aj.optimize(rp, cfg, x0=x0)
+    r_nom = aj.optimize.optimize(nom, cfg, x0=x0)
+    r_rob = aj.optimize.optimize(rp, cfg, x0=x0)
     nominal_value = float(_toy(nom.space.to_params(x0[0])))
     (_, aux), _ = rp.value_and_grad(x0, rp.unit_coefficients())
     robust_value = float(aux["terms"][0, 0])
     assert abs(robust_value - nominal_value) > 1e-3 * abs(nominal_value)  # they differ
     np.testing.assert_allclose(r_rob.scales, [abs(nominal_value)], rtol=1e-12)
     np.testing.assert_allclose(r_rob.scales, r_nom.scales, rtol=1e-12)
-    r_cont = aj.optimize(rp, cfg, x0=np.asarray(r_nom.x)[None], scales=[2.5])
+    r_cont = aj.optimize.optimize(rp, cfg, x0=np.asarray(r_nom.x)[None], scales=[2.5])
     np.testing.assert_allclose(r_cont.scales, [2.5])
     with pytest.raises(ValueError, match="scales"):
-        aj.optimize(rp, cfg, x0=x0, scales=[-1.0])
+        aj.optimize.optimize(rp, cfg, x0=x0, scales=[-1.0])
 
 
 def test_paired_score_difference():

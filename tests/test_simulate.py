@@ -723,7 +723,7 @@ def test_bad_member_does_not_kill_batch():
     peaks, status = jax.jit(jax.vmap(run))(Ks)
     assert list(np.asarray(status)) == [0, 1, 0]
     assert np.isfinite(peaks[0]) and np.isfinite(peaks[2])
-    assert "non-finite" in aj.simulation_status_message(status[1])
+    assert "non-finite" in aj.status_message(status[1])
 
 
 def test_printed_closure_sign_can_be_unstable_and_is_reported():

@@ -34,7 +34,7 @@ import pytest
 import scipy.stats as st
 
 import atlasjax as aj
-from atlasjax import _montecarlo_case as mcfg
+from atlasjax import montecarlo as mcfg
 from atlasjax._config.layout import load_toml
 from atlasjax._montecarlo import model as mc
 from atlasjax._montecarlo import run as mr

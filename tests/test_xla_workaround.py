@@ -73,17 +73,17 @@ def test_the_guard_respects_user_flags_and_the_opt_out(monkeypatch):
     monkeypatch.setattr(guard, "_state", dict(guard._state))  # this process's status stays
     monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_enable_concurrency_optimized_scheduler=true")
     assert guard.apply() is False
-    assert "user" in guard.status()["reason"]
+    assert "user" in guard.xla_guard_status()["reason"]
     monkeypatch.setenv("XLA_FLAGS", guard.FLAG)
     assert guard.apply() is True
     monkeypatch.delenv("XLA_FLAGS")
     monkeypatch.setenv("ATLASJAX_XLA_GUARD", "0")
-    assert guard.apply() is False and "ATLASJAX_XLA_GUARD" in guard.status()["reason"]
+    assert guard.apply() is False and "ATLASJAX_XLA_GUARD" in guard.xla_guard_status()["reason"]
 
 
 def test_the_guard_is_on_in_this_process():
     """The suite itself runs with the guard (conftest imports atlasjax before any compile)."""
     if guard.affected(jaxlib.__version__):
         assert guard.FLAG in os.environ.get("XLA_FLAGS", "").split() or (
-            "user" in guard.status()["reason"]
+            "user" in guard.xla_guard_status()["reason"]
         )

@@ -519,7 +519,7 @@ class ConstraintsTable(Table):
 
 
 class OptimizerTable(Table):
-    """`[optimize.optimizer]`: `aj.OptimizeConfig`."""
+    """`[optimize.optimizer]`: `aj.optimize.OptimizeConfig`."""
 
     method: Choice("adam", "lbfgs", "adam+lbfgs") = key(
         '"adam", "lbfgs" (optax.lbfgs, zoom line search) or "adam+lbfgs" (`adam_steps` Adam '

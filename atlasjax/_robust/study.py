@@ -300,6 +300,9 @@ def write_histograms(out: Path, samples: dict, names) -> str:
 
 
 def write_outputs(out: Path, summary: dict, samples: dict) -> None:
+    """Write a robust-against-nominal comparison into `out`: the term histograms
+    (`histograms.png`), the evaluation samples (`evaluation_samples.npz`), `summary.json`
+    and `report.md`."""
     out.mkdir(parents=True, exist_ok=True)
     names = list(next(iter(summary["comparison"].values()))["terms"])
     summary["plots"] = [write_histograms(out, samples, names)]

@@ -6,7 +6,7 @@ K = 188 208 N/m and C = 8 500 N·s/m at constant wheel speeds ω = (0.1, 1.2, 0.
 for 10 s (thesis Fig. 3.12, docs/model.md F14). `--preset` picks another built-in
 case, `--config` a TOML file in the schema of docs/config.md (merged onto the preset).
 
-The case itself (compile, run, outputs, summary) is `atlasjax._simulation_case.run_case`;
+The case itself (compile, run, outputs, summary) is `atlasjax._simulation_case.run_simulation_case`;
 this module parses the arguments, shows progress and prints. Progress (tqdm, on stderr,
 only on a terminal): one bar over the phases (build the model,
 compile, which dominates short runs, simulate, write outputs) and, while the compiled scan
@@ -32,7 +32,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .._config.platform import SIM_PRESETS, load_config
-from .._simulation_case import run_case
+from .._simulation_case import run_simulation_case
 from ._output import dump_json
 
 EXIT_SIMULATION_FAILED = 3
@@ -92,7 +92,7 @@ def run(args) -> int:
                     inner.total = total
                     inner.update(done - inner.n)
 
-            case = run_case(
+            case = run_simulation_case(
                 cfg, args.out, plots=not args.no_plots, on_phase=on_phase, progress=progress
             )
         bar.update(1)
