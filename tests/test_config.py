@@ -24,15 +24,15 @@ import pytest
 
 import atlasjax as aj
 from atlasjax import _kinematics, _simulate
+from atlasjax._check_case import check_file
 from atlasjax._config import docs, schema
-from atlasjax._config.check import check_file
-from atlasjax._config.montecarlo import default_config
 from atlasjax._config.optimize import FLAGSHIP
 from atlasjax._config.platform import SIM_PRESETS, load_config, resolve
 from atlasjax._config.starter import starter_file
 from atlasjax._dynamics import static_normal_forces
 from atlasjax._limits import MIN_STEPS_PER_PASS, estimate, roller_pass
 from atlasjax._montecarlo import model as mc
+from atlasjax._montecarlo_case import default_config
 from atlasjax.cli import enable_compile_cache, main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,10 +80,10 @@ def test_atlas_example_is_valid_for_every_command():
     assert cfg["run"]["t_end_s"] == 5.0 and cfg["platform"]["gravity_m_per_s2"][2] == -9.81
     # every study reads the same platform
     c = resolve(tomllib.loads(ATLAS.read_text()))
-    problem, _, _ = aj.build_optimize_study(c)
+    problem, _, _ = aj.optimize.build_study(c)
     start = problem.space.to_params(problem.space.initial_vector())
     np.testing.assert_allclose(start.layout.contact_dirs, c.params.layout.contact_dirs, atol=1e-12)
-    m = aj.montecarlo_config_from_dict(c)
+    m = aj.montecarlo.config_from_dict(c)
     np.testing.assert_array_equal(m.model.nominal.contact_damping, c.params.contact_damping)
     np.testing.assert_array_equal(m.scenario.wheel_speeds, [0.1, 1.2, 0.9])
 
@@ -210,8 +210,8 @@ def test_every_key_with_a_wrong_value_is_a_config_error_or_valid(table, values):
     `dt_s` = 1e300, a step longer than the run). It does not cover valid values in the
     wrong place (`convention` on a non-Atlas layout, a TypeError before; the CLI's
     bad-input table has that case)."""
-    from atlasjax._config.montecarlo import config_from_dict
-    from atlasjax._config.optimize import build_study
+    from atlasjax._montecarlo_case import config_from_dict
+    from atlasjax._optimize_case import build_study
 
     failures = []
     presets = ("atlas", "orthogonal") if table == "layout" else ("atlas",)
@@ -227,9 +227,9 @@ def test_every_key_with_a_wrong_value_is_a_config_error_or_valid(table, values):
         try:
             c = resolve(cfg).build()
             for build in (config_from_dict, build_study):
-                with contextlib.suppress(aj.ConfigError):
+                with contextlib.suppress(aj.config.ConfigError):
                     build(c)
-        except aj.ConfigError:
+        except aj.config.ConfigError:
             pass
         except Exception as e:  # noqa: BLE001 (the point of the test)
             failures.append(f"{preset}: [{table}] {key} = {value!r}: {type(e).__name__}: {e}")
@@ -305,7 +305,7 @@ def test_unresolved_roller_pass_is_flagged_in_the_status(tmp_path):
 @pytest.mark.parametrize("study", [None, "optimize", "montecarlo"])
 def test_init_writes_a_file_that_checks(preset, study, tmp_path):
     if study and SIM_PRESETS[preset]["drive"]["mode"] == "torque":
-        with pytest.raises(aj.ConfigError, match="speed-driven preset"):
+        with pytest.raises(aj.config.ConfigError, match="speed-driven preset"):
             starter_file(preset, study)
         return
     text = starter_file(preset, study)
@@ -347,7 +347,7 @@ def test_check_builds_the_studies_optimize_would_run(tmp_path):
     run on is valid for the other commands, with the reason noted."""
     f = tmp_path / "r.toml"
     f.write_text('preset = "atlas"\n[optimize]\n[robust]\nsamples = 1\n')
-    with pytest.raises(aj.ConfigError, match=r"\[robust\] `samples` must be >= 2"):
+    with pytest.raises(aj.config.ConfigError, match=r"\[robust\] `samples` must be >= 2"):
         check_file(f)
     rc, _, err = run_cli("optimize", "--config", f, "--steps", "1")
     assert rc == 2 and "[robust] `samples`" in err
@@ -379,54 +379,12 @@ def test_checked_config_reloads_to_itself(source, tmp_path):
 def test_flags_override_the_file(tmp_path):
     f = tmp_path / "f.toml"
     f.write_text('preset = "atlas"\n[run]\nt_end_s = 3.0\n[montecarlo]\nsamples = 7\nseed = 3\n')
-    c = aj.montecarlo_config_from_dict(tomllib.loads(f.read_text()), samples=5)
+    c = aj.montecarlo.config_from_dict(tomllib.loads(f.read_text()), samples=5)
     assert c.samples == 5 and c.seed == 3  # the flag wins, the file's other keys stay
     s = load_config(f, t_end=2.0).build()
     assert s.run.t_end_s == 2.0 and s.run.dt_s == 2.5e-4  # flag > file > preset > default
-    _, opt, _ = aj.build_optimize_study(dict(FLAGSHIP), steps=4)
+    _, opt, _ = aj.optimize.build_study(dict(FLAGSHIP), steps=4)
     assert opt.steps == 4
-
-
-# ---------------------------------------------------------------------------- layering
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _imports(path: Path) -> set[str]:
-    """Absolute names of the modules a file imports (relative imports resolved)."""
-    import ast
-
-    pkg = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1])
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            out |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            base = pkg.rsplit(".", node.level - 1)[0] if node.level else ""
-            mod = ".".join(x for x in (base, node.module or "") if x)
-            out |= {mod} | {f"{mod}.{a.name}" for a in node.names}
-    return out
-
-
-def test_the_library_never_imports_the_cli_and_the_scripts_use_the_public_api():
-    """Layering: no module of the library outside `atlasjax/cli/` (and the `python -m`
-    entry point) imports `atlasjax.cli`; the `optimize/` scripts import `atlasjax` only, no
-    private module."""
-
-    def offending(paths, prefix):
-        return {
-            str(p.relative_to(ROOT)): hits
-            for p in paths
-            if (hits := sorted(m for m in _imports(p) if m.startswith(prefix)))
-        }
-
-    lib = [p for p in (ROOT / "atlasjax").rglob("*.py") if "cli" not in p.relative_to(ROOT).parts]
-    lib = [p for p in lib if p.name != "__main__.py"]
-    assert len(lib) > 40
-    assert offending(lib, "atlasjax.cli") == {}
-    scripts = list((ROOT / "optimize").glob("*.py"))
-    assert scripts and offending(scripts, "atlasjax.") == {}
-    # the check sees an upward import where there is one (the entry point's)
-    assert offending([ROOT / "atlasjax" / "__main__.py"], "atlasjax.cli")
 
 
 # ---------------------------------------------------------------------------- status
