@@ -69,3 +69,14 @@ def test_study_apis_live_in_their_namespaces():
     # the renamed top-level names are gone, not kept beside the new ones
     for old in ("LayoutProblem", "MonteCarloScenario", "run_optimize_study", "FLAGSHIP_STUDY"):
         assert not hasattr(aj, old), old
+
+
+def test_findings_index_lists_every_finding():
+    """docs/model.md's index by topic names every finding defined below it, and no other."""
+    import re
+
+    text = (ROOT / "docs" / "model.md").read_text()
+    defined = set(re.findall(r'<a id="(f\d+)"></a>', text))
+    head, _, _ = text.partition('<a id="f1"></a>')
+    listed = set(re.findall(r"\]\(#(f\d+)\)", head))
+    assert defined and listed == defined, sorted(defined ^ listed)
