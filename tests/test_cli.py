@@ -543,6 +543,9 @@ def test_schema_covers_every_platform_parameter():
     assert kwargs == {schema.strip_unit(k) for k in keys}
     # the wheel-shape table covers every WheelShape field
     shape_fields = {f.name for f in dataclasses.fields(aj.WheelShape)}
+    # a multi-race wheel's race count and offset are the layout's (`profile = "races"`
+    # reads them from `race_types` and `race_offsets`): no key of their own
+    shape_fields -= {"races", "race_offset"}
     assert shape_fields == {schema.strip_unit(k) for k in schema.WheelShapeTable.keys()}
 
 

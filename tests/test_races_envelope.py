@@ -462,3 +462,18 @@ def test_exported_dual_race_wheel_settles_on_the_envelope():
                 tilted,
             )
             assert np.linalg.norm(got - plain) > 0.25 * np.linalg.norm(plain)
+
+
+def test_config_profile_races_builds_the_upper_envelope(tmp_path):
+    """`[wheel_shape] profile = "races"` on a dual-race layout: the races' count, rollers,
+    roller radius and offset come from the layout, and a written-out config keeps it."""
+    f = tmp_path / "dual.toml"
+    f.write_text('[layout]\npreset = "atlas_demonstrator"\n\n[wheel_shape]\nprofile = "races"\n')
+    cfg = aj.config.load_config(f)
+    shape, lay = cfg.params.shape, cfg.params.layout
+    assert shape.form == "races" and shape.races == 2
+    np.testing.assert_allclose(shape.race_offset, lay.race_offsets, rtol=0, atol=0)
+    # a written-out config (design.toml, config_used.toml) names the races profile again
+    from atlasjax._config.platform import params_to_dict
+
+    assert params_to_dict(cfg.params)["wheel_shape"]["profile"] == "races"

@@ -103,7 +103,16 @@ def shape_from_table(table, layout) -> WheelShape:
     try:
         if kind == "standard":
             profile = vals.get("profile", "geometric")
-            if "fillet_radius_m" in vals and profile != "geometric":
+            if profile == "races":
+                # the races' rollers and radii are the layout's (`[[wheel]]`/preset): a
+                # `num_rollers` or `base_radius_m` merged in from a base preset, or repeated
+                # by a written-out config, does not apply to them
+                return WheelShape.from_races(
+                    layout,
+                    vals.get("roundness", 0.4),
+                    fillet_radius=vals.get("fillet_radius_m", 0.0),
+                )
+            if "fillet_radius_m" in vals and profile not in ("geometric", "races"):
                 raise ConfigError(
                     '[wheel_shape] `fillet_radius_m` applies to profile = "geometric" only.'
                 )
@@ -395,7 +404,7 @@ def params_to_dict(params: PlatformParams) -> dict:
     sh = params.shape
     ws = {"kind": sh.kind}
     if sh.kind == "standard":
-        ws.update(profile=sh.profile, roundness=_py(sh.roundness))
+        ws.update(profile="races" if sh.races > 1 else sh.profile, roundness=_py(sh.roundness))
         if sh.profile == "geometric":
             ws["fillet_radius_m"] = _py(sh.fillet_radius)
     else:

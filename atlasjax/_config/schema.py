@@ -336,10 +336,13 @@ class WheelShapeTable(Table):
 
     kind: Choice("standard", "mecanum") = key(
         '"standard" (eqs. 3.4-3.11) or "mecanum" (45° rollers, eqs. 4.1-4.6)', '"standard"')
-    profile: Choice("geometric", "thesis", "half_sine") = key(
+    profile: Choice("geometric", "thesis", "half_sine", "races") = key(
         'standard wheels only: "geometric" (contact envelope of barrel rollers on the rim '
         'circle: the sphere rests on the roller edges in a gap; docs/model.md F19), "thesis" '
-        '(printed eq. 3.11, dip then bump above r_b) or "half_sine" (single sine dip)',
+        '(printed eq. 3.11, dip then bump above r_b), "half_sine" (single sine dip) or '
+        '"races" (dual/triple-race layouts: the upper envelope of the races, their count, '
+        "rollers, radii and offset taken from the layout, which override `num_rollers` and "
+        "`base_radius_m`; docs/model.md F23)",
         '"geometric"')
     fillet_radius_m: PerWheel("nonneg") = key(
         'standard wheels, profile "geometric" only: radius of the rounded roller ends (0 = '
