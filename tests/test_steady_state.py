@@ -29,7 +29,11 @@ def _rel(a, b):
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
-@pytest.mark.parametrize("model", ["thesis", "coupled"])
+@pytest.mark.parametrize(
+    "model",
+    # the per-contact model repeats the coupled model's check at the same cost: slow set
+    [pytest.param("thesis", marks=pytest.mark.slow), "coupled"],
+)
 def test_the_periodic_response_closes_and_equals_a_long_recurrence(model):
     p = _atlas(model)
     w = jnp.array([0.0, V, 0.0])
@@ -49,7 +53,11 @@ def test_the_periodic_response_closes_and_equals_a_long_recurrence(model):
     assert _rel(dN, y[:, 6:]) < 1e-9
 
 
-@pytest.mark.parametrize("model", ["thesis", "coupled"])
+@pytest.mark.parametrize(
+    "model",
+    # the per-contact model repeats the coupled model's check at the same cost: slow set
+    [pytest.param("thesis", marks=pytest.mark.slow), "coupled"],
+)
 def test_superposition_with_the_transient_equals_the_recurrence_from_rest(model):
     """Three moving wheels (one backwards) at arbitrary initial phases, from rest in static
     equilibrium: the transient is the modal part e^{At}(X(0) − X_ss(0))."""
@@ -183,7 +191,11 @@ def _torus_brute_force(curves, const):
     return math.sqrt(best)
 
 
-@pytest.mark.parametrize("speeds", [(0.1, 1.2, 0.9), (1.0, 1.0, 1.0), (0.0, 1.2, 0.0)])
+@pytest.mark.parametrize(
+    "speeds",
+    # equal speeds: the same code path as the first case, slow set (CI time)
+    [(0.1, 1.2, 0.9), pytest.param((1.0, 1.0, 1.0), marks=pytest.mark.slow), (0.0, 1.2, 0.0)],
+)
 def test_the_worst_phase_is_the_brute_force_torus_maximum(speeds):
     p = _atlas()
     w = jnp.asarray(speeds)
