@@ -214,7 +214,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             t_loop / t_sim.run_s,
             None,
             note="the recurrence stays for schedules and torque drives; its fine steps are "
-            f"{steps['num_steps'] * steps['substeps']} against the loop's {n_loop}",
+            f"{steps['num_steps']} against the loop's {n_loop}",
             extra=dict(jax_s=t_sim.run_s, baseline_s=t_loop),
         )
     )
