@@ -226,7 +226,30 @@ def _superposition(c: Case, cases) -> tuple[str, str]:
     return bound + ".", tried
 
 
+def _loop(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    sup = _find(cases, "10-s case by superposition vs fastest matched scipy")
+    y = sup.extra if sup else {}
+    bound = (
+        f"faster than the loop's {fmt_s(x['baseline_s'])} ({x['loop_steps']} steps at "
+        f"{_ns(x['loop_step_s'])} a step, its largest matched step h = {x['h']:g} s) needs "
+        f"superposition under it; this run took {fmt_s(x['jax_s'])}"
+    )
+    if y:
+        bound += (
+            f", of which the {y['nodes']}-node pitch tables {fmt_s(y['table_s'])} and "
+            f"{y['num_points']} output points the rest: the points are as many as the loop's "
+            "steps (both sample the same peaks), and a point's table lookups cost about what "
+            "a loop step costs"
+        )
+    tried = "as the scipy row above (the same superposition run). " + (
+        _superposition(sup, cases)[1] if sup else PERF
+    )
+    return bound + ".", tried
+
+
 RULES = (
+    ("10-s case by superposition vs the compiled loop", _loop),
     ("10-s case by superposition vs fastest matched scipy", _superposition),
     ("single sim vs fastest matched", _single),
     ("fine-step cost, single simulation", _flops),

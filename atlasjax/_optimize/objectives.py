@@ -378,6 +378,12 @@ def vibration_runs(params: PlatformParams, duty: DutyCycle, save_history=False):
     return jax.vmap(one)(Oms, phases)
 
 
+def _p_mean(s, P):
+    """(mean sᴾ)^{1/P}, scaled by the (stopped) maximum so large P cannot overflow."""
+    m = jax.lax.stop_gradient(jnp.max(s)) + 1e-300
+    return m * jnp.mean((s / m) ** P) ** (1.0 / P)
+
+
 def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs"):
     """Peak sphere-centre vibration, smooth, over the duty's vibration motions.
 
@@ -402,10 +408,7 @@ def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs"):
             return worst_phase_vibration(params, w)
 
         wp = jax.vmap(one)(duty.vibration_omegas)
-        s = wp.smooth_peak_m
-        m = jax.lax.stop_gradient(jnp.max(s)) + 1e-300
-        val = m * jnp.mean((s / m) ** P) ** (1.0 / P)
-        return val, {
+        return _p_mean(wp.smooth_peak_m, P), {
             "vibration_true_peak": jnp.max(wp.peak_m),
             "vibration_elastic_peak": jnp.max(wp.peak_elastic_m),
             "vibration_status": jnp.zeros((), jnp.int32),
@@ -413,10 +416,7 @@ def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs"):
     if metric != "runs":
         raise ValueError(f"vibration `metric` must be 'runs' or 'worst_phase', got {metric!r}.")
     res = vibration_runs(params, duty)
-    s = res.smooth_peak_displacement_m
-    m = jax.lax.stop_gradient(jnp.max(s)) + 1e-300
-    val = m * jnp.mean((s / m) ** P) ** (1.0 / P)
-    return val, {
+    return _p_mean(res.smooth_peak_displacement_m, P), {
         "vibration_true_peak": jnp.max(res.peak_displacement_m),
         "vibration_elastic_peak": jnp.max(res.peak_elastic_displacement_m),
         "vibration_status": jnp.max(res.status),
