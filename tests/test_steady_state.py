@@ -311,16 +311,17 @@ def test_worst_phase_gradients_match_finite_differences():
     p = _atlas()
     w = jnp.array([0.1, 1.2, 0.9])
 
-    def f(K, which):
+    def both(K):
         q = eqx.tree_at(lambda q: q.contact_stiffness, p, jnp.full(3, K))
         r = aj.worst_phase_vibration(q, w, samples_per_pitch=M)
-        return r.smooth_peak_m if which == "smooth" else r.peak_m
+        return jnp.stack([r.smooth_peak_m, r.peak_m])
 
+    value, jac = jax.jit(both), jax.jit(jax.jacrev(both))  # one compile each, not eager
     K0 = 188208.0
-    for which in ("smooth", "peak"):
-        g = float(jax.grad(f)(K0, which))
-        h = 0.02 * K0
-        fd = (float(f(K0 + h, which)) - float(f(K0 - h, which))) / (2 * h)
+    h = 0.02 * K0
+    gs, fds = jac(K0), (value(K0 + h) - value(K0 - h)) / (2 * h)
+    for i, which in enumerate(("smooth", "peak")):
+        g, fd = float(gs[i]), float(fds[i])
         assert np.isfinite(g) and g != 0
         assert abs(g / fd - 1) < 2e-2, (which, g, fd)
     # the smooth form tracks the true maximum
