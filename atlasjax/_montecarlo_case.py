@@ -92,7 +92,8 @@ def spreads_from_study(study: MonteCarloStudy | None, params) -> list:
 
 
 def default_config(**overrides) -> MonteCarloConfig:
-    """The built-in default study: the Atlas demonstrator with realistic tolerances."""
+    """The built-in default study: the Atlas layout (the `atlas` preset) with realistic
+    tolerances."""
     return config_from_dict(default_config_dict(), **overrides)
 
 

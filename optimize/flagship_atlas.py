@@ -1,4 +1,5 @@
-"""Flagship study: optimise the three-wheel Atlas demonstrator layout (optimize/README.md).
+"""Flagship study: optimise the three-wheel Atlas layout of thesis ch. 4, R = 1.22 m
+(optimize/README.md).
 
 Runs exactly `atlasjax optimize` (no arguments: examples/optimize_flagship.toml), then, with
 `--validate`, re-evaluates the start and the optimised design on runs the optimiser never

@@ -72,7 +72,7 @@ def test_atlas_example_is_valid_for_every_command():
     rep = check_file(ATLAS)
     assert rep["commands"] == ["kinematics", "export-mjcf", "simulate", "optimize", "montecarlo"]
     cfg = rep["config"]
-    assert cfg["optimize"]["study"].startswith("Atlas demonstrator")
+    assert cfg["optimize"]["study"].startswith("Atlas layout")
     assert cfg["optimize"]["duty_cycle"]["num_phases"] == 8  # the flagship default, merged
     assert cfg["montecarlo"]["samples"] == 200
     run = {"t_end_s": 1.0, "dt_s": 1e-3, "substeps": 10, "smooth_p": 16.0}  # over [run]
@@ -123,7 +123,7 @@ def test_atlas_example_drives_simulate_optimize_and_montecarlo(tmp_path):
     )  # fmt: skip
     assert rc == 0, err
     r = json.loads(out)
-    assert r["num_steps"] == 2 and r["study"].startswith("Atlas demonstrator")
+    assert r["num_steps"] == 2 and r["study"].startswith("Atlas layout")
     again = tomllib.loads((tmp_path / "o" / "config_used.toml").read_text())
     assert again["optimize"]["optimizer"]["steps"] == 2  # the --steps flag won over the file
 

@@ -18,8 +18,9 @@ from .._limits import check_reachable, estimate
 from .platform import check_step, preset_text
 from .schema import OptimizeStudy, validate
 
-#: The flagship study (`presets/flagship.toml`): the Atlas demonstrator (the `atlas` preset)
-#: under gravity; its `[optimize]` section sets what it needs beyond the schema's defaults.
+#: The flagship study (`presets/flagship.toml`): the Atlas layout of thesis ch. 4 (the
+#: `atlas` preset, R = 1.22 m) under gravity; its `[optimize]` section sets what it needs
+#: beyond the schema's defaults.
 FLAGSHIP = tomllib.loads(preset_text("flagship"))
 FLAGSHIP_STUDY = FLAGSHIP["optimize"]
 REPLACED_TABLES = ("variables", "ties", "objective")

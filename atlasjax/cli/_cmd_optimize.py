@@ -1,7 +1,7 @@
 """`atlasjax optimize`: differentiable layout optimisation.
 
-Without arguments it runs the **flagship study**: the three-wheel Atlas demonstrator
-layout with standard wheels (`thesis_atlas_params`, coupled vibration model, C = 8500 N s/m,
+Without arguments it runs the **flagship study**: the three-wheel Atlas layout of thesis ch. 4
+(R = 1.22 m) with standard wheels (`thesis_atlas_params`, coupled vibration model, C = 8500 N s/m,
 elevation 40°, gravity on) is optimised over its shared contact elevation, shared actuation
 tilt and shared contact stiffness and damping, for the documented duty cycle of
 optimize/README.md, under the collision, rest-on-wheels and σ_min constraints. The same
@@ -43,7 +43,7 @@ def register(sub):
         help="differentiable layout optimisation (the main job: run with no arguments)",
         description="Optimise wheel layout, wheel type and compliance by gradients through "
         "the kinematics and the simulator. Without arguments: the flagship study (the "
-        "three-wheel Atlas demonstrator layout, standard wheels, coupled vibration model), "
+        "three-wheel Atlas layout of thesis ch. 4, standard wheels, coupled vibration model), "
         "run until its stopping rule or the step cap: a minute or two on 2 cores "
         "(optimize/README.md). Writes result.json, history.csv, report.md (with why it "
         "stopped), design.toml (the optimised platform) and PNG plots.",
