@@ -54,7 +54,8 @@ import jax.numpy as jnp
 from ._custom_types import Array
 from ._params import PlatformParams
 from ._phi import phi_step
-from ._vibration import build_linear_model, output_maps, state_space
+from ._simulate import excitation_scale  # the same scale as simulate's smooth peak
+from ._vibration import build_linear_model, equilibrium_state, output_maps, state_space
 from ._wheel_shape import ProfileConstants, kink_angles, profile_constants, profile_value_rate
 
 #: ‖A h‖₁ above which a wheel's node step h is not taken: the wheel is quasi-static (its
@@ -495,9 +496,6 @@ def superposition_run(
 
     **Returns:** `SteadyStateRun`.
     """
-    from ._simulate import excitation_scale  # the same scale as simulate's smooth peak
-    from ._vibration import equilibrium_state
-
     if not (math.isfinite(t1) and math.isfinite(dt)) or t1 <= 0 or dt <= 0 or dt > t1:
         raise ValueError(f"need 0 < dt <= t1, got t1={t1}, dt={dt}.")
     if nodes_at not in ("kinks", "start"):
@@ -718,8 +716,6 @@ def worst_phase_vibration(
     **Returns:** `WorstPhase`. Under `grad` the maximising phases are held fixed (envelope
     theorem); `smooth_peak_m` is smooth in every argument.
     """
-    from ._simulate import excitation_scale
-
     n = params.num_wheels
     w = jnp.asarray(wheel_speeds, dtype=float)
     _check(params, w, samples_per_pitch)

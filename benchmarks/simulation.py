@@ -121,11 +121,9 @@ def host_baselines(rs, t1: float, ref_peaks) -> list[dict]:
     return rows
 
 
-def member_fn(p0, t1, dt, substeps, recurrence="sequential", checkpoint="auto"):
-    """θ = (log K/K₀, log C/C₀, η, log k/k₀) ↦ simulation result of the prototype.
-    `recurrence`: "blocked" is what a single run uses (the CLI's choice, 2-3× faster alone),
-    "sequential" what a batch uses (the library default: faster per member under vmap)."""
-    drive = aj.constant_speed_drive(jnp.asarray(W))
+def member_params(p0):
+    """θ = (log K/K₀, log C/C₀, η, log k/k₀) ↦ the prototype's parameters (the batch
+    members' map; the steady group's batch uses it too)."""
     K0, C0, k0 = p0.contact_stiffness, p0.contact_damping, p0.mount_stiffness
 
     def params(theta):
@@ -144,6 +142,16 @@ def member_fn(p0, t1, dt, substeps, recurrence="sequential", checkpoint="auto"):
                 k0 * jnp.exp(theta[3]),
             ),
         )
+
+    return params
+
+
+def member_fn(p0, t1, dt, substeps, recurrence="sequential", checkpoint="auto"):
+    """θ = (log K/K₀, log C/C₀, η, log k/k₀) ↦ simulation result of the prototype.
+    `recurrence`: "blocked" is what a single run uses (the CLI's choice, 2-3× faster alone),
+    "sequential" what a batch uses (the library default: faster per member under vmap)."""
+    drive = aj.constant_speed_drive(jnp.asarray(W))
+    params = member_params(p0)
 
     def member(theta):
         return aj.simulate(

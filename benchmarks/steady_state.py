@@ -25,7 +25,7 @@ import atlasjax as aj
 
 from . import _numba_loop
 from ._common import Case, Prepared, Timing, fmt_s
-from .simulation import MATCH, W, _rel, batch_thetas, prototype_params
+from .simulation import MATCH, W, _rel, batch_thetas, member_params, prototype_params
 
 #: atlasjax's settings tried, cheapest first: (output step dt [s], nodes per roller pitch)
 SUPERPOSITION = ((2e-4, 4096), (2e-4, 8192), (1e-4, 4096), (1e-4, 8192), (1e-4, 16384),
@@ -49,22 +49,6 @@ def _superposition(p, t1, dt, M):
         return r.peak_displacement_m, r.peak_elastic_displacement_m
 
     return peaks
-
-
-def _members(p0, thetas):
-    """The simulation group's batch members (K, C, η, k differing) as parameter sets."""
-    K0, C0, k0 = p0.contact_stiffness, p0.contact_damping, p0.mount_stiffness
-
-    def params(theta):
-        return eqx.tree_at(
-            lambda p: (p.contact_stiffness, p.contact_damping, p.shape.roundness,
-                       p.mount_stiffness),
-            p0,
-            (K0 * jnp.exp(theta[0]), C0 * jnp.exp(theta[1]), jnp.full((3,), theta[2]),
-             k0 * jnp.exp(theta[3])),
-        )  # fmt: skip
-
-    return params
 
 
 def _interleave_host(preps, host_fns, rounds):
@@ -221,7 +205,7 @@ def run(quick: bool, results: dict) -> list[Case]:
     # ------------------------------------------------------------ batched
     nb = 16 if quick else BATCH
     thetas = jnp.asarray(batch_thetas(nb))
-    mk = _members(p0, thetas)
+    mk = member_params(p0)
     sup_fn = _superposition(p0, t1, dt, M)
     # members in turn (lax.map): under vmap the table lookups become batched gathers, slower
     # per member than one member alone

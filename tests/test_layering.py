@@ -43,14 +43,11 @@ FLOORS = {
 
 #: The imports of an `atlasjax` module that stay inside a function, each for start-up
 #: time (a heavy third-party import behind it), never to dodge a cycle; a new one must be
-#: added here with its reason. `_steady_state` is another engineer's file this layering
-#: change did not touch: its imports of `_simulate` and `_vibration` break no cycle.
+#: added here with its reason.
 DEFERRED = {
     ("atlasjax._simulation_case", "atlasjax._io.plots"),  # matplotlib
     ("atlasjax.cli._cmd_reproduce", "atlasjax._reproduce.items"),  # 1.4 s of imports
     ("atlasjax.cli._cmd_reproduce", "atlasjax._reproduce.report"),
-    ("atlasjax._steady_state", "atlasjax._simulate"),
-    ("atlasjax._steady_state", "atlasjax._vibration"),
 }
 
 
