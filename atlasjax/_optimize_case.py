@@ -33,7 +33,13 @@ from ._montecarlo_case import spreads_from_study
 from ._optimize.constraints import Constraints
 from ._optimize.design import DesignSpace
 from ._optimize.objectives import TERMS, DutyCycle, Objective
-from ._optimize.report import report_markdown, result_dict, vibration_traces, write_plots
+from ._optimize.report import (
+    held_out_check,
+    report_markdown,
+    result_dict,
+    vibration_traces,
+    write_plots,
+)
 from ._optimize.run import OptimizeConfig, Problem, optimize, write_history_csv
 from ._robust.problem import ChanceConstraint, RobustProblem, RobustSpec
 
@@ -67,7 +73,11 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
     if not isinstance(options, dict) or not all(isinstance(o, dict) for o in options.values()):
         raise ConfigError("[optimize.objective.options] must be a table of tables.")
     # the duty-cycle keyword is the key without its unit (`t_end_s` is `t1`)
-    kw = {strip_unit(k).replace("t_end", "t1"): v for k, v in d.items() if k != "trace_t_end_s"}
+    kw = {
+        strip_unit(k).replace("t_end", "t1"): v
+        for k, v in d.items()
+        if k != "trace_t_end_s" and not k.startswith("check_")
+    }
     try:
         duty = DutyCycle.default(params.num_wheels, **kw)
     except ValueError as e:
@@ -164,6 +174,21 @@ def run_study(
     write_history_csv(res, out / "history.csv")
     timing = {"optimize": res.wall_time_s, "first_call": res.first_call_s}
     files = []
+    d_check = study["duty_cycle"]
+    # the check compares vibration: a study without a vibration term has nothing to check
+    if int(d_check.get("check_phases", 0)) > 0 and problem.objective.weights.get("vibration"):
+        t0 = time.perf_counter()
+        checks = held_out_check(
+            problem,
+            res,
+            phases=int(d_check["check_phases"]),
+            t1=float(d_check["check_t_end_s"]),
+            seed=int(d_check["check_seed"]),
+            extra_omegas=d_check.get("check_omegas_rad_s", []),
+        )
+        timing["held_out_check"] = time.perf_counter() - t0
+    else:
+        checks = None
     if plots:
         t0 = time.perf_counter()
         traces, Oms, phase = vibration_traces(problem, res, cfg)
@@ -172,6 +197,8 @@ def run_study(
         timing["plots"] = time.perf_counter() - t0
     timing["total"] = time.perf_counter() - t_start
     result = result_dict(problem, res, cfg, timing)
+    if checks is not None:
+        result["held_out"] = checks
     if robust is not None:  # the terms reported are the risk measures over the parts
         result["robust"] = {
             **dataclasses.asdict(robust.spec),

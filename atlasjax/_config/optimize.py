@@ -56,8 +56,9 @@ def study_section(user: dict | None, *, steps: int | None = None) -> tuple[Optim
 def duty_checks(d: dict, num_wheels: int) -> dict:
     """The estimate of one objective evaluation (every vibration run of the duty cycle,
     batched) and of the before/after traces; refuses either when out of reach."""
-    for key in ("t_end_s", "trace_t_end_s"):
-        check_step(d["dt_s"], d[key], "optimize.duty_cycle", key)
+    for key in ("t_end_s", "trace_t_end_s", "check_t_end_s"):
+        if key in d:
+            check_step(d["dt_s"], d[key], "optimize.duty_cycle", key)
     runs = len(d["vibration_omegas_rad_s"]) * d["num_phases"]
     est = estimate(d["t_end_s"], d["dt_s"], d["substeps"], num_wheels, batch=runs)
     check_reachable(est, "optimize.duty_cycle")
@@ -65,5 +66,11 @@ def duty_checks(d: dict, num_wheels: int) -> dict:
         d["trace_t_end_s"], d["dt_s"], 1, num_wheels, batch=len(d["vibration_omegas_rad_s"])
     )
     check_reachable(traces, "optimize.duty_cycle", key="trace_t_end_s")
+    if d.get("check_phases", 0):
+        runs = d["check_phases"] * (
+            len(d["vibration_omegas_rad_s"]) + len(d.get("check_omegas_rad_s", []))
+        )
+        held = estimate(d["check_t_end_s"], d["dt_s"], 1, num_wheels, batch=runs)
+        check_reachable(held, "optimize.duty_cycle", key="check_t_end_s")
     est["message"] += " per objective evaluation"
     return est

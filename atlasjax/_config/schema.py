@@ -508,6 +508,13 @@ class DutyCycleTable(Table):
     seed: Int() = key("seed of the speed-error samples", value=0)
     trace_t_end_s: Number("pos") = key(
         "length of the before/after traces in vibration.png", value=1.0)
+    check_phases: Int("nonneg") = key(
+        "random initial roller phases per motion of the held-out check (0: no check)", value=4)
+    check_t_end_s: Number("pos") = key("simulated time per held-out run", value=2.0)
+    check_seed: Int() = key("seed of the held-out phases", value=1)
+    check_omegas_rad_s: list[Vec3] = key(
+        "extra motions of the held-out check, beside the vibration motions",
+        value=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 
 
 class ConstraintsTable(Table):

@@ -384,7 +384,7 @@ def _p_mean(s, P):
     return m * jnp.mean((s / m) ** P) ** (1.0 / P)
 
 
-def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs"):
+def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs", temperature=None):
     """Peak sphere-centre vibration, smooth, over the duty's vibration motions.
 
     - `metric="runs"` (default): the p-mean (p = `smooth_p`) over all simulated (motion,
@@ -396,16 +396,25 @@ def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs"):
     - `metric="worst_phase"`: the steady-state peak over every initial roller phase
       (`aj.worst_phase_vibration`, docs/model.md F22) of each motion, independent of the
       horizon and of the phases; its smooth form (`smooth_peak_m`), p-meaned over the
-      motions. The diagnostics are then the true worst-phase peaks.
+      motions. The diagnostics are then the true worst-phase peaks. `temperature` (a
+      fraction of the excitation scale; default that of `aj.worst_phase_vibration`) sets
+      how smooth that form is: a larger one smooths over the switches of the worst
+      direction and phase, which a quasi-Newton line search needs (optimize/README.md).
 
     Use the coupled model (`vibration_model="coupled"`, docs/model.md F13). Diagnostics: the
     true peak over all runs or motions (`vibration_true_peak`), the peak elastic part and the
     worst simulator status (0 for the steady state, which has no step to fail)."""
     P = duty.smooth_p
+    if temperature is not None and metric != "worst_phase":
+        raise ValueError("vibration option `temperature` applies to metric 'worst_phase' only.")
     if metric == "worst_phase":
+        kw = {} if temperature is None else {"temperature": float(temperature)}
+        if kw and not (math.isfinite(kw["temperature"]) and kw["temperature"] > 0):
+            raise ValueError(f"vibration option `temperature` must be > 0, got {temperature!r}.")
+
         def one(Om):
             w = inverse_kinematics(params.layout, Om)
-            return worst_phase_vibration(params, w)
+            return worst_phase_vibration(params, w, **kw)
 
         wp = jax.vmap(one)(duty.vibration_omegas)
         return _p_mean(wp.smooth_peak_m, P), {
@@ -450,17 +459,30 @@ def preload_term(params: PlatformParams, duty: DutyCycle, *, temperature=0.5):
     return val, {"preload_max": jnp.maximum(jnp.max(need), 0.0)}
 
 
-def slip_margin_term(params: PlatformParams, duty: DutyCycle, *, temperature=0.5):
+def slip_margin_term(params: PlatformParams, duty: DutyCycle, *, temperature=0.5, target_n=None):
     """Kinetic-slip margin [N]: μᵢ N⁰ᵢ − |λᵢ| / sin αᵢ with the static normal forces N⁰ of
     gravity and preload (eq. 3.37) and the tractions λ of each duty-cycle motion (eq. 3.40);
     positive when no contact slips. The term is the soft-min (temperature [N]) over wheels
-    and duty cycle. Diagnostic: the true minimum."""
+    and duty cycle. Diagnostic: the true minimum.
+
+    `target_n` [N] makes it a requirement rather than a reward: the soft-min also takes
+    the target, so a margin above it earns nothing. Without it, maximising the margin
+    rewards wedging the sphere between low contacts (N = W / (n sin θ) on a ring at
+    elevation θ, eq. 3.37): more margin, bought with normal load that the objective does
+    not price (optimize/README.md)."""
     lam = _tractions(params, duty)
     N0 = static_normal_forces(params)
     Nmin = jax.vmap(lambda l: minimum_normal_forces(params, l))(lam)
     margin = params.friction * (N0[None, :] - Nmin)
     wts = duty.weights[:, None] * jnp.ones_like(margin)
-    val = soft_min(margin.ravel(), wts.ravel(), temperature)
+    x, w = margin.ravel(), wts.ravel()
+    if target_n is not None:
+        t = float(target_n)
+        if not math.isfinite(t):
+            raise ValueError(f"slip_margin option `target_n` must be finite, got {target_n!r}.")
+        x = jnp.concatenate([x, jnp.full((1,), t)])
+        w = jnp.concatenate([w, jnp.sum(duty.weights)[None]])
+    val = soft_min(x, w, temperature)
     return val, {"slip_margin_min": jnp.min(margin)}
 
 
@@ -480,9 +502,9 @@ TERM_OPTIONS = {
     "slip": (),
     "race_error": ("temperature",),
     "triple_slip": (),
-    "vibration": ("metric",),
+    "vibration": ("metric", "temperature"),
     "preload": ("temperature",),
-    "slip_margin": ("temperature",),
+    "slip_margin": ("temperature", "target_n"),
 }
 
 

@@ -189,6 +189,112 @@ def vibration_traces(problem, res, cfg):
     return out, np.asarray(duty.vibration_omegas), np.asarray(phase)
 
 
+def _fmt_omega(om) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in np.round(np.asarray(om, float), 4)) + ")"
+
+
+def held_out_check(problem, res, *, phases: int, t1: float, seed: int, extra_omegas=()):
+    """The optimum against the start on runs the optimiser did not see: the duty's vibration
+    motions and `extra_omegas` (other motions, e.g. the three axes), each from `phases`
+    random initial roller phases (uniform over a roller pitch per wheel, `seed`), for `t1`
+    seconds, at the duty's step; simulated by `simulate` (the time-stepped recurrence,
+    whatever the objective's vibration metric). A motion's peak is the largest true
+    |ΔR| over its phases.
+
+    **Returns:** a dict (result.json `held_out`): per motion the peaks before and after and
+    the change, whether the optimum is no worse than the start on every duty motion
+    (`duty_no_worse`), and `sentence`, computed from those numbers."""
+    duty = problem.objective.duty
+    om_duty = np.asarray(duty.vibration_omegas, float).reshape(-1, 3)
+    extra = [
+        np.asarray(o, float)
+        for o in np.asarray(extra_omegas, float).reshape(-1, 3)
+        if not any(np.allclose(o, d) for d in om_duty)
+    ]
+    oms = np.concatenate([om_duty, np.asarray(extra).reshape(-1, 3)])
+    n = duty.num_wheels
+    ph = np.random.default_rng(seed).random((phases, n))
+
+    def one(params, Om, phase):
+        w = inverse_kinematics(params.layout, Om)
+        th0 = phase * 2.0 * jnp.pi / params.shape.num_rollers
+        r = simulate(
+            params,
+            constant_speed_drive(w, wheel_angles0=th0),
+            t1,
+            dt=duty.dt,
+            substeps=duty.substeps,
+            smooth_p=duty.smooth_p,
+        )
+        return r.peak_displacement_m, r.status
+
+    runs = jax.vmap(jax.vmap(one, in_axes=(None, None, 0)), in_axes=(None, 0, None))
+    closure = (t1, duty.dt, duty.substeps, duty.smooth_p)
+    fn = cached_jit(runs, name="held-out-check", closure=closure)
+    space = problem.space
+    p0 = space.to_params(space.initial_vector())
+    peaks, status = {}, 0
+    for label, p in (("before", p0), ("after", res.params)):
+        pk, st = fn(p, jnp.asarray(oms), jnp.asarray(ph))
+        peaks[label] = np.max(np.asarray(pk), 1)
+        status = max(status, int(np.max(np.asarray(st))))
+    motions = []
+    for i, om in enumerate(oms):
+        b, a = float(peaks["before"][i]), float(peaks["after"][i])
+        motions.append({
+            "omega_rad_s": om.tolist(),
+            "duty": i < len(om_duty),
+            "before_m": b,
+            "after_m": a,
+            "change_pct": 100.0 * (a / b - 1.0) if b > 0 else None,
+        })
+    duty_rows = [m for m in motions if m["duty"]]
+    other = [m for m in motions if not m["duty"]]
+    no_worse = all(m["after_m"] <= m["before_m"] for m in duty_rows)
+    head = (
+        f"Held-out check ({phases} random roller phases per motion, seed {seed}, {t1:g} s "
+        f"runs, none of them seen by the optimiser; peak |ΔR| by `simulate`): "
+    )
+    ch = [m["change_pct"] for m in duty_rows if m["change_pct"] is not None]
+    if no_worse and ch and max(abs(c) for c in ch) < 1e-9:
+        text = "on every duty motion the optimum's peak equals the start's."
+    elif no_worse and ch:
+        lo, hi = -max(ch), -min(ch)
+        text = (
+            f"on every duty motion the optimum vibrates less than the start, by "
+            f"{lo:.1f} % to {hi:.1f} %."
+            if len(ch) > 1
+            else f"on the duty motion the optimum vibrates {-ch[0]:.1f} % less than the start."
+        )
+    else:
+        worse = [m for m in duty_rows if m["after_m"] > m["before_m"]]
+        text = "the optimum vibrates more than the start on " + "; ".join(
+            f"Ω = {_fmt_omega(m['omega_rad_s'])} rad/s (+{m['change_pct']:.1f} %)" for m in worse
+        ) + ": the improvement does not hold there."
+    if other:
+        better = sum(m["after_m"] <= m["before_m"] for m in other)
+        w = max(other, key=lambda m: m["after_m"] / m["before_m"] if m["before_m"] > 0 else 0)
+        text += (
+            f" On the {len(other)} other motion{'s' if len(other) > 1 else ''} it is no worse "
+            f"on {better}; the largest "
+            f"change there is {w['change_pct']:+.1f} % at Ω = {_fmt_omega(w['omega_rad_s'])} "
+            f"rad/s."
+        )
+    if status:
+        text += f" Some runs ended with status {status} ({Status(status).name})."
+    return {
+        "phases": phases,
+        "t_end_s": t1,
+        "seed": seed,
+        "motions": motions,
+        "duty_no_worse": bool(no_worse),
+        "worst_before_m": float(np.max(peaks["before"])),
+        "worst_after_m": float(np.max(peaks["after"])),
+        "status": status,
+        "sentence": head + text,
+    }
+
+
 def write_plots(out: Path, problem, res, traces, Om) -> list[str]:
     import matplotlib
 
@@ -330,6 +436,17 @@ def report_markdown(result: dict, files: list[str]) -> str:
             f"True peak |ΔR| of the vibration traces (vibration.png, longer runs than the "
             f"objective's): {1e3 * tp['before']:.4f} mm → {1e3 * tp['after']:.4f} mm.",
         ]
+    ho = result.get("held_out")
+    if ho:
+        lines += ["", "## Held-out check", "", ho["sentence"], "",
+                  "| Ω [rad/s] | duty motion | start [mm] | optimum [mm] | change |",
+                  "|---|---|---|---|---|"]
+        for m in ho["motions"]:
+            c = "n/a" if m["change_pct"] is None else f"{m['change_pct']:+.1f} %"
+            lines.append(
+                f"| {_fmt_omega(m['omega_rad_s'])} | {'yes' if m['duty'] else 'no'} | "
+                f"{1e3 * m['before_m']:.4f} | {1e3 * m['after_m']:.4f} | {c} |"
+            )
     if result.get("optima") is not None and result.get("multistart"):
         lines += ["", "## Starts", "", result["multistart"]]
         if result["starts"]["num_starts"] > 1:

@@ -1,0 +1,116 @@
+"""The optimiser's held-out check: the optimum against the start on motions, phases and
+horizons that the objective never saw, with a sentence computed from its numbers."""
+
+from __future__ import annotations
+
+import types
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import atlasjax as aj
+from atlasjax._optimize.constraints import Constraints
+from atlasjax._optimize.design import DesignSpace
+from atlasjax._optimize.objectives import DutyCycle, Objective
+from atlasjax._optimize.report import held_out_check, report_markdown
+from atlasjax._optimize.run import Problem
+
+T1, PHASES, SEED = 0.06, 2, 5
+
+
+@pytest.fixture(scope="module")
+def problem():
+    params = aj.thesis_atlas_params(
+        vibration_model="coupled", contact_damping=8500.0, gravity=(0.0, 0.0, -9.81)
+    )
+    duty = DutyCycle.default(
+        3, directions=6, vibration_omegas=[[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], t1=0.02
+    )
+    return Problem(
+        DesignSpace(params, free={"elevation": "tied"}),
+        Objective({"isotropy": 1.0, "vibration": 1.0}, duty),
+        Constraints(),
+    )
+
+
+def _result(problem, elevation_shift):
+    x = np.asarray(problem.space.initial_vector()) + elevation_shift
+    return types.SimpleNamespace(params=problem.space.to_params(jnp.asarray(x)))
+
+
+def _direct_peak(params, omega, phases, duty):
+    """The largest peak over the phases, one `simulate` call per phase."""
+    w = aj.inverse_kinematics(params.layout, jnp.asarray(omega))
+    peaks = []
+    for ph in phases:
+        th0 = jnp.asarray(ph) * 2.0 * jnp.pi / params.shape.num_rollers
+        r = aj.simulate(
+            params, aj.constant_speed_drive(w, wheel_angles0=th0), T1, dt=duty.dt,
+            substeps=duty.substeps, smooth_p=duty.smooth_p,
+        )
+        peaks.append(float(r.peak_displacement_m))
+    return max(peaks)
+
+
+def test_held_out_peaks_equal_direct_runs_and_the_sentence_follows(problem):
+    res = _result(problem, 0.4)
+    extra = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]  # roll is a duty motion: not repeated
+    ho = held_out_check(problem, res, phases=PHASES, t1=T1, seed=SEED, extra_omegas=extra)
+    oms = [m["omega_rad_s"] for m in ho["motions"]]
+    assert oms == [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    assert [m["duty"] for m in ho["motions"]] == [True, True, False]
+    # the phases are fresh draws of the seed, not the objective's Halton samples
+    phases = np.random.default_rng(SEED).random((PHASES, 3))
+    duty_phases = np.asarray(problem.objective.duty.vibration_phases)
+    assert np.min(np.abs(phases[:, None, :] - duty_phases[None]).sum(-1)) > 1e-3
+    p0 = problem.space.to_params(problem.space.initial_vector())
+    for m in ho["motions"]:
+        b = _direct_peak(p0, m["omega_rad_s"], phases, problem.objective.duty)
+        a = _direct_peak(res.params, m["omega_rad_s"], phases, problem.objective.duty)
+        assert m["before_m"] == pytest.approx(b, rel=1e-9)
+        assert m["after_m"] == pytest.approx(a, rel=1e-9)
+        assert m["change_pct"] == pytest.approx(100 * (a / b - 1), rel=1e-9)
+        assert b > 0 and a > 0 and abs(a - b) > 1e-3 * b  # the two designs differ
+    duty_rows = [m for m in ho["motions"] if m["duty"]]
+    assert ho["duty_no_worse"] == all(m["after_m"] <= m["before_m"] for m in duty_rows)
+    s = ho["sentence"]
+    if ho["duty_no_worse"]:
+        assert "less than the start" in s
+        for m in duty_rows:
+            assert f"{-m['change_pct']:.1f} %" in s
+    else:
+        for m in duty_rows:
+            if m["after_m"] > m["before_m"]:
+                assert f"+{m['change_pct']:.1f} %" in s
+        assert "does not hold" in s
+    other = ho["motions"][2]
+    assert f"{other['change_pct']:+.1f} %" in s
+    assert ho["worst_after_m"] == pytest.approx(max(m["after_m"] for m in ho["motions"]))
+    # the report carries the sentence and one table row per motion
+    md = report_markdown(_minimal_result(ho), [])
+    assert s in md and md.count("| (") == 3
+
+
+def test_an_unchanged_design_is_no_worse(problem):
+    ho = held_out_check(problem, _result(problem, 0.0), phases=1, t1=T1, seed=SEED)
+    assert ho["duty_no_worse"]
+    assert all(m["change_pct"] == pytest.approx(0.0, abs=1e-9) for m in ho["motions"])
+    assert "equals the start's" in ho["sentence"]
+
+
+def _minimal_result(ho):
+    return {
+        "study": "t",
+        "timing_s": {"total": 1.0, "first_call": 1.0},
+        "num_steps": 1,
+        "reason": "max_steps",
+        "best_start": 0,
+        "objective": {"before": 1.0, "after": 0.5},
+        "terms": {},
+        "diagnostics": {},
+        "held_out": ho,
+        "variables": {},
+        "violations": {},
+        "penalty": {"before": 0.0, "after": 0.0},
+    }
