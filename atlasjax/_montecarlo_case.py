@@ -72,8 +72,14 @@ def spreads_from_study(study: MonteCarloStudy | None, params) -> list:
     """The `ParameterSpread`s of `[montecarlo.parameters]` (the default set when absent),
     resolved against `params` (relative tolerances become absolute here)."""
     spreads = []
-    for path, spec in study_parameters(study).items():
+    kind = params.shape.kind
+    for path, spec in study_parameters(study, kind).items():
         s = spec.given()
+        if kind == "mecanum" and mc.ALIASES.get(path, path) == "roundness":
+            raise ConfigError(
+                f"[montecarlo.parameters.{path}] Mecanum wheels have η = 1 by construction "
+                "(their rollers cover the circle): the roundness has no tolerance; drop the table."
+            )
         try:
             spreads.append(
                 mc.make_spread(

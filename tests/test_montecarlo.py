@@ -326,6 +326,29 @@ def test_failing_members_are_counted_and_reported():
     assert res.summary["metrics"]["peak_displacement_m"]["count"] == 16 - negative.sum()
 
 
+def test_mecanum_wheels_have_no_roundness_tolerance():
+    """Mecanum wheels have η = 1 by construction: the default set leaves η alone on them (a
+    truncated normal of 0.02 around 1 put half the parts at η > 1), and a table on it is an
+    error naming the key."""
+    d = kinematic_study()
+    d["preset"] = "atlas_mecanum"
+    del d["montecarlo"]["parameters"]
+    config = mcfg.config_from_dict(d)
+    assert config.model.nominal.shape.kind == "mecanum"
+    paths = {s.path for s in config.model.spreads}
+    assert "roundness" not in paths and {"contact_stiffness", "friction"} <= paths
+    d["montecarlo"]["parameters"] = {"eta": {"distribution": "normal", "absolute": 0.01}}
+    with pytest.raises(ConfigError, match=r"^\[montecarlo.parameters.eta\] Mecanum wheels"):
+        mcfg.config_from_dict(d)
+    # `atlasjax config init --study montecarlo` writes the same set
+    from atlasjax._config.starter import starter_file
+
+    assert "[montecarlo.parameters.roundness]" in starter_file("atlas", "montecarlo")
+    text = starter_file("atlas_mecanum", "montecarlo")
+    assert "roundness" not in text.split("[montecarlo]")[1]
+    assert "[montecarlo.parameters.friction]" in text
+
+
 def test_cli_outputs(tmp_path, capsys):
     cfg = tmp_path / "study.toml"
     cfg.write_text(_to_toml(study_dict()))

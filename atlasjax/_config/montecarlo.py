@@ -28,15 +28,25 @@ def study_table(config: Config, flags: dict | None = None) -> MonteCarloStudy:
     file gives none."""
     raw = {**config.tables.get("montecarlo", {}), **(flags or {})}
     raw["run"] = {**config.tables.get("run", {}), **raw.get("run", {})}
-    raw.setdefault("parameters", default_config_dict()["montecarlo"]["parameters"])
+    raw.setdefault("parameters", default_parameters(config.params.shape.kind))
     return validate(MonteCarloStudy, raw, ("montecarlo",))
 
 
-def study_parameters(study: MonteCarloStudy | None) -> dict:
-    """The validated `[montecarlo.parameters]` tables of `study` (the default set when
-    `study` is None or gives none), keyed by parameter path."""
+def default_parameters(kind: str = "standard") -> dict:
+    """The default study's `[montecarlo.parameters]` tables for wheels of `kind`: Mecanum
+    wheels have η = 1 by construction (their rollers cover the circle), so their set has no
+    roundness tolerance."""
+    tables = default_config_dict()["montecarlo"]["parameters"]
+    if kind == "mecanum":
+        tables.pop("roundness")
+    return tables
+
+
+def study_parameters(study: MonteCarloStudy | None, kind: str = "standard") -> dict:
+    """The validated `[montecarlo.parameters]` tables of `study` (the default set for wheels
+    of `kind` when `study` is None or gives none), keyed by parameter path."""
     given = None if study is None else study.parameters
     if given is None:
-        default = {"parameters": default_config_dict()["montecarlo"]["parameters"]}
+        default = {"parameters": default_parameters(kind)}
         given = validate(MonteCarloStudy, default, ("montecarlo",)).parameters
     return given

@@ -88,5 +88,9 @@ def starter_file(preset: str = "atlas", study: str | None = None) -> str:
         ]
     elif study == "montecarlo":
         text = DEFAULT_CONFIG_TOML[DEFAULT_CONFIG_TOML.index("[montecarlo]") :]
+        if base.get("wheel_shape", {}).get("kind") == "mecanum":
+            # η = 1 by construction: no roundness tolerance (`default_parameters`)
+            start = text.index("# Wheel roundness eta")
+            text = text[:start] + text[text.index("# Friction coefficient mu") :]
         body += ["", "# The Monte Carlo study (docs/montecarlo.md).", text.rstrip("\n")]
     return "\n".join(head + body) + "\n"
