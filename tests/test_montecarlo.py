@@ -303,29 +303,6 @@ def test_redundant_layout_slip_indicator():
     assert s["gradient_predicted_std"]["slip_indicator"] > 0
 
 
-def test_failing_members_are_counted_and_reported():
-    # 100 % spread of the contact stiffness: some members get K < 0, an unstable model
-    d = study_dict(montecarlo={"samples": 16})
-    d["montecarlo"]["parameters"]["contact_stiffness"]["relative_pct"] = 100.0
-    res = mr.run_montecarlo(mcfg.config_from_dict(d), None, progress=False)
-    assert res.complete and len(res.index) == 16
-    K = res.values[:, [res.parameter_names.index(f"contact_stiffness[{i}]") for i in range(3)]]
-    negative = np.any(K < 0, axis=1)
-    assert 0 < negative.sum() < 16
-    assert np.all(np.isin(res.status[negative], [mc.STATUS_SIM_NONFINITE, mc.STATUS_SIM_UNSTABLE]))
-    assert np.all(res.status[~negative] == 0)
-    f = res.summary["failures"]
-    assert f["count"] == negative.sum()
-    assert sum(e["count"] for e in f["by_status"].values()) == f["count"]
-    listed = {m["index"]: m for m in f["members"]}
-    assert set(listed) == set(np.nonzero(negative)[0].tolist())
-    for i, m in listed.items():
-        assert m["parameters"]["contact_stiffness[0]"] == pytest.approx(K[i, 0])
-        assert "simulation" in m["message"]
-    # the statistics use only the successful members
-    assert res.summary["metrics"]["peak_displacement_m"]["count"] == 16 - negative.sum()
-
-
 def test_mecanum_wheels_have_no_roundness_tolerance():
     """Mecanum wheels have η = 1 by construction: the default set leaves η alone on them (a
     truncated normal of 0.02 around 1 put half the parts at η > 1), and a table on it is an

@@ -44,6 +44,10 @@ N = 3000  # samples per study: 3000-9000 draws per parameter
 Z = 5.0  # standard errors allowed on the mean and the std
 KS_ALPHA = 1e-4  # significance of each Kolmogorov-Smirnov test
 TRUNCATE = 2.0  # truncated-normal bound (σ): far from 3 σ, so a dropped truncation shows
+# the laws of a deviation symmetric about the nominal: the studies below spread angles and
+# vectors around zero or negative nominals, which the lognormal law (positive parts, its own
+# tests in test_montecarlo_domain.py) refuses
+SYMMETRIC_LAWS = tuple(d for d in mc.DISTRIBUTIONS if d != "lognormal")
 
 # An asymmetric three-wheel platform: wheels differing in placement, radius, roller angle,
 # race type, mass, stiffness and friction, so a per-wheel mix-up shows.
@@ -277,7 +281,7 @@ def check_law(z: np.ndarray, distribution: str, what: str):
         assert np.max(np.abs(z)) >= bound - t, f"{what}: never reaches ±{bound}"
 
 
-@pytest.fixture(scope="module", params=mc.DISTRIBUTIONS)
+@pytest.fixture(scope="module", params=SYMMETRIC_LAWS)
 def sampled_study(request, tmp_path_factory):
     dist = request.param
     config = load_study(tmp_path_factory.mktemp(dist), dist)
@@ -395,7 +399,7 @@ def _analytic_slopes(config):
     return N0, np.column_stack([dN_dM, RT_inv])
 
 
-@pytest.mark.parametrize("distribution", mc.DISTRIBUTIONS)
+@pytest.mark.parametrize("distribution", SYMMETRIC_LAWS)
 def test_gradient_contributions_add_up_to_the_sampled_std(tmp_path, distribution):
     n = 4000
     f = tmp_path / "linear.toml"
@@ -459,6 +463,7 @@ def test_variate_std_is_the_std_of_the_law(distribution):
             "normal": 1.0,
             "uniform": 1.0 / math.sqrt(3.0),
             "truncated_normal": float(st.truncnorm(-c, c).std()),
+            "lognormal": 1.0,  # u = (value − nominal)/tolerance has std 1 by construction
         }[distribution]
         assert float(s.variate_std()) == pytest.approx(expected, rel=1e-12)
 

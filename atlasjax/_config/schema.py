@@ -581,10 +581,11 @@ class OptimizeStudy(Table):
 class SpreadTable(Table):
     """`[montecarlo.parameters.<path>]`: the tolerance law of one parameter."""
 
-    distribution: Choice("normal", "uniform", "truncated_normal") = key(
-        "law of the deviation", '"normal"')
+    distribution: Choice("normal", "uniform", "truncated_normal", "lognormal") = key(
+        "law of the part value (lognormal: mean = nominal, std = the tolerance; laws that "
+        "draw impossible parts are refused: docs/montecarlo.md)", '"normal"')
     absolute: PerWheel("nonneg") = key(
-        "1σ (normal laws) or half-width (uniform) in the parameter's unit")
+        "1σ (normal laws, lognormal) or half-width (uniform) in the parameter's unit")
     relative_pct: PerWheel("nonneg") = key("the same in percent of the nominal value")
     truncate: Number("pos") = key("truncation of truncated_normal, in σ", "3.0")
     shared: Bool = key("one draw shared by every wheel", "false")

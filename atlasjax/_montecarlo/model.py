@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import zlib
+from typing import NamedTuple
 
 import equinox as eqx
 import jax
@@ -48,7 +49,14 @@ from .._simulate import constant_speed_drive, simulate
 from .._status import Status
 from .._status import status_message as _status_message
 
-DISTRIBUTIONS = ("normal", "uniform", "truncated_normal")
+DISTRIBUTIONS = ("normal", "uniform", "truncated_normal", "lognormal")
+
+#: A tolerance law is refused before the run when more than this share of its parts would
+#: have a value outside the parameter's physical domain (`PARAMETER_DOMAINS`): a study of 10⁶
+#: parts (the largest documented) then expects at most 10⁻³ impossible parts. A normal law
+#: passes up to 1σ ≈ nominal/6 on one coordinate (Φ(−6) ≈ 1e-9); a bounded law passes
+#: whenever its support stays inside the domain (share 0). docs/montecarlo.md.
+MAX_IMPOSSIBLE_SHARE = 1e-9
 
 # the shared status codes (`atlasjax._status.Status`); a sample's `sim_status` and
 # `kinematic_status` keep the layer that failed
@@ -141,6 +149,83 @@ PARAMETER_PATHS = {**_PARAM_FIELDS, **_LAYOUT_FIELDS, **_SHAPE_FIELDS, **_SPECIA
 _PLACEMENT = ("placement_azimuth_deg", "placement_latitude_deg", "placement_tilt_deg")
 
 
+class Domain(NamedTuple):
+    """The values a built part can have for one parameter coordinate: `low` ≤ x ≤ `high`,
+    an end excluded where it is open (`low_open`, `high_open`)."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+
+    def contains(self, x) -> np.ndarray:
+        """Elementwise: does x lie in the domain?"""
+        x = np.asarray(x, dtype=float)
+        lo = x > self.low if self.low_open else x >= self.low
+        hi = x < self.high if self.high_open else x <= self.high
+        return lo & hi
+
+    @property
+    def free(self) -> bool:
+        return self.low == -math.inf and self.high == math.inf
+
+    def text(self) -> str:
+        """Interval notation, e.g. "(0, ∞)", "[0, 1]", "(0, π)", "(−∞, ∞)"."""
+
+        def end(x):
+            if x == math.pi:
+                return "π"
+            if math.isinf(x):
+                return "∞" if x > 0 else "−∞"
+            return f"{x:g}"
+
+        left = "(" if self.low_open or math.isinf(self.low) else "["
+        right = ")" if self.high_open or math.isinf(self.high) else "]"
+        return f"{left}{end(self.low)}, {end(self.high)}{right}"
+
+
+_FREE = Domain()
+_POSITIVE = Domain(0.0, low_open=True)
+_NONNEGATIVE = Domain(0.0)
+
+#: The physical domain of every path: the values a built part can have. Each end is open or
+#: closed as the constructors accept the nominal (`PlatformParams`, `Layout`, `WheelShape`):
+#: a zero damping is an undamped model, a zero closure stiffness no closure spring, a zero
+#: race offset a single race. A single value has probability 0 under every law here, so the
+#: share of impossible parts (`impossible_share`) does not depend on whether an end is open.
+PARAMETER_DOMAINS = {
+    "sphere_mass": _POSITIVE,
+    "platform_mass": _NONNEGATIVE,
+    "wheel_masses": _POSITIVE,
+    "wheel_inertias": _POSITIVE,
+    "com_offset": _FREE,
+    "contact_stiffness": _NONNEGATIVE,
+    "contact_damping": _NONNEGATIVE,
+    "mount_stiffness": _NONNEGATIVE,
+    "mount_damping": _NONNEGATIVE,
+    "closure_stiffness": _NONNEGATIVE,
+    "closure_axis_stiffness": _NONNEGATIVE,
+    "friction": _POSITIVE,
+    "rolling_arm": _NONNEGATIVE,
+    "spin_lever": _NONNEGATIVE,
+    "gravity": _FREE,
+    "preload": _FREE,
+    "sphere_radius": _POSITIVE,
+    "wheel_radii": _POSITIVE,
+    "roller_angles": Domain(0.0, math.pi, low_open=True, high_open=True),  # α ∈ (0, π)
+    "race_offsets": _NONNEGATIVE,
+    "roller_radii": _NONNEGATIVE,
+    "roundness": Domain(0.0, 1.0),  # η = θ_s/(θ_s + θ_b), a ratio (eq. 3.10)
+    "base_radius": _POSITIVE,
+    "roller_radius": _NONNEGATIVE,
+    "num_rollers": Domain(1.0),
+    "sphere_inertia_scale": _POSITIVE,  # multiplies a positive definite tensor
+    "placement_azimuth_deg": _FREE,
+    "placement_latitude_deg": _FREE,
+    "placement_tilt_deg": _FREE,
+}
+
+
 def canonical_path(path: str) -> str:
     """The canonical name of a parameter path (resolving `ALIASES`).
 
@@ -181,13 +266,18 @@ class ParameterSpread(eqx.Module):
 
     - `path` (static): canonical parameter path (see `PARAMETER_PATHS`).
     - `distribution` (static): "normal" (u ~ N(0, 1), `scale` = 1σ), "uniform"
-      (u ~ U(−1, 1), `scale` = half-width) or "truncated_normal" (u ~ N(0, 1) truncated to
-      ±`truncate`, `scale` = 1σ of the untruncated normal).
+      (u ~ U(−1, 1), `scale` = half-width), "truncated_normal" (u ~ N(0, 1) truncated to
+      ±`truncate`, `scale` = 1σ of the untruncated normal) or "lognormal" (the part value
+      nominal · exp(σ_ln z − σ_ln²/2), z ~ N(0, 1), σ_ln² = ln(1 + r²), r = `relative`: its
+      mean is the nominal and its std `scale` exactly; u = expm1(σ_ln z − σ_ln²/2)/r has
+      mean 0 and std 1).
     - `shared` (static): one draw shared by every coordinate (e.g. one batch of wheels),
       instead of independent draws per coordinate (per wheel, per axis).
     - `scale`: absolute scale per coordinate, in the parameter's unit (relative tolerances
       are resolved against the nominal by `make_spread`).
     - `truncate`: truncation bound of the truncated normal, in σ.
+    - `relative`: lognormal only (None otherwise): the relative 1σ r = `scale`/nominal per
+      coordinate (0 where `scale` is 0; one common value for a shared draw).
     """
 
     path: str = eqx.field(static=True)
@@ -195,6 +285,7 @@ class ParameterSpread(eqx.Module):
     shared: bool = eqx.field(static=True)
     scale: Array
     truncate: Array
+    relative: Array | None = None
 
     @property
     def size(self) -> int:
@@ -213,11 +304,20 @@ class ParameterSpread(eqx.Module):
 
     def transform(self, v) -> Array:
         """Standard variates u from v ~ U(−1, 1) (num_draws,), by the inverse CDF:
-        normal √2 erf⁻¹(v); uniform v; truncated normal √2 erf⁻¹(v erf(c/√2)) ∈ (−c, c)."""
+        normal √2 erf⁻¹(v); uniform v; truncated normal √2 erf⁻¹(v erf(c/√2)) ∈ (−c, c);
+        lognormal expm1(σ_ln z − σ_ln²/2)/r with z = √2 erf⁻¹(v) (u > −1/r: value > 0)."""
         if self.distribution == "uniform":
             return v
         if self.distribution == "normal":
             return math.sqrt(2.0) * jax.scipy.special.erfinv(v)
+        if self.distribution == "lognormal":
+            z = math.sqrt(2.0) * jax.scipy.special.erfinv(v)
+            r = self.relative[: self.num_draws].astype(v.dtype)
+            live = r > 0
+            r1 = jnp.where(live, r, 1.0)
+            sig = jnp.sqrt(jnp.log1p(r1 * r1))
+            # r → 0: u → z (a zero tolerance moves nothing whatever u is)
+            return jnp.where(live, jnp.expm1(sig * z - 0.5 * sig * sig) / r1, z)
         c = self.truncate.astype(v.dtype)
         return math.sqrt(2.0) * jax.scipy.special.erfinv(
             v * jax.scipy.special.erf(c / math.sqrt(2))
@@ -228,8 +328,9 @@ class ParameterSpread(eqx.Module):
         return jnp.broadcast_to(u, (self.size,)) * self.scale
 
     def variate_std(self) -> Array:
-        """Standard deviation of u: 1 (normal), 1/√3 (uniform), truncated-normal std."""
-        if self.distribution == "normal":
+        """Standard deviation of u: 1 (normal, lognormal), 1/√3 (uniform), truncated-normal
+        std."""
+        if self.distribution in ("normal", "lognormal"):
             return jnp.ones((), self.scale.dtype)
         if self.distribution == "uniform":
             return jnp.asarray(1.0 / math.sqrt(3.0), self.scale.dtype)
@@ -242,6 +343,74 @@ def truncated_normal_std(c):
     phi = jnp.exp(-0.5 * c * c) / math.sqrt(2 * math.pi)
     mass = jax.scipy.special.erf(c / math.sqrt(2.0))
     return jnp.sqrt(1.0 - 2.0 * c * phi / mass)
+
+
+_PHI = np.vectorize(lambda x: 0.5 * math.erfc(-x / math.sqrt(2.0)), otypes=[float])
+
+
+def _normal_cdf(x) -> np.ndarray:
+    """Φ(x) through erfc: accurate in both tails (host side)."""
+    return _PHI(np.asarray(x, dtype=float))
+
+
+def variate_cdf(spread: ParameterSpread, x, upper: bool = False) -> np.ndarray:
+    """P(u < x) (or P(u > x) with `upper`) of each coordinate's standard variate, exactly,
+    for x of shape (size,) (host side, NumPy): Φ for the normal law, (x + 1)/2 clipped for
+    the uniform law, (Φ(x) − Φ(−c))/(Φ(c) − Φ(−c)) clipped to ±c for the truncated normal,
+    Φ((ln(1 + r x) + σ_ln²/2)/σ_ln) for the lognormal law (0 for x ≤ −1/r)."""
+    x = np.asarray(x, dtype=float)
+    d = spread.distribution
+    if d == "lognormal":
+        r = np.asarray(spread.relative, dtype=float)
+        r1 = np.where(r > 0, r, 1.0)
+        sig = np.sqrt(np.log1p(r1 * r1))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            y = 1.0 + r1 * x
+            t = (np.log(np.where(y > 0, y, 1.0)) + 0.5 * sig * sig) / sig
+        if upper:
+            return np.where(y > 0, _normal_cdf(-t), 1.0)
+        return np.where(y > 0, _normal_cdf(t), 0.0)
+    if upper:  # the other laws are symmetric
+        x = -x
+    if d == "normal":
+        return _normal_cdf(x)
+    if d == "uniform":
+        return np.clip((x + 1.0) / 2.0, 0.0, 1.0)
+    c = float(spread.truncate)
+    lo = _normal_cdf(-c)
+    return (_normal_cdf(np.clip(x, -c, c)) - lo) / (1.0 - 2.0 * lo)
+
+
+def impossible_share(spread: ParameterSpread, nominal) -> tuple[float, np.ndarray, np.ndarray]:
+    """The exact probability that a part drawn from `spread` around `nominal` has a value
+    outside the path's physical domain (`PARAMETER_DOMAINS`), from the law's CDF
+    (`variate_cdf`). A value x = nominal + scale·u leaves [low, high] exactly when
+    u < (low − nominal)/scale or u > (high − nominal)/scale.
+
+    **Returns:** `(part, per_coordinate, bound)`: the share of parts with at least one
+    coordinate outside (one draw for a shared spread: the union of the coordinates' bad
+    sets; independent draws: 1 − Π(1 − pⱼ)), the share pⱼ of each coordinate's draws, and
+    the bound of each coordinate in tolerances, (bound − nominal)/scale, of its likelier side.
+    """
+    dom = PARAMETER_DOMAINS[spread.path]
+    nom = np.asarray(nominal, dtype=float)
+    s = np.asarray(spread.scale, dtype=float)
+    live = s > 0
+    s1 = np.where(live, s, 1.0)
+    a = np.where(live, (dom.low - nom) / s1, -np.inf)  # value < low ⟺ u < a
+    b = np.where(live, (dom.high - nom) / s1, np.inf)  # value > high ⟺ u > b
+    below, above = variate_cdf(spread, a), variate_cdf(spread, b, upper=True)
+    # a coordinate without spread is its nominal (validated by the constructors)
+    per = np.where(live, np.minimum(below + above, 1.0), (~dom.contains(nom)).astype(float))
+    bound = np.where(below >= above, a, b)
+    if spread.shared and np.any(live):
+        # one u for every coordinate (and one law: a shared lognormal has one r)
+        lo, hi = np.full(s.shape, np.max(a[live])), np.full(s.shape, np.min(b[live]))
+        part = float(variate_cdf(spread, lo)[0] + variate_cdf(spread, hi, upper=True)[0])
+        part = max(min(part, 1.0), float(np.max(per[~live], initial=0.0)))
+    else:
+        part = float(-np.expm1(np.sum(np.log1p(-np.minimum(per, 1.0)))))
+    return part, per, bound
 
 
 def make_spread(
@@ -259,10 +428,12 @@ def make_spread(
     **Arguments:**
 
     - `path`: parameter path (`PARAMETER_PATHS`, `ALIASES`).
-    - `distribution`: "normal", "uniform" or "truncated_normal".
+    - `distribution`: "normal", "uniform", "truncated_normal" or "lognormal".
     - `absolute`: tolerance in the parameter's unit (scalar or one per coordinate), or
     - `relative_pct`: tolerance in percent of the nominal value (exactly one of the two).
-      The tolerance is 1σ for the normal laws and the half-width for the uniform law.
+      The tolerance is 1σ for the normal laws (of the untruncated normal for
+      "truncated_normal"), the std of the part value for "lognormal" (whose mean is the
+      nominal) and the half-width for the uniform law.
     - `truncate`: truncated normal bounds at ±`truncate` σ.
     - `shared`: one draw for all coordinates of the parameter.
 
@@ -270,7 +441,10 @@ def make_spread(
 
     **Raises:** `ValueError` naming the path for an unknown path or distribution, a missing or
     doubled tolerance, a negative or non-finite tolerance, a relative tolerance on a zero
-    nominal, or a tolerance of the wrong length.
+    nominal, a tolerance of the wrong length, a lognormal law around a nominal ≤ 0 (or a
+    shared one with unequal relative spreads), and a law that draws a value outside the
+    path's physical domain (`PARAMETER_DOMAINS`) in more than `MAX_IMPOSSIBLE_SHARE` of the
+    parts (the message gives the share, computed exactly from the law's CDF).
     """
     p = canonical_path(path)
     if distribution not in DISTRIBUTIONS:
@@ -299,13 +473,110 @@ def make_spread(
         scale = tol
     if not (math.isfinite(truncate) and truncate > 0):
         raise ValueError(f"`{path}`: `truncate` must be positive, got {truncate}.")
-    return ParameterSpread(
+    relative = None
+    if distribution == "lognormal":
+        relative = _lognormal_relative(path, nom, scale, bool(shared))
+    spread = ParameterSpread(
         path=p,
         distribution=distribution,
         shared=bool(shared),
         scale=jnp.asarray(scale, dtype=float),
         truncate=jnp.asarray(float(truncate)),
+        relative=None if relative is None else jnp.asarray(relative, dtype=float),
     )
+    share, per, bound = impossible_share(spread, nom)
+    if share > MAX_IMPOSSIBLE_SHARE:
+        raise ValueError(
+            _impossible_message(path, spread, nom, tol, relative_pct, share, per, bound)
+        )
+    return spread
+
+
+def _lognormal_relative(path, nom, scale, shared) -> np.ndarray:
+    """The relative 1σ r = scale/nominal of a lognormal spread (validated)."""
+    live = scale > 0
+    if np.any(live & (nom <= 0)):
+        raise ValueError(
+            f"`{path}`: the lognormal law draws values of the nominal's sign around a positive "
+            f"nominal; this parameter's nominal is {_fmt_values(nom)}. Use a normal law."
+        )
+    rel = np.where(live, scale / np.where(live, nom, 1.0), 0.0)
+    if shared and np.any(live):
+        r = rel[live]
+        if np.ptp(r) > 1e-12 * np.max(r):
+            raise ValueError(
+                f"`{path}`: a shared lognormal draw is one factor for every coordinate, so "
+                f"their relative spreads must be equal, got {_fmt_values(100 * rel)} %: give "
+                "`relative_pct`, or absolute tolerances proportional to the nominal values."
+            )
+        rel = np.full_like(rel, r[0])
+    return rel
+
+
+def _fmt_values(x) -> str:
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    if x.size == 1 or np.all(x == x[0]):
+        return f"{x[0]:.4g}"
+    return "[" + ", ".join(f"{v:.4g}" for v in x) + "]"
+
+
+_LAW_TEXT = {
+    "normal": "normal law",
+    "uniform": "uniform law",
+    "truncated_normal": "truncated normal law",
+    "lognormal": "lognormal law",
+}
+
+
+def _impossible_message(path, spread, nom, tol, relative_pct, share, per, bound) -> str:
+    """Why a spread is refused: the share of impossible draws and parts, and the laws that
+    keep every part inside the domain."""
+    p = spread.path
+    dom = PARAMETER_DOMAINS[p]
+    unit = PARAMETER_PATHS[p]
+    unit = "" if unit == "1" else f" {unit}"
+    what = "half-width" if spread.distribution == "uniform" else "1σ"
+    law = _LAW_TEXT[spread.distribution]
+    if spread.distribution == "truncated_normal":
+        law += f" (±{float(spread.truncate):g} σ)"
+    amount = (
+        f"{_fmt_values(tol)} % of the nominal"
+        if relative_pct is not None
+        else f"{_fmt_values(tol)}{unit}"
+    )
+    j = int(np.argmax(per))
+    name = p if spread.size == 1 else f"{p}[{j}]"
+    where = (
+        f"{share:.4g} of the parts"
+        if spread.size == 1 or spread.shared
+        else f"{per[j]:.4g} of the draws of `{name}` and {share:.4g} of the parts"
+    )
+    msg = (
+        f"`{path}`: the {law} with {what} = {amount} draws values outside the parameter's "
+        f"physical domain {dom.text()}{unit}, which no built part can have: {where} "
+        f"({100 * share:.4g} %), exactly from the law's CDF at (bound − nominal)/tolerance = "
+        f"{bound[j]:.4g}. A law with more than {MAX_IMPOSSIBLE_SHARE:.0e} of its parts outside "
+        "is refused before the run (docs/montecarlo.md, Parts that can exist)."
+    )
+    live = np.asarray(spread.scale) > 0
+    s1 = np.where(live, np.asarray(spread.scale, dtype=float), 1.0)
+    room = np.minimum((nom - dom.low) / s1, (dom.high - nom) / s1)[live]
+    c = float(np.min(room)) if room.size else 0.0
+    fixes = []
+    if dom.low == 0.0 and dom.high == math.inf and spread.distribution != "lognormal":
+        fixes.append('distribution = "lognormal" (positive parts of the same mean and 1σ)')
+    if c > 0:
+        fixes.append(
+            f'distribution = "truncated_normal" with truncate ≤ {c:.4g} (the nearest bound '
+            f"lies {c:.4g} tolerances from the nominal)"
+        )
+    if c <= 0:
+        return msg + (
+            " The nominal lies on the domain's bound, so no law of that spread keeps the parts "
+            "inside: give this coordinate no tolerance."
+        )
+    fixes.append("a smaller tolerance")
+    return msg + " Choose a law that stays inside: " + ", or ".join(fixes) + "."
 
 
 class UncertaintyModel(eqx.Module):
