@@ -29,8 +29,10 @@ class Status(enum.IntEnum):
 MESSAGES = {
     Status.OK: "ok",
     Status.NONFINITE: "non-finite state, input or result (check parameters and time step)",
-    Status.UNSTABLE: "the linear vibration model is unstable (negative stiffness, e.g. the "
-    "printed closure sign)",
+    # what the check knows (`_simulate._unstable`): a negative eigenvalue of the reduced
+    # model's mass-normalised stiffness, whatever parameter produced it
+    Status.UNSTABLE: "the linear vibration model is unstable: its stiffness matrix has a "
+    "negative eigenvalue (a mode that diverges instead of vibrating)",
     Status.SINGULAR: "singular: the no-slip condition fails (rows of [A] linearly dependent)",
     Status.ILL_CONDITIONED: "ill-conditioned: near a singularity",
     Status.UNRESOLVED: "the roller-pass frequency is not resolved by the time step",

@@ -303,6 +303,72 @@ def test_redundant_layout_slip_indicator():
     assert s["gradient_predicted_std"]["slip_indicator"] > 0
 
 
+def test_a_failing_part_names_the_parameter_and_its_value(tmp_path):
+    """The printed closure sign (docs/model.md F5) with K' around 9·10⁴ N/m: the coupled
+    Atlas model loses a mode near K' ≈ 9.7·10⁴ N/m, so a shared 10 % normal spread of K'
+    (no part below 0: Φ(−10)) makes some parts unstable. Every failed part is unstable by
+    an independent modal analysis, and the others are not; the failure names K' and its
+    drawn value, in N/m, with its distance from the nominal in σ."""
+    k0, rel = 9e4, 0.10
+    d = study_dict(
+        montecarlo={"samples": 16},
+        platform={"closure_sign": "printed", "closure_stiffness_n_per_m": k0},
+    )
+    d["montecarlo"]["parameters"] = {
+        "closure_stiffness": {"distribution": "normal", "relative_pct": 100 * rel, "shared": True}
+    }
+    config = mcfg.config_from_dict(d)
+    res = mr.run_montecarlo(config, tmp_path, progress=False)
+    bad = res.status != 0
+    assert 0 < bad.sum() < len(bad)
+    assert np.all(res.status[bad] == mc.STATUS_SIM_UNSTABLE)
+    K = res.parameter("closure_stiffness[0]")
+    # one shared draw: the failures are exactly the stiffest parts
+    assert K[bad].min() > K[~bad].max()
+    for i in range(len(K)):
+        part = config.model.apply(jnp.asarray(res.variates[i]))
+        assert bool(np.any(np.asarray(aj.modal_analysis(part).unstable))) == bool(bad[i])
+    f = res.summary["failures"]
+    assert f["by_status"]["2"]["furthest_parameters"] == {"closure_stiffness[0]": int(bad.sum())}
+    assert "diverges" in f["by_status"]["2"]["message"]
+    assert "closure" not in f["by_status"]["2"]["message"]  # the message claims no cause
+    for m in f["members"]:
+        i = m["index"]
+        far = m["furthest"]
+        assert far["parameter"] == "closure_stiffness[0]" and far["unit"] == "N/m"
+        assert far["value"] == K[i] and not far["outside_domain"]
+        assert far["z"] == pytest.approx((K[i] - k0) / (rel * k0), rel=1e-12)
+        assert f"closure_stiffness[0] = {K[i]:.6g} N/m" in m["message"]
+        assert m["message"].startswith("simulation: the linear vibration model is unstable")
+    # the per-sample outputs name it too
+    rows = (tmp_path / "samples.csv").read_text().strip().splitlines()
+    header = rows[0].split(",")
+    assert header[-2:] == ["furthest_parameter", "furthest_z"]
+    for r in rows[1:]:
+        cells = r.split(",")
+        i = int(cells[0])
+        assert cells[-2] == "closure_stiffness[0]"
+        assert float(cells[-1]) == pytest.approx((K[i] - k0) / (rel * k0), rel=1e-5)
+
+
+def test_lognormal_stiffness_of_80_pct_simulates_with_no_failure():
+    """The spread that the normal law draws impossibly (K < 0 in Φ(−1.25) = 10.6 % of the
+    draws, refused: test_montecarlo_domain.py) as a lognormal law: every part has K > 0 and
+    runs; the softest parts are far below the nominal, so the spread is really wide."""
+    d = study_dict(montecarlo={"samples": 16})
+    d["montecarlo"]["parameters"]["contact_stiffness"] = {
+        "distribution": "lognormal",
+        "relative_pct": 80.0,
+    }
+    res = mr.run_montecarlo(mcfg.config_from_dict(d), None, progress=False)
+    K = res.values[:, [res.parameter_names.index(f"contact_stiffness[{i}]") for i in range(3)]]
+    assert np.all(K > 0)
+    # P(K < K₀/2) = Φ((ln 0.5 + σ²/2)/σ) = 0.26 per draw, σ² = ln 1.64: 48 draws reach it
+    assert K.min() < 0.5 * 188208.0
+    assert res.summary["failures"]["count"] == 0 and np.all(res.status == 0)
+    assert res.summary["metrics"]["peak_displacement_m"]["count"] == 16
+
+
 def test_mecanum_wheels_have_no_roundness_tolerance():
     """Mecanum wheels have η = 1 by construction: the default set leaves η alone on them (a
     truncated normal of 0.02 around 1 put half the parts at η > 1), and a table on it is an

@@ -237,3 +237,38 @@ def test_schema_offers_every_law():
 
     field = SpreadTable.model_fields["distribution"]
     assert set(field.annotation.__args__) == set(mc.DISTRIBUTIONS)
+
+
+def test_the_furthest_parameter_is_outside_the_domain_or_of_largest_z():
+    """z in σ of each coordinate's own law: a uniform law of half-width h has σ = h/√3, so
+    +0.9 h is z = 1.559, further out than +1.5 σ of a normal law; a value outside its
+    domain outranks every value inside, however far."""
+    p0 = mcfg.default_config().model.nominal
+    model = mc.UncertaintyModel(
+        p0,
+        (
+            mc.make_spread(p0, "contact_stiffness", relative_pct=10.0),
+            mc.make_spread(p0, "friction", distribution="uniform", relative_pct=10.0),
+        ),
+    )
+    names = model.parameter_names()
+    nom = np.asarray(model.nominal_values())
+    v = np.tile(nom, (3, 1))
+    v[0, 1] = nom[1] * 1.15  # K[1]: +1.5 σ
+    v[0, 4] = nom[4] * 1.09  # μ[1]: +0.9 half-widths = +1.559 σ
+    v[1, 1] = nom[1] * 1.15
+    v[1, 5] = -0.01  # μ[2] < 0: outside (0, ∞), and further than K[1]'s z = 1.5 anyway
+    v[1, 2] = nom[2] * (1 - 0.5)  # K[2]: −5 σ, inside: outranked by the impossible μ[2]
+    z, outside = mc.standard_scores(model, v)
+    assert z[0, 1] == pytest.approx(1.5, rel=1e-12)
+    assert z[0, 4] == pytest.approx(0.9 * math.sqrt(3.0), rel=1e-12)
+    assert outside[1].tolist() == [False] * 5 + [True]
+    idx, zz = mc.furthest_parameters(model, v)
+    assert [names[k] for k in idx[:2]] == ["friction[1]", "friction[2]"]
+    assert idx[2] == -1 and zz[2] == 0.0  # the nominal itself: nothing moved
+    d = mc.describe_parameter(model, v[1], int(idx[1]))
+    assert d["outside_domain"] and d["value"] == -0.01
+    assert d["message"] == "friction[2] = -0.01 lies outside its physical domain (0, ∞)"
+    d = mc.describe_parameter(model, v[0], int(idx[0]))
+    assert d["message"].startswith("the drawn parameter furthest from its nominal: friction[1]")
+    assert "+1.56 σ" in d["message"]

@@ -834,6 +834,86 @@ def status_message(code, sim_status=0) -> str:
     return f"simulation: {msg}" if int(sim_status) != 0 and int(code) != 0 else msg
 
 
+def standard_scores(model: UncertaintyModel, values) -> tuple[np.ndarray, np.ndarray]:
+    """How far each drawn coordinate lies out, on the host (NumPy).
+
+    **Arguments:** `values`: (n, coordinates) parameter values (`parameter_names` order).
+
+    **Returns:** `(z, outside)`, both (n, coordinates): z = (value − nominal)/(tolerance ·
+    std(u)), the distance from the nominal in standard deviations of the coordinate's law
+    (0 where it has no tolerance), and whether the value lies outside the path's physical
+    domain (`PARAMETER_DOMAINS`).
+    """
+    values = np.atleast_2d(np.asarray(values, dtype=float))
+    nom = np.asarray(model.nominal_values(), dtype=float)
+    sd = np.concatenate(
+        [np.asarray(s.scale, dtype=float) * float(s.variate_std()) for s in model.spreads]
+        or [np.zeros(0)]
+    )
+    live = sd > 0
+    z = np.where(live, (values - nom) / np.where(live, sd, 1.0), 0.0)
+    inside = np.concatenate(
+        [
+            PARAMETER_DOMAINS[s.path].contains(values[:, k : k + s.size])
+            for s, k in zip(model.spreads, np.cumsum([0] + [s.size for s in model.spreads]))
+        ]
+        or [np.ones((len(values), 0), bool)],
+        axis=1,
+    )
+    return z, ~inside
+
+
+def furthest_parameters(model: UncertaintyModel, values) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample, the drawn coordinate furthest out: one outside its physical domain if
+    any (the largest |z| of those), otherwise the largest |z| (`standard_scores`).
+
+    **Returns:** `(index, z)`, both (n,): the coordinate's index in `parameter_names` (−1
+    when no coordinate has a tolerance) and its z.
+    """
+    z, outside = standard_scores(model, values)
+    if z.shape[1] == 0:
+        return np.full(len(z), -1), np.zeros(len(z))
+    # an outside coordinate outranks every inside one
+    any_out = np.any(outside, axis=1, keepdims=True)
+    idx = np.argmax(np.where(outside | ~any_out, np.abs(z), -1.0), axis=1)
+    zi = z[np.arange(len(z)), idx]
+    moved = np.any(z != 0, axis=1) | np.any(outside, axis=1)
+    return np.where(moved, idx, -1), np.where(moved, zi, 0.0)
+
+
+def describe_parameter(model: UncertaintyModel, values, index: int) -> dict:
+    """The drawn coordinate `index` of one sample (`values`, one row) in words and numbers:
+    name, value, nominal, unit, z, whether it lies outside its domain, and a sentence."""
+    names = model.parameter_names()
+    if index < 0:
+        return {"parameter": None, "message": "no parameter has a tolerance"}
+    z, outside = standard_scores(model, np.asarray(values)[None, :])
+    owner = [s for s in model.spreads for _ in range(s.size)][index]
+    unit = PARAMETER_PATHS[owner.path]
+    u = "" if unit == "1" else f" {unit}"
+    v = float(np.asarray(values)[index])
+    nom = float(np.asarray(model.nominal_values())[index])
+    out = bool(outside[0, index])
+    zi = float(z[0, index])
+    dom = PARAMETER_DOMAINS[owner.path].text()
+    if out:
+        msg = f"{names[index]} = {v:.6g}{u} lies outside its physical domain {dom}{u}"
+    else:
+        msg = (
+            f"the drawn parameter furthest from its nominal: {names[index]} = {v:.6g}{u} "
+            f"(nominal {nom:.6g}{u}, {zi:+.3g} σ)"
+        )
+    return {
+        "parameter": names[index],
+        "value": v,
+        "nominal": nom,
+        "unit": unit,
+        "z": zi,
+        "outside_domain": out,
+        "message": msg,
+    }
+
+
 def rank(x: np.ndarray) -> np.ndarray:
     """Ranks along axis 0 with ties averaged (for Spearman's ρ)."""
     x = np.asarray(x, dtype=float)

@@ -28,6 +28,8 @@ def write_outputs(result: MonteCarloResult, out_dir) -> dict:
         draw_names=np.array(result.draw_names),
         parameter_names=np.array(result.parameter_names),
         metric_names=np.array(result.metric_names),
+        furthest_parameter=_furthest(result)[0],
+        furthest_z=_furthest(result)[1],
     )
     with open(out / "samples.csv", "w", newline="") as f:
         w = csv.writer(f)
@@ -35,13 +37,16 @@ def write_outputs(result: MonteCarloResult, out_dir) -> dict:
             ["index", "status", "sim_status", "kinematic_status"]
             + list(result.parameter_names)
             + list(result.metric_names)
+            + ["furthest_parameter", "furthest_z"]
         )
+        far, far_z = _furthest(result)
         for i in range(len(result.index)):
             w.writerow(
                 [int(result.index[i]), int(result.status[i]), int(result.sim_status[i])]
                 + [int(result.kinematic_status[i])]
                 + [f"{v:.17g}" for v in result.values[i]]
                 + [f"{v:.17g}" for v in result.metrics[i]]
+                + [result.parameter_names[far[i]] if far[i] >= 0 else "", f"{far_z[i]:.6g}"]
             )
     dump_json(result.summary, out / "summary.json")
     files = {
@@ -51,6 +56,14 @@ def write_outputs(result: MonteCarloResult, out_dir) -> dict:
     }
     files.update(plot_outputs(result, out))
     return files
+
+
+def _furthest(result: MonteCarloResult):
+    """(index, z) of each sample's furthest-out coordinate (−1, 0 when not computed)."""
+    n = len(result.index)
+    if result.furthest is None:
+        return np.full(n, -1), np.zeros(n)
+    return np.asarray(result.furthest), np.asarray(result.furthest_z)
 
 
 def plot_outputs(result: MonteCarloResult, out: Path) -> dict:

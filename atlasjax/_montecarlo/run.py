@@ -352,6 +352,7 @@ def run_montecarlo(
         chunk_size=chunk,
         padded_chunk=chunk_pad,
     )
+    furthest, furthest_z = mc.furthest_parameters(model, allr["values"])
     result = MonteCarloResult(
         **allr,
         draw_names=model.draw_names(),
@@ -359,6 +360,8 @@ def run_montecarlo(
         metric_names=names,
         summary={},
         complete=complete,
+        furthest=furthest,
+        furthest_z=furthest_z,
     )
     result.summary = summarize(result, config, sens, timing)
     if complete and out_dir is not None and write_files and host:

@@ -53,6 +53,10 @@ class MonteCarloResult:
     metric_names: list
     summary: dict
     complete: bool
+    #: per sample, the drawn coordinate furthest out (`model.furthest_parameters`): its index
+    #: in `parameter_names` (−1: none has a tolerance) and its z in σ of its law
+    furthest: np.ndarray | None = None
+    furthest_z: np.ndarray | None = None
 
     def metric(self, name: str) -> np.ndarray:
         return self.metrics[:, self.metric_names.index(name)]

@@ -39,27 +39,43 @@ def summarize(result: MonteCarloResult, config: MonteCarloConfig, sens, timing) 
             "max": _f(np.max(v)),
             "quantiles": {f"{p}%": _f(x) for p, x in zip(QUANTILES, q)},
         }
-    # failures
+    # failures: each names the drawn parameter furthest out (outside its domain, or the
+    # largest |z|): what is known of the part, not a cause
     bad = np.nonzero(~ok)[0]
+    model = config.model
+    furthest = result.furthest
+    if furthest is None:
+        furthest = mc.furthest_parameters(model, result.values)[0]
     by_status = {}
     for code in np.unique(result.status[bad]):
+        members_c = bad[result.status[bad] == code]
+        names, counts = np.unique(
+            [result.parameter_names[k] if k >= 0 else "none" for k in furthest[members_c]],
+            return_counts=True,
+        )
+        order = np.argsort(-counts, kind="stable")
         by_status[str(int(code))] = {
-            "count": int(np.sum(result.status == code)),
+            "count": int(len(members_c)),
             "message": mc.status_message(code),
+            "furthest_parameters": {str(names[o]): int(counts[o]) for o in order},
         }
-    members = [
-        {
+
+    def member(i):
+        what = mc.describe_parameter(model, result.values[i], int(furthest[i]))
+        msg = mc.status_message(result.status[i], result.sim_status[i])
+        return {
             "index": int(result.index[i]),
             "status": int(result.status[i]),
-            "message": mc.status_message(result.status[i], result.sim_status[i]),
+            "message": f"{msg}; {what['message']}",
             "sim_status": int(result.sim_status[i]),
             "kinematic_status": int(result.kinematic_status[i]),
+            "furthest": what,
             "parameters": {
                 p: _f(result.values[i, k]) for k, p in enumerate(result.parameter_names)
             },
         }
-        for i in bad[:MAX_LISTED_FAILURES]
-    ]
+
+    members = [member(i) for i in bad[:MAX_LISTED_FAILURES]]
     failures = {
         "count": int(len(bad)),
         "fraction": _f(len(bad) / n) if n else None,

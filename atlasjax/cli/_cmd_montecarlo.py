@@ -167,5 +167,7 @@ def _print_table(s):
     print(f"failed members: {f['count']}" + (f" ({f['fraction']:.2%})" if f["count"] else ""))
     for code, e in f["by_status"].items():
         print(f"  status {code}: {e['count']} ({e['message']})")
+        far = ", ".join(f"{k} ({n})" for k, n in list(e["furthest_parameters"].items())[:3])
+        print(f"    the drawn parameter furthest out (parts): {far}")
     for k, v in s.get("files", {}).items():
         print(f"{k}: {v}")
