@@ -3,6 +3,7 @@ evaluation, the chunked run, and the configured study of `atlasjax montecarlo`
 (`config_from_dict`, `default_config`)."""
 
 from ._config.montecarlo import default_config_dict as default_config_dict
+from ._montecarlo.model import PARAMETER_DOMAINS as PARAMETER_DOMAINS
 from ._montecarlo.model import PARAMETER_PATHS as PARAMETER_PATHS
 from ._montecarlo.model import ParameterSpread as ParameterSpread
 from ._montecarlo.model import SampleResult as SampleResult

@@ -4,8 +4,11 @@ A Monte Carlo study is declared as data:
 
 - an `UncertaintyModel`: the nominal `PlatformParams` and a tuple of `ParameterSpread`s, each
   addressing one parameter by its path name (`contact_stiffness`, `roundness`,
-  `placement_latitude_deg`, ...; see `PARAMETER_PATHS`) with a distribution (normal, uniform
-  or truncated normal) and a tolerance, resolved to the parameter's unit;
+  `placement_latitude_deg`, ...; see `PARAMETER_PATHS`) with a distribution (normal,
+  uniform, truncated normal or lognormal) and a tolerance, resolved to the parameter's unit.
+  Every path has a physical domain (`PARAMETER_DOMAINS`); a law that would draw parts
+  outside it (more than `MAX_IMPOSSIBLE_SHARE` of them, computed exactly by
+  `impossible_share`) is refused by `make_spread`;
 - a `Scenario`: the nominal wheel-speed set ω and the simulation settings.
 
 Sample i draws its standard variates from `jax.random.fold_in(key, i)` (then one
@@ -22,7 +25,7 @@ Each sample yields the metrics of `metric_names(scenario)`:
 - simulation (`simulate`, ch. 3): peak sphere-centre displacement, its elastic part, the
   required preload (eqs. 3.45-3.46), the minimum kinetic-slip margin;
 - a status (`atlasjax._status.Status`): simulation failures, a singular layout, or non-finite
-  values.
+  values; a failed sample names its drawn coordinate furthest out (`furthest_parameters`).
 
 Everything here is jit/vmap/grad-safe; execution (chunking, sharding, checkpoints, files) is
 in `run.py`, `summary.py` and `outputs.py`.
