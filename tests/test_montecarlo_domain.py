@@ -257,12 +257,13 @@ def test_the_furthest_parameter_is_outside_the_domain_or_of_largest_z():
     v[0, 1] = nom[1] * 1.15  # K[1]: +1.5 σ
     v[0, 4] = nom[4] * 1.09  # μ[1]: +0.9 half-widths = +1.559 σ
     v[1, 1] = nom[1] * 1.15
-    v[1, 5] = -0.01  # μ[2] < 0: outside (0, ∞), and further than K[1]'s z = 1.5 anyway
-    v[1, 2] = nom[2] * (1 - 0.5)  # K[2]: −5 σ, inside: outranked by the impossible μ[2]
+    v[1, 5] = -0.01  # μ[2] < 0: outside (0, ∞), at z = −17.5
+    v[1, 2] = nom[2] * 4.0  # K[2]: +30 σ, further but inside: outranked by the impossible μ[2]
     z, outside = mc.standard_scores(model, v)
     assert z[0, 1] == pytest.approx(1.5, rel=1e-12)
     assert z[0, 4] == pytest.approx(0.9 * math.sqrt(3.0), rel=1e-12)
     assert outside[1].tolist() == [False] * 5 + [True]
+    assert abs(z[1, 2]) > abs(z[1, 5])
     idx, zz = mc.furthest_parameters(model, v)
     assert [names[k] for k in idx[:2]] == ["friction[1]", "friction[2]"]
     assert idx[2] == -1 and zz[2] == 0.0  # the nominal itself: nothing moved
