@@ -75,6 +75,54 @@ FAULTS = [
         "",
     ),
     (
+        "lognormal-median-at-nominal",
+        "atlasjax/_montecarlo/model.py",
+        "jnp.expm1(sig * z - 0.5 * sig * sig) / r1",
+        "jnp.expm1(sig * z) / r1",
+        "tests/test_montecarlo_domain.py",
+        "",
+    ),
+    (
+        "lognormal-sigma-log1p-r",
+        "atlasjax/_montecarlo/model.py",
+        "        sig = jnp.sqrt(jnp.log1p(r1 * r1))\n",
+        "        sig = jnp.log1p(r1)\n",
+        "tests/test_montecarlo_domain.py",
+        "",
+    ),
+    (
+        "impossible-share-worst-coordinate",
+        "atlasjax/_montecarlo/model.py",
+        "part = float(-np.expm1(np.sum(np.log1p(-np.minimum(per, 1.0)))))",
+        "part = float(np.max(per))",
+        "tests/test_montecarlo_domain.py",
+        "",
+    ),
+    (
+        "impossible-share-untruncated",
+        "atlasjax/_montecarlo/model.py",
+        "return (_normal_cdf(np.clip(x, -c, c)) - lo) / (1.0 - 2.0 * lo)",
+        "return _normal_cdf(x)",
+        "tests/test_montecarlo_domain.py",
+        "",
+    ),
+    (
+        "impossible-share-one-side",
+        "atlasjax/_montecarlo/model.py",
+        "per = np.where(live, np.minimum(below + above, 1.0),",
+        "per = np.where(live, np.minimum(below, 1.0),",
+        "tests/test_montecarlo_domain.py",
+        "",
+    ),
+    (
+        "furthest-ignores-domain",
+        "atlasjax/_montecarlo/model.py",
+        "np.where(outside | ~any_out, np.abs(z), -1.0)",
+        "np.abs(z)",
+        "tests/test_montecarlo_domain.py",
+        "",
+    ),
+    (
         "spin-sign-wrong-axis",
         "atlasjax/_dynamics.py",
         "smooth_sign(lay.contact_dirs @ Omega, eps)",
@@ -205,7 +253,8 @@ for fid, f, old, new, tests, k in FAULTS:
     ]
     results[fid] = {
         "rc": r.returncode,
-        "caught": r.returncode == 1,
+        # pytest-xdist ends a -x run at its first failure with rc 2 (interrupted), not 1
+        "caught": r.returncode in (1, 2) and any(l.startswith("FAILED") for l in tail),
         "s": round(time.time() - t0),
         "tail": tail[-2:],
     }
