@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+import scipy.stats as st
 
 import atlasjax as aj
 from atlasjax import montecarlo as mcfg
@@ -303,7 +304,7 @@ def test_redundant_layout_slip_indicator():
     assert s["gradient_predicted_std"]["slip_indicator"] > 0
 
 
-def test_a_failing_part_names_the_parameter_and_its_value(tmp_path):
+def test_a_failing_part_names_the_parameter_and_its_value(tmp_path, capsys):
     """The printed closure sign (docs/model.md F5) with K' around 9·10⁴ N/m: the coupled
     Atlas model loses a mode near K' ≈ 9.7·10⁴ N/m, so a shared 10 % normal spread of K'
     (no part below 0: Φ(−10)) makes some parts unstable. Every failed part is unstable by
@@ -340,6 +341,16 @@ def test_a_failing_part_names_the_parameter_and_its_value(tmp_path):
         assert far["z"] == pytest.approx((K[i] - k0) / (rel * k0), rel=1e-12)
         assert f"closure_stiffness[0] = {K[i]:.6g} N/m" in m["message"]
         assert m["message"].startswith("simulation: the linear vibration model is unstable")
+    spread = res.summary["parameters"]["closure_stiffness"]
+    assert spread["domain"] == "[0, ∞)"
+    assert spread["impossible_share"] == pytest.approx(st.norm.cdf(-1 / rel), rel=1e-10)
+    # the command's table names it
+    from atlasjax.cli._cmd_montecarlo import _print_table
+
+    _print_table(res.summary)
+    text = capsys.readouterr().out
+    assert f"status 2: {int(bad.sum())} (the linear vibration model is unstable" in text
+    assert f"furthest out (parts): closure_stiffness[0] ({int(bad.sum())})" in text
     # the per-sample outputs name it too
     rows = (tmp_path / "samples.csv").read_text().strip().splitlines()
     header = rows[0].split(",")

@@ -148,6 +148,11 @@ def summarize(result: MonteCarloResult, config: MonteCarloConfig, sens, timing) 
                 "nominal": [
                     float(x) for x in np.asarray(mc.nominal_value(config.model.nominal, s.path))
                 ],
+                "domain": mc.PARAMETER_DOMAINS[s.path].text(),
+                # the exact share of parts outside the domain (≤ MAX_IMPOSSIBLE_SHARE)
+                "impossible_share": mc.impossible_share(
+                    s, mc.nominal_value(config.model.nominal, s.path)
+                )[0],
             }
             for s in spreads
         },
