@@ -69,9 +69,9 @@ def test_every_path_has_a_domain_that_holds_the_nominal_platforms():
 
 
 def test_normal_stiffness_spread_of_80_pct_is_refused_with_the_key_and_the_share():
-    """The issue's case: 80 % normal on K drew K < 0 in 74 of 256 parts. The share of such
-    draws is Φ(−1/0.8) per wheel, and a part (three independent wheels) is impossible with
-    probability 1 − (1 − Φ(−1.25))³."""
+    """80 % normal on K, which drew K < 0 in 74 of 256 parts before it was refused. The
+    share of such draws is Φ(−1/0.8) per wheel, and a part (three independent wheels) is
+    impossible with probability 1 − (1 − Φ(−1.25))³."""
     msg = refused(contact_stiffness={"distribution": "normal", "relative_pct": 80.0})
     assert msg.startswith("[montecarlo.parameters.contact_stiffness] `contact_stiffness`")
     p = st.norm.cdf(-1.0 / 0.8)  # 0.10565
@@ -80,7 +80,7 @@ def test_normal_stiffness_spread_of_80_pct_is_refused_with_the_key_and_the_share
     assert per_part == pytest.approx(1.0 - (1.0 - p) ** 3, rel=1e-3)  # 0.2846
     assert "[0, ∞) N/m" in msg
     assert '"lognormal"' in msg and '"truncated_normal" with truncate ≤ 1.25' in msg
-    # 74 of 256 parts in the issue's run: within 2 binomial standard errors of that share
+    # those 74 of 256 parts: within 2 binomial standard errors of that share
     q = 1.0 - (1.0 - p) ** 3
     assert abs(74 / 256 - q) <= 2 * math.sqrt(q * (1 - q) / 256)
     # the key as the user spelled it (an alias) is the key named
