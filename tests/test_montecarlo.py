@@ -341,6 +341,11 @@ def test_a_failing_part_names_the_parameter_and_its_value(tmp_path, capsys):
         assert far["z"] == pytest.approx((K[i] - k0) / (rel * k0), rel=1e-12)
         assert f"closure_stiffness[0] = {K[i]:.6g} N/m" in m["message"]
         assert m["message"].startswith("simulation: the linear vibration model is unstable")
+    # K' alone at its nominal makes each of them stable: it is what made them fail
+    assert f["by_status"]["2"]["stable_when_reset"] == {"closure_stiffness": int(bad.sum())}
+    for m in f["members"]:
+        assert m["stable_when_reset"] == ["closure_stiffness"]
+        assert "; stable again with closure_stiffness alone at its nominal; " in m["message"]
     spread = res.summary["parameters"]["closure_stiffness"]
     assert spread["domain"] == "[0, ∞)"
     assert spread["impossible_share"] == pytest.approx(st.norm.cdf(-1 / rel), rel=1e-10)
@@ -351,6 +356,7 @@ def test_a_failing_part_names_the_parameter_and_its_value(tmp_path, capsys):
     text = capsys.readouterr().out
     assert f"status 2: {int(bad.sum())} (the linear vibration model is unstable" in text
     assert f"furthest out (parts): closure_stiffness[0] ({int(bad.sum())})" in text
+    assert f"nominal (listed parts): closure_stiffness ({int(bad.sum())})" in text
     # the per-sample outputs name it too
     rows = (tmp_path / "samples.csv").read_text().strip().splitlines()
     header = rows[0].split(",")
@@ -360,6 +366,39 @@ def test_a_failing_part_names_the_parameter_and_its_value(tmp_path, capsys):
         i = int(cells[0])
         assert cells[-2] == "closure_stiffness[0]"
         assert float(cells[-1]) == pytest.approx((K[i] - k0) / (rel * k0), rel=1e-5)
+
+
+def test_stable_when_reset_names_the_parameters_an_unstable_part_needs():
+    """Printed closure sign, K' = 9·10⁴ N/m (shared draw) and K per wheel, 10 % each: which
+    spread, set back alone to its nominal, makes the part stable, against an independent
+    modal analysis of each reset part. A stiff K' (+2 σ) fails by itself; K' at +0.5 σ
+    fails only with soft contacts (−3 σ), so resetting K (not K') saves it; at +1.5 σ with
+    −2 σ contacts neither alone does."""
+    p = aj.thesis_atlas_params(
+        vibration_model="coupled",
+        contact_damping=8500.0,
+        gravity=(0.0, 0.0, -9.81),
+        closure_stiffness=9e4,
+        closure_sign="printed",
+    )
+    model = mc.UncertaintyModel(
+        p,
+        (
+            mc.make_spread(p, "closure_stiffness", relative_pct=10.0, shared=True),
+            mc.make_spread(p, "contact_stiffness", relative_pct=10.0),
+        ),
+    )
+    U = jnp.array([[2.0, 0, 0, 0], [0.5, -3, -3, -3], [1.5, -2, -2, -2], [0.2, 0, 0, 0]])
+    flags = np.asarray(jax.vmap(mc.stable_when_reset, in_axes=(None, 0))(model, U))
+
+    def unstable(u):
+        return bool(np.any(np.asarray(aj.modal_analysis(model.apply(u)).unstable)))
+
+    assert [unstable(u) for u in U] == [True, True, True, False]
+    for u, row in zip(U, flags):
+        reset = [unstable(u.at[0].set(0.0)), unstable(u.at[1:].set(0.0))]
+        assert row.tolist() == [not r for r in reset]
+    assert flags[:3].tolist() == [[True, False], [False, True], [False, False]]
 
 
 def test_lognormal_stiffness_of_80_pct_simulates_with_no_failure():

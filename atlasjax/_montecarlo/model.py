@@ -48,9 +48,10 @@ from .._kinematics import forward_kinematics, jacobian, no_slip_condition, slip_
 from .._layout import contact_frame, layout_angles
 from .._metrics import transmission_effectiveness
 from .._params import PlatformParams
-from .._simulate import constant_speed_drive, simulate
+from .._simulate import _unstable, constant_speed_drive, simulate
 from .._status import Status
 from .._status import status_message as _status_message
+from .._vibration import build_linear_model
 
 DISTRIBUTIONS = ("normal", "uniform", "truncated_normal", "lognormal")
 
@@ -835,6 +836,24 @@ def status_message(code, sim_status=0) -> str:
     simulation when it is the layer that failed (`sim_status` ≠ 0)."""
     msg = _status_message(code)
     return f"simulation: {msg}" if int(sim_status) != 0 and int(code) != 0 else msg
+
+
+def stable_when_reset(model: UncertaintyModel, u) -> Array:
+    """For each spread: is the part of variates u stable once that spread alone is set back
+    to its nominal (its draws 0, the others as drawn)? The simulator's stability check
+    (a negative eigenvalue of the reduced model's mass-normalised stiffness), so for a part
+    of status `UNSTABLE` a True names a parameter whose drawn value it needs to be unstable.
+    jit/vmap-safe.
+
+    **Returns:** (num_spreads,) bool.
+    """
+    offsets = np.cumsum([0] + [s.num_draws for s in model.spreads])
+    flags = []
+    for j in range(len(model.spreads)):
+        uj = u.at[offsets[j] : offsets[j + 1]].set(0.0)
+        lin = build_linear_model(model.apply(uj))
+        flags.append(~_unstable(lin) if lin.num_dof else jnp.asarray(True))
+    return jnp.stack(flags) if flags else jnp.zeros(0, bool)
 
 
 def standard_scores(model: UncertaintyModel, values) -> tuple[np.ndarray, np.ndarray]:

@@ -42,7 +42,7 @@ from .._xla_workaround import affected
 from . import model as mc
 from .outputs import write_outputs
 from .study import MonteCarloConfig, MonteCarloResult, fingerprint
-from .summary import summarize
+from .summary import MAX_LISTED_FAILURES, summarize
 
 _AXIS = "samples"
 _COMPILED: dict = {}
@@ -112,6 +112,26 @@ def _cpu_safe_chunk(chunk: int, ndev: int, mesh, simulate: bool = True) -> int:
         stacklevel=3,
     )
     return cap
+
+
+#: `stable_when_reset` over a padded batch of parts (one compilation per study structure)
+_RESET = jax.jit(jax.vmap(mc.stable_when_reset, in_axes=(None, 0)))
+
+
+def _stable_when_reset(model, allr) -> dict:
+    """For the listed unstable members (the first `MAX_LISTED_FAILURES` failures): sample
+    index → the spread paths that, set back alone to their nominal, make the part stable."""
+    failed = np.nonzero(allr["status"] != 0)[0][:MAX_LISTED_FAILURES]
+    idx = failed[allr["status"][failed] == mc.STATUS_SIM_UNSTABLE]
+    if len(idx) == 0 or not model.spreads:
+        return {}
+    U = np.zeros((MAX_LISTED_FAILURES, model.num_draws))
+    U[: len(idx)] = allr["variates"][idx]
+    flags = np.asarray(_RESET(model, U))[: len(idx)]
+    paths = [s.path for s in model.spreads]
+    return {
+        int(allr["index"][i]): [p for p, f in zip(paths, row) if f] for i, row in zip(idx, flags)
+    }
 
 
 def _chunk_body(model, scenario, key_data, indices):
@@ -353,6 +373,7 @@ def run_montecarlo(
         padded_chunk=chunk_pad,
     )
     furthest, furthest_z = mc.furthest_parameters(model, allr["values"])
+    reset = _stable_when_reset(model_h, allr) if scenario.simulate else {}
     result = MonteCarloResult(
         **allr,
         draw_names=model.draw_names(),
@@ -362,6 +383,7 @@ def run_montecarlo(
         complete=complete,
         furthest=furthest,
         furthest_z=furthest_z,
+        stable_when_reset=reset,
     )
     result.summary = summarize(result, config, sens, timing)
     if complete and out_dir is not None and write_files and host:

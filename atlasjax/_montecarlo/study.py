@@ -57,6 +57,9 @@ class MonteCarloResult:
     #: in `parameter_names` (−1: none has a tolerance) and its z in σ of its law
     furthest: np.ndarray | None = None
     furthest_z: np.ndarray | None = None
+    #: listed unstable members: sample index → the spread paths that, set back alone to
+    #: their nominal, make the part's vibration model stable (`model.stable_when_reset`)
+    stable_when_reset: dict | None = None
 
     def metric(self, name: str) -> np.ndarray:
         return self.metrics[:, self.metric_names.index(name)]

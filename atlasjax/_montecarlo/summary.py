@@ -59,11 +59,20 @@ def summarize(result: MonteCarloResult, config: MonteCarloConfig, sens, timing) 
             "message": mc.status_message(code),
             "furthest_parameters": {str(names[o]): int(counts[o]) for o in order},
         }
+    reset = result.stable_when_reset or {}
+    if reset:
+        tally = {}
+        for paths in reset.values():
+            for p in paths or ["none"]:
+                tally[p] = tally.get(p, 0) + 1
+        by_status[str(mc.STATUS_SIM_UNSTABLE)]["stable_when_reset"] = dict(
+            sorted(tally.items(), key=lambda kv: -kv[1])
+        )
 
     def member(i):
         what = mc.describe_parameter(model, result.values[i], int(furthest[i]))
         msg = mc.status_message(result.status[i], result.sim_status[i])
-        return {
+        out = {
             "index": int(result.index[i]),
             "status": int(result.status[i]),
             "message": f"{msg}; {what['message']}",
@@ -74,6 +83,19 @@ def summarize(result: MonteCarloResult, config: MonteCarloConfig, sens, timing) 
                 p: _f(result.values[i, k]) for k, p in enumerate(result.parameter_names)
             },
         }
+        paths = reset.get(int(result.index[i]))
+        if paths is not None:
+            out["stable_when_reset"] = paths
+            out["message"] = (
+                f"{msg}; "
+                + (
+                    f"stable again with {' or '.join(paths)} alone at its nominal"
+                    if paths
+                    else "no single parameter set back to its nominal makes it stable"
+                )
+                + f"; {what['message']}"
+            )
+        return out
 
     members = [member(i) for i in bad[:MAX_LISTED_FAILURES]]
     failures = {

@@ -169,5 +169,8 @@ def _print_table(s):
         print(f"  status {code}: {e['count']} ({e['message']})")
         far = ", ".join(f"{k} ({n})" for k, n in list(e["furthest_parameters"].items())[:3])
         print(f"    the drawn parameter furthest out (parts): {far}")
+        if "stable_when_reset" in e:
+            ok = ", ".join(f"{k} ({n})" for k, n in e["stable_when_reset"].items())
+            print(f"    stable again with one parameter at its nominal (listed parts): {ok}")
     for k, v in s.get("files", {}).items():
         print(f"{k}: {v}")
