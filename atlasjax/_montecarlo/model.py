@@ -501,8 +501,9 @@ def _lognormal_relative(path, nom, scale, shared) -> np.ndarray:
     live = scale > 0
     if np.any(live & (nom <= 0)):
         raise ValueError(
-            f"`{path}`: the lognormal law draws values of the nominal's sign around a positive "
-            f"nominal; this parameter's nominal is {_fmt_values(nom)}. Use a normal law."
+            f"`{path}`: the lognormal law draws positive values around a positive nominal, "
+            f"and this parameter's nominal is {_fmt_values(nom)} (≤ 0 where it has a "
+            "tolerance). Use a normal law."
         )
     rel = np.where(live, scale / np.where(live, nom, 1.0), 0.0)
     if shared and np.any(live):
