@@ -358,6 +358,9 @@ def test_a_failing_part_names_the_parameter_and_its_value(tmp_path, capsys):
     assert f"furthest out (parts): closure_stiffness[0] ({int(bad.sum())})" in text
     assert f"nominal (listed parts): closure_stiffness ({int(bad.sum())})" in text
     # the per-sample outputs name it too
+    with np.load(tmp_path / "samples.npz") as z:
+        assert np.all(z["furthest_parameter"] == res.parameter_names.index("closure_stiffness[0]"))
+        np.testing.assert_allclose(z["furthest_z"], (K - k0) / (rel * k0), rtol=1e-12)
     rows = (tmp_path / "samples.csv").read_text().strip().splitlines()
     header = rows[0].split(",")
     assert header[-2:] == ["furthest_parameter", "furthest_z"]

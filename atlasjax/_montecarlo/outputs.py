@@ -16,6 +16,7 @@ def write_outputs(result: MonteCarloResult, out_dir) -> dict:
     """Write samples.npz, samples.csv, summary.json, histograms.png and scatter.png."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    far, far_z = _furthest(result)
     np.savez(
         out / "samples.npz",
         index=result.index,
@@ -28,8 +29,8 @@ def write_outputs(result: MonteCarloResult, out_dir) -> dict:
         draw_names=np.array(result.draw_names),
         parameter_names=np.array(result.parameter_names),
         metric_names=np.array(result.metric_names),
-        furthest_parameter=_furthest(result)[0],
-        furthest_z=_furthest(result)[1],
+        furthest_parameter=far,
+        furthest_z=far_z,
     )
     with open(out / "samples.csv", "w", newline="") as f:
         w = csv.writer(f)
@@ -39,7 +40,6 @@ def write_outputs(result: MonteCarloResult, out_dir) -> dict:
             + list(result.metric_names)
             + ["furthest_parameter", "furthest_z"]
         )
-        far, far_z = _furthest(result)
         for i in range(len(result.index)):
             w.writerow(
                 [int(result.index[i]), int(result.status[i]), int(result.sim_status[i])]
