@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+import scipy.stats as st
 
 import atlasjax as aj
 from atlasjax import montecarlo as mcfg
@@ -303,27 +304,145 @@ def test_redundant_layout_slip_indicator():
     assert s["gradient_predicted_std"]["slip_indicator"] > 0
 
 
-def test_failing_members_are_counted_and_reported():
-    # 100 % spread of the contact stiffness: some members get K < 0, an unstable model
-    d = study_dict(montecarlo={"samples": 16})
-    d["montecarlo"]["parameters"]["contact_stiffness"]["relative_pct"] = 100.0
-    res = mr.run_montecarlo(mcfg.config_from_dict(d), None, progress=False)
-    assert res.complete and len(res.index) == 16
-    K = res.values[:, [res.parameter_names.index(f"contact_stiffness[{i}]") for i in range(3)]]
-    negative = np.any(K < 0, axis=1)
-    assert 0 < negative.sum() < 16
-    assert np.all(np.isin(res.status[negative], [mc.STATUS_SIM_NONFINITE, mc.STATUS_SIM_UNSTABLE]))
-    assert np.all(res.status[~negative] == 0)
+def test_a_failing_part_names_the_parameter_and_its_value(tmp_path, capsys):
+    """The printed closure sign (docs/model.md F5) with K' around 9·10⁴ N/m: the coupled
+    Atlas model loses a mode near K' ≈ 9.7·10⁴ N/m, so a shared 10 % normal spread of K'
+    (no part below 0: Φ(−10)) makes some parts unstable. Every failed part is unstable by
+    an independent modal analysis, and the others are not; the failure names K' and its
+    drawn value, in N/m, with its distance from the nominal in σ."""
+    k0, rel = 9e4, 0.10
+    d = study_dict(
+        montecarlo={"samples": 16},
+        platform={"closure_sign": "printed", "closure_stiffness_n_per_m": k0},
+    )
+    d["montecarlo"]["parameters"] = {
+        "closure_stiffness": {"distribution": "normal", "relative_pct": 100 * rel, "shared": True}
+    }
+    config = mcfg.config_from_dict(d)
+    res = mr.run_montecarlo(config, tmp_path, progress=False)
+    bad = res.status != 0
+    assert 0 < bad.sum() < len(bad)
+    assert np.all(res.status[bad] == mc.STATUS_SIM_UNSTABLE)
+    K = res.parameter("closure_stiffness[0]")
+    # one shared draw: the failures are exactly the stiffest parts
+    assert K[bad].min() > K[~bad].max()
+    for i in range(len(K)):
+        part = config.model.apply(jnp.asarray(res.variates[i]))
+        assert bool(np.any(np.asarray(aj.modal_analysis(part).unstable))) == bool(bad[i])
     f = res.summary["failures"]
-    assert f["count"] == negative.sum()
-    assert sum(e["count"] for e in f["by_status"].values()) == f["count"]
-    listed = {m["index"]: m for m in f["members"]}
-    assert set(listed) == set(np.nonzero(negative)[0].tolist())
-    for i, m in listed.items():
-        assert m["parameters"]["contact_stiffness[0]"] == pytest.approx(K[i, 0])
-        assert "simulation" in m["message"]
-    # the statistics use only the successful members
-    assert res.summary["metrics"]["peak_displacement_m"]["count"] == 16 - negative.sum()
+    assert f["by_status"]["2"]["furthest_parameters"] == {"closure_stiffness[0]": int(bad.sum())}
+    assert "diverges" in f["by_status"]["2"]["message"]
+    assert "closure" not in f["by_status"]["2"]["message"]  # the message claims no cause
+    for m in f["members"]:
+        i = m["index"]
+        far = m["furthest"]
+        assert far["parameter"] == "closure_stiffness[0]" and far["unit"] == "N/m"
+        assert far["value"] == K[i] and not far["outside_domain"]
+        assert far["z"] == pytest.approx((K[i] - k0) / (rel * k0), rel=1e-12)
+        assert f"closure_stiffness[0] = {K[i]:.6g} N/m" in m["message"]
+        assert m["message"].startswith("simulation: the linear vibration model is unstable")
+    # K' alone at its nominal makes each of them stable: it is what made them fail
+    assert f["by_status"]["2"]["stable_when_reset"] == {"closure_stiffness": int(bad.sum())}
+    for m in f["members"]:
+        assert m["stable_when_reset"] == ["closure_stiffness"]
+        assert "; stable again with closure_stiffness alone at its nominal; " in m["message"]
+    spread = res.summary["parameters"]["closure_stiffness"]
+    assert spread["domain"] == "[0, ∞)"
+    assert spread["impossible_share"] == pytest.approx(st.norm.cdf(-1 / rel), rel=1e-10)
+    # the command's table names it
+    from atlasjax.cli._cmd_montecarlo import _print_table
+
+    _print_table(res.summary)
+    text = capsys.readouterr().out
+    assert f"status 2: {int(bad.sum())} (the linear vibration model is unstable" in text
+    assert f"furthest out (parts): closure_stiffness[0] ({int(bad.sum())})" in text
+    assert f"nominal (listed parts): closure_stiffness ({int(bad.sum())})" in text
+    # the per-sample outputs name it too
+    with np.load(tmp_path / "samples.npz") as z:
+        assert np.all(z["furthest_parameter"] == res.parameter_names.index("closure_stiffness[0]"))
+        np.testing.assert_allclose(z["furthest_z"], (K - k0) / (rel * k0), rtol=1e-12)
+    rows = (tmp_path / "samples.csv").read_text().strip().splitlines()
+    header = rows[0].split(",")
+    assert header[-2:] == ["furthest_parameter", "furthest_z"]
+    for r in rows[1:]:
+        cells = r.split(",")
+        i = int(cells[0])
+        assert cells[-2] == "closure_stiffness[0]"
+        assert float(cells[-1]) == pytest.approx((K[i] - k0) / (rel * k0), rel=1e-5)
+
+
+def test_stable_when_reset_names_the_parameters_an_unstable_part_needs():
+    """Printed closure sign, K' = 9·10⁴ N/m (shared draw) and K per wheel, 10 % each: which
+    spread, set back alone to its nominal, makes the part stable, against an independent
+    modal analysis of each reset part. A stiff K' (+2 σ) fails by itself; K' at +0.5 σ
+    fails only with soft contacts (−3 σ), so resetting K (not K') saves it; at +1.5 σ with
+    −2 σ contacts neither alone does."""
+    p = aj.thesis_atlas_params(
+        vibration_model="coupled",
+        contact_damping=8500.0,
+        gravity=(0.0, 0.0, -9.81),
+        closure_stiffness=9e4,
+        closure_sign="printed",
+    )
+    model = mc.UncertaintyModel(
+        p,
+        (
+            mc.make_spread(p, "closure_stiffness", relative_pct=10.0, shared=True),
+            mc.make_spread(p, "contact_stiffness", relative_pct=10.0),
+        ),
+    )
+    U = jnp.array([[2.0, 0, 0, 0], [0.5, -3, -3, -3], [1.5, -2, -2, -2], [0.2, 0, 0, 0]])
+    flags = np.asarray(jax.vmap(mc.stable_when_reset, in_axes=(None, 0))(model, U))
+
+    def unstable(u):
+        return bool(np.any(np.asarray(aj.modal_analysis(model.apply(u)).unstable)))
+
+    assert [unstable(u) for u in U] == [True, True, True, False]
+    for u, row in zip(U, flags):
+        reset = [unstable(u.at[0].set(0.0)), unstable(u.at[1:].set(0.0))]
+        assert row.tolist() == [not r for r in reset]
+    assert flags[:3].tolist() == [[True, False], [False, True], [False, False]]
+
+
+def test_lognormal_stiffness_of_80_pct_simulates_with_no_failure():
+    """The spread that the normal law draws impossibly (K < 0 in Φ(−1.25) = 10.6 % of the
+    draws, refused: test_montecarlo_domain.py) as a lognormal law: every part has K > 0 and
+    runs; the softest parts are far below the nominal, so the spread is really wide."""
+    d = study_dict(montecarlo={"samples": 16})
+    d["montecarlo"]["parameters"]["contact_stiffness"] = {
+        "distribution": "lognormal",
+        "relative_pct": 80.0,
+    }
+    res = mr.run_montecarlo(mcfg.config_from_dict(d), None, progress=False)
+    K = res.values[:, [res.parameter_names.index(f"contact_stiffness[{i}]") for i in range(3)]]
+    assert np.all(K > 0)
+    # P(K < K₀/2) = Φ((ln 0.5 + σ²/2)/σ) = 0.26 per draw, σ² = ln 1.64: 48 draws reach it
+    assert K.min() < 0.5 * 188208.0
+    assert res.summary["failures"]["count"] == 0 and np.all(res.status == 0)
+    assert res.summary["metrics"]["peak_displacement_m"]["count"] == 16
+
+
+def test_mecanum_wheels_have_no_roundness_tolerance():
+    """Mecanum wheels have η = 1 by construction: the default set leaves η alone on them (a
+    truncated normal of 0.02 around 1 put half the parts at η > 1), and a table on it is an
+    error naming the key."""
+    d = kinematic_study()
+    d["preset"] = "atlas_mecanum"
+    del d["montecarlo"]["parameters"]
+    config = mcfg.config_from_dict(d)
+    assert config.model.nominal.shape.kind == "mecanum"
+    paths = {s.path for s in config.model.spreads}
+    assert "roundness" not in paths and {"contact_stiffness", "friction"} <= paths
+    d["montecarlo"]["parameters"] = {"eta": {"distribution": "normal", "absolute": 0.01}}
+    with pytest.raises(ConfigError, match=r"^\[montecarlo.parameters.eta\] Mecanum wheels"):
+        mcfg.config_from_dict(d)
+    # `atlasjax config init --study montecarlo` writes the same set
+    from atlasjax._config.starter import starter_file
+
+    assert "[montecarlo.parameters.roundness]" in starter_file("atlas", "montecarlo")
+    text = starter_file("atlas_mecanum", "montecarlo")
+    assert "roundness" not in text.split("[montecarlo]")[1]
+    assert "[montecarlo.parameters.friction]" in text
 
 
 def test_cli_outputs(tmp_path, capsys):
