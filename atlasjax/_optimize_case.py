@@ -32,7 +32,7 @@ from ._io.output import dump_json, ensure_dir
 from ._montecarlo_case import spreads_from_study
 from ._optimize.constraints import Constraints
 from ._optimize.design import DesignSpace
-from ._optimize.objectives import TERMS, DutyCycle, Objective
+from ._optimize.objectives import TERMS, DutyCycle, Objective, motion_scales
 from ._optimize.report import (
     held_out_check,
     report_markdown,
@@ -84,16 +84,17 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
         raise ConfigError(f"[optimize.duty_cycle] {e}") from e
     duty_checks(d, params.num_wheels)
     try:
+        bounds = {}
+        for key, val in s.bounds.given().items():
+            bounds[strip_unit(key)] = None if val is False else _radians(key, val)
+        space = DesignSpace(params, s.variables, s.ties, bounds)
+        options = _balanced(options, space, duty)
         objective = Objective(
             {k: float(w) for k, w in obj.items()}, duty, options, normalise=normalise
         )
         c = s.constraints.given()  # false (or 0) turns a bound off
         c.update({k: c[k] or None for k in ("min_normal_fraction", "sigma_min")})
         constraints = Constraints(**c)
-        bounds = {}
-        for key, val in s.bounds.given().items():
-            bounds[strip_unit(key)] = None if val is False else _radians(key, val)
-        space = DesignSpace(params, s.variables, s.ties, bounds)
         problem = Problem(space, objective, constraints)
         opt = OptimizeConfig(**s.optimizer.given())
     except ConfigError:
@@ -101,6 +102,29 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
     except (ValueError, TypeError) as e:
         raise ConfigError(str(e)) from e
     return problem, opt, study
+
+
+def _balanced(options: dict, space: DesignSpace, duty: DutyCycle) -> dict:
+    """`vibration = {balance = "start"}` resolved to `motion_scales_m`: the start design's
+    worst-phase peak of each vibration motion (`motion_scales`)."""
+    vib = dict(options.get("vibration", {}))
+    if "balance" not in vib:
+        return options
+    bal = vib.pop("balance")
+    if bal not in ("start", "none"):
+        raise ConfigError(
+            f'[optimize.objective.options] vibration `balance` must be "start" or "none", '
+            f"got {bal!r}."
+        )
+    if bal == "start":
+        if vib.get("metric") != "worst_phase":
+            raise ConfigError(
+                '[optimize.objective.options] vibration `balance = "start"` needs '
+                '`metric = "worst_phase"`.'
+            )
+        start = space.to_params(space.initial_vector())
+        vib["motion_scales_m"] = motion_scales(start, duty, temperature=vib.get("temperature"))
+    return {**options, "vibration": vib}
 
 
 def build_robust(config: Config, problem):

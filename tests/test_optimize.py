@@ -342,10 +342,23 @@ def test_gradients_slip_race_and_triple_terms():
         assert float(f[0]) > 1e-6  # a non-trivial value
 
 
+# the flagship's terms on the simulator's own runs (metric "runs", the time-stepped
+# recurrence: its gradients are what this file checks; the worst-phase metric the flagship
+# uses has its own tests in test_worst_phase_objective.py), one start, Adam
 REDUCED_FLAGSHIP = {
     "study": "reduced flagship (test)",
-    "duty_cycle": {"directions": 6, "num_phases": 2, "t_end_s": 0.05, "trace_t_end_s": 0.05},
-    "optimizer": {"steps": 40, "learning_rate": 0.1, "checkpoint_every": 10},
+    "duty_cycle": {
+        "directions": 6, "num_phases": 2, "t_end_s": 0.05, "trace_t_end_s": 0.05,
+        "vibration_omegas_rad_s": [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], "check_phases": 0,
+    },
+    "objective": {
+        "isotropy": 1.0, "xi": 1.0, "vibration": 1.0, "slip_margin": 0.25, "preload": 0.0,
+        "options": {"xi": {"mode": "worst", "temperature": 0.02}},
+    },
+    "optimizer": {
+        "method": "adam", "num_starts": 1, "steps": 40, "learning_rate": 0.1,
+        "checkpoint_every": 10,
+    },
 }
 FLAGSHIP_VARIABLES = (
     "elevation[0,1,2]",
@@ -536,7 +549,7 @@ def test_example_config_is_the_flagship():
     }
     full = merge_study(None)
     assert merge_study(file["optimize"]) == full
-    assert full["duty_cycle"]["num_phases"] == 8 and full["optimizer"]["steps"] == 2500
+    assert full["duty_cycle"]["num_phases"] == 8 and full["optimizer"]["steps"] == 300
     for k, v in FLAGSHIP_STUDY.items():  # what the flagship sets beyond the defaults
         assert full[k] == v if not isinstance(v, dict) else {**full[k], **v} == full[k]
 
@@ -591,6 +604,8 @@ xi = 1.0
 [optimize.duty_cycle]
 directions = 6
 [optimize.optimizer]
+method = "adam"
+num_starts = 1
 steps = 20
 checkpoint_every = 10
 """

@@ -384,7 +384,41 @@ def _p_mean(s, P):
     return m * jnp.mean((s / m) ** P) ** (1.0 / P)
 
 
-def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs", temperature=None):
+#: ρ of the vibration term's `no_worse` penalty (as `Constraints.penalty_weight`: a ratio
+#: 10⁻³ above 1 costs 10⁻³ of the term's start value).
+NO_WORSE_PENALTY = 1000.0
+
+
+def worst_phase_peaks(params: PlatformParams, duty: DutyCycle, *, temperature=None):
+    """`aj.worst_phase_vibration` of every vibration motion of the duty cycle at constant
+    wheel speeds (vmapped): a `WorstPhase` with a leading motion axis."""
+    kw = {} if temperature is None else {"temperature": float(temperature)}
+    if kw and not (math.isfinite(kw["temperature"]) and kw["temperature"] > 0):
+        raise ValueError(f"vibration option `temperature` must be > 0, got {temperature!r}.")
+
+    def one(Om):
+        w = inverse_kinematics(params.layout, Om)
+        return worst_phase_vibration(params, w, **kw)
+
+    return jax.vmap(one)(duty.vibration_omegas)
+
+
+def motion_scales(params: PlatformParams, duty: DutyCycle, *, temperature=None) -> list:
+    """The smooth worst-phase peak [m] of each vibration motion at `params` (the start
+    design): the `motion_scales_m` that `balance = "start"` resolves to."""
+    wp = worst_phase_peaks(params, duty, temperature=temperature)
+    return [float(v) for v in np.asarray(wp.smooth_peak_m)]
+
+
+def vibration_term(
+    params: PlatformParams,
+    duty: DutyCycle,
+    *,
+    metric="runs",
+    temperature=None,
+    motion_scales_m=None,
+    no_worse=False,
+):
     """Peak sphere-centre vibration, smooth, over the duty's vibration motions.
 
     - `metric="runs"` (default): the p-mean (p = `smooth_p`) over all simulated (motion,
@@ -400,24 +434,43 @@ def vibration_term(params: PlatformParams, duty: DutyCycle, *, metric="runs", te
       fraction of the excitation scale; default that of `aj.worst_phase_vibration`) sets
       how smooth that form is: a larger one smooths over the switches of the worst
       direction and phase, which a quasi-Newton line search needs (optimize/README.md).
+      `motion_scales_m` (one per motion; the config's `balance = "start"` sets them to the
+      start design's peaks, `motion_scales`) divides each motion's peak by its scale
+      before the p-mean and multiplies the result by the largest scale: the optimiser then
+      minimises the worst *relative* change, so a motion with a small peak cannot be
+      traded away for a large one (the term is the start's worst peak at the start).
+      `no_worse=True` (with the scales) adds the exterior penalty ρ Σₘ max(0, rₘ − 1)²,
+      ρ = `NO_WORSE_PENALTY`, on the ratios rₘ: no motion may end worse than at the start,
+      whatever the other terms gain (a requirement, as the constraints' penalty).
 
     Use the coupled model (`vibration_model="coupled"`, docs/model.md F13). Diagnostics: the
     true peak over all runs or motions (`vibration_true_peak`), the peak elastic part and the
     worst simulator status (0 for the steady state, which has no step to fail)."""
     P = duty.smooth_p
-    if temperature is not None and metric != "worst_phase":
-        raise ValueError("vibration option `temperature` applies to metric 'worst_phase' only.")
+    if (temperature is not None or motion_scales_m is not None) and metric != "worst_phase":
+        raise ValueError(
+            "vibration options `temperature` and `motion_scales_m` apply to metric "
+            "'worst_phase' only."
+        )
     if metric == "worst_phase":
-        kw = {} if temperature is None else {"temperature": float(temperature)}
-        if kw and not (math.isfinite(kw["temperature"]) and kw["temperature"] > 0):
-            raise ValueError(f"vibration option `temperature` must be > 0, got {temperature!r}.")
-
-        def one(Om):
-            w = inverse_kinematics(params.layout, Om)
-            return worst_phase_vibration(params, w, **kw)
-
-        wp = jax.vmap(one)(duty.vibration_omegas)
-        return _p_mean(wp.smooth_peak_m, P), {
+        wp = worst_phase_peaks(params, duty, temperature=temperature)
+        value = _p_mean(wp.smooth_peak_m, P)
+        if motion_scales_m is not None:
+            sc = np.asarray(motion_scales_m, dtype=float).reshape(-1)
+            if sc.shape[0] != duty.vibration_omegas.shape[0] or not np.all(sc > 0):
+                raise ValueError(
+                    f"vibration option `motion_scales_m` must hold one positive scale per "
+                    f"vibration motion ({duty.vibration_omegas.shape[0]}), got "
+                    f"{list(motion_scales_m)!r}."
+                )
+            r = wp.smooth_peak_m / jnp.asarray(sc)
+            value = _p_mean(r, P)
+            if no_worse:
+                value = value + NO_WORSE_PENALTY * jnp.sum(jnp.maximum(r - 1.0, 0.0) ** 2)
+            value = float(sc.max()) * value
+        elif no_worse:
+            raise ValueError("vibration option `no_worse` needs `motion_scales_m`.")
+        return value, {
             "vibration_true_peak": jnp.max(wp.peak_m),
             "vibration_elastic_peak": jnp.max(wp.peak_elastic_m),
             "vibration_status": jnp.zeros((), jnp.int32),
@@ -502,7 +555,7 @@ TERM_OPTIONS = {
     "slip": (),
     "race_error": ("temperature",),
     "triple_slip": (),
-    "vibration": ("metric", "temperature"),
+    "vibration": ("metric", "temperature", "motion_scales_m", "no_worse"),
     "preload": ("temperature",),
     "slip_margin": ("temperature", "target_n"),
 }
