@@ -2,8 +2,8 @@
 
 The public surface is re-exported here, each name as it is defined (no `as` renames): the
 physics at the top level, the study-level APIs in the sub-namespaces `aj.config`,
-`aj.optimize`, `aj.montecarlo`, `aj.robust` and `aj.validate` (docs/api.md lists every
-name). The implementation lives in private modules, one thesis concept per file.
+`aj.optimize`, `aj.montecarlo`, `aj.robust`, `aj.design` and `aj.validate` (docs/api.md
+lists every name). The implementation lives in private modules, one thesis concept per file.
 Importing this package enables float64 (see ``_precision``).
 """
 
@@ -107,6 +107,7 @@ from ._xla_workaround import xla_guard_status as xla_guard_status  # noqa: E402
 __version__ = "0.1.0"
 
 from . import config as config  # noqa: E402
+from . import design as design
 from . import montecarlo as montecarlo
 from . import optimize as optimize
 from . import presets as presets

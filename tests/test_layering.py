@@ -18,9 +18,15 @@ PKG = ROOT / "atlasjax"
 
 #: The study packages: they take built objects (params, layouts, drives, study objects)
 #: and never read a config file.
-STUDIES = ("_optimize", "_montecarlo", "_robust", "_validate")
+STUDIES = ("_optimize", "_montecarlo", "_robust", "_validate", "_design")
 #: The runners: each joins the schema to the physics or a study for one command.
-RUNNERS = ("_simulation_case", "_optimize_case", "_montecarlo_case", "_check_case")
+RUNNERS = (
+    "_simulation_case",
+    "_optimize_case",
+    "_montecarlo_case",
+    "_check_case",
+    "_design_case",
+)
 
 #: Floors from the bottom: a unit (a top-level module or a subpackage of `atlasjax`)
 #: imports only from its own floor or below, and the imports within a floor form no
@@ -35,7 +41,9 @@ FLOORS = {
     **dict.fromkeys(STUDIES, 2),
     **dict.fromkeys(RUNNERS, 3),
     "atlasjax": 4,
-    **dict.fromkeys(("config", "optimize", "montecarlo", "robust", "validate", "presets"), 4),
+    **dict.fromkeys(
+        ("config", "optimize", "montecarlo", "robust", "validate", "presets", "design"), 4
+    ),
     "_reproduce": 5,
     "cli": 5,
     "__main__": 5,

@@ -12,7 +12,7 @@ import atlasjax as aj
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMESPACE_FILES = ["__init__.py"] + [f"{ns}.py" for ns in ("config", "presets", "optimize")]
-NAMESPACE_FILES += [f"{ns}.py" for ns in ("montecarlo", "robust", "validate")]
+NAMESPACE_FILES += [f"{ns}.py" for ns in ("montecarlo", "robust", "design", "validate")]
 
 
 def _api_index():

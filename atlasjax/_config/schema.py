@@ -37,6 +37,7 @@ UNIT_SUFFIXES = (
     ("_rad_s2", "rad/s²"),
     ("_rad_s", "rad/s"),
     ("_kg_m2", "kg m²"),
+    ("_n_m", "N m"),
     ("_kg", "kg"),
     ("_deg", "deg"),
     ("_rad", "rad"),
@@ -90,6 +91,8 @@ CHECKS = {
     "nonneg": (lambda a: np.all(a >= 0), "must be non-negative{u}"),
     "unit": (lambda a: np.all((a >= 0) & (a <= 1)), "must lie in [0, 1]"),
     "ge1": (lambda a: np.all(a >= 1), "must be at least 1"),
+    "ge3": (lambda a: np.all(a >= 3), "must be at least 3"),
+    "prob": (lambda a: np.all((a > 0) & (a < 1)), "must lie strictly between 0 and 1"),
 }
 
 
@@ -636,6 +639,85 @@ class RobustStudy(Table):
     chance: list[ChanceTable] = key("`[[robust.chance]]` tables", "none")
 
 
+# ------------------------------------------------------------------------- study: design
+class SpecPayloadTable(Table):
+    """`[spec.payload]`: what the sphere carries, added to the `[platform]` sphere."""
+
+    mass_kg: Number("nonneg") = key("payload mass, added to `sphere_mass_kg`", value=20.0)
+    inertia_kg_m2: Number("nonneg") = key(
+        "payload moment of inertia about the sphere centre (isotropic), added to "
+        "`sphere_inertia_kg_m2`", value=4.0)
+    com_offset_max_m: Number("nonneg") = key(
+        "the centre of mass of sphere and payload may lie anywhere within this distance of "
+        "the sphere centre (every direction: the sphere turns without limit)", value=0.02)
+
+
+class SpecMotionTable(Table):
+    """`[spec.motion]`: the quasi-static envelope every part must reach (docs/design.md):
+    every speed |Ω| d_j with every acceleration |Ω̇| d_k, and the accelerations from rest."""
+
+    speed_rad_s: Number("nonneg") = key("|Ω| to reach about every direction", value=2.0)
+    acceleration_rad_s2: Number("nonneg") = key(
+        "|dΩ/dt| to reach about every direction, at every speed", value=8.0)
+    directions: Choice(6, 14, 26) = key(
+        "directions d: the cube's faces (6), faces and corners (14), or faces, edges and "
+        "corners (26)", value=14)
+    direction_list: list[Vec3] = key(
+        "instead of `directions`: the directions as a list of 3-vectors (normalised)")
+
+
+class SpecRequirementsTable(Table):
+    """`[spec.requirements]`: what every built part must meet, and with what
+    probability."""
+
+    slip_probability_max: Number("prob") = key(
+        "largest allowed probability that a built part slips on a wheel somewhere in the "
+        "envelope, in (0, 1)", value=0.01)
+    confidence: Number("prob") = key(
+        "confidence of the distribution-free bounds the preload and torque are sized by",
+        value=0.95)
+    motor_torque_max_n_m: Number("pos") = key(
+        "the motor's largest wheel torque (none: not checked)", "none")
+    motor_speed_max_rad_s: Number("pos") = key(
+        "the motor's largest wheel speed (none: not checked)", "none")
+
+
+class SpecChoicesTable(Table):
+    """`[spec.choices]`: the candidates, one sized design per wheel type and count."""
+
+    wheel_types: list[Choice("standard", "mecanum")] = key(
+        '"standard" (α = 90°) and/or "mecanum" (α = 45°)', value=["standard", "mecanum"])
+    wheel_counts: list[Int("ge3")] = key("wheel counts (>= 3)", value=[3, 4])
+    rank_by: Choice("preload", "torque") = key(
+        "the candidates meeting every requirement are ranked by their design preload or "
+        "their motor torque", value="preload")
+
+
+class SpecSizingTable(Table):
+    """`[spec.sizing]`: the samples of the chance constraints (docs/design.md)."""
+
+    samples: Int("ge1") = key(
+        "parts drawn from `[montecarlo.parameters]` to size preload and torque", value=20000)
+    seed: Int() = key("seed of the sizing parts", value=0)
+    verify_samples: Int("ge1") = key(
+        "parts of the independent check of the chosen design", value=10000)
+    verify_seed: Int() = key("seed of the independent check (differs from `seed`)", value=1)
+    chunk_size: Int("ge1") = key("parts evaluated at once (memory)", value=1024)
+
+
+class SpecStudy(Table):
+    """`[spec]`: a specification for `atlasjax design` (docs/design.md); the tolerances
+    are `[montecarlo.parameters]` (the design's default set when absent), the sphere,
+    wheel radius, friction and resistances the file's platform."""
+
+    payload: SpecPayloadTable = table(SpecPayloadTable, "see `[spec.payload]`")
+    motion: SpecMotionTable = table(SpecMotionTable, "see `[spec.motion]`")
+    requirements: SpecRequirementsTable = table(
+        SpecRequirementsTable, "see `[spec.requirements]`")
+    choices: SpecChoicesTable = table(SpecChoicesTable, "see `[spec.choices]`")
+    sizing: SpecSizingTable = table(SpecSizingTable, "see `[spec.sizing]`")
+
+
 class ConfigFile(Table):
     """A configuration file: a platform merged onto `preset`, and study sections."""
 
@@ -650,6 +732,7 @@ class ConfigFile(Table):
     optimize: OptimizeStudy = key("the optimisation study (see `[optimize]`)")
     montecarlo: MonteCarloStudy = key("the Monte Carlo study (see `[montecarlo]`)")
     robust: RobustStudy = key("robust optimisation settings (see `[robust]`)")
+    spec: SpecStudy = key("a specification for `atlasjax design` (see `[spec]`)")
 
 
 # fmt: on
@@ -670,6 +753,12 @@ TABLES: dict[str, type[Table]] = {
     "montecarlo.parameters.<path>": SpreadTable,
     "robust": RobustStudy,
     "[robust.chance]": ChanceTable,
+    "spec": SpecStudy,
+    "spec.payload": SpecPayloadTable,
+    "spec.motion": SpecMotionTable,
+    "spec.requirements": SpecRequirementsTable,
+    "spec.choices": SpecChoicesTable,
+    "spec.sizing": SpecSizingTable,
 }
 
 

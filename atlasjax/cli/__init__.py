@@ -21,6 +21,7 @@ ORDER = [
     "kinematics",
     "simulate",
     "montecarlo",
+    "design",
     "config",
     "reproduce",
     "export_mjcf",

@@ -18,7 +18,7 @@ DOCS = Path(__file__).resolve().parents[1]
 PKG = Path(atlasjax.__file__).parent
 
 #: The public sub-namespaces, in the order of the index.
-NAMESPACES = ("config", "presets", "optimize", "montecarlo", "robust", "validate")
+NAMESPACES = ("config", "presets", "optimize", "montecarlo", "robust", "design", "validate")
 
 
 def public_names(module) -> list[str]:

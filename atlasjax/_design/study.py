@@ -1,0 +1,272 @@
+"""From a specification to a design: for each candidate (wheel type × count) a layout, the
+preload and motor torque sized under the tolerances, checked on an independent sample.
+
+The chance constraint P(slip) ≤ t is resolved by order statistics (`statistics.py`):
+n parts are drawn from the tolerance model, each part's critical preload P*ᵢ is computed
+exactly (`sizing.critical_preload`), and the design preload is the k-th smallest P*, the
+distribution-free upper `confidence` bound on the (1 − t)-quantile of P*. So, with that
+confidence, a part drawn from the model slips with probability at most t. The wheel torque
+is sized the same way: the k-th smallest of the parts' torques T*ᵢ at the design preload.
+A second sample with another seed then measures P(slip) and P(T* > torque) with
+Clopper–Pearson intervals; the nominal design (the preload and torque the drawing's part
+needs, no tolerances) is judged on the same sample.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._dynamics import preload_response
+from .._kinematics import jacobian
+from .._montecarlo.model import UncertaintyModel
+from .._params import PlatformParams, make_params
+from .._wheel_shape import WheelShape
+from . import sizing
+from .envelope import (
+    WHEEL_TYPES,
+    Envelope,
+    isotropic_latitude,
+    isotropic_layout,
+    preload_direction,
+)
+from .statistics import quantile_bound, share, upper_rank
+
+
+@dataclasses.dataclass(frozen=True)
+class DesignSpec:
+    """A specification, in SI units (the `[spec]` section, docs/design.md).
+
+    - `payload_mass` [kg], `payload_inertia` [kg m², isotropic, about the centre] add to
+      the base platform's sphere; `envelope` holds the load cases and the centre-of-mass
+      range.
+    - `slip_probability_max` t ∈ (0, 1); `confidence` of the sizing bounds.
+    - `motor_torque_max` [N m], `motor_speed_max` [rad/s]: None when not known.
+    - `wheel_types` (keys of `WHEEL_TYPES`), `wheel_counts` (≥ 3), `rank_by`
+      ("preload" or "torque").
+    - `samples`, `seed`: the sizing sample; `verify_samples`, `verify_seed`: the
+      independent check; `chunk_size`: parts per vmapped chunk.
+    """
+
+    envelope: Envelope
+    payload_mass: float = 0.0
+    payload_inertia: float = 0.0
+    slip_probability_max: float = 0.01
+    confidence: float = 0.95
+    motor_torque_max: float | None = None
+    motor_speed_max: float | None = None
+    wheel_types: tuple[str, ...] = ("standard", "mecanum")
+    wheel_counts: tuple[int, ...] = (3, 4)
+    rank_by: str = "preload"
+    samples: int = 20000
+    seed: int = 0
+    verify_samples: int = 10000
+    verify_seed: int = 1
+    chunk_size: int = 1024
+
+    def __post_init__(self):
+        t = self.slip_probability_max
+        if not 0.0 < t < 1.0:
+            raise ValueError(f"`slip_probability_max` must lie in (0, 1), got {t}.")
+        if not 0.0 < self.confidence < 1.0:
+            raise ValueError(f"`confidence` must lie in (0, 1), got {self.confidence}.")
+        for w in self.wheel_types:
+            if w not in WHEEL_TYPES:
+                raise ValueError(f"unknown wheel type {w!r}; choose from {list(WHEEL_TYPES)}.")
+        if any(n < 3 for n in self.wheel_counts):
+            raise ValueError(f"`wheel_counts` must all be >= 3, got {list(self.wheel_counts)}.")
+        if upper_rank(self.samples, 1.0 - t, self.confidence) is None:
+            raise ValueError(
+                f"`samples` = {self.samples} parts cannot bound the {1 - t:.4g}-quantile at "
+                f"{self.confidence:.0%} confidence; at least "
+                f"{math.ceil(math.log(1 - self.confidence) / math.log(1 - t))} are needed."
+            )
+
+
+def candidate_params(base: PlatformParams, wheel_type: str, num_wheels: int, spec: DesignSpec):
+    """The nominal platform of a candidate: the isotropic layout (`isotropic_layout`) on
+    the base's sphere and wheel radius, the base's per-wheel values (its first wheel's) on
+    every wheel, the payload added to the sphere, no preload yet."""
+    R = float(base.layout.sphere_radius)
+    r = float(base.layout.wheel_radii[0])
+    lay = isotropic_layout(num_wheels, wheel_type, sphere_radius=R, wheel_radius=r)
+    if wheel_type == "mecanum":
+        shape = WheelShape.mecanum(16.0, 9.0e-3, r, num_wheels=num_wheels)
+    else:
+        shape = WheelShape.standard(14.0, 0.4485, r, num_wheels=num_wheels)
+
+    def first(x):
+        return float(np.asarray(x).ravel()[0])
+
+    return make_params(
+        lay,
+        shape,
+        sphere_mass=float(base.sphere_mass) + spec.payload_mass,
+        platform_mass=float(base.platform_mass),
+        wheel_mass=first(base.wheel_masses),
+        wheel_inertia=first(base.wheel_inertias),
+        sphere_inertia=np.asarray(base.sphere_inertia) + spec.payload_inertia * np.eye(3),
+        contact_stiffness=first(base.contact_stiffness),
+        contact_damping=first(base.contact_damping),
+        mount_stiffness=first(base.mount_stiffness),
+        mount_damping=first(base.mount_damping),
+        closure_stiffness=first(base.closure_stiffness),
+        closure_axis=np.asarray(base.closure_axis),
+        closure_axis_stiffness=float(base.closure_axis_stiffness),
+        friction=first(base.friction),
+        rolling_arm=first(base.rolling_arm),
+        spin_lever=first(base.spin_lever),
+        gravity=np.asarray(base.gravity),
+        sign_sharpness=float(base.sign_sharpness),
+        rigid_contact=base.rigid_contact,
+        rigid_mount=base.rigid_mount,
+        closure_sign=base.closure_sign,
+        vibration_model=base.vibration_model,
+        excitation_form=base.excitation_form,
+    )
+
+
+def _f(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def size_candidate(nominal: PlatformParams, spreads, spec: DesignSpec, label: str = "") -> dict:
+    """Size one candidate: the design preload and torque (module docstring), the nominal
+    design's, the sizing sample's and the independent sample's probabilities. Every
+    number is in the returned dict (what summary.json and report.md are written from)."""
+    t0 = time.perf_counter()
+    env = spec.envelope
+    model = UncertaintyModel(nominal, tuple(spreads))
+    u = preload_direction(nominal.layout)
+    q = 1.0 - spec.slip_probability_max
+    n, k = spec.samples, upper_rank(spec.samples, q, spec.confidence)
+    key, vkey = jax.random.PRNGKey(spec.seed), jax.random.PRNGKey(spec.verify_seed)
+    ch = spec.chunk_size
+    (P,) = sizing.chunked(sizing.sample_critical_preloads, n, ch, model, env, u, key)
+    bound = quantile_bound(P, q, spec.confidence)
+    P_design = bound["upper"]
+    loads0 = sizing.part_loads(nominal, env, u)
+    P_nom = float(sizing.critical_preload(nominal, loads0))
+    out = {
+        "label": label,
+        "wheel_type": "mecanum" if float(nominal.layout.roller_angles[0]) < 1.5 else "standard",
+        "num_wheels": nominal.num_wheels,
+        "latitude_deg": math.degrees(
+            isotropic_latitude(math.degrees(float(nominal.layout.roller_angles[0])))
+        ),
+        "condition_number": float(np.linalg.cond(np.asarray(jacobian(nominal.layout)))),
+        "preload_direction": np.asarray(u).tolist(),
+        "normal_force_per_newton_preload": np.asarray(preload_response(nominal)[1]).tolist(),
+        "sizing": {
+            "samples": n,
+            "seed": spec.seed,
+            "rank": k,
+            "confidence": spec.confidence,
+            "quantile_level": q,
+        },
+        "critical_preload_n": {
+            "nominal_part": _f(P_nom),
+            "median": _f(np.median(P)),
+            "quantile_estimate": _f(bound["estimate"]),
+            "infinite_parts": int(np.sum(~np.isfinite(P))),
+        },
+    }
+    out["nominal"] = {"preload_n": _f(P_nom)}
+    if math.isfinite(P_nom):
+        T0, W0 = sizing.torque_and_speed(nominal, loads0, P_nom)
+        out["nominal"].update(motor_torque_n_m=float(T0), wheel_speed_rad_s=float(W0))
+    if P_design is None or not math.isfinite(P_design):
+        out.update(feasible=False, reason="preload", preload_n=None)
+        out["wall_s"] = time.perf_counter() - t0
+        return out
+    T, W = sizing.chunked(sizing.sample_torques, n, ch, model, env, u, P_design, key)
+    T_design = float(np.sort(T)[k - 1])
+    W_design = float(np.sort(W)[k - 1])
+    out.update(preload_n=P_design, motor_torque_n_m=T_design, wheel_speed_rad_s=W_design)
+    out["sizing"]["slip"] = share(P > P_design, spec.confidence)
+    out["sizing"]["torque_exceeded"] = share(T > T_design, spec.confidence)
+    # the independent check: another seed, the design and the nominal design on it
+    nv = spec.verify_samples
+    (Pv,) = sizing.chunked(sizing.sample_critical_preloads, nv, ch, model, env, u, vkey)
+    Tv, Wv = sizing.chunked(sizing.sample_torques, nv, ch, model, env, u, P_design, vkey)
+    ver = {"samples": nv, "seed": spec.verify_seed, "confidence": spec.confidence}
+    ver["slip"] = share(Pv > P_design, spec.confidence)
+    ver["torque_exceeded"] = share(Tv > T_design, spec.confidence)
+    fails = Pv > P_design
+    if spec.motor_torque_max is not None:
+        ver["torque_over_motor_limit"] = share(Tv > spec.motor_torque_max, spec.confidence)
+        fails = fails | (Tv > spec.motor_torque_max)
+    if spec.motor_speed_max is not None:
+        ver["speed_over_motor_limit"] = share(Wv > spec.motor_speed_max, spec.confidence)
+        fails = fails | (Wv > spec.motor_speed_max)
+    ver["any_requirement_failed"] = share(fails, spec.confidence)
+    if math.isfinite(P_nom):
+        ver["nominal_slip"] = share(Pv > P_nom, spec.confidence)
+        Tn, _ = sizing.chunked(sizing.sample_torques, nv, ch, model, env, u, P_nom, vkey)
+        ver["nominal_torque_exceeded"] = share(
+            Tn > out["nominal"]["motor_torque_n_m"], spec.confidence
+        )
+    out["verification"] = ver
+    reason = None
+    if spec.motor_torque_max is not None and T_design > spec.motor_torque_max:
+        reason = "torque"
+    elif spec.motor_speed_max is not None and W_design > spec.motor_speed_max:
+        reason = "speed"
+    out.update(feasible=reason is None, reason=reason)
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def run_design(
+    base: PlatformParams,
+    spreads_for: Callable[[PlatformParams], list],
+    spec: DesignSpec,
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Size every candidate of `spec` on the `base` platform and choose one.
+
+    **Arguments:** `base`: the sphere, wheel radius, friction, resistances and gravity
+    (its layout is replaced); `spreads_for(params)`: the tolerance model's spreads
+    resolved against a candidate's nominal platform.
+
+    **Returns:** {"candidates": sized candidates, best first (feasible ones ranked by
+    `rank_by`, then by wheel count), "chosen": the first feasible one or None,
+    "params": {label: nominal PlatformParams}}.
+    """
+    cands, params = [], {}
+    for wt in spec.wheel_types:
+        for n in spec.wheel_counts:
+            label = f"{n} {wt} wheels"
+            if progress:
+                progress(f"sizing {label}")
+            p = candidate_params(base, wt, n, spec)
+            params[label] = p
+            cands.append(size_candidate(p, spreads_for(p), spec, label))
+    key_name = "motor_torque_n_m" if spec.rank_by == "torque" else "preload_n"
+
+    def rank(c):
+        other = "preload_n" if key_name == "motor_torque_n_m" else "motor_torque_n_m"
+        return (
+            not c["feasible"],
+            c.get(key_name) or math.inf,
+            c.get(other) or math.inf,
+            c["num_wheels"],
+        )
+
+    cands.sort(key=rank)
+    chosen = cands[0] if cands and cands[0]["feasible"] else None
+    return {"candidates": cands, "chosen": chosen, "params": params}
+
+
+def design_params(nominal: PlatformParams, preload: float) -> PlatformParams:
+    """The candidate's platform with its design preload F_ext = P û applied."""
+    u = preload_direction(nominal.layout)
+    return eqx.tree_at(lambda p: p.preload, nominal, jnp.asarray(preload) * u)
