@@ -86,7 +86,7 @@ def isotropic_layout(
     if num_wheels < 3:
         raise ValueError(f"a layout needs at least 3 wheels, got {num_wheels}.")
     alpha = WHEEL_TYPES[wheel_type]
-    az = jnp.arange(num_wheels) * (2 * jnp.pi / num_wheels)
+    az = jnp.arange(num_wheels, dtype=float) * (2 * math.pi / num_wheels)
     lat = jnp.full((num_wheels,), isotropic_latitude(alpha))
     Rh, vh = contact_frame(az, lat, jnp.zeros(num_wheels))
     return Layout.from_vectors(
