@@ -3,6 +3,7 @@ motion envelope and the isotropic candidate layouts, the per-part critical prelo
 wheel torque, the order-statistic chance constraints, and the configured study of
 `atlasjax design` (`run_design_case`)."""
 
+from ._config.design import default_design_dict as default_design_dict
 from ._design.envelope import WHEEL_TYPES as WHEEL_TYPES
 from ._design.envelope import Envelope as Envelope
 from ._design.envelope import cube_directions as cube_directions

@@ -379,3 +379,23 @@ def test_unreachable_acceleration_names_the_motor_limit_and_the_envelope():
         },
         r"motor_torque_max_n_m` = 0.5.*acceleration_rad_s2",
     )
+
+
+# ---------------------------------------------------------------------------- the study
+def test_docs_quote_the_kept_robust_preload_study():
+    """docs/design.md's block is the rendering of the kept docs/robust_preload.json, and the
+    kept study says what the docs claim: every robust preload within 1 % on its interval."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("rp", root / "optimize" / "robust_preload.py")
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    kept = json.loads((root / "docs" / "robust_preload.json").read_text())
+    text = (root / "docs" / "design.md").read_text()
+    assert m.quoted(text, kept) == text, "run python optimize/robust_preload.py --keep"
+    assert kept["check_samples"] >= 10_000 and kept["check_seed"] != kept["sizing_seed"]
+    assert all(r["robust_slip"]["low"] <= 0.01 for r in kept["rows"])
+    assert D.upper_rank(20000, 0.99, 0.95) == 19824  # the docs' rank of the default
