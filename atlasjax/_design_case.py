@@ -91,6 +91,7 @@ def spec_from_config(config: Config, *, samples=None, seed=None) -> DesignSpec:
         confidence=conf,
         motor_torque_max=req.motor_torque_max_n_m,
         motor_speed_max=req.motor_speed_max_rad_s,
+        vibration_peak_max=req.vibration_peak_max_m,
         wheel_types=tuple(dict.fromkeys(ch.wheel_types)),
         wheel_counts=tuple(dict.fromkeys(ch.wheel_counts)),
         rank_by=ch.rank_by,
@@ -118,6 +119,13 @@ def _refusal(result: dict, spec: DesignSpec) -> ConfigError:
                 f"{c['label']}: needs {c['motor_torque_n_m']:.4g} N m per wheel, beyond "
                 f"[spec.requirements] `motor_torque_max_n_m` = {spec.motor_torque_max:g} "
                 "(lower [spec.motion] `acceleration_rad_s2`, or a stronger motor)"
+            )
+        elif c["reason"] == "vibration":
+            lines.append(
+                f"{c['label']}: its worst-phase vibration peak {c['vibration_peak_m']:.4g} m "
+                f"exceeds [spec.requirements] `vibration_peak_max_m` = "
+                f"{spec.vibration_peak_max:g} (lower [spec.motion] `speed_rad_s`, or stiffer "
+                "or damped contacts in [platform])"
             )
         elif c["reason"] == "speed":
             lines.append(
@@ -224,6 +232,7 @@ def summary_dict(config: Config, spec: DesignSpec, result: dict, tol) -> dict:
             "confidence": spec.confidence,
             "motor_torque_max_n_m": spec.motor_torque_max,
             "motor_speed_max_rad_s": spec.motor_speed_max,
+            "vibration_peak_max_m": spec.vibration_peak_max,
             "wheel_types": list(spec.wheel_types),
             "wheel_counts": list(spec.wheel_counts),
             "rank_by": spec.rank_by,

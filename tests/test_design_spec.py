@@ -399,3 +399,16 @@ def test_docs_quote_the_kept_robust_preload_study():
     assert kept["check_samples"] >= 10_000 and kept["check_seed"] != kept["sizing_seed"]
     assert all(r["robust_slip"]["low"] <= 0.01 for r in kept["rows"])
     assert D.upper_rank(20000, 0.99, 0.95) == 19824  # the docs' rank of the default
+
+
+@pytest.mark.slow
+def test_vibration_requirement_refuses_and_names_the_key():
+    """A vibration limit below what the design reaches is refused, naming the key."""
+    small = {
+        "spec.sizing": {"samples": 400, "verify_samples": 400, "chunk_size": 400},
+        "spec.choices": {"wheel_counts": [3]},
+    }
+    _spec_error(
+        {**small, "spec.requirements": {"vibration_peak_max_m": 1e-9}},
+        r"vibration_peak_max_m` = 1e-09",
+    )

@@ -680,6 +680,10 @@ class SpecRequirementsTable(Table):
         "the motor's largest wheel torque (none: not checked)", "none")
     motor_speed_max_rad_s: Number("pos") = key(
         "the motor's largest wheel speed (none: not checked)", "none")
+    vibration_peak_max_m: Number("pos") = key(
+        "largest worst-phase steady-state sphere-centre displacement of the nominal design at "
+        "the envelope's speeds (docs/model.md F22; none: not checked; a compile per candidate)",
+        "none")
 
 
 class SpecChoicesTable(Table):

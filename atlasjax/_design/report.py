@@ -49,6 +49,11 @@ def report_markdown(summary: dict) -> str:
             if sp["motor_speed_max_rad_s"] is not None
             else ""
         )
+        + (
+            f"; worst-phase vibration peak ≤ {_g(sp['vibration_peak_max_m'])} m"
+            if sp.get("vibration_peak_max_m") is not None
+            else ""
+        )
         + ".",
         "- Workshop tolerances (`[montecarlo.parameters]`): "
         + ", ".join(f"`{k}`" for k in sp["tolerances"])
@@ -88,6 +93,11 @@ def report_markdown(summary: dict) -> str:
         )
         + ".",
     ]
+    if "vibration_peak_m" in chosen:
+        L.append(
+            "- **Vibration**: the design's worst-phase steady-state peak at the envelope's "
+            f"speeds is {_g(chosen['vibration_peak_m'])} m (nominal part)."
+        )
     v = ver["slip"]
     if v["high"] <= t:
         verdict = (
@@ -137,7 +147,12 @@ def report_markdown(summary: dict) -> str:
     for c in cands:
         v = c.get("verification", {}).get("slip")
         pslip = "-" if v is None else f"{_pct(v['share'])} [{_pct(v['low'])}, {_pct(v['high'])}]"
-        why = {"preload": "no preload holds", "torque": "motor torque", "speed": "motor speed"}
+        why = {
+            "preload": "no preload holds",
+            "torque": "motor torque",
+            "speed": "motor speed",
+            "vibration": "vibration peak",
+        }
         L.append(
             f"| {c['label']} | {_g(c['latitude_deg'])}° | {_g(c.get('preload_n'), 6)} | "
             f"{_g(c.get('motor_torque_n_m'), 6)} | {_g(c.get('wheel_speed_rad_s'), 5)} | "

@@ -25,9 +25,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._dynamics import preload_response
-from .._kinematics import jacobian
+from .._kinematics import inverse_kinematics, jacobian
 from .._montecarlo.model import UncertaintyModel
 from .._params import PlatformParams, make_params
+from .._steady_state import worst_phase_vibration
 from .._wheel_shape import WheelShape
 from . import sizing
 from .envelope import (
@@ -49,6 +50,9 @@ class DesignSpec:
       range.
     - `slip_probability_max` t ∈ (0, 1); `confidence` of the sizing bounds.
     - `motor_torque_max` [N m], `motor_speed_max` [rad/s]: None when not known.
+    - `vibration_peak_max` [m]: the largest worst-phase steady-state sphere-centre
+      displacement (`worst_phase_vibration`) of the nominal design at the envelope's speeds;
+      None: not checked.
     - `wheel_types` (keys of `WHEEL_TYPES`), `wheel_counts` (≥ 3), `rank_by`
       ("preload" or "torque").
     - `samples`, `seed`: the sizing sample; `verify_samples`, `verify_seed`: the
@@ -62,6 +66,7 @@ class DesignSpec:
     confidence: float = 0.95
     motor_torque_max: float | None = None
     motor_speed_max: float | None = None
+    vibration_peak_max: float | None = None
     wheel_types: tuple[str, ...] = ("standard", "mecanum")
     wheel_counts: tuple[int, ...] = (3, 4)
     rank_by: str = "preload"
@@ -262,8 +267,38 @@ def run_design(
         )
 
     cands.sort(key=rank)
+    if spec.vibration_peak_max is not None:
+        # the vibration check costs a compile per wheel count: candidates in rank order,
+        # until one meets it
+        for c in cands:
+            if not c["feasible"]:
+                continue
+            if progress:
+                progress(f"vibration of {c['label']}")
+            p = design_params(params[c["label"]], c["preload_n"])
+            c["vibration_peak_m"] = vibration_peak(p, spec.envelope)
+            if c["vibration_peak_m"] > spec.vibration_peak_max:
+                c.update(feasible=False, reason="vibration")
+            else:
+                break
+        cands.sort(key=rank)
     chosen = cands[0] if cands and cands[0]["feasible"] else None
     return {"candidates": cands, "chosen": chosen, "params": params}
+
+
+def vibration_peak(params: PlatformParams, env: Envelope) -> float:
+    """The largest worst-phase steady-state sphere-centre displacement [m] over the
+    envelope's distinct non-zero speeds Ω (`worst_phase_vibration`, docs/model.md F22: the
+    maximum over every initial roller phase, at the wheel speeds of eq. 2.118)."""
+    om = np.unique(np.round(np.asarray(env.omega), 12), axis=0)
+    om = om[np.linalg.norm(om, axis=1) > 0]
+    peaks = [
+        float(
+            worst_phase_vibration(params, inverse_kinematics(params.layout, jnp.asarray(w))).peak_m
+        )
+        for w in om
+    ]
+    return max(peaks, default=0.0)
 
 
 def design_params(nominal: PlatformParams, preload: float) -> PlatformParams:
