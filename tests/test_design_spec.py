@@ -286,8 +286,9 @@ def test_design_toml_is_a_config_every_command_builds(sheet):
     )
     v = chosen["verification"]["slip"]
     lo, hi = D.clopper_pearson(int(slips.sum()), n)
-    assert v["low"] <= slips.mean() <= v["high"] or lo <= v["share"] <= hi
-    assert slips.mean() <= 0.01 or lo <= 0.01
+    assert v["low"] <= slips.mean() <= v["high"]  # reproduces the sheet's P(slip)
+    assert lo <= 0.01 and v["low"] <= 0.01  # and meets the requirement within its interval
+    assert hi > 0
 
 
 @pytest.mark.slow
