@@ -75,6 +75,25 @@ def test_closed_form_layouts_are_isotropic(wheel, n):
     )
 
 
+@pytest.mark.parametrize("wheel", ["standard", "mecanum"])
+def test_closed_form_latitude_is_the_optimum_of_the_isotropy_term(wheel):
+    """The optimiser's `isotropy` term (the Frobenius condition number of J⁻¹ against its
+    isotropic value) is stationary at the closed-form latitude and larger on either side:
+    the optimiser run per candidate would end where the closed form starts."""
+    alpha = math.radians(D.WHEEL_TYPES[wheel])
+
+    def kappa(lat):
+        az = jnp.arange(4, dtype=float) * (jnp.pi / 2)
+        lay = aj.Layout.from_angles(az, jnp.full(4, lat), jnp.zeros(4), roller_angles=alpha)
+        m = aj.inverse_jacobian(lay)
+        return jnp.linalg.norm(m) * jnp.linalg.norm(jnp.linalg.pinv(m)) / 3.0
+
+    lat0 = D.isotropic_latitude(D.WHEEL_TYPES[wheel])
+    assert float(kappa(lat0)) == pytest.approx(1.0, abs=1e-12)
+    assert abs(float(jax.grad(kappa)(lat0))) < 1e-7
+    assert kappa(lat0 - 0.05) > 1.0 + 1e-4 and kappa(lat0 + 0.05) > 1.0 + 1e-4
+
+
 # ---------------------------------------------------------------------------- sizing
 def _platform(wheel="standard", n=3, **kw):
     lay = D.isotropic_layout(n, wheel, sphere_radius=1.22, wheel_radius=0.0758)

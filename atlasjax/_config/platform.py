@@ -333,7 +333,7 @@ class Config:
     def echo(self) -> dict:
         """The parameters actually used, complete and reloadable (see `dumps_toml`)."""
         out = config_to_dict(self.params, self.drive, self.run, title=self.title)
-        for k in ("optimize", "montecarlo", "robust"):
+        for k in ("optimize", "montecarlo", "robust", "spec"):
             if k in self.tables:
                 out[k] = copy.deepcopy(self.tables[k])
         return out
