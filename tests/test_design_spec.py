@@ -432,3 +432,29 @@ def test_vibration_requirement_refuses_and_names_the_key():
         {**small, "spec.requirements": {"vibration_peak_max_m": 1e-9}},
         r"vibration_peak_max_m` = 1e-09",
     )
+
+
+def test_cli_design_writes_the_sheet_and_refuses_bad_specs(tmp_path):
+    """`atlasjax design --config F --json` prints the summary and writes the sheet; a bad
+    specification exits 2 with the key in the message."""
+    import contextlib
+    import io
+    import json
+
+    from atlasjax.cli import main
+
+    f = tmp_path / "spec.toml"
+    text = SMALL_SPEC.replace("samples = 4000", "samples = 400").replace(
+        "wheel_counts = [3, 4]", "wheel_counts = [3]"
+    )
+    f.write_text(text)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["design", "--config", str(f), "--out", str(tmp_path / "o"), "--json"])
+    assert rc == 0, err.getvalue()
+    s = json.loads(out.getvalue())
+    assert s["chosen"] == "3 standard wheels" and (tmp_path / "o" / "design.toml").exists()
+    f.write_text(text.replace("[spec.sizing]", "[spec.sizing]\nseed = 1"))
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["design", "--config", str(f), "--out", str(tmp_path / "o2")])
+    assert rc == 2 and "`verify_seed` must differ" in err.getvalue()

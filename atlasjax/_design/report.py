@@ -66,7 +66,9 @@ def report_markdown(summary: dict) -> str:
         "",
         f"**{chosen['label']}**, equally spaced at latitude {_g(chosen['latitude_deg'])}° "
         f"(the isotropic layout: condition number of J {_g(chosen['condition_number'], 6)}), "
-        f"ranked first by {sp['rank_by']} among the candidates that meet every requirement.",
+        f"ranked first by {sp['rank_by']} among the candidates that meet every requirement. "
+        "The layout is closed-form (the optimum of the optimiser's isotropy term for equally "
+        "spaced wheels; docs/design.md), not an optimiser run.",
         "",
         f"- **Preload**: {_g(chosen['preload_n'], 6)} N along "
         f"({', '.join(_g(x, 3) for x in chosen['preload_direction'])}). It is the "
@@ -77,7 +79,8 @@ def report_markdown(summary: dict) -> str:
         f"- **Motor torque**: {_g(chosen['motor_torque_n_m'], 6)} N m per wheel at that "
         "preload, the same order statistic of the parts' largest wheel torques over the "
         f"envelope; **wheel speed** {_g(chosen['wheel_speed_rad_s'], 6)} rad/s.",
-        f"- On the sizing parts {_share(sz['slip'])} slip.",
+        f"- On the sizing parts {_share(sz['slip'])} slip (optimistic: the preload was "
+        "chosen on them; the independent check below is the honest measure).",
         f"- **Independent check** ({ver['samples']} parts, seed {ver['seed']}): "
         f"{_share(ver['slip'])} slip; {_share(ver['torque_exceeded'])} need more than the "
         "design torque"
