@@ -71,8 +71,8 @@ def report_markdown(summary: dict) -> str:
         "spaced wheels; docs/design.md), not an optimiser run.",
         "",
         f"- **Preload**: {_g(chosen['preload_n'], 6)} N along "
-        f"({', '.join(_g(x, 3) for x in chosen['preload_direction'])}). It is the "
-        f"{sz['rank']}-th smallest critical preload of {sz['samples']} parts (seed "
+        f"({', '.join(_g(x if abs(x) > 1e-12 else 0.0, 3) for x in chosen['preload_direction'])})"
+        f". It is the critical preload of rank {sz['rank']} among {sz['samples']} parts (seed "
         f"{sz['seed']}), the distribution-free {conf:.0%} upper bound on their "
         f"{sz['quantile_level']:.4g}-quantile (the empirical quantile is "
         f"{_g(chosen['critical_preload_n']['quantile_estimate'], 6)} N).",
@@ -110,9 +110,9 @@ def report_markdown(summary: dict) -> str:
     elif v["low"] <= t:
         verdict = (
             f"The check's estimate {_pct(v['share'])} is "
-            f"{'below' if v['share'] <= t else 'above'} the required {_pct(t)} and its "
-            "interval contains it: the check agrees with the sizing, whose order statistic "
-            f"carries the {conf:.0%} confidence."
+            f"{'below' if v['share'] <= t else 'above'} the required {_pct(t)}, and its "
+            f"interval reaches {_pct(t)}: the check agrees with the sizing, whose order "
+            f"statistic carries the {conf:.0%} confidence."
         )
     else:
         verdict = (
