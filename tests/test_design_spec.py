@@ -373,8 +373,7 @@ def _spec_error(extra: dict, match: str):
         ),
         (
             {"spec.choices": {"wheel_types": ["omni"]}},
-            r"\[spec.choices.wheel_types 1\]|"
-            r"`wheel_types",
+            r"\[spec.choices\] `wheel_types 1` must be one of 'standard', 'mecanum', got 'omni'",
         ),
         ({"spec.choices": {"wheel_counts": [2]}}, r"`wheel_counts.*at least 3"),
         ({"spec.sizing": {"samples": 200}}, r"\[spec.sizing\] `samples` = 200.*at least 299"),
