@@ -38,6 +38,12 @@ SHEET_RUN = {"t_end_s": 1.0, "dt_s": 1.0e-3, "substeps": 10, "smooth_p": 16.0}
 SHEET_MONTECARLO = {"samples": 256, "seed": 2, "chunk_size": 64, "simulate": True}
 
 
+#: The most parts a sizing or check sample may have (10⁸ parts take hours on a CPU).
+MAX_SAMPLES = 10**8
+#: The most memory one chunk of parts may take.
+MAX_CHUNK_BYTES = 4e9
+
+
 def default_design_config() -> Config:
     """The built-in specification (`presets/design.toml`), resolved."""
     return resolve(default_design_dict(), source="design")
@@ -61,6 +67,11 @@ def spec_from_config(config: Config, *, samples=None, seed=None) -> DesignSpec:
     sd = sz.seed if seed is None else seed
     if n < 1:
         raise ConfigError(f"`--samples` must be >= 1, got {n}.")
+    for key, v in (("samples", n), ("verify_samples", sz.verify_samples)):
+        if v > MAX_SAMPLES:
+            raise ConfigError(
+                f"[spec.sizing] `{key}` = {v} is out of reach (at most {MAX_SAMPLES:.0e} parts)."
+            )
     t, conf = req.slip_probability_max, req.confidence
     if upper_rank(n, 1.0 - t, conf) is None:
         raise ConfigError(
@@ -75,7 +86,9 @@ def spec_from_config(config: Config, *, samples=None, seed=None) -> DesignSpec:
             "must use parts the sizing has not seen."
         )
     if m.direction_list is not None:
-        d = np.asarray(m.direction_list, dtype=float)
+        d = np.asarray(m.direction_list, dtype=float).reshape(-1, 3)
+        if d.shape[0] == 0:
+            raise ConfigError("[spec.motion] `direction_list` must not be empty.")
         if np.any(np.linalg.norm(d, axis=1) == 0):
             raise ConfigError("[spec.motion] `direction_list` has a zero vector.")
     else:
@@ -83,6 +96,14 @@ def spec_from_config(config: Config, *, samples=None, seed=None) -> DesignSpec:
     if not ch.wheel_types or not ch.wheel_counts:
         raise ConfigError("[spec.choices] `wheel_types` and `wheel_counts` must not be empty.")
     env = motion_envelope(m.speed_rad_s, m.acceleration_rad_s2, d, s.payload.com_offset_max_m)
+    # the resistances per unit normal force are (parts, cases, wheels, 3) per chunk
+    mem = 8.0 * 4 * min(sz.chunk_size, n) * env.num_cases * max(ch.wheel_counts) * 3
+    if mem > MAX_CHUNK_BYTES:
+        raise ConfigError(
+            f"[spec.sizing] `chunk_size` = {sz.chunk_size} needs about {mem / 1e9:.3g} GB per "
+            f"chunk for {env.num_cases} load cases (at most {MAX_CHUNK_BYTES / 1e9:g} GB); "
+            "lower it."
+        )
     return DesignSpec(
         envelope=env,
         payload_mass=s.payload.mass_kg,

@@ -457,3 +457,28 @@ def test_cli_design_writes_the_sheet_and_refuses_bad_specs(tmp_path):
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         rc = main(["design", "--config", str(f), "--out", str(tmp_path / "o2")])
     assert rc == 2 and "`verify_seed` must differ" in err.getvalue()
+
+
+@pytest.mark.parametrize(
+    "table", ["spec.payload", "spec.motion", "spec.requirements", "spec.choices", "spec.sizing"]
+)
+def test_every_spec_key_with_a_wrong_value_is_a_config_error_or_valid(table):
+    """Each `[spec.*]` key set to each wrong value (and the wrong values of
+    tests/test_config.py): building the study's `DesignSpec` succeeds or raises
+    `ConfigError`, never another exception."""
+    import contextlib
+
+    from atlasjax._config import schema
+
+    failures = []
+    wrong = [-1.0, "x", [1.0, 2.0], 1e300, 0, True, [[1.0]], 0.5, [], ["standard", 3]]
+    for key in schema.TABLES[table].model_fields:
+        for value in wrong:
+            cfg = tomllib.loads(SMALL_SPEC)
+            cfg.setdefault("spec", {}).setdefault(table.split(".")[1], {})[key] = value
+            try:
+                with contextlib.suppress(ConfigError):
+                    D.spec_from_config(aj.config.resolve(cfg))
+            except Exception as e:  # noqa: BLE001 (the point of the test)
+                failures.append(f"[{table}] {key} = {value!r}: {type(e).__name__}: {e}")
+    assert not failures, "\n".join(failures)

@@ -181,6 +181,7 @@ def chunked(fn, samples: int, chunk: int, *args) -> tuple[np.ndarray, ...]:
     """`fn(*args, indices)` over 0…samples−1 in chunks of `chunk` (the last one padded, so
     every chunk has one shape and compiles once); outputs concatenated on the host."""
     outs = []
+    chunk = max(1, min(chunk, samples))
     for start in range(0, samples, chunk):
         idx = jnp.arange(start, start + chunk)
         r = fn(*args, idx)
