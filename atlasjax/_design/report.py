@@ -83,7 +83,9 @@ def report_markdown(summary: dict) -> str:
         "chosen on them; the independent check below is the honest measure).",
         f"- **Independent check** ({ver['samples']} parts, seed {ver['seed']}): "
         f"{_share(ver['slip'])} slip; {_share(ver['torque_exceeded'])} need more than the "
-        "design torque"
+        "design torque; "
+        f"{_share(ver['slip_or_torque_exceeded'])} do either (each requirement is sized at "
+        "its own probability)"
         + (
             f"; {_share(ver['torque_over_motor_limit'])} more than the motor's limit"
             if "torque_over_motor_limit" in ver

@@ -205,6 +205,7 @@ def size_candidate(nominal: PlatformParams, spreads, spec: DesignSpec, label: st
     ver = {"samples": nv, "seed": spec.verify_seed, "confidence": spec.confidence}
     ver["slip"] = share(Pv > P_design, spec.confidence)
     ver["torque_exceeded"] = share(Tv > T_design, spec.confidence)
+    ver["slip_or_torque_exceeded"] = share((Pv > P_design) | (Tv > T_design), spec.confidence)
     fails = Pv > P_design
     if spec.motor_torque_max is not None:
         ver["torque_over_motor_limit"] = share(Tv > spec.motor_torque_max, spec.confidence)
