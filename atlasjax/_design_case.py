@@ -121,6 +121,7 @@ def spec_from_config(config: Config, *, samples=None, seed=None) -> DesignSpec:
         verify_samples=sz.verify_samples,
         verify_seed=sz.verify_seed,
         chunk_size=sz.chunk_size,
+        vibration_ripple=sz.vibration_ripple,
     )
 
 
@@ -257,6 +258,7 @@ def summary_dict(config: Config, spec: DesignSpec, result: dict, tol) -> dict:
             "wheel_types": list(spec.wheel_types),
             "wheel_counts": list(spec.wheel_counts),
             "rank_by": spec.rank_by,
+            "vibration_ripple": spec.vibration_ripple,
             "tolerances": {k: v.given() for k, v in tol.parameters.items()},
             "sphere_radius_m": float(config.params.layout.sphere_radius),
             "wheel_radius_m": float(config.params.layout.wheel_radii[0]),

@@ -482,3 +482,39 @@ def test_every_spec_key_with_a_wrong_value_is_a_config_error_or_valid(table):
             except Exception as e:  # noqa: BLE001 (the point of the test)
                 failures.append(f"[{table}] {key} = {value!r}: {type(e).__name__}: {e}")
     assert not failures, "\n".join(failures)
+
+
+def test_a_normal_force_drop_proportional_to_the_preload_response_shifts_p_star_exactly():
+    """With the drop r = δ n_c (per wheel) the friction capacity is that of a preload δ
+    lower, so the nominal part's P* grows by exactly δ, and every part's by about δ
+    (resistances keep the static N)."""
+    p = _platform("standard", 3, rolling_arm=0.0, spin_lever=0.0)
+    env = D.motion_envelope(2.0, 8.0, D.cube_directions(6))
+    u = D.preload_direction(p.layout)
+    model = _model(p)
+    key, idx = jax.random.PRNGKey(5), jnp.arange(32)
+    P0 = np.asarray(D.sample_critical_preloads(model, env, u, key, idx))
+    nc = D.part_loads(p, env, u).nc
+    delta = 12.5
+    P1 = np.asarray(D.sample_critical_preloads(model, env, u, key, idx, ripple=delta * nc))
+    # the parts' own n_c differ from the nominal's (placement errors): δ to first order
+    assert np.all(P0 > 0)
+    np.testing.assert_allclose(P1 - P0, delta, rtol=5e-2)
+    loads = D.part_loads(p, env, u, delta * nc)
+    P_nom1 = float(D.critical_preload(p, loads))
+    P_nom0 = float(D.critical_preload(p, D.part_loads(p, env, u)))
+    assert P_nom1 - P_nom0 == pytest.approx(delta, rel=1e-10)
+
+
+@pytest.mark.slow
+def test_vibration_ripple_raises_the_preload_and_is_reported(tmp_path):
+    """`[spec.sizing] vibration_ripple = true`: each wheel's worst-phase normal-force drop
+    (F22) enters the slip test; the design preload grows and the sheet says so."""
+    text = SMALL_SPEC.replace("wheel_counts = [3, 4]", "wheel_counts = [3]")
+    off = D.run_design_case(aj.config.resolve(tomllib.loads(text)), tmp_path / "off")
+    on_text = text.replace("[spec.sizing]", "[spec.sizing]\nvibration_ripple = true")
+    on = D.run_design_case(aj.config.resolve(tomllib.loads(on_text)), tmp_path / "on")
+    c0, c1 = off["candidates"][0], on["candidates"][0]
+    assert c1["preload_n"] > c0["preload_n"]
+    assert all(r >= 0 for r in c1["normal_force_ripple_n"]) and max(c1["normal_force_ripple_n"]) > 0
+    assert "Roller-gap ripple" in (tmp_path / "on" / "report.md").read_text()

@@ -707,6 +707,10 @@ class SpecSizingTable(Table):
         "parts of the independent check of the chosen design", value=10000)
     verify_seed: Int() = key("seed of the independent check (differs from `seed`)", value=1)
     chunk_size: Int("ge1") = key("parts evaluated at once (memory)", value=1024)
+    vibration_ripple: Bool = key(
+        "the slip test also survives each wheel's worst-phase normal-force drop of the "
+        "nominal design at the envelope's speeds (docs/model.md F22; a compile per "
+        "candidate)", value=False)
 
 
 class SpecStudy(Table):

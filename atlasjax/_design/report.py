@@ -98,6 +98,12 @@ def report_markdown(summary: dict) -> str:
         )
         + ".",
     ]
+    if "normal_force_ripple_n" in chosen:
+        L.append(
+            "- **Roller-gap ripple**: the slip test also survives each wheel's worst-phase "
+            "normal-force drop of the nominal design at the envelope's speeds, "
+            f"{', '.join(_g(x) for x in chosen['normal_force_ripple_n'])} N."
+        )
     if "vibration_peak_m" in chosen:
         L.append(
             "- **Vibration**: the design's worst-phase steady-state peak at the envelope's "

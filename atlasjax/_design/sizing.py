@@ -57,7 +57,9 @@ class PartLoads(eqx.Module):
     """What one part needs over the envelope, affine in the preload P [N]:
     λ = `c` + P `d` (cases, wheels) without the centre-of-mass term, `e` (wheels) its
     largest magnitude, N = `Ng` + P `nc` (wheels), and the wheel speeds `w` and
-    accelerations `w_dot` (cases, wheels) [rad/s, rad/s²]."""
+    accelerations `w_dot` (cases, wheels) [rad/s, rad/s²]; `ripple` (wheels) [N]: a
+    normal-force drop the friction must survive on top (the roller gaps' vibration, 0 when
+    not included; the resistances keep the static N, which is conservative)."""
 
     c: Array
     d: Array
@@ -66,6 +68,7 @@ class PartLoads(eqx.Module):
     nc: Array
     w: Array
     w_dot: Array
+    ripple: Array
 
 
 def unit_resistances(params: PlatformParams, Omega) -> Array:
@@ -75,9 +78,10 @@ def unit_resistances(params: PlatformParams, Omega) -> Array:
     return jax.vmap(lambda e: resisting_torque(params, Omega, e))(jnp.eye(n, dtype=Omega.dtype))
 
 
-def part_loads(params: PlatformParams, env: Envelope, direction) -> PartLoads:
+def part_loads(params: PlatformParams, env: Envelope, direction, ripple=None) -> PartLoads:
     """The affine loads of one part (module docstring); `direction` is the unit preload
-    direction û (fixed by the mechanism, not by the part)."""
+    direction û (fixed by the mechanism, not by the part); `ripple` (wheels) [N] the
+    normal-force drop to survive (default none)."""
     lay = params.layout
     zero = jnp.zeros(3, dtype=direction.dtype)
     p0 = eqx.tree_at(lambda p: (p.preload, p.com_offset), params, (direction, zero))
@@ -96,13 +100,14 @@ def part_loads(params: PlatformParams, env: Envelope, direction) -> PartLoads:
     ratio = lay.sphere_radius / lay.wheel_radii
     w = (env.omega @ A.T) * ratio
     w_dot = (env.omega_dot @ A.T) * ratio
-    return PartLoads(c, d, e, Ng, nc, w, w_dot)
+    ripple = jnp.zeros_like(Ng) if ripple is None else jnp.broadcast_to(ripple, Ng.shape)
+    return PartLoads(c, d, e, Ng, nc, w, w_dot, ripple)
 
 
 def critical_preload(params: PlatformParams, loads: PartLoads) -> Array:
     """P* [N]: the smallest preload ≥ 0 holding every contact in every case (+∞ if none)."""
     s = params.friction * jnp.sin(params.layout.roller_angles)
-    a, b = s * loads.Ng, s * loads.nc
+    a, b = s * (loads.Ng - loads.ripple), s * loads.nc
     coef = jnp.concatenate([b - loads.d, b + loads.d])
     rhs = jnp.concatenate([loads.c + loads.e - a, -loads.c + loads.e - a])
     tiny = 1e-12 * (jnp.max(jnp.abs(b)) + jnp.max(jnp.abs(loads.d)))
@@ -150,12 +155,12 @@ def _part(model, key, i):
 
 
 @eqx.filter_jit
-def sample_critical_preloads(model, env, direction, key, indices):
-    """P* of the parts `indices` of `model` (vmapped)."""
+def sample_critical_preloads(model, env, direction, key, indices, ripple=None):
+    """P* of the parts `indices` of `model` (vmapped); `ripple` as in `part_loads`."""
 
     def one(i):
         p = _part(model, key, i)
-        return critical_preload(p, part_loads(p, env, direction))
+        return critical_preload(p, part_loads(p, env, direction, ripple))
 
     return jax.vmap(one)(indices)
 
@@ -177,14 +182,15 @@ def sample_direct_slip(model, env, direction, preload, key, indices):
     return jax.vmap(lambda i: direct_slip(_part(model, key, i), env, direction, preload))(indices)
 
 
-def chunked(fn, samples: int, chunk: int, *args) -> tuple[np.ndarray, ...]:
-    """`fn(*args, indices)` over 0…samples−1 in chunks of `chunk` (the last one padded, so
-    every chunk has one shape and compiles once); outputs concatenated on the host."""
+def chunked(fn, samples: int, chunk: int, *args, **kwargs) -> tuple[np.ndarray, ...]:
+    """`fn(*args, indices, **kwargs)` over 0…samples−1 in chunks of `chunk` (the last one
+    padded, so every chunk has one shape and compiles once); outputs concatenated on the
+    host."""
     outs = []
     chunk = max(1, min(chunk, samples))
     for start in range(0, samples, chunk):
         idx = jnp.arange(start, start + chunk)
-        r = fn(*args, idx)
+        r = fn(*args, idx, **kwargs)
         r = r if isinstance(r, tuple) else (r,)
         m = min(chunk, samples - start)
         outs.append([np.asarray(x)[:m] for x in r])

@@ -53,6 +53,8 @@ class DesignSpec:
     - `vibration_peak_max` [m]: the largest worst-phase steady-state sphere-centre
       displacement (`worst_phase_vibration`) of the nominal design at the envelope's speeds;
       None: not checked.
+    - `vibration_ripple`: the slip test also survives the nominal design's worst-phase
+      normal-force drop per wheel at the envelope's speeds (`normal_force_ripple`).
     - `wheel_types` (keys of `WHEEL_TYPES`), `wheel_counts` (≥ 3), `rank_by`
       ("preload" or "torque").
     - `samples`, `seed`: the sizing sample; `verify_samples`, `verify_seed`: the
@@ -67,6 +69,7 @@ class DesignSpec:
     motor_torque_max: float | None = None
     motor_speed_max: float | None = None
     vibration_peak_max: float | None = None
+    vibration_ripple: bool = False
     wheel_types: tuple[str, ...] = ("standard", "mecanum")
     wheel_counts: tuple[int, ...] = (3, 4)
     rank_by: str = "preload"
@@ -155,10 +158,12 @@ def size_candidate(nominal: PlatformParams, spreads, spec: DesignSpec, label: st
     n, k = spec.samples, upper_rank(spec.samples, q, spec.confidence)
     key, vkey = jax.random.PRNGKey(spec.seed), jax.random.PRNGKey(spec.verify_seed)
     ch = spec.chunk_size
-    (P,) = sizing.chunked(sizing.sample_critical_preloads, n, ch, model, env, u, key)
+    ripple = normal_force_ripple(nominal, env) if spec.vibration_ripple else None
+    rk = {} if ripple is None else {"ripple": jnp.asarray(ripple)}
+    (P,) = sizing.chunked(sizing.sample_critical_preloads, n, ch, model, env, u, key, **rk)
     bound = quantile_bound(P, q, spec.confidence)
     P_design = bound["upper"]
-    loads0 = sizing.part_loads(nominal, env, u)
+    loads0 = sizing.part_loads(nominal, env, u, rk.get("ripple"))
     P_nom = float(sizing.critical_preload(nominal, loads0))
     out = {
         "label": label,
@@ -185,6 +190,8 @@ def size_candidate(nominal: PlatformParams, spreads, spec: DesignSpec, label: st
         },
     }
     out["nominal"] = {"preload_n": _f(P_nom)}
+    if ripple is not None:
+        out["normal_force_ripple_n"] = np.asarray(ripple).tolist()
     if math.isfinite(P_nom):
         T0, W0 = sizing.torque_and_speed(nominal, loads0, P_nom)
         out["nominal"].update(motor_torque_n_m=float(T0), wheel_speed_rad_s=float(W0))
@@ -200,7 +207,7 @@ def size_candidate(nominal: PlatformParams, spreads, spec: DesignSpec, label: st
     out["sizing"]["torque_exceeded"] = share(T > T_design, spec.confidence)
     # the independent check: another seed, the design and the nominal design on it
     nv = spec.verify_samples
-    (Pv,) = sizing.chunked(sizing.sample_critical_preloads, nv, ch, model, env, u, vkey)
+    (Pv,) = sizing.chunked(sizing.sample_critical_preloads, nv, ch, model, env, u, vkey, **rk)
     Tv, Wv = sizing.chunked(sizing.sample_torques, nv, ch, model, env, u, P_design, vkey)
     ver = {"samples": nv, "seed": spec.verify_seed, "confidence": spec.confidence}
     ver["slip"] = share(Pv > P_design, spec.confidence)
@@ -287,12 +294,33 @@ def run_design(
     return {"candidates": cands, "chosen": chosen, "params": params}
 
 
+def _speeds(env: Envelope) -> np.ndarray:
+    om = np.unique(np.round(np.asarray(env.omega), 12), axis=0)
+    return om[np.linalg.norm(om, axis=1) > 0]
+
+
+def normal_force_ripple(params: PlatformParams, env: Envelope) -> np.ndarray:
+    """(wheels,) [N]: the largest drop of each wheel's normal force below its static value
+    over every initial roller phase (`worst_phase_vibration`'s
+    `min_normal_force_change_n`, docs/model.md F22), over the envelope's distinct non-zero
+    speeds; 0 when the envelope has none. The vibration model is linear, so the drop does
+    not depend on the preload."""
+    drops = [
+        -np.asarray(
+            worst_phase_vibration(
+                params, inverse_kinematics(params.layout, jnp.asarray(w))
+            ).min_normal_force_change_n
+        )
+        for w in _speeds(env)
+    ]
+    return np.maximum(np.max(drops, axis=0), 0.0) if drops else np.zeros(params.num_wheels)
+
+
 def vibration_peak(params: PlatformParams, env: Envelope) -> float:
     """The largest worst-phase steady-state sphere-centre displacement [m] over the
     envelope's distinct non-zero speeds Ω (`worst_phase_vibration`, docs/model.md F22: the
     maximum over every initial roller phase, at the wheel speeds of eq. 2.118)."""
-    om = np.unique(np.round(np.asarray(env.omega), 12), axis=0)
-    om = om[np.linalg.norm(om, axis=1) > 0]
+    om = _speeds(env)
     peaks = [
         float(
             worst_phase_vibration(params, inverse_kinematics(params.layout, jnp.asarray(w))).peak_m
