@@ -34,34 +34,51 @@ ROOT = Path(__file__).resolve().parents[1]
 KEPT = ROOT / "benchmarks" / "optimize_methods.json"
 QUOTED_IN = ROOT / "optimize" / "README.md"
 BEGIN, END = "<!-- methods:begin -->", "<!-- methods:end -->"
-#: (label, [optimize.optimizer] keys over the flagship's); the first is the default
+#: The flagship's settings before the worst-phase objective (optimize/README.md): the
+#: short-run vibration metric on yaw and roll, a rewarded slip margin, 150 Adam steps. Its
+#: loss is of another objective; the time-to-converged row compares its wall time.
+FORMER_DEFAULT = {
+    "duty_cycle": {"vibration_omegas_rad_s": [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], "check_phases": 0},
+    "objective": {
+        "isotropy": 1.0, "xi": 1.0, "vibration": 1.0, "slip_margin": 0.25, "preload": 0.0,
+        "normalise": True, "options": {"xi": {"mode": "worst", "temperature": 0.02}},
+    },
+    "optimizer": {"method": "adam", "steps": 150, "num_starts": 1},
+}
+#: (label, [optimize.optimizer] keys over the flagship's, other [optimize] tables); the
+#: first is the default, the second the former default
 CASES = [
-    ("default: adam, cap 2500", {}),
-    ("adam, 150 steps (the former default)", {"steps": 150}),
-    ("lbfgs, cap 300", {"method": "lbfgs", "steps": 300}),
-    (
-        "adam+lbfgs, 50 Adam steps, cap 300",
-        {"method": "adam+lbfgs", "adam_steps": 50, "steps": 300},
-    ),
-    (
-        "adam+lbfgs, 100 Adam steps, cap 300",
-        {"method": "adam+lbfgs", "adam_steps": 100, "steps": 300},
-    ),
+    ("default: lbfgs, 4 starts, cap 300", {}, {}),
+    ("former default: adam 150 steps, short-run metric", {}, FORMER_DEFAULT),
+    ("adam, 1 start, 1500 steps", {"method": "adam", "num_starts": 1, "steps": 1500}, {}),
+    ("lbfgs, 1 start", {"num_starts": 1}, {}),
+    ("lbfgs, 8 starts", {"num_starts": 8}, {}),
+    ("adam+lbfgs, 50 Adam steps, 4 starts", {"method": "adam+lbfgs", "adam_steps": 50}, {}),
 ]
+#: cold time of the default against the former default's, at most (the design issue's bar)
+TIME_RATIO_TARGET = 1.5
+#: the default's loss within this relative gap of the best comparable case
+LOSS_GAP_TARGET = 0.005
 
 
-def _toml(keys: dict) -> str:
-    """The flagship's file (`presets/flagship.toml`) with the case's optimizer keys."""
-    from atlasjax._config.platform import preset_text
+def _toml(keys: dict, tables: dict | None = None) -> str:
+    """The flagship's file (`presets/flagship.toml`) with the case's optimizer keys and
+    other `[optimize]` tables (objective tables replace, others merge key by key)."""
+    import tomllib
 
-    lines = [preset_text("flagship").rstrip("\n"), "", "[optimize.optimizer]"]
-    lines += [f"{k} = {json.dumps(v)}" for k, v in keys.items()]
-    return "\n".join(lines) + "\n"
+    from atlasjax._config.platform import dumps_toml, preset_text
+
+    cfg = tomllib.loads(preset_text("flagship"))
+    opt = cfg["optimize"]
+    for name, table in (tables or {}).items():
+        opt[name] = dict(table) if name == "objective" else {**opt.get(name, {}), **table}
+    opt["optimizer"] = {**opt.get("optimizer", {}), **keys}
+    return dumps_toml(cfg)
 
 
-def measure(label: str, keys: dict, work: Path) -> dict:
+def measure(label: str, keys: dict, work: Path, tables: dict | None = None) -> dict:
     cfg = work / f"case{len(list(work.glob('case*.toml')))}.toml"
-    cfg.write_text(_toml(keys))
+    cfg.write_text(_toml(keys, tables))
     out = cfg.with_suffix("")
     args = ["optimize", "--config", str(cfg), "--out", str(out), "--json", "--no-plots"]
     args.append("--no-compile-cache")
@@ -81,6 +98,9 @@ def measure(label: str, keys: dict, work: Path) -> dict:
     return {
         "label": label,
         "keys": keys,
+        "tables": tables or {},
+        "comparable": not tables,
+        "num_starts": opt.get("num_starts", 1),
         "method": opt["method"],
         "steps_cap": opt["steps"],
         "loss": r["objective"]["after"],
@@ -88,6 +108,7 @@ def measure(label: str, keys: dict, work: Path) -> dict:
         "reason": st["reason"],
         "steps": st["step"],
         "pg_norm": st["pg_norm"],
+        "gtol": st["gtol"],
         "rel_change": st["rel_change"],
         "optimize_s": r["timing_s"]["optimize"],
         "first_call_s": r["timing_s"]["first_call"],
@@ -112,21 +133,53 @@ def render(run: dict) -> str:
         "| case | loss | stopped | steps | projected gradient | loop [s] | process [s] | load |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    marked = []
     for r in rows:
+        # the rule stopped on the projected gradient, but the design returned (the lowest
+        # loss evaluated) is another point: its projected gradient is above the tolerance
+        mark = r["reason"].endswith("projected gradient") and r["pg_norm"] > r.get("gtol", 1e-6)
+        marked += [r["label"]] if mark else []
         lines.append(
             f"| {r['label']} | {r['loss']:.5f} | {r['reason']} | {r['steps']} | "
-            f"{r['pg_norm']:.2g} | {r['optimize_s']:.1f} | {r['process_s']:.1f} | "
-            f"{r['loadavg'][0]:.1f} → {r['loadavg'][1]:.1f} |"
+            f"{r['pg_norm']:.2g}{' †' if mark else ''} | {r['optimize_s']:.1f} | "
+            f"{r['process_s']:.1f} | {r['loadavg'][0]:.1f} → {r['loadavg'][1]:.1f} |"
         )
-    best = min(rows, key=lambda r: r["loss"])
+    if marked:
+        lines += [
+            "",
+            "† the projected gradient of the design returned, the lowest loss evaluated: the "
+            "rule stopped at a stationary point with a higher loss, after the line search had "
+            "accepted steps uphill.",
+        ]
+    comp = [r for r in rows if r.get("comparable", True)]
+    best = min(comp, key=lambda r: r["loss"])
+    d = rows[0]
+    gap = (d["loss"] - best["loss"]) / max(abs(best["loss"]), 1.0)
+    lines.append("")
+    if len(comp) < len(rows):
+        lines.append(
+            "(" + "; ".join(r["label"] for r in rows if not r.get("comparable", True))
+            + ": another objective, its loss is not comparable; its time is the bar.)"
+        )
     lines += [
-        "",
-        f"Lowest loss: {best['label']} ({best['loss']:.5f}, from {rows[0]['loss_start']:.5f} "
-        "at the start)"
+        f"Lowest loss of the flagship's objective: {best['label']} ({best['loss']:.5f}, from "
+        f"{d['loss_start']:.5f} at the start)"
         + (
-            ", the default." if best is rows[0] else f"; the default reached {rows[0]['loss']:.5f}."
+            ", the default."
+            if best is d
+            else f"; the default reached {d['loss']:.5f}, "
+            f"{100 * gap:.2f} % of max(|f|, 1) above it (target ≤ {100 * LOSS_GAP_TARGET:g} %)."
         ),
     ]
+    former = next((r for r in rows if not r.get("comparable", True)), None)
+    if former is not None:
+        ratio = d["process_s"] / former["process_s"]
+        verdict = "meets" if ratio <= TIME_RATIO_TARGET else "misses"
+        lines.append(
+            f"Time to a converged design, cold (the whole process): {d['process_s']:.1f} s, "
+            f"{ratio:.2f}× the former default's {former['process_s']:.1f} s; it {verdict} the "
+            f"target of ≤ {TIME_RATIO_TARGET:g}×."
+        )
     return "\n".join(lines)
 
 
@@ -144,8 +197,8 @@ def main(argv=None) -> int:
     cases = [c for i, c in enumerate(CASES) if args.only is None or i in args.only]
     with tempfile.TemporaryDirectory() as tmp:
         rows = []
-        for label, keys in cases:
-            rows.append(measure(label, keys, Path(tmp)))
+        for label, keys, tables in cases:
+            rows.append(measure(label, keys, Path(tmp), tables))
             print(json.dumps(rows[-1]), flush=True)
     run = {
         "meta": {

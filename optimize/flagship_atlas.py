@@ -7,12 +7,21 @@ saw: 8 sphere motions (yaw, roll and 6 random directions), 32 initial roller pha
 each at dt = 0.5 ms, reporting the true peak |ΔR| (max over time and phases) per motion.
 
     python optimize/flagship_atlas.py [--out DIR] [--config F.toml] [--steps N] [--validate]
+    python optimize/flagship_atlas.py --keep     # the flagship as it is: keep and quote it
+
+With `--keep` (the flagship only) the run's result is kept as optimize/flagship_result.json
+and README.md and optimize/README.md quote it between `<!-- flagship:begin -->` and
+`<!-- flagship:end -->` (`render`), so that no figure of the flagship is typed by hand
+(tests/test_flagship_quote.py checks the quotes and that the kept run is of the current
+flagship).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import platform
 import sys
 import time
 import tomllib
@@ -65,6 +74,77 @@ def validate(out: Path) -> dict:
     return table
 
 
+ROOT = Path(__file__).resolve().parents[1]
+KEPT = ROOT / "optimize" / "flagship_result.json"
+QUOTED_IN = (ROOT / "README.md", ROOT / "optimize" / "README.md")
+BEGIN, END = "<!-- flagship:begin -->", "<!-- flagship:end -->"
+KEEP_KEYS = (
+    "study", "objective", "terms", "diagnostics", "variables", "stopping", "num_steps",
+    "reason", "best_start", "starts", "optima", "multistart", "held_out", "timing_s",
+    "config",
+)
+
+
+def render(kept: dict) -> str:
+    """The Markdown that README.md and optimize/README.md quote, read from the kept run."""
+    m, r = kept["meta"], kept["result"]
+    st, opt = r["stopping"], r["config"]["optimize"]["optimizer"]
+    lines = [
+        f"Kept run (`python optimize/flagship_atlas.py --keep`, {m['cpus']} CPUs, "
+        f"{m['date']}): `atlasjax optimize` {st['reason']} after {st['step']} steps "
+        f"({st['method']}, {opt['num_starts']} starts, cap {st['max_steps']}; projected "
+        f"gradient {st['pg_norm']:.2g}), {r['timing_s']['total']:.0f} s in all with the "
+        f"plots. Objective {r['objective']['before']:.4f} → {r['objective']['after']:.4f}. "
+        + r["multistart"],
+        "",
+        "| term | start | optimum | change |",
+        "|---|---|---|---|",
+    ]
+    for k, v in r["terms"].items():
+        ch = "n/a" if v["change_pct"] is None else f"{v['change_pct']:+.1f} %"
+        lines.append(f"| {k} [{v['unit']}] | {v['before']:.5g} | {v['after']:.5g} | {ch} |")
+    d = r["diagnostics"]
+    for k in ("vibration_true_peak", "slip_margin_min", "xi_min"):
+        if k in d:
+            lines.append(f"| {k} (true extreme) | {d[k]['before']:.5g} | {d[k]['after']:.5g} | |")
+    lines += ["", "| design variable | start | optimum |", "|---|---|---|"]
+    for k, v in r["variables"].items():
+        lines.append(f"| {k} [{v['unit']}] | {v['before']:.5g} | {v['after']:.5g} |")
+    ho = r.get("held_out")
+    if ho:
+        lines += ["", ho["sentence"], "", "| Ω [rad/s] | start [mm] | optimum [mm] | change |",
+                  "|---|---|---|---|"]
+        for mo in ho["motions"]:
+            om = "(" + ", ".join(f"{v:g}" for v in mo["omega_rad_s"]) + ")"
+            lines.append(
+                f"| {om} | {1e3 * mo['before_m']:.4f} | {1e3 * mo['after_m']:.4f} | "
+                f"{mo['change_pct']:+.1f} % |"
+            )
+    return "\n".join(lines)
+
+
+def quote(kept: dict) -> None:
+    for path in QUOTED_IN:
+        text = path.read_text()
+        a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+        path.write_text(text[:a] + "\n" + render(kept) + "\n" + text[b:])
+
+
+def keep(out: Path) -> dict:
+    r = json.loads((out / "result.json").read_text())
+    kept = {
+        "meta": {
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        },
+        "result": {k: r[k] for k in KEEP_KEYS if k in r},
+    }
+    KEPT.write_text(json.dumps(kept, indent=1) + "\n")
+    quote(kept)
+    return kept
+
+
 def main(argv=None) -> int:
     import atlasjax as aj
 
@@ -73,7 +153,10 @@ def main(argv=None) -> int:
     ap.add_argument("--config", default=None, help="a study file (default: the flagship)")
     ap.add_argument("--steps", type=int, default=None, help="optimiser steps")
     ap.add_argument("--validate", action="store_true")
+    ap.add_argument("--keep", action="store_true", help="keep the run and quote it")
     args = ap.parse_args(argv)
+    if args.keep and (args.config or args.steps):
+        ap.error("--keep keeps the flagship as it is: no --config or --steps")
     study = aj.config.load_config(args.config) if args.config else aj.optimize.FLAGSHIP
     t0 = time.perf_counter()
     try:
@@ -85,6 +168,9 @@ def main(argv=None) -> int:
     print(f"flagship study: {time.perf_counter() - t0:.1f} s wall (including compilation)")
     if args.validate:
         validate(Path(args.out))
+    if args.keep:
+        keep(Path(args.out))
+        print(f"kept {KEPT.relative_to(ROOT)}; quoted in README.md and optimize/README.md")
     return 0
 
 

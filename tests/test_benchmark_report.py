@@ -168,8 +168,25 @@ def test_the_optimiser_methods_table_quotes_exactly_the_kept_run():
     first = kept["cases"][0]
     assert first["keys"] == {} and first["label"].startswith("default")
     assert (first["method"], first["steps_cap"]) == (default["method"], default["steps"])
-    assert [c["label"] for c in kept["cases"]] == [label for label, _ in om.CASES]
+    assert first["num_starts"] == default["num_starts"]
+    assert [c["label"] for c in kept["cases"]] == [c[0] for c in om.CASES]
     # the verdict follows the figures: make another case the lowest and the sentence moves
     other = copy.deepcopy(kept)
     other["cases"][-1]["loss"] = min(c["loss"] for c in kept["cases"]) - 1.0
-    assert f"Lowest loss: {other['cases'][-1]['label']}" in om.render(other)
+    assert f"Lowest loss of the flagship's objective: {other['cases'][-1]['label']}" in (
+        om.render(other)
+    )
+    # the former default runs another objective: never the lowest, whatever its loss
+    other = copy.deepcopy(kept)
+    former = other["cases"][1]
+    assert not former["comparable"] and former["tables"]
+    former["loss"] = -1e9
+    assert f"Lowest loss of the flagship's objective: {former['label']}" not in om.render(other)
+    # the time row is the ratio of the two process times, and its verdict follows it
+    ratio = first["process_s"] / kept["cases"][1]["process_s"]
+    assert f"{ratio:.2f}× the former default's" in om.render(kept)
+    verdict = "meets" if ratio <= om.TIME_RATIO_TARGET else "misses"
+    assert f"it {verdict} the target" in om.render(kept)
+    slow = copy.deepcopy(kept)
+    slow["cases"][0]["process_s"] = 10 * slow["cases"][1]["process_s"]
+    assert "10.00× the former default's" in om.render(slow) and "misses" in om.render(slow)

@@ -240,3 +240,37 @@ def test_design_toml_round_trips_through_simulate(tmp_path, capsys):
     assert summary["status"] == 0
     used = aj.config.load_config(sim / "config_used.toml")
     np.testing.assert_allclose(used.params.layout.contact_dirs, lay.contact_dirs, rtol=1e-12)
+
+
+def test_stopping_dict_says_when_the_returned_design_is_not_where_the_rule_stopped():
+    """The returned design is the lowest loss evaluated; when the line search went uphill
+    after it, the report names both points and the projected gradient at each."""
+    import types
+
+    from atlasjax._optimize.report import report_markdown, stopping_dict
+
+    values = np.array([[1.0], [0.5], [0.4], [0.45], [0.46]])
+    pg = np.array([[1.0], [0.5], [0.3], [1e-3], [1e-8]])
+    res = types.SimpleNamespace(
+        best_start=0, rel_change=np.array([1e-3]), reason="converged: projected gradient",
+        stop_steps=np.array([4]), pg_norm=np.array([0.3]), value=0.4,
+        history={"value": values, "pg_norm": pg},
+        tolerances={"gtol": 1e-6, "ftol": 0.0, "window": 2},
+    )
+    st = stopping_dict(res, {"optimize": {"optimizer": {"steps": 10, "method": "lbfgs"}}})
+    assert (st["step"], st["best_step"]) == (4, 2)
+    assert st["pg_at_stop"] == pytest.approx(1e-8) and st["pg_norm"] == pytest.approx(0.3)
+    result = {
+        "study": "t", "timing_s": {"total": 1.0, "first_call": 1.0}, "num_steps": 5,
+        "reason": st["reason"], "best_start": 0, "objective": {"before": 1.0, "after": 0.4},
+        "terms": {}, "diagnostics": {}, "variables": {}, "violations": {}, "stopping": st,
+        "penalty": {"before": 0.0, "after": 0.0},
+    }
+    md = report_markdown(result, [])
+    assert "lowest loss evaluated, at step 2" in md and "projected gradient there 1e-08" in md
+    # the usual case: the rule stopped where the loss is lowest, and nothing more is said
+    res.history = {"value": np.array([[1.0], [0.8], [0.6], [0.5], [0.4]]), "pg_norm": pg}
+    res.value = 0.4
+    st = stopping_dict(res, {"optimize": {"optimizer": {}}})
+    assert st["best_step"] >= st["step"]
+    assert "lowest loss evaluated" not in report_markdown({**result, "stopping": st}, [])

@@ -119,12 +119,23 @@ def stopping_dict(res, cfg) -> dict:
     """Why and where the run stopped, with the final measures of the best start."""
     ib = res.best_start
     rel = float(res.rel_change[ib])
+    h = res.history
+    stop = int(res.stop_steps[ib])
+    pg_hist = np.asarray(h.get("pg_norm", np.zeros((0, 1))))
+    values = np.asarray(h.get("value", np.zeros((0, 1))))
+    at_stop = float(pg_hist[min(stop, len(pg_hist) - 1), ib]) if len(pg_hist) else float("nan")
+    best_step = int(np.argmin(values[:, ib])) if len(values) else stop
+    if len(values) and not values[best_step, ib] <= res.value:  # the final evaluation
+        best_step = len(values)
     return {
         "reason": res.reason,
-        "step": int(res.stop_steps[ib]),
+        "step": stop,
         "max_steps": cfg.get("optimize", {}).get("optimizer", {}).get("steps"),
         "method": cfg.get("optimize", {}).get("optimizer", {}).get("method"),
+        # at the design returned (the lowest loss evaluated), and where the rule stopped
         "pg_norm": float(res.pg_norm[ib]),
+        "pg_at_stop": at_stop,
+        "best_step": best_step,
         "rel_change": rel if math.isfinite(rel) else None,
         **res.tolerances,
     }
@@ -399,9 +410,19 @@ def report_markdown(result: dict, files: list[str]) -> str:
         )
         lines += [
             f"- stopped: {st['reason']} after {st['step']} steps{cap}{how}",
-            f"- projected-gradient norm (scaled variables): {st['pg_norm']:.3g} (gtol "
+            f"- projected-gradient norm at the design returned (scaled variables): "
+            f"{st['pg_norm']:.3g} (gtol "
             f"{st['gtol']:g}); relative loss change over the last {st['window']} steps: "
             f"{rel} (ftol {st['ftol']:g})",
+        ]
+        if st.get("best_step") is not None and st["best_step"] < st["step"]:
+            lines.append(
+                f"- the design returned is the lowest loss evaluated, at step {st['best_step']}; "
+                f"the rule stopped at step {st['step']} (projected gradient there "
+                f"{st['pg_at_stop']:.3g}) after the line search had accepted steps uphill, so "
+                "the returned design is not the stationary point the rule found"
+            )
+        lines += [
             "- the stopping rule measures the smooth loss the optimiser minimises (soft-min, "
             "soft-max and p-norm surrogates); the true extremes (Diagnostics) are reported, "
             "not optimised",

@@ -1,0 +1,65 @@
+"""README.md and optimize/README.md quote the kept flagship run exactly as
+`python optimize/flagship_atlas.py --keep` renders it, and the kept run is of the flagship
+as it is now (a change of the flagship's study without a new kept run fails here)."""
+
+from __future__ import annotations
+
+import copy
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _module():
+    path = ROOT / "optimize" / "flagship_atlas.py"
+    spec = importlib.util.spec_from_file_location("flagship_atlas", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def fa():
+    return _module()
+
+
+@pytest.fixture(scope="module")
+def kept(fa):
+    return json.loads(fa.KEPT.read_text())
+
+
+def test_every_quote_equals_the_rendering_of_the_kept_run(fa, kept):
+    block = fa.render(kept).strip()
+    for path in fa.QUOTED_IN:
+        text = path.read_text()
+        assert text.count(fa.BEGIN) == 1 and text.count(fa.END) == 1, path
+        a, b = text.index(fa.BEGIN) + len(fa.BEGIN), text.index(fa.END)
+        assert text[a:b].strip() == block, f"{path.name} quotes another run: --keep again"
+
+
+def test_the_kept_run_is_of_the_current_flagship(kept):
+    from atlasjax._config.optimize import merge_study
+
+    now = json.loads(json.dumps(merge_study(None)))
+    assert kept["result"]["config"]["optimize"] == now
+
+
+def test_the_rendering_follows_the_numbers(fa, kept):
+    text = fa.render(kept)
+    r = kept["result"]
+    st = r["stopping"]
+    assert f"{st['reason']} after {st['step']} steps" in text
+    assert r["held_out"]["sentence"] in text
+    for v in r["variables"].values():
+        assert f"{v['after']:.5g}" in text
+    other = copy.deepcopy(kept)
+    k = next(iter(other["result"]["terms"]))
+    other["result"]["terms"][k]["after"] *= 2.0
+    assert fa.render(other) != text
+    # the flagship the README promises: converged by its own rule, no duty motion worse
+    assert st["reason"].startswith("converged"), st
+    assert r["held_out"]["duty_no_worse"], r["held_out"]["sentence"]
