@@ -131,8 +131,11 @@ def _assert_same(a, b, rtol):
         assert float(np.max(np.abs(x - y), initial=0.0)) <= rtol * scale
 
 
-@pytest.mark.parametrize("name", ["thesis_profile", "coupled_padded", "eq_3_3", "rigid_contact",
-                                  "rigid"])  # fmt: skip
+# the printed profile and the fully rigid case take the code paths of the others (~9 s each)
+@pytest.mark.parametrize("name", [
+    pytest.param("thesis_profile", marks=pytest.mark.slow), "coupled_padded", "eq_3_3",
+    "rigid_contact", pytest.param("rigid", marks=pytest.mark.slow),
+])  # fmt: skip
 def test_blocked_pass_equals_sequential_scan(name):
     """Statistics, final state, status and the saved history of the blocked pass equal the
     sequential scan's to 1e-10 (reassociated sums: measured ≤ 2e-12), with a ramped speed

@@ -208,6 +208,8 @@ xi = 1.0
 [optimize.duty_cycle]
 directions = 6
 [optimize.optimizer]
+method = "adam"  # the round trip, not the method (the flagship's 4-start L-BFGS costs more)
+num_starts = 1
 steps = 15
 """
 

@@ -18,6 +18,8 @@ elevation = "tied"
 xi = 1.0
 slip_margin = 0.25
 [optimize.optimizer]
+method = "adam"  # the robust problem, not the method: one start, two steps
+num_starts = 1
 steps = 2
 [robust]
 samples = 4

@@ -163,6 +163,8 @@ def test_a_wheel_at_round_off_speed_is_quasi_static_not_nan():
     )
 
 
+# heavy (~24 s); the default run keeps superposition = recurrence to 1e-9 at fixed steps
+@pytest.mark.slow
 def test_superposition_and_recurrence_converge_to_each_other_at_second_order():
     """Incommensurate speeds: no common grid, so the two discretisations differ; both are
     second order (first-order hold), so the recurrence's gap to a fine table shrinks 4×
@@ -255,6 +257,7 @@ def _steady_runs(p, w, t1, seeds, dt):
     return [float(f(jnp.asarray(rng.uniform(0, 2 * np.pi, 3)))) for _ in range(8)]
 
 
+@pytest.mark.slow  # heavy (~14 s); the default run keeps the exact brute-force torus maximum
 def test_the_worst_phase_bounds_simulated_steady_peaks_from_random_phases():
     """`simulate` started in the steady state (no transient) at random phases: its peaks
     stay below the worst-phase peak. The margin 2e-4 is the discretisation difference of
@@ -329,6 +332,8 @@ def test_worst_phase_gradients_match_finite_differences():
     assert abs(float(r.smooth_peak_m) / float(r.peak_m) - 1) < 2e-2
 
 
+# heavy (~21 s); the worst-phase gradient test differentiates through the same table
+@pytest.mark.slow
 def test_periodic_response_gradient_matches_finite_differences():
     p = _atlas()
     w = jnp.array([V, 0.4, -V])

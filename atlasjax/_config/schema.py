@@ -538,7 +538,7 @@ class OptimizerTable(Table):
         '"adam", "lbfgs" (optax.lbfgs, zoom line search) or "adam+lbfgs" (`adam_steps` Adam '
         "steps, then L-BFGS)", value="adam")
     steps: Int("ge1") = key(
-        "maximum number of steps, the cap (`--steps` overrides; why 2500: optimize/README.md)",
+        "maximum number of steps, the cap (`--steps` overrides; the flagship sets 300)",
         value=2500)
     adam_steps: Int("nonneg") = key("Adam steps before L-BFGS (method \"adam+lbfgs\")", value=50)
     learning_rate: Number("pos") = key("Adam peak rate (unconstrained units)", value=0.05)

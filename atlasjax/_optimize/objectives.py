@@ -26,6 +26,7 @@ simulator's time-averaged p-norm, and norms by RMS values with a guarded square 
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -406,8 +407,14 @@ def worst_phase_peaks(params: PlatformParams, duty: DutyCycle, *, temperature=No
 def motion_scales(params: PlatformParams, duty: DutyCycle, *, temperature=None) -> list:
     """The smooth worst-phase peak [m] of each vibration motion at `params` (the start
     design): the `motion_scales_m` that `balance = "start"` resolves to."""
-    wp = worst_phase_peaks(params, duty, temperature=temperature)
-    return [float(v) for v in np.asarray(wp.smooth_peak_m)]
+    return [float(v) for v in np.asarray(_smooth_motion_peaks(params, duty, temperature))]
+
+
+@functools.partial(jax.jit, static_argnums=2)
+def _smooth_motion_peaks(params, duty, temperature):
+    # one compile (about 2.5 s cold on 2 cores) instead of the op-by-op dispatch of the
+    # worst-phase search, whose first call costs about ten times that
+    return worst_phase_peaks(params, duty, temperature=temperature).smooth_peak_m
 
 
 def vibration_term(
