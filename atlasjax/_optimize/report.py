@@ -164,6 +164,22 @@ def space_unit(kind):
     return design.UNITS[kind]
 
 
+def _phase_run(params, Om, phase, t1, duty, *, substeps, save_history=False):
+    """`simulate` at the constant wheel speeds of motion Ω from initial roller phases
+    `phase` (fractions of a roller pitch), at the duty cycle's step and smoothing."""
+    w = inverse_kinematics(params.layout, Om)
+    th0 = phase * 2.0 * jnp.pi / params.shape.num_rollers
+    return simulate(
+        params,
+        constant_speed_drive(w, wheel_angles0=th0),
+        t1,
+        dt=duty.dt,
+        substeps=substeps,
+        save_history=save_history,
+        smooth_p=duty.smooth_p,
+    )
+
+
 def vibration_traces(problem, res, cfg):
     """|ΔR|(t) of every vibration motion of the duty cycle, from the duty cycle's second
     initial phase sample (a generic roller phase; sample 0 has all rollers aligned), for
@@ -174,17 +190,7 @@ def vibration_traces(problem, res, cfg):
     phase = duty.vibration_phases[k]
 
     def one(params, Om):
-        w = inverse_kinematics(params.layout, Om)
-        th0 = phase * 2.0 * jnp.pi / params.shape.num_rollers
-        r = simulate(
-            params,
-            constant_speed_drive(w, wheel_angles0=th0),
-            t1,
-            dt=duty.dt,
-            substeps=1,
-            save_history=True,
-            smooth_p=duty.smooth_p,
-        )
+        r = _phase_run(params, Om, phase, t1, duty, substeps=1, save_history=True)
         d = r.trajectory.displacement
         return r.trajectory.ts, jnp.sqrt(jnp.sum(d * d, -1)), r.peak_displacement_m
 
@@ -227,16 +233,7 @@ def held_out_check(problem, res, *, phases: int, t1: float, seed: int, extra_ome
     ph = np.random.default_rng(seed).random((phases, n))
 
     def one(params, Om, phase):
-        w = inverse_kinematics(params.layout, Om)
-        th0 = phase * 2.0 * jnp.pi / params.shape.num_rollers
-        r = simulate(
-            params,
-            constant_speed_drive(w, wheel_angles0=th0),
-            t1,
-            dt=duty.dt,
-            substeps=duty.substeps,
-            smooth_p=duty.smooth_p,
-        )
+        r = _phase_run(params, Om, phase, t1, duty, substeps=duty.substeps)
         return r.peak_displacement_m, r.status
 
     runs = jax.vmap(jax.vmap(one, in_axes=(None, None, 0)), in_axes=(None, 0, None))
