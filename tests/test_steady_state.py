@@ -105,6 +105,9 @@ def test_superposition_with_the_transient_equals_the_recurrence_from_rest(model)
     assert _rel(ss.max_dynamic_normal_force_n, res.max_dynamic_normal_force_n) > 1e-3
 
 
+# heavy (~26 s); wheels at rest stay in the default run in the brute-force torus case
+# with speeds (0, 1.2, 0)
+@pytest.mark.slow
 def test_a_wheel_at_rest_contributes_its_static_response():
     p = _atlas()
     th0 = jnp.array([0.3, 0.05, -0.7])

@@ -20,6 +20,8 @@ def _duty():
     return DutyCycle.default(3, vibration_omegas=omegas, directions=6)
 
 
+# heavy (~30 s); the flagship's held-out and quote tests run the term end to end
+@pytest.mark.slow
 def test_the_term_is_the_p_mean_of_the_motions_worst_phase_peaks():
     p, duty = _atlas(), _duty()
     val, diag = vibration_term(p, duty, metric="worst_phase")
