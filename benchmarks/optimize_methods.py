@@ -55,7 +55,7 @@ CASES = [
     ("lbfgs, 8 starts", {"num_starts": 8}, {}),
     ("adam+lbfgs, 50 Adam steps, 4 starts", {"method": "adam+lbfgs", "adam_steps": 50}, {}),
 ]
-#: cold time of the default against the former default's, at most (the design issue's bar)
+#: cold time of the default against the former default's, at most (the bar we set)
 TIME_RATIO_TARGET = 1.5
 #: the default's loss within this relative gap of the best comparable case
 LOSS_GAP_TARGET = 0.005
