@@ -16,11 +16,12 @@ DESIGN = 'preset = "atlas"\n[layout]\nelevation_deg = 30.0\n[platform]\nrigid_mo
 START = 'preset = "atlas"\n[platform]\nrigid_mount = true\n'
 
 
-def test_motions_are_the_optimiser_duty_motions():
-    from atlasjax._optimize.objectives import DutyCycle
+def test_motions_are_the_flagship_duty_motions():
+    from atlasjax._config.optimize import merge_study
 
     got = np.stack(list(design_motions().values()))
-    np.testing.assert_array_equal(got, np.asarray(DutyCycle.default().vibration_omegas))
+    want = merge_study(None)["duty_cycle"]["vibration_omegas_rad_s"]
+    np.testing.assert_array_equal(got, np.asarray(want))
 
 
 def test_mujoco_step_resolves_the_compliant_contacts():
@@ -46,7 +47,7 @@ def test_cli_validate_design(tmp_path):
     args = ["validate", "--design", str(design), "--start", str(start), "--t-end", "0.1"]
     assert main([*args, "--out", str(out)]) == 0
     s = json.loads((out / "summary.json").read_text())
-    assert set(s["motions"]) == {"about_z", "about_x"}
+    assert set(s["motions"]) == {"about_z", "about_x", "about_y"}
     for name, runs in s["motions"].items():
         for eng in ("mujoco", "atlasjax"):
             a, b = (runs[k][eng]["displacement"] for k in ("start", "design"))
@@ -54,7 +55,10 @@ def test_cli_validate_design(tmp_path):
             assert a["peak_m"] > 1e-5 and b["peak_m"] > 1e-5  # the gaps do excite the sphere
             # the sphere turns at J ω in both engines (MuJoCo: within its creep and the
             # per-step spikes at the cusps, which a 0.1 s mean does not average away)
-            tol = 0.2 if eng == "atlasjax" else 3.0
+            # (atlasjax about y: 0.6 %. The 0.1 s window holds a non-integer number of each
+            # wheel's roller passes, so the mean keeps part of the rate ripple; measured
+            # 0.42 % about y against < 0.2 % about z and x. The limit is the window's.)
+            tol = (0.6 if name == "about_y" else 0.2) if eng == "atlasjax" else 3.0
             for k in ("start", "design"):
                 assert runs[k][eng]["rate"]["mean_rate_error_pct"] < tol
     # about z every wheel turns at the same speed and phase: the sphere moves vertically only

@@ -2,8 +2,8 @@
 --design`).
 
 Both platforms (PlatformParams, e.g. from a `design.toml` and the config or preset it started
-from) run the same constant-speed duty motions, the vibration motions of the optimiser's
-default duty cycle: sphere rates Ω = |Ω| ẑ and |Ω| x̂ (|Ω| = 1 rad/s), wheel speeds
+from) run the same constant-speed duty motions, the vibration motions of the
+flagship study: sphere rates Ω = |Ω| ẑ, |Ω| x̂ and |Ω| ŷ (|Ω| = 1 rad/s), wheel speeds
 ω = J⁻¹ Ω (eq. 2.27). MuJoCo runs the roller-level model with the platform's own contact
 compliance (`to_mjcf(contact="compliant")`: spring K, dashpot C of eq. 3.41 on each
 contact) and, for parameters with `rigid_mount=False`, its mounts (eq. 3.42); its time step
@@ -38,9 +38,10 @@ from ._mujoco import run_mujoco
 #: MuJoCo's default step [s] (the harness's) and atlasjax's sample step [s]
 MJ_DT = 2.0e-4
 AJ_DT = 2.0e-4
-#: the sphere rate of the motions [rad/s] and their axes (the optimiser's default duty cycle)
+#: the sphere rate of the motions [rad/s] and their axes (the flagship's vibration motions:
+#: yaw, roll and pitch)
 DESIGN_SPEED = 1.0
-DESIGN_AXES = {"about_z": (0.0, 0.0, 1.0), "about_x": (1.0, 0.0, 0.0)}
+DESIGN_AXES = {"about_z": (0.0, 0.0, 1.0), "about_x": (1.0, 0.0, 0.0), "about_y": (0.0, 1.0, 0.0)}
 
 
 def design_motions(speed: float = DESIGN_SPEED) -> dict[str, np.ndarray]:
