@@ -16,8 +16,11 @@ them as the "Unmet targets" table of the docs.
 from __future__ import annotations
 
 from ._common import Case, fmt_s
+from .targets import TARGETS, power_of_ten
 
 PERF = "docs/performance.md"
+#: the Monte Carlo target's workload: its row is named after it
+STUDY = TARGETS["montecarlo_default_study"]
 
 
 def _ns(t: float) -> str:
@@ -162,10 +165,10 @@ def _compile(c: Case, cases) -> tuple[str, str]:
 
 def _montecarlo(c: Case, cases) -> tuple[str, str]:
     x = c.extra
-    need = 1e6 / (c.target * 60.0)
+    need = STUDY.size / (c.target * 60.0)
     rate = x["samples_per_s"]
     bound = (
-        f"10⁶ samples in {c.target:g} min needs {need:.0f} samples/s, "
+        f"{power_of_ten(STUDY.size)} samples in {c.target:g} min needs {need:.0f} samples/s, "
         f"{1e6 / need:.0f} µs a sample; this run: {rate:.0f} samples/s, {1e6 / rate:.0f} µs"
     )
     if x.get("fine_steps_per_sample"):
@@ -257,7 +260,7 @@ RULES = (
     ("reverse-mode grad vs forward", _grad),
     ("optimisation step vs forward", _step),
     ("cold compile", _compile),
-    ("default study, 1e+06 samples", _montecarlo),
+    (f"default study, {STUDY.size:.0e} samples", _montecarlo),
     ("robust step", _robust),
 )
 

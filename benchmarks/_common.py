@@ -55,7 +55,9 @@ def time_host(fn, *args, repeat: int = 1):
 
 @dataclass
 class Case:
-    """One row of the table: `ratio` compared with `target` by `sense` (">=" or "<=")."""
+    """One row of the table: `ratio` compared with `target` by `sense` (">=" or "<="); a row
+    with a target takes `target`, `sense`, `unit` and `target_key` from `benchmarks/targets.py`
+    (`**TARGETS[key].fields()`)."""
 
     group: str
     name: str
@@ -66,6 +68,7 @@ class Case:
     target: float | None = None
     sense: str = ">="
     unit: str = "x"
+    target_key: str | None = None  # the target's key in benchmarks/targets.py
     note: str = ""
     extra: dict = field(default_factory=dict)
     bound: str = ""  # what bounds the target, from this run's figures (`_bounds.annotate`)

@@ -11,11 +11,12 @@ the outputs, as a user sees it. A third column runs the command with the cache o
     python -m benchmarks.cold_warm --full                # the commands' default sizes
     python -m benchmarks.cold_warm --write --note "..."  # quote it in benchmarks/README.md
 
-Prints a table and, with --json, writes every time. The target of `atlasjax optimize` is
-warm ≤ cold / 3. With --write the run is kept as benchmarks/cold_warm.json and
-benchmarks/README.md quotes it between the markers `<!-- coldwarm:begin -->` and
-`<!-- coldwarm:end -->` (`render`), so that no figure or verdict there is typed by hand. The
-machine's load average is recorded at the start and the end: the times are wall times.
+Prints a table and, with --json, writes every time. `atlasjax optimize` has a target on
+warm / cold (`optimize_warm_over_cold` in benchmarks/targets.py). With --write the run is kept
+as benchmarks/cold_warm.json and benchmarks/README.md quotes it between the markers
+`<!-- coldwarm:begin -->` and `<!-- coldwarm:end -->` (`render`), so that no figure or verdict
+there is typed by hand. The machine's load average is recorded at the start and the end: the
+times are wall times.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from benchmarks.quote import nondefault_flags  # noqa: E402
+from benchmarks.targets import TARGETS  # noqa: E402
 
 #: (name, arguments, arguments of the quick mode); every command writes into OUT.
 COMMANDS = [
@@ -50,7 +52,8 @@ COMMANDS = [
 ]
 #: Quick mode leaves reproduce out (48-88 s cold on 2 cores): --only reproduce runs it.
 QUICK_SKIP = {"reproduce"}
-TARGETS = {"optimize": 1 / 3}
+#: the commands with a target on warm / cold, and its key in benchmarks/targets.py
+TARGET_KEYS = {"optimize": "optimize_warm_over_cold"}
 KEPT = ROOT / "benchmarks" / "cold_warm.json"
 QUOTED_IN = ROOT / "benchmarks" / "README.md"
 BEGIN, END = "<!-- coldwarm:begin -->", "<!-- coldwarm:end -->"
@@ -100,9 +103,11 @@ def measure(name, argv, work: Path) -> dict:
         "cache_files": files,
         "cache_bytes": size,
     }
-    if name in TARGETS:
-        row["target_warm_over_cold"] = TARGETS[name]
-        row["passed"] = warm / cold <= TARGETS[name]
+    if name in TARGET_KEYS:
+        bar = TARGETS[TARGET_KEYS[name]]
+        row["target_key"] = bar.key
+        row["target_warm_over_cold"] = bar.value
+        row["passed"] = bar.met(warm / cold)
     if name == "optimize":  # where the time goes, from each run's own result.json
         for run, wall in (("cold", cold), ("warm", warm)):
             t = json.loads((work / f"{name}_{run}" / "result.json").read_text())["timing_s"]

@@ -17,6 +17,7 @@ import numpy as np
 import atlasjax as aj
 
 from ._common import Case, compile_and_time, fmt_s, time_host
+from .targets import TARGETS
 
 WHEELS = 4
 R = 1.22
@@ -115,7 +116,7 @@ def run(quick: bool) -> list[Case]:
             f"loop {fmt_s(t_loop)} extrapolated (measured {fmt_s(t_loop_sub)} on {n_loop} "
             f"layouts, x{n // n_loop})",
             t_loop / t_jax.run_s,
-            100.0,
+            **TARGETS["kinematics_vs_loop"].fields(),
             note=note + "; loop time extrapolated linearly",
             extra=dict(jax_s=t_jax.run_s, compile_s=t_jax.compile_s, loop_s=t_loop, n=n),
         ),
@@ -126,7 +127,7 @@ def run(quick: bool) -> list[Case]:
             f"jax {fmt_s(t_jax.run_s)}",
             f"numpy {fmt_s(t_vec)}",
             t_vec / t_jax.run_s,
-            1.0,
+            **TARGETS["kinematics_vs_numpy"].fields(),
             note=note + "; batched np.linalg.solve",
             extra=dict(jax_s=t_jax.run_s, numpy_s=t_vec, n=n),
         ),

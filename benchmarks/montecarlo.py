@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from ._common import Case
+from .targets import TARGETS
 
 #: chunk of the scaling case: 4 samples per device on 2 devices (see `_cpu_safe_chunk`)
 CHUNK_2DEV = 8
@@ -38,28 +39,25 @@ def _run(samples: int, devices=None, chunk_size=None) -> dict:
     )
 
 
-#: the Monte Carlo target: this many samples of the default study within `TARGET_MIN`
-TARGET_SAMPLES = 10**6
-TARGET_MIN = 5.0
+#: the Monte Carlo target: `size` samples of the default study within `value` minutes
+STUDY = TARGETS["montecarlo_default_study"]
 
 
 def run(quick: bool) -> list[Case]:
     n = 1000 if quick else 100_000
     r = _run(n)
-    minutes = TARGET_SAMPLES / r["samples_per_s"] / 60.0
+    minutes = STUDY.size / r["samples_per_s"] / 60.0
     return [
         Case(
             "montecarlo",
-            f"default study, {TARGET_SAMPLES:.0e} samples (extrapolated from {n})",
+            f"default study, {STUDY.size:.0e} samples (extrapolated from {n})",
             f"{n} samples measured, chunk 256, {r['devices']} device(s); the run time for "
-            f"{TARGET_SAMPLES:.0e} samples extrapolated linearly from their rate",
+            f"{STUDY.size:.0e} samples extrapolated linearly from their rate",
             f"{minutes:.2f} min extrapolated",
             f"measured {r['run_s']:.1f} s for {n}",
             minutes,
-            TARGET_MIN,
-            sense="<=",
-            unit="min",
-            note=f"extrapolated (x{TARGET_SAMPLES // n}) from the measured rate "
+            **STUDY.fields(),
+            note=f"extrapolated (x{STUDY.size // n}) from the measured rate "
             f"{r['samples_per_s']:.1f} samples/s; compile {r['compile_s']:.1f} s not included",
             extra=dict(r, extrapolated_min=minutes),
         ),

@@ -30,6 +30,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from .targets import TARGETS
+
 ROOT = Path(__file__).resolve().parents[1]
 KEPT = ROOT / "benchmarks" / "optimize_methods.json"
 QUOTED_IN = ROOT / "optimize" / "README.md"
@@ -55,10 +57,10 @@ CASES = [
     ("lbfgs, 8 starts", {"num_starts": 8}, {}),
     ("adam+lbfgs, 50 Adam steps, 4 starts", {"method": "adam+lbfgs", "adam_steps": 50}, {}),
 ]
-#: cold time of the default against the former default's, at most (the bar we set)
-TIME_RATIO_TARGET = 1.5
-#: the default's loss within this relative gap of the best comparable case
-LOSS_GAP_TARGET = 0.005
+#: cold time of the default against the former default's, and the default's loss above the
+#: best comparable case's (benchmarks/targets.py)
+TIME_RATIO = TARGETS["optimizer_time_ratio"]
+LOSS_GAP = TARGETS["optimizer_loss_gap"]
 
 
 def _toml(keys: dict, tables: dict | None = None) -> str:
@@ -168,17 +170,17 @@ def render(run: dict) -> str:
             ", the default."
             if best is d
             else f"; the default reached {d['loss']:.5f}, "
-            f"{100 * gap:.2f} % of max(|f|, 1) above it (target ≤ {100 * LOSS_GAP_TARGET:g} %)."
+            f"{100 * gap:.2f} % of max(|f|, 1) above it (target {LOSS_GAP.text()})."
         ),
     ]
     former = next((r for r in rows if not r.get("comparable", True)), None)
     if former is not None:
         ratio = d["process_s"] / former["process_s"]
-        verdict = "meets" if ratio <= TIME_RATIO_TARGET else "misses"
+        verdict = "meets" if TIME_RATIO.met(ratio) else "misses"
         lines.append(
             f"Time to a converged design, cold (the whole process): {d['process_s']:.1f} s, "
             f"{ratio:.2f}× the former default's {former['process_s']:.1f} s; it {verdict} the "
-            f"target of ≤ {TIME_RATIO_TARGET:g}×."
+            f"target of {TIME_RATIO.text()}."
         )
     return "\n".join(lines)
 

@@ -5,6 +5,11 @@ README.md and benchmarks/README.md quote the benchmark figures between the marke
 of a full run (`python -m benchmarks --json FILE`) and, with `--write`, replaces the block in
 both files, so that both quote the same run and no figure is typed by hand. The JSON of the
 quoted run is kept as `benchmarks/latest.json`.
+
+The speed targets are rendered the same way from their one table (`benchmarks/targets.py`)
+between `<!-- targets:begin -->` and `<!-- targets:end -->` in README.md and
+benchmarks/README.md, and a run whose targets are not that table's is not quoted
+(`stale_targets`): rerun it after a target changes.
 """
 
 from __future__ import annotations
@@ -13,6 +18,8 @@ import argparse
 import json
 import sys
 from pathlib import Path
+
+from . import targets
 
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
@@ -23,6 +30,8 @@ FILES = {
     ROOT / "benchmarks" / "README.md": True,
     ROOT / "docs" / "performance.md": True,
 }
+#: the files that quote the table of targets (`targets.render`)
+TARGET_FILES = (ROOT / "README.md", ROOT / "benchmarks" / "README.md")
 
 
 #: The flag that importing atlasjax adds to XLA_FLAGS on the jaxlib releases with the batched
@@ -137,8 +146,27 @@ def reannotate(run: dict) -> dict:
     return run
 
 
-def replace_block(text: str, block: str) -> str:
-    a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+def stale_targets(run: dict) -> list[str]:
+    """The cases of `run` whose target is not the one `benchmarks/targets.py` holds for their
+    key (a target changed after the run, or a row with a target but no key), as sentences."""
+    out = []
+    for c in run["cases"]:
+        key = c.get("target_key")
+        if c["target"] is None and key is None:
+            continue
+        t = targets.TARGETS.get(key)
+        if t is None:
+            out.append(f"{c['name']!r}: target key {key!r} is not in benchmarks/targets.py")
+        elif (c["target"], c["sense"], c["unit"]) != (t.value, t.sense, t.unit):
+            out.append(
+                f"{c['name']!r}: measured against {c['sense']} {c['target']} {c['unit']}, "
+                f"the table's {key!r} is {t.sense} {t.value} {t.unit}"
+            )
+    return out
+
+
+def replace_block(text: str, block: str, begin: str = BEGIN, end: str = END) -> str:
+    a, b = text.index(begin) + len(begin), text.index(end)
     return text[:a] + "\n" + block + "\n" + text[b:]
 
 
@@ -149,6 +177,12 @@ def main(argv=None) -> int:
     ap.add_argument("--note", default=None, help="a note on the run (e.g. the machine load)")
     a = ap.parse_args(argv)
     run = reannotate(json.loads(Path(a.json).read_text()))
+    stale = stale_targets(run)
+    if stale:
+        msg = "not the targets of benchmarks/targets.py (rerun it):\n" + "\n".join(stale)
+        if a.write:
+            sys.exit(msg)
+        print(msg, file=sys.stderr)
     if a.note:
         run["note"] = a.note
     if not a.write:
@@ -157,6 +191,9 @@ def main(argv=None) -> int:
     (ROOT / "benchmarks" / "latest.json").write_text(json.dumps(run, indent=2) + "\n")
     for f, full in FILES.items():
         f.write_text(replace_block(f.read_text(), render(run, full=full)))
+    for f in TARGET_FILES:
+        block = targets.render()
+        f.write_text(replace_block(f.read_text(), block, targets.BEGIN, targets.END))
     return 0
 
 

@@ -2,9 +2,10 @@
 
 A robust step over S parts evaluates the flagship objective on S perturbed platforms and
 takes the gradient through all of them (`RobustProblem`). The baseline is what a user would
-do without batching: S nominal steps, one per part. Target: the robust step costs at most
-S/5 nominal steps on the same cores (gain S·t_nominal / t_robust ≥ 5). Both sides are timed
-the same way: compiled once, one warm-up call, min over repeats; compile times beside.
+do without batching: S nominal steps, one per part. The row's figure is the gain
+S·t_nominal / t_robust on the same cores, against the target `robust_step`
+(benchmarks/targets.py). Both sides are timed the same way: compiled once, one warm-up call,
+min over repeats; compile times beside.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import jax
 import jax.numpy as jnp
 
 from ._common import Case
+from .targets import TARGETS
 
 
 def _flagship():
@@ -71,7 +73,7 @@ def run(quick: bool) -> list[Case]:
                 f"{t_rob:.3f} s",
                 f"{S} nominal steps {S * t_nom:.3f} s",
                 gain,
-                target=5.0,
+                **TARGETS["robust_step"].fields(),
                 note=f"compile + first call {first_r:.1f} s; ratio = S nominal steps / one "
                 "robust step (min over repeats, same cores)",
                 extra={"samples": S, "robust_step_s": t_rob, "nominal_step_s": t_nom},

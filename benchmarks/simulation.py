@@ -27,6 +27,7 @@ import optax
 import atlasjax as aj
 
 from ._common import Case, Prepared, Timing, compile_and_time, fmt_s, interleave
+from .targets import TARGETS
 
 W = (0.1, 1.2, 0.3)
 PROTO = dict(M_s=5.0, m=0.25, K=188208.0, C=8500.0, k=2.0e5, c=50.0)
@@ -350,7 +351,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"{t_single.compile_s:.1f} s)",
             f"{label(best)} {fmt_s(t_best)}",
             t_best / t_single.run_s,
-            1000.0,
+            **TARGETS["single_vs_scipy"].fields(),
             note=f"min of {reps} interleaved calls each side; jax peaks differ by "
             f"{d_t:.1e} (total) / {d_e:.1e} (elastic)"
             + ("" if matched_jax else " (NOT matched at the finest step tried)")
@@ -397,7 +398,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"jax {fmt_s(t_single.run_s)} (dt={dt:g}, {sub} substeps)",
             f"{label(best_sp)} {fmt_s(t_sp)}",
             t_sp / t_single.run_s,
-            1000.0,
+            **TARGETS["single_vs_scipy"].fields(),
             note="the baseline is the solver's one sweep call (scipy's stiff solvers take "
             "seconds: one call each) unless it is also the row above's timed baseline; "
             "jax side as in the row above",
@@ -463,7 +464,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"{1 / per_member:.0f} members/core-s ({fmt_s(t_batch.run_s)} total)",
             f"{1 / t_one:.0f} sims/core-s (single {fmt_s(t_one)})",
             t_one / per_member,
-            5.0,
+            **TARGETS["batch_per_core"].fields(),
             note="the batching target, read per core (a single simulation is sequential in "
             "time and runs on one core); "
             f"K, C, k, eta differ per member (peak spread {spread:.0%}); "
@@ -524,8 +525,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"grad {fmt_s(t_grad.run_s)}",
             f"forward {fmt_s(t_fwd.run_s)}",
             t_grad.run_s / t_fwd.run_s,
-            3.0,
-            sense="<=",
+            **TARGETS["grad_vs_forward"].fields(),
             note=f"gradient finite: {bool(np.all(np.isfinite(np.asarray(g))))}",
             extra=dict(
                 grad_s=t_grad.run_s,
@@ -543,8 +543,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"step {fmt_s(t_step.run_s)}",
             f"objective {fmt_s(t_fwd.run_s)}",
             t_step.run_s / t_fwd.run_s,
-            3.0,
-            sense="<=",
+            **TARGETS["opt_step_vs_forward"].fields(),
             note=f"objective {float(val):.4g}, step finite: "
             f"{bool(np.all(np.isfinite(np.asarray(th1))))}",
             extra=dict(step_s=t_step.run_s, objective_s=t_fwd.run_s, grad_s=t_grad.run_s),
@@ -564,8 +563,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"coupled {fmt_s(t_coupled.run_s)}",
             f"per-contact {fmt_s(t_thesis.run_s)}",
             t_coupled.run_s / t_thesis.run_s,
-            1.5,
-            sense="<=",
+            **TARGETS["coupled_vs_fast_path"].fields(),
             note=f"peaks agree to {abs(float(outc[0]) / float(out[0]) - 1):.1e}",
             extra=dict(coupled_s=t_coupled.run_s, thesis_s=t_thesis.run_s),
         )
@@ -614,8 +612,7 @@ def run(quick: bool, results: dict) -> list[Case]:
                 f"grad {fmt_s(t_gc.run_s)}",
                 f"forward {fmt_s(t_fc.run_s)}",
                 t_gc.run_s / t_fc.run_s,
-                4.0,
-                sense="<=",
+                **TARGETS["placement_grad_vs_forward"].fields(),
                 note=f"gradient finite: {bool(np.all(np.isfinite(np.asarray(grad_c.out))))}",
                 extra=dict(grad_s=t_gc.run_s, forward_s=t_fc.run_s),
             )
@@ -672,8 +669,7 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
         f"{achieved_single / 1e9:.3f} GFLOP/s ({fmt_s(t_single_step)}/step)",
         f"one core {core_peak / 1e9:.2f} GFLOP/s (NumPy/OpenBLAS 1 thread, {size}^2 f64)",
         core_peak / achieved_single,
-        5.0,
-        sense="<=",
+        **TARGETS["single_step_vs_core_matmul"].fields(),
         note=f"the problem's flops per fine step; the blocked pass does {blocked:.0f} "
         f"flop/step of recurrence arithmetic (block {plan.block}, {plan.blocks} blocks per "
         f"chunk), i.e. it runs at {(blocked + outputs) / t_single_step / 1e9:.2f} GFLOP/s",
@@ -694,8 +690,7 @@ def flop_cases(quick: bool, results: dict) -> list[Case]:
             f"{achieved / 1e9:.3f} GFLOP/s batched ({achieved_single / 1e9:.4f} single)",
             f"matmul {peak / 1e9:.2f} GFLOP/s ({size}^2 f64)",
             peak / achieved,
-            20.0,
-            sense="<=",
+            **TARGETS["batch_step_vs_matmul"].fields(),
             note=f"{fmt_s(t_member_step)} per member-step in the {BATCH} batch "
             + ("on the whole machine" if machine else "in one process")
             + f" ({fmt_s(t_core_step)} in one process, {per_step / t_core_step / 1e9:.3f} "
@@ -721,8 +716,8 @@ def _timed(fn) -> float:
     return time.perf_counter() - t
 
 
-#: cold-compile targets [s] (None: reported only)
-COMPILE_TARGETS = {"single": 1.0, "grad": 2.0, "opt_step": None}
+#: the target of each cold compile (benchmarks/targets.py; None: reported only)
+COMPILE_TARGET_KEYS = {"single": "compile_simulate", "grad": "compile_grad", "opt_step": None}
 
 
 def compile_cases(results: dict) -> list[Case]:
@@ -733,6 +728,7 @@ def compile_cases(results: dict) -> list[Case]:
         ("opt_step", "optimisation step"),
     ):
         t = results[key]
+        bar = COMPILE_TARGET_KEYS[key]
         rows.append(
             Case(
                 "compile",
@@ -741,9 +737,7 @@ def compile_cases(results: dict) -> list[Case]:
                 f"{t.compile_s:.2f} s",
                 "",
                 t.compile_s,
-                COMPILE_TARGETS[key],
-                sense="<=",
-                unit="s",
+                **(TARGETS[bar].fields() if bar else dict(sense="<=", unit="s")),
                 extra=dict(compile_s=t.compile_s, lower_s=t.lower_s),
             )
         )

@@ -26,6 +26,7 @@ import atlasjax as aj
 from . import _numba_loop
 from ._common import Case, Prepared, Timing, fmt_s
 from .simulation import MATCH, W, _rel, batch_thetas, member_params, prototype_params
+from .targets import TARGETS
 
 #: atlasjax's settings tried, cheapest first: (output step dt [s], nodes per roller pitch)
 SUPERPOSITION = ((2e-4, 4096), (2e-4, 8192), (1e-4, 4096), (1e-4, 8192), (1e-4, 16384),
@@ -141,7 +142,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"jax {fmt_s(t_sup_sp.run_s)} (compile {t_sup.compile_s:.1f} s)",
             f"{case['scipy_label']} {fmt_s(t_sp)}",
             t_sp / t_sup_sp.run_s,
-            1000.0,
+            **TARGETS["steady_vs_scipy"].fields(),
             note=f"{note_j}; min of {sp_rounds} interleaved calls each side"
             + ("" if case["scipy_matched"] else "; the scipy solver did NOT match"),
             extra=dict(
@@ -169,7 +170,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"jax {fmt_s(t_sup.run_s)}",
             f"numba {fmt_s(t_loop)} ({n_loop} steps)",
             t_loop / t_sup.run_s,
-            1.0,
+            **TARGETS["steady_vs_loop"].fields(),
             note=f"{note_j}; loop peaks differ by {d_l[0]:.1e} / {d_l[1]:.1e}; "
             f"min of {reps} interleaved calls each side; loop steps tried: "
             + ", ".join(
@@ -272,9 +273,7 @@ def run(quick: bool, results: dict) -> list[Case]:
             f"{t_w.run_s * 1e3:.2f} ms (compile {t_w.compile_s:.1f} s)",
             "",
             t_w.run_s * 1e3,
-            5.0,
-            sense="<=",
-            unit="ms",
+            **TARGETS["worst_phase_warm"].fields(),
             note=f"peak {float(worst.out[0]) * 1e3:.4f} mm, smooth form "
             f"{float(worst.out[1]) * 1e3:.4f} mm; gradient of the smooth form w.r.t. the "
             f"contact stiffnesses {fmt_s(t_g)} (compile {smooth_grad.compile_s:.1f} s)",

@@ -17,6 +17,7 @@ sys.path.insert(0, str(ROOT))
 from benchmarks._bounds import annotate  # noqa: E402
 from benchmarks._common import Case  # noqa: E402
 from benchmarks.quote import BEGIN, END, FILES, reannotate, render  # noqa: E402
+from benchmarks.targets import TARGETS  # noqa: E402
 
 LATEST = json.loads((ROOT / "benchmarks" / "latest.json").read_text())
 
@@ -142,8 +143,9 @@ def test_the_cold_warm_table_quotes_exactly_the_kept_run():
     assert "optimize" in kept["commands"]
     for name, r in kept["commands"].items():
         assert r["warm_over_cold"] == pytest.approx(r["warm_s"] / r["cold_s"], rel=1e-12)
-        if name in cold_warm.TARGETS:
-            assert r["passed"] == (r["warm_s"] / r["cold_s"] <= cold_warm.TARGETS[name])
+        if name in cold_warm.TARGET_KEYS:
+            bar = TARGETS[cold_warm.TARGET_KEYS[name]]
+            assert r["passed"] == bar.met(r["warm_s"] / r["cold_s"])
     # the verdict is read from the run, not from the text: flip it and the quote changes
     flipped = copy.deepcopy(kept)
     flipped["commands"]["optimize"]["passed"] = not kept["commands"]["optimize"]["passed"]
@@ -185,7 +187,7 @@ def test_the_optimiser_methods_table_quotes_exactly_the_kept_run():
     # the time row is the ratio of the two process times, and its verdict follows it
     ratio = first["process_s"] / kept["cases"][1]["process_s"]
     assert f"{ratio:.2f}× the former default's" in om.render(kept)
-    verdict = "meets" if ratio <= om.TIME_RATIO_TARGET else "misses"
+    verdict = "meets" if om.TIME_RATIO.met(ratio) else "misses"
     assert f"it {verdict} the target" in om.render(kept)
     slow = copy.deepcopy(kept)
     slow["cases"][0]["process_s"] = 10 * slow["cases"][1]["process_s"]
