@@ -119,7 +119,11 @@ def _model(p, friction_pct=10.0, shared=False):
     return aj.montecarlo.UncertaintyModel(p, spreads)
 
 
-@pytest.mark.parametrize("wheel,n", [("standard", 3), ("mecanum", 4)])
+@pytest.mark.parametrize(
+    "wheel,n",
+    # Mecanum × 4 repeats the check on another wheel type (about 12 s on 2 cores): slow set
+    [("standard", 3), pytest.param("mecanum", 4, marks=pytest.mark.slow)],
+)
 def test_critical_preload_is_where_plain_evaluation_starts_to_hold(wheel, n):
     """A part holds at P ≥ P* and slips below it, by plain evaluation (static normal
     forces at F_ext = P û, `traction_forces`, `kinetic_slip_margin` over every case), with
@@ -388,6 +392,9 @@ def test_bad_specifications_name_the_key(extra, match):
     _spec_error(extra, match)
 
 
+# runs a whole design before it refuses (about 35 s on 2 cores): slow set; the schema's
+# refusals of bad specifications stay in the default run (test_bad_specifications_name_the_key)
+@pytest.mark.slow
 def test_unreachable_acceleration_names_the_motor_limit_and_the_envelope():
     """A motor too weak for the envelope's acceleration: no candidate meets the spec, the
     error names both keys (after sizing, in seconds)."""

@@ -168,7 +168,15 @@ def _ideal(case):
     )
 
 
-@pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.parametrize(
+    "name",
+    # the conforming case (about 20 s on 2 cores) is the fillet case's code path with an
+    # envelope curvature: slow set (CI time); the other three stay in the default run
+    [
+        pytest.param(n, marks=pytest.mark.slow) if n == "alpha45_N16_conforming_fillet" else n
+        for n in CASES
+    ],
+)
 def test_envelope_matches_brute_force_contact(name):
     case = CASES[name]
     rollers = _ideal(case)

@@ -404,6 +404,9 @@ def test_stable_when_reset_names_the_parameters_an_unstable_part_needs():
     assert flags[:3].tolist() == [[True, False], [False, True], [False, False]]
 
 
+# a 16-part run (about 10 s on 2 cores): slow set; the law's moments, its domain and its
+# gradient are checked in the default run (tests/test_montecarlo_domain.py)
+@pytest.mark.slow
 def test_lognormal_stiffness_of_80_pct_simulates_with_no_failure():
     """The spread that the normal law draws impossibly (K < 0 in Φ(−1.25) = 10.6 % of the
     draws, refused: test_montecarlo_domain.py) as a lognormal law: every part has K > 0 and

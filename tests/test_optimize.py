@@ -396,6 +396,10 @@ def test_gradient_vibration_and_flagship_terms_every_kind():
         assert_grad_matches(prob, g, fd, term, 1e-6)
 
 
+# a reduced flagship study (about 25 s on 2 cores): slow set; the default run keeps the
+# optimiser's convergence to a known optimum (tests/test_optimize_convergence.py) and a
+# 2-step `atlasjax optimize` of the Atlas example (tests/test_config.py)
+@pytest.mark.slow
 def test_reduced_flagship_improves_over_the_demonstrator():
     """The flagship study reduced (short runs, fewer motions and steps): optimising the
     flagship's own variables (the others masked, i.e. frozen at the demonstrator's values)

@@ -295,6 +295,9 @@ def test_the_worst_phase_is_the_supremum_of_long_incommensurate_runs():
     assert max(peaks) >= wp * (1 - 5e-3)
 
 
+# long runs from many offsets (about 15 s on 2 cores): slow set; the worst phase itself is
+# checked against the brute-force torus maximum in the default run
+@pytest.mark.slow
 def test_commensurate_speeds_reach_the_worst_phase_from_its_offsets():
     """Equal speeds visit one closed curve of the torus: the run started at the worst
     phases reaches the worst peak (at t = 0), a run from other offsets stays below it."""

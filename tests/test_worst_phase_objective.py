@@ -44,6 +44,10 @@ def test_the_term_is_the_p_mean_of_the_motions_worst_phase_peaks():
     assert min(peaks) > 0 and np.all(np.isfinite(peaks))
 
 
+# many short and long runs (about 30 s on 2 cores): slow set; the default run keeps the
+# term's value and gradient checks, and tests/test_steady_state.py proves the worst phase
+# is the torus maximum
+@pytest.mark.slow
 def test_the_term_is_independent_of_the_duty_phases_and_horizon():
     """The runs metric depends on the phases and the horizon; the worst phase does not."""
     p = _atlas()
