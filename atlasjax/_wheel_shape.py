@@ -31,7 +31,7 @@ Units: lengths in metres, angles in radians. Everything is pure JAX and safe und
 
 import math
 from collections.abc import Sequence
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import equinox as eqx
 import jax
@@ -40,11 +40,18 @@ import numpy as np
 
 from ._custom_types import Array, ArrayLike, Bool, Float, ScalarLike, WheelVec
 from ._mecanum import MecanumRollers, envelope_excitation
+from ._profiles import (
+    FORMS,
+    KINDS,
+    MecanumProfile,
+    StandardProfile,
+    fillet_profile_names,
+    get_profile,
+    or_quoted,
+    variant,
+)
 from ._races import middle_setdown, race_phase, race_reach
 
-_KINDS = ("standard", "mecanum")
-_PROFILES = ("geometric", "thesis", "half_sine")
-_FORMS = ("geometric", "sine", "mecanum", "mecanum_geometric", "races")
 _RACES = (1, 2, 3)
 _ARRAY_FIELDS = ("num_rollers", "roundness", "base_radius", "roller_radius", "fillet_radius")
 
@@ -92,7 +99,8 @@ class WheelShape(eqx.Module):
       a bump above r_b, which rollers cannot produce). `"half_sine"` is a single sine dip
       that never exceeds r_b. Mecanum wheels: `"thesis"` (eq. 4.6, the default) or
       `"geometric"` (the 3-D contact envelope of ideal 45° rollers, see `radius_profile`).
-      Static.
+      Static. The names, the wheel kinds they apply to and their evaluator forms are the
+      profile registry's (`_profiles.PROFILES`).
     - `num_rollers`: rollers per wheel n_i (float, so it can be a design variable).
     - `roundness`: the roundness ratio η_i = θ_s/(θ_s + θ_b) in [0, 1] (eq. 3.10);
       1 for Mecanum wheels.
@@ -115,7 +123,9 @@ class WheelShape(eqx.Module):
 
     **Raises:**
 
-    `ValueError` naming the field for an unknown `kind` or `profile`, mismatched shapes,
+    `ValueError` naming the field for an unknown `kind` or `profile` (or a profile that
+    does not apply to the kind; the message lists the names of the profile registry,
+    `_profiles.PROFILES`, for that kind), mismatched shapes,
     and, when the values are concrete (not traced), for NaN, η outside [0, 1],
     `num_rollers` < 1, `base_radius` <= 0, a Mecanum `roller_radius` <= 0, a negative
     `fillet_radius`, or a fillet that does not fit on the roller (ρ ≥ the roller's half
@@ -138,10 +148,9 @@ class WheelShape(eqx.Module):
     )
 
     def __check_init__(self):
-        if self.kind not in _KINDS:
-            raise ValueError(f"kind must be one of {_KINDS}, got {self.kind!r}")
-        if self.profile not in _PROFILES:
-            raise ValueError(f"profile must be one of {_PROFILES}, got {self.profile!r}")
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
+        get_profile(self.profile, self.kind)  # the registry's names for this kind, or raises
         self._check_races()
         reference = self.num_rollers.shape
         if len(reference) < 1:
@@ -232,9 +241,7 @@ class WheelShape(eqx.Module):
         docs/model.md F23)."""
         if self.races > 1:
             return "races"
-        if self.kind == "mecanum":
-            return "mecanum_geometric" if self.profile == "geometric" else "mecanum"
-        return "geometric" if self.profile == "geometric" else "sine"
+        return variant(self.profile, self.kind).form  # `_profiles.PROFILES`
 
     @classmethod
     def standard(
@@ -242,7 +249,7 @@ class WheelShape(eqx.Module):
         num_rollers: Float[ArrayLike, "..."] | Sequence[float],
         roundness: Float[ArrayLike, "..."] | Sequence[float],
         base_radius: Float[ArrayLike, "..."] | Sequence[float],
-        profile: Literal["geometric", "thesis", "half_sine"] = "geometric",
+        profile: StandardProfile = "geometric",
         *,
         fillet_radius: Float[ArrayLike, "..."] | Sequence[float] = 0.0,
         num_wheels: int | None = None,
@@ -289,7 +296,7 @@ class WheelShape(eqx.Module):
         num_rollers: Float[ArrayLike, "..."] | Sequence[float],
         roller_radius: Float[ArrayLike, "..."] | Sequence[float],
         base_radius: Float[ArrayLike, "..."] | Sequence[float],
-        profile: Literal["thesis", "geometric"] = "thesis",
+        profile: MecanumProfile = "thesis",
         *,
         fillet_radius: Float[ArrayLike, "..."] | Sequence[float] = 0.0,
         num_wheels: int | None = None,
@@ -319,10 +326,7 @@ class WheelShape(eqx.Module):
         `ValueError` naming the argument when sequence lengths disagree, plus those of
         `WheelShape`.
         """
-        if profile not in ("thesis", "geometric"):
-            raise ValueError(
-                f"profile must be 'thesis' or 'geometric' for Mecanum wheels, got {profile!r}"
-            )
+        filleted = variant(profile, "mecanum").fillet  # raises for a non-Mecanum profile
         arrays = _broadcast_fields(
             num_wheels,
             num_rollers=num_rollers,
@@ -330,9 +334,10 @@ class WheelShape(eqx.Module):
             base_radius=base_radius,
             fillet_radius=fillet_radius,
         )
-        if profile == "thesis" and not isinstance(arrays["fillet_radius"], jax.core.Tracer):
+        if not filleted and not isinstance(arrays["fillet_radius"], jax.core.Tracer):
             if np.any(np.asarray(arrays["fillet_radius"]) != 0.0):
-                raise ValueError('fillet_radius applies to profile="geometric" Mecanum wheels')
+                names = or_quoted(fillet_profile_names("mecanum"))
+                raise ValueError(f"fillet_radius applies to profile {names} Mecanum wheels only")
         return cls(
             kind="mecanum",
             profile=profile,
@@ -575,9 +580,9 @@ def _mecanum_geometric_derivatives(consts: ProfileConstants, theta: Array, order
 
 
 def _check_form(form: str) -> None:
-    if form not in _FORMS:
+    if form not in FORMS:
         raise ValueError(
-            f"profile form must be one of {_FORMS} (use `WheelShape.form`), got {form!r}"
+            f"profile form must be one of {FORMS} (use `WheelShape.form`), got {form!r}"
         )
 
 
@@ -843,6 +848,42 @@ def _geometric_envelope_fast(consts: ProfileConstants, phi):
     return e, de
 
 
+def _value_rate_kernel(
+    form: str, consts: ProfileConstants, theta: Array, theta_dot: Array, *, exact: bool
+) -> tuple[Array, Array]:
+    """(e, ė) elementwise (every leaf of `consts` broadcasts against `theta`, in any
+    layout) from vectorisable operations only: the one kernel of the members-last and the
+    blocked-pass layouts (`profile_value_rate_members_last`, `profile_value_rate_fast`),
+    which differ in how they stack the pair and in `exact` (the phase reduction of
+    `_gap_phase`). The sine forms take `_sin_pi` of the reduced angle: inside the gap
+    x = k φ ∈ [0, 2π) for the printed profile, [0, π) for the half sine, so sin x =
+    sin(π − x) and cos x = sin(π/2 − x), both arguments wrapped into [−π, π]; the geometric
+    form takes sin(ψ/2) and cos(ψ/2) = sin(π/2 − ψ/2) by the same polynomial (ψ ∈ [0, π/2])
+    and a square root (`_geometric_envelope_fast`). Eq. 4.6 keeps `sin`/`cos`; the races
+    and geometric Mecanum envelopes are the reference's own forward derivatives."""
+    if form == "races":
+        e, de = _races_derivatives(consts, theta, order=1)
+        return e, de * theta_dot
+    if form == "mecanum_geometric":
+        e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
+        return e, de * theta_dot
+    if form == "mecanum":
+        x = consts.k * theta
+        d = -consts.depth
+        return d * jnp.sin(x), (d * consts.k * theta_dot) * jnp.cos(x)
+    phi, inside = _gap_phase(consts, theta, exact=exact)
+    if form == "geometric":
+        e, de = _geometric_envelope_fast(consts, phi)
+        return jnp.where(inside, e, 0.0), jnp.where(inside, de * theta_dot, 0.0)
+    x = consts.k * phi
+    d = jnp.where(inside, -consts.depth, 0.0)
+    # outside the gap x may be large (masked by d = 0): clip so the polynomial stays finite
+    y1 = jnp.clip(jnp.pi - x, -jnp.pi, jnp.pi)
+    y2 = 0.5 * jnp.pi - x
+    y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
+    return d * _sin_pi(y1), (d * consts.k * theta_dot) * _sin_pi(y2)
+
+
 def profile_value_rate_members_last(
     form: str, consts: ProfileConstants, theta: Array, theta_dot: Array, *, exact: bool = True
 ) -> Array:
@@ -850,39 +891,12 @@ def profile_value_rate_members_last(
     `theta`, `theta_dot` (…, wheels, B) (B may be 1 for members that share them);
     returns [e; ė] stacked on axis −2, shape (…, 2·wheels, B). The batched simulator's
     kernel (`_simulate._profile`): elementwise in the members, so they fill the SIMD
-    lanes. The sine forms use `_sin_pi` on the reduced angle (inside the gap x = k φ ∈
-    [0, 2π) for the printed profile, [0, π) for the half-sine, so sin x = sin(π − x) and
-    cos x = sin(π/2 − x) with both arguments wrapped into [−π, π]); the geometric form takes
-    sin(ψ/2) and cos(ψ/2) = sin(π/2 − ψ/2) by the same polynomial (ψ ∈ [0, π/2]) and a
-    square root. Equal to `profile_value_rate` within ~1e-15 relative to the depth (tested);
-    `exact=False` takes the vectorised phase reduction of `_gap_phase` (within ~1e-13,
-    tested)."""
+    lanes; `_value_rate_kernel` with the exact phase reduction by default. Equal to
+    `profile_value_rate` within ~1e-15 relative to the depth (tested, every profile of
+    `_profiles.PROFILES`); `exact=False` takes the vectorised phase reduction of
+    `_gap_phase` (within ~1e-13, tested)."""
     _check_form(form)
-    if form == "races":
-        e, de = _races_derivatives(consts, theta, order=1)
-        return jnp.concatenate([e, de * theta_dot], -2)
-    if form == "mecanum_geometric":
-        e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
-        return jnp.concatenate([e, de * theta_dot], -2)
-    if form == "mecanum":
-        x = consts.k * theta
-        d = -consts.depth
-        s, c = jnp.sin(x), jnp.cos(x)
-        return jnp.concatenate([d * s, (d * consts.k * theta_dot) * c], -2)
-    phi, inside = _gap_phase(consts, theta, exact=exact)
-    if form == "geometric":
-        e, de = _geometric_envelope_fast(consts, phi)
-        return jnp.concatenate(
-            [jnp.where(inside, e, 0.0), jnp.where(inside, de * theta_dot, 0.0)], -2
-        )
-    x = consts.k * phi
-    d = jnp.where(inside, -consts.depth, 0.0)
-    # outside the gap x may be large (masked by d = 0): clip so the polynomial stays finite
-    y1 = jnp.clip(jnp.pi - x, -jnp.pi, jnp.pi)
-    y2 = 0.5 * jnp.pi - x
-    y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
-    s, c = _sin_pi(y1), _sin_pi(y2)
-    return jnp.concatenate([d * s, (d * consts.k * theta_dot) * c], -2)
+    return jnp.concatenate(_value_rate_kernel(form, consts, theta, theta_dot, exact=exact), -2)
 
 
 def profile_value_rate_fast(
@@ -890,37 +904,17 @@ def profile_value_rate_fast(
 ) -> tuple[Array, Array]:
     """(e, ė) of `profile_value_rate`, elementwise (every leaf of `consts` broadcasts
     against `theta`, in any layout: the simulator puts the fine points on the minor axis,
-    where they fill the SIMD lanes), built only from vectorisable operations: the floor
-    phase reduction (`_gap_phase(exact=False)`) and the polynomial sine of
-    `profile_value_rate_members_last` (Mecanum wheels keep `sin`). The kernel of the
+    where they fill the SIMD lanes): `_value_rate_kernel` with the floor phase reduction
+    (`_gap_phase(exact=False)`), the kernel of the members-last layout. The kernel of the
     simulator's blocked fine-step pass, where the excitation of every fine point of a chunk
     is evaluated at once (eqs. 3.2, 3.8-3.11): XLA:CPU's f64 `fmod` and `sin` run element
     by element (16 and 14 ns per element measured, against 1.4-1.5 ns for the
     replacements). Equal to `profile_value_rate` up to |de/dθ| times a few ulp of θ (the
-    phase reduction) and ~1e-15 of the depth (the polynomial) (tested); differentiable like
-    any JAX function (the polynomial's own derivative)."""
+    phase reduction) and ~1e-15 of the depth (the polynomial) (tested, every profile of
+    `_profiles.PROFILES`); differentiable like any JAX function (the polynomial's own
+    derivative)."""
     _check_form(form)
-    if form == "races":
-        e, de = _races_derivatives(consts, theta, order=1)
-        return e, de * theta_dot
-    if form == "mecanum_geometric":
-        e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
-        return e, de * theta_dot
-    if form == "mecanum":
-        e, de, _ = profile_derivatives(form, consts, theta)
-        return e, de * theta_dot
-    phi, inside = _gap_phase(consts, theta, exact=False)
-    if form == "geometric":
-        e, de = _geometric_envelope_fast(consts, phi)
-        return jnp.where(inside, e, 0.0), jnp.where(inside, de * theta_dot, 0.0)
-    x = consts.k * phi
-    d = jnp.where(inside, -consts.depth, 0.0)
-    # sin x = sin(π − x), cos x = sin(π/2 − x), wrapped into [−π, π] (x ∈ [0, 2π) in a gap;
-    # outside it x may be large, masked by d = 0: clipped so the polynomial stays finite)
-    y1 = jnp.clip(jnp.pi - x, -jnp.pi, jnp.pi)
-    y2 = 0.5 * jnp.pi - x
-    y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
-    return d * _sin_pi(y1), (d * consts.k * theta_dot) * _sin_pi(y2)
+    return _value_rate_kernel(form, consts, theta, theta_dot, exact=False)
 
 
 def rolling_radius(form: str, consts: ProfileConstants, theta: WheelVec, base_radius) -> WheelVec:

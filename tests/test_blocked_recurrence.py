@@ -48,45 +48,6 @@ def test_blocked_chunk_equals_sequential_recurrence(num_macro, substeps):
         assert float(jnp.max(jnp.abs(got - want))) < 1e-13 * scale
 
 
-@pytest.mark.parametrize("profile", ["geometric", "geometric_fillet", "thesis", "half_sine"])
-def test_fast_profile_kernel_matches_profile_value_rate(profile):
-    """The blocked pass's excitation kernel (floor phase reduction, polynomial sine) against
-    `profile_value_rate` (`fmod`, `sin`), also far outside one pitch and for η = 0 and 1."""
-    from atlasjax._wheel_shape import (
-        profile_constants,
-        profile_derivatives,
-        profile_value_rate,
-        profile_value_rate_fast,
-    )
-
-    rng = np.random.default_rng(5)
-    for eta in (0.0, 0.02, 0.4485, 0.9, 1.0):
-        if profile == "geometric_fillet":
-            sh = aj.WheelShape.standard(
-                14.0, min(eta, 0.95), 0.0758, num_wheels=3, fillet_radius=4e-4
-            )
-        else:
-            sh = aj.WheelShape.standard(14.0, eta, 0.0758, num_wheels=3, profile=profile)
-        c = profile_constants(sh, 1.22)
-        th = jnp.asarray(rng.uniform(-300, 300, size=(200, 3)))
-        thd = jnp.asarray(rng.normal(size=(200, 3)))
-        ref = profile_value_rate(sh.form, c, th, thd)
-        _, de, d2e = profile_derivatives(sh.form, c, th)
-        e, ed = profile_value_rate_fast(sh.form, c, th, thd)
-        assert bool(jnp.all(jnp.isfinite(e)) & jnp.all(jnp.isfinite(ed)))
-        # pointwise: the floor reduction puts φ within a few ulp of θ (|θ| ≤ 300, so
-        # δ = 2e-13 rad) of the exact remainder, which moves e by |de/dθ| δ and ė by
-        # |d²e/dθ²| δ |θ̇|; the polynomial sine adds ~1e-15 of the depth (slope)
-        delta = 2e-13
-        depth = float(jnp.max(c.depth))
-        slope = float(jnp.max(jnp.abs(de)))
-        assert bool(jnp.all(jnp.abs(e - ref[:, :3]) <= jnp.abs(de) * delta + 1e-14 * depth))
-        bound_v = (jnp.abs(d2e) * delta + 1e-14 * slope) * jnp.abs(thd)
-        assert bool(jnp.all(jnp.abs(ed - ref[:, 3:]) <= bound_v))
-        if eta == 0.0 and profile != "geometric_fillet":  # no gap: exactly zero
-            assert float(jnp.max(jnp.abs(e))) == 0.0 == float(jnp.max(jnp.abs(ed)))
-
-
 def _case(name):
     if name == "thesis_profile":
         return aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis"), 1e-3, 10

@@ -10,6 +10,7 @@ import pytest
 
 import atlasjax as aj
 from atlasjax._kinematics import rolling_directions
+from atlasjax._profiles import profile_names, variant
 from atlasjax._wheel_shape import profile_constants, rolling_radius
 
 SPEEDS = np.array([1.0, math.sqrt(2.0), 0.5 * math.pi]) * 6.0  # rad/s, irrational ratios
@@ -101,7 +102,8 @@ def test_mean_rate_loss_is_the_pitch_mean_of_the_rolling_radius():
 
 
 def test_rolling_radius_of_the_sine_profiles_is_the_contact_radius():
-    for profile in ("thesis", "half_sine"):
+    sine = [n for n in profile_names("standard") if variant(n, "standard").form == "sine"]
+    for profile in sine:
         sh = aj.WheelShape.standard(14.0, 0.4485, 0.0758, profile=profile, num_wheels=3)
         c = profile_constants(sh, 1.22)
         th = jnp.linspace(0.0, 1.0, 300)[:, None] * jnp.ones(3)

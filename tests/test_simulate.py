@@ -578,63 +578,11 @@ def test_output_maps_and_stacked_profile_match_their_definitions():
 
 
 @pytest.mark.parametrize(
-    "profile", ["geometric", "geometric_fillet", "thesis", "half_sine", "mecanum"]
-)
-def test_members_last_profile_matches_profile_value_rate(profile):
-    """The batched simulator's kernel (members on the last axis, polynomial sine) against
-    the single-member form, per member: angles far outside one pitch, negative ones, and
-    η = 0, small, large and 1 (the clipped arguments outside the gap must stay finite)."""
-    from atlasjax._wheel_shape import (
-        ProfileConstants,
-        profile_constants,
-        profile_value_rate,
-        profile_value_rate_members_last,
-    )
-
-    rng = np.random.default_rng(11)
-    etas = (0.0, 0.02, 0.4485, 0.9, 1.0)
-    shapes = []
-    for i, eta in enumerate(etas):
-        if profile == "mecanum":  # members differ in the roller radius
-            sh = aj.WheelShape.mecanum(16.0, 5e-3 + 2e-3 * i, 0.0758, num_wheels=3)
-        elif profile == "geometric_fillet":  # η = 1 leaves no roller for a fillet: 0.95
-            sh = aj.WheelShape.standard(
-                14.0, min(eta, 0.95), 0.0758, num_wheels=3, fillet_radius=4e-4 * (i % 3)
-            )
-        else:
-            sh = aj.WheelShape.standard(14.0, eta, 0.0758, num_wheels=3, profile=profile)
-        shapes.append(sh)
-    consts = [profile_constants(sh, 1.22) for sh in shapes]
-    th = jnp.asarray(rng.uniform(-30, 30, size=(len(etas), 40, 3)))
-    thd = jnp.asarray(rng.normal(size=(len(etas), 40, 3)))
-    ref = jnp.stack(
-        [profile_value_rate(sh.form, c, t, v) for sh, c, t, v in zip(shapes, consts, th, thd)]
-    )
-    last = ProfileConstants(*[jnp.stack(x, -1) for x in zip(*consts)])
-    got = profile_value_rate_members_last(
-        shapes[0].form, last, jnp.moveaxis(th, 0, -1), jnp.moveaxis(thd, 0, -1)
-    )
-    got = jnp.moveaxis(got, -1, 0)
-    assert got.shape == ref.shape and bool(jnp.all(jnp.isfinite(got)))
-    depth = np.array([float(jnp.max(c.depth)) for c in consts])
-    scale_e = depth[:, None, None] + 1e-300
-    # slope scale: k Δr for the sine forms; the cusp slope for the geometric envelope
-    slope = np.array([float(jnp.max(aj.peak_excitation(sh, 1.22).velocity)) for sh in shapes])
-    scale_v = slope[:, None, None] + 1e-300
-    err_e = np.max(np.abs(np.asarray(got - ref))[..., :3] / scale_e)
-    err_v = np.max(np.abs(np.asarray(got - ref))[..., 3:] / (scale_v * np.max(np.abs(thd))))
-    # the polynomial sine: rounding of its alternating terms, ~1e-15 of the depth
-    assert err_e < 1e-14 and err_v < 1e-14
-    if profile not in ("mecanum", "geometric_fillet"):  # η = 0: no gap, exactly zero
-        assert float(jnp.max(jnp.abs(got[0]))) == 0.0
-
-
-@pytest.mark.parametrize(
     "profile, trig",
     [
-        # the printed profile's members-last kernel is checked element by element in the
-        # default run (test_members_last_profile_matches_profile_value_rate); this end-to-end
-        # check (~45 s of compiles) runs by default on the default profile only
+        # the members-last kernel is checked element by element for every profile in the
+        # default run (tests/test_profiles.py); this end-to-end check (~45 s of compiles)
+        # runs by default on the default profile only
         pytest.param("thesis", "f64[11,6]", marks=pytest.mark.slow),
         ("geometric", "f64[11,3]"),
     ],

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
+from atlasjax._profiles import profile_names, variant
 from atlasjax._wheel_shape import (
     WheelShape,
     excitation,
@@ -29,6 +30,9 @@ R_B = 0.0758
 R_SPHERE = 1.22
 PITCH = 2.0 * math.pi / N_ROLLERS
 GAP = ETA * PITCH
+#: the standard-wheel profiles of the sine form (the printed eq. 3.11, the half sine), from
+#: the profile registry
+SINE_PROFILES = [n for n in profile_names("standard") if variant(n, "standard").form == "sine"]
 
 # Jitted once at import: eager evaluation would compile every primitive separately.
 _profile = jax.jit(radius_profile)
@@ -112,7 +116,7 @@ def test_gap_depth_zero_and_small_gap_asymptote():
 @given(
     theta=st.floats(-60.0, 60.0, allow_nan=False),
     periods=st.integers(-6, 6),
-    profile=st.sampled_from(["thesis", "half_sine"]),
+    profile=st.sampled_from(SINE_PROFILES),
 )
 def test_profile_is_periodic_in_the_roller_pitch(theta, periods, profile):
     shape = _thesis_shape(profile)
@@ -137,7 +141,7 @@ def test_mecanum_profile_is_periodic(theta):
         np.testing.assert_allclose(y, x, rtol=1e-9, atol=1e-12)
 
 
-@pytest.mark.parametrize("profile", ["thesis", "half_sine"])
+@pytest.mark.parametrize("profile", SINE_PROFILES)
 def test_round_wheel_is_exactly_round(profile):
     shape = WheelShape.standard(N_ROLLERS, 0.0, R_B, profile=profile)
     thetas = np.linspace(-3.0, 3.0, 1001)[:, None] * np.ones(3)
@@ -315,7 +319,7 @@ _excitation_sum_jit = jax.jit(_excitation_sum, static_argnums=4)
 _all_grads = jax.jit(jax.grad(_excitation_sum, argnums=(0, 1, 2, 3)), static_argnums=4)
 
 
-@pytest.mark.parametrize("profile", ["thesis", "half_sine"])
+@pytest.mark.parametrize("profile", SINE_PROFILES)
 @pytest.mark.parametrize("eta", [0.0, 1.0, ETA])
 @pytest.mark.parametrize("where", ["start", "end", "inside", "outside"])
 def test_parameter_gradients_are_finite(profile, eta, where):
@@ -326,7 +330,7 @@ def test_parameter_gradients_are_finite(profile, eta, where):
     assert all(np.all(np.isfinite(g)) for g in grads)
 
 
-@pytest.mark.parametrize("profile", ["thesis", "half_sine"])
+@pytest.mark.parametrize("profile", SINE_PROFILES)
 def test_roundness_gradient_matches_finite_difference(profile):
     theta = np.array([0.21, 0.55, 0.8]) * GAP + np.array([0.0, PITCH, 5.0 * PITCH])
     args = (R_B, R_SPHERE, theta, profile)
@@ -458,7 +462,7 @@ def test_construction_under_jit_skips_value_checks():
 # --------------------------------------------------------------------- transformations
 
 
-@pytest.mark.parametrize("profile", ["thesis", "half_sine"])
+@pytest.mark.parametrize("profile", SINE_PROFILES)
 def test_vmap_over_a_batch_of_shapes(profile):
     members = [
         WheelShape.standard(14.0, ETA, R_B, profile=profile),

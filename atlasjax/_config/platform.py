@@ -40,6 +40,7 @@ import tomlkit
 
 from .._errors import ConfigError
 from .._params import PlatformParams, make_params
+from .._profiles import fillet_profile_names, or_quoted, variant
 from .._schedule import Schedule
 from .._simulate import Drive
 from .._wheel_shape import WheelShape
@@ -112,9 +113,11 @@ def shape_from_table(table, layout) -> WheelShape:
                     vals.get("roundness", 0.4),
                     fillet_radius=vals.get("fillet_radius_m", 0.0),
                 )
-            if "fillet_radius_m" in vals and profile not in ("geometric", "races"):
+            filleted = fillet_profile_names("standard")
+            if "fillet_radius_m" in vals and profile not in filleted:
                 raise ConfigError(
-                    '[wheel_shape] `fillet_radius_m` applies to profile = "geometric" only.'
+                    f"[wheel_shape] `fillet_radius_m` applies to profile = {or_quoted(filleted)}"
+                    " only."
                 )
             return WheelShape.standard(
                 vals.get("num_rollers", 14.0),
@@ -405,7 +408,7 @@ def params_to_dict(params: PlatformParams) -> dict:
     ws = {"kind": sh.kind}
     if sh.kind == "standard":
         ws.update(profile="races" if sh.races > 1 else sh.profile, roundness=_py(sh.roundness))
-        if sh.profile == "geometric":
+        if variant(sh.profile, sh.kind).fillet:
             ws["fillet_radius_m"] = _py(sh.fillet_radius)
     else:
         ws["roller_radius_m"] = _py(sh.roller_radius)

@@ -26,6 +26,8 @@ from pydantic_core import PydanticCustomError
 
 from .._errors import ConfigError
 from .._params import CLOSURE_SIGNS, EXCITATION_FORMS, VIBRATION_MODELS
+from .._profiles import KINDS, config_profile_names, fillet_profile_names, or_quoted
+from .._profiles import describe as describe_profiles
 from .._schedule import INTERPOLATIONS
 from .._simulate import DRIVE_MODES
 
@@ -337,19 +339,14 @@ class WheelTable(Table):
 class WheelShapeTable(Table):
     """`[wheel_shape]`: eqs. 3.4-3.11 (standard) or 4.1-4.6 (Mecanum)."""
 
-    kind: Choice("standard", "mecanum") = key(
+    kind: Choice(*KINDS) = key(
         '"standard" (eqs. 3.4-3.11) or "mecanum" (45° rollers, eqs. 4.1-4.6)', '"standard"')
-    profile: Choice("geometric", "thesis", "half_sine", "races") = key(
-        'standard wheels only: "geometric" (contact envelope of barrel rollers on the rim '
-        'circle: the sphere rests on the roller edges in a gap; docs/model.md F19), "thesis" '
-        '(printed eq. 3.11, dip then bump above r_b), "half_sine" (single sine dip) or '
-        '"races" (dual/triple-race layouts: the upper envelope of the races, their count, '
-        "rollers, radii and offset taken from the layout, which override `num_rollers` and "
-        "`base_radius_m`; docs/model.md F23)",
-        '"geometric"')
+    # the names and their descriptions are the profile registry's (`_profiles.PROFILES`)
+    profile: Choice(*config_profile_names()) = key(
+        f"standard wheels only: {describe_profiles('standard')}", '"geometric"')
     fillet_radius_m: PerWheel("nonneg") = key(
-        'standard wheels, profile "geometric" only: radius of the rounded roller ends (0 = '
-        "sharp ends)", "0")
+        f"standard wheels, profile {or_quoted(fillet_profile_names('standard'))} only: radius "
+        "of the rounded roller ends (0 = sharp ends)", "0")
     num_rollers: PerWheel("ge1") = key(
         "rollers per wheel nᵢ (may be fractional: a design variable)",
         "14 (standard), 16 (mecanum)")

@@ -16,7 +16,13 @@ centring roller k at ψ_k = θ_s + θ_b/2 + k 2π/N.
 
 **Rollers.** A roller's axis is a = cos α h + sin α t(ψ_k), with t = h × b the direction the
 rim material moves in (α = `layout.roller_angles`, eq. 2.113: 90° standard, 45° Mecanum);
-this is the axis whose kinematic row R̂ × a ∝ Ω̂ + cot α v̂ is eq. 2.118's.
+this is the axis whose kinematic row R̂ × a ∝ Ω̂ + cot α v̂ is eq. 2.118's. Which rollers a
+single-race wheel gets is its profile's `mjcf_rollers` in the profile registry
+(`_profiles.PROFILES`): barrel rollers for every standard-wheel profile, cylinders for both
+Mecanum ones. Only where the registry's `mjcf_exact` holds (the standard geometric envelope)
+is the sphere's contact on them that profile: no rollers produce the printed eq. 3.11 or the
+half sine, eq. 4.6 is a planar picture of cylinder rollers (docs/validation.md), and the
+ideal 45° rollers of the geometric Mecanum envelope have no MJCF model yet.
 
 - Standard (barrel) rollers: the surface of revolution about the roller axis of the rim arc
   of radius r_b, so in the wheel plane the profile lies exactly on the rim circle; coverage
@@ -28,7 +34,7 @@ this is the axis whose kinematic row R̂ × a ∝ Ω̂ + cot α v̂ is eq. 2.118
   ρ_max (1 − cos(π/facets)) around the axis and r_b δβ²/8 along it, are at most
   `facet_tolerance` × Δr (Δr = the gap depth of eq. 3.6; default 0.5 %). At the contact the
   mesh is exact at its vertices and never outside the true surface.
-- Mecanum rollers (`shape.kind == "mecanum"`): exact cylinder primitives of radius r_r with
+- Mecanum rollers (`mjcf_rollers == "cylinder"`): exact cylinder primitives of radius r_r with
   half-length r_r tan α (the shortest cylinder whose cut by the wheel plane is the full
   ellipse of eq. 4.1), axes at α, centred at r_b + Δr − r_r from the hub (Δr of eq. 4.4, so
   that the sphere over a roller centre is at r_w = r_b + Δr, eq. 4.6's maximum); roller k at
@@ -126,6 +132,7 @@ import numpy as np
 
 from .._dynamics import static_normal_forces
 from .._params import PlatformParams
+from .._profiles import variant
 
 #: Default sphere load when both `gravity` and `preload` are zero [m/s²].
 DEFAULT_LOAD_ACCELERATION = 9.81
@@ -336,7 +343,7 @@ def _build(params: PlatformParams, opts: dict):
     r_b_sh = _np(sh.base_radius)
     r_r_sh = _np(sh.roller_radius)
     fillet_all = _np(getattr(sh, "fillet_radius", np.zeros(n)))
-    mecanum = sh.kind == "mecanum"
+    cylinders = variant(sh.profile, sh.kind).mjcf_rollers == "cylinder"  # else barrels
     tol_frac = float(opts["facet_tolerance"])
     F = _load(params)
     g_mj = _np(params.gravity) + (F - float(params.sphere_mass) * _np(params.gravity)) / float(
@@ -405,7 +412,7 @@ def _build(params: PlatformParams, opts: dict):
             depth = _gap_depth(N, float(opts["dual_race_gap"]), r_b, R)
             fillet = 0.0
             ref_angle = first[0]
-        elif mecanum:
+        elif cylinders:
             N = int(round(float(N_sh[i])))
             rho = float(r_r_sh[i])
             pitch = 2.0 * math.pi / N
@@ -432,7 +439,7 @@ def _build(params: PlatformParams, opts: dict):
             fillet = float(fillet_all[i])
             ref_angle = first[0]
         # roller geometry (roller frame: z = roller axis, x = outward at the roller middle)
-        if mecanum and not dual:
+        if cylinders and not dual:
             tan_a = abs(math.tan(float(alpha[i])))
             half_len = rho * tan_a if tan_a < 1e6 else rho
             axis_r = r_b + depth - rho

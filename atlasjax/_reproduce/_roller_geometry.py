@@ -80,14 +80,18 @@ def roller_geometry_vs_printed_profile(ctx: Context) -> dict:
     inc = int(np.sum(np.diff(pg) > 0))
 
     rigid = dict(vibration_model="coupled", rigid_contact=True, rigid_mount=True)
-    atlas = [aj.thesis_atlas_params(40.0, profile=p, **rigid) for p in ("geometric", "thesis")]
+    # the geometric envelope (the default), then the printed eq. 3.11
+    atlas = [
+        aj.thesis_atlas_params(40.0, profile="geometric", **rigid),
+        aj.thesis_atlas_params(40.0, profile="thesis", **rigid),
+    ]
     ra = _run(ctx, "rigid", atlas, aj.constant_speed_drive(W_410))
     p2p = [np.ptp(np.asarray(r.trajectory.displacement), 0) for r in ra]
     ratio = p2p[1] / p2p[0]
 
     shapes = [
-        aj.WheelShape.standard(N_STD, ETA, R_B, profile=p, num_wheels=1)
-        for p in ("geometric", "thesis")
+        aj.WheelShape.standard(N_STD, ETA, R_B, profile="geometric", num_wheels=1),
+        aj.WheelShape.standard(N_STD, ETA, R_B, profile="thesis", num_wheels=1),
     ]
     pitch = 2 * np.pi / N_STD
     gap = ETA * pitch

@@ -44,6 +44,7 @@ import numpy as np
 from .._kinematics import inverse_kinematics
 from .._layout import Layout
 from .._params import PlatformParams, make_params, thesis_atlas_params
+from .._profiles import profile_names, variant
 from .._wheel_shape import WheelShape
 
 SPEED_SETS = {
@@ -51,7 +52,17 @@ SPEED_SETS = {
     "s2": (-math.sqrt(2.0), math.pi / 2.0, 1.0),
     "s3": (0.8 * math.pi / 2.0, -0.8, 0.8 * math.sqrt(2.0)),
 }
-STANDARD_PROFILES = ("geometric", "thesis", "half_sine")
+#: the standard-wheel profiles `atlasjax validate` runs against MuJoCo (the registry's
+#: `mujoco_case`); quick mode runs those marked "quick"
+STANDARD_PROFILES = tuple(
+    n for n in profile_names("standard") if variant(n, "standard").mujoco_case is not None
+)
+QUICK_PROFILES = tuple(
+    n for n in STANDARD_PROFILES if variant(n, "standard").mujoco_case == "quick"
+)
+#: the profiles whose MJCF rollers realise their own contact envelope: the validation's
+#: targets apply to them (the registry's `mjcf_exact`)
+TARGET_PROFILES = tuple(n for n in STANDARD_PROFILES if variant(n, "standard").mjcf_exact)
 #: the geometric profile with `rolling_inertia=False` (shows what the rolling added mass does)
 NO_ROLLING_INERTIA = "geometric_no_rolling_inertia"
 RIGID = dict(vibration_model="coupled", rigid_contact=True, rigid_mount=True)
@@ -122,7 +133,7 @@ def four_wheel_layout() -> Layout:
 def build_cases(quick: bool) -> list[Case]:
     """The cases of `atlasjax validate` (quick: one speed set per elevation)."""
     profiles = available_profiles()
-    std_profiles = profiles if not quick else tuple(p for p in profiles if p != "half_sine")
+    std_profiles = profiles if not quick else tuple(p for p in profiles if p in QUICK_PROFILES)
     cases = []
     sets40 = ("s1",) if quick else ("s1", "s2", "s3")
     sets20 = ("s2",) if quick else ("s1", "s2", "s3")

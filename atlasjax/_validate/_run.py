@@ -13,7 +13,7 @@ from .._dynamics import static_normal_forces
 from .._export.mjcf import _load, mjcf_info
 from .._params import thesis_atlas_params
 from ._atlasjax import run_atlasjax
-from ._cases import RIGID, SPEED_SETS, build_cases, with_profile
+from ._cases import RIGID, SPEED_SETS, TARGET_PROFILES, build_cases, with_profile
 from ._compare import TARGETS, compare, displacement_metrics, rate_metrics, verdict
 from ._mujoco import run_mujoco
 
@@ -90,7 +90,7 @@ def run_cases(quick: bool, progress=None) -> dict:
                 "atlasjax_wall_s": aj.wall_s,
             }
             traces[case.name]["profiles"][prof] = (aj, mj_x)
-            if prof in ("geometric",):
+            if prof in TARGET_PROFILES:
                 for what, val, key in (
                     ("peak |ΔR|", cmp["peak_error_pct"], "peak_displacement_error_pct"),
                     (
@@ -100,7 +100,7 @@ def run_cases(quick: bool, progress=None) -> dict:
                     ),
                 ):
                     ok, s = verdict(
-                        f"{case.name}, geometric profile, {what} vs MuJoCo", val, TARGETS[key]
+                        f"{case.name}, {prof} profile, {what} vs MuJoCo", val, TARGETS[key]
                     )
                     verdicts.append(
                         {
@@ -120,7 +120,7 @@ def run_cases(quick: bool, progress=None) -> dict:
             ok, s = verdict(
                 f"{case.name}, MuJoCo mean sphere rate vs J ω", val, TARGETS["mean_rate_error_pct"]
             )
-            if "geometric" in case.profiles or case.name.startswith("mecanum"):
+            if set(case.profiles) & set(TARGET_PROFILES) or case.name.startswith("mecanum"):
                 verdicts.append(
                     {
                         "case": case.name,

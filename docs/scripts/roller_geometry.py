@@ -14,8 +14,10 @@ import jax
 import numpy as np
 
 import atlasjax as aj
+from atlasjax._profiles import profile_names
 
-PROFILES = ("geometric", "thesis", "half_sine")
+#: the standard-wheel profiles, from the profile registry
+PROFILES = profile_names("standard")
 
 
 def rigid_motion(t1: float) -> dict:

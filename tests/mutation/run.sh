@@ -26,7 +26,7 @@ case "$MOD" in
   _contact)    TESTS="tests/test_contact.py tests/test_resisting_torques.py tests/test_contact_batching.py" ;;
   _kinematics) TESTS="tests/test_kinematics.py tests/test_unequal_wheels.py tests/test_kinematics_conditions.py" ;;
   _dynamics)   TESTS="tests/test_motion_dynamics.py tests/test_resisting_torques.py tests/test_unequal_wheels.py tests/test_dynamics_references.py" ;;
-  _wheel_shape) TESTS="tests/test_wheel_shape.py tests/test_unequal_wheels.py tests/test_simulate.py::test_members_last_profile_matches_profile_value_rate" ;;
+  _wheel_shape) TESTS="tests/test_wheel_shape.py tests/test_unequal_wheels.py tests/test_profiles.py::test_every_evaluator_layout_matches_the_reference" ;;
   _montecarlo/model) TESTS="tests/test_tolerance_model.py tests/test_montecarlo.py" ;;
   _vibration)  TESTS="tests/test_vibration_inputs.py tests/test_coupled.py tests/test_rolling_inertia.py tests/test_reference_scipy.py tests/test_simulate.py::test_printed_and_kinematic_forcing_agree_for_smooth_profile tests/test_simulate.py::test_printed_eq_3_3_forcing_reproduces_notes_prototype" ;;
   _phi)        TESTS="tests/test_phi.py" ;;
