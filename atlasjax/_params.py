@@ -45,7 +45,9 @@ class PlatformParams(eqx.Module):
     - `sign_sharpness` [rad/s]: width of the smooth sign functions (docs/model.md F10).
     - static: `rigid_contact`, `rigid_mount` (exact constraints, docs/model.md F6),
       `closure_sign` ("physical" default, or "printed", docs/model.md F5),
-      `vibration_model` ("thesis" per-contact §3.1.2, or "coupled" 3-D),
+      `vibration_model` ("coupled" 3-D sphere centre, the default, exact for any layout,
+      docs/model.md F13; or "thesis", the per-contact vector sum of §3.1.2, pinned where the
+      thesis is reproduced),
       `excitation_form` ("kinematic" default: the contact spring acts on s − Δ − e, exact for
       the kinked printed profile; or "eq_3_3": the printed eq. 3.41 forcing −M_s r̈_w with r̈_w
       from eq. 3.3, which drops the impulses at the roller-gap edges, docs/model.md F4; thesis
@@ -78,7 +80,7 @@ class PlatformParams(eqx.Module):
     rigid_contact: bool = eqx.field(static=True, default=False)
     rigid_mount: bool = eqx.field(static=True, default=False)
     closure_sign: str = eqx.field(static=True, default="physical")
-    vibration_model: str = eqx.field(static=True, default="thesis")
+    vibration_model: str = eqx.field(static=True, default="coupled")
     excitation_form: str = eqx.field(static=True, default="kinematic")
     rolling_inertia: bool = eqx.field(static=True, default=False)
 
@@ -176,7 +178,7 @@ def make_params(
     rigid_contact=False,
     rigid_mount=False,
     closure_sign="physical",
-    vibration_model="thesis",
+    vibration_model="coupled",
     excitation_form="kinematic",
     rolling_inertia=False,
 ) -> PlatformParams:
@@ -185,7 +187,9 @@ def make_params(
     Defaults are the chapter 3 verification platform (§3.2.1): M_s = 5 kg, M_l = 5 kg,
     m = 0.25 kg, K = 188 208 N/m, μ = 0.9; and these assumed values (docs/model.md F9):
     I_w = ½ m r² (solid disc), [I_s] = ⅔ M_s R² 𝟙 (thin spherical shell, the Atlas sphere is
-    a shell), mount k = 2·10⁵ N/m and c = 50 N s/m (docs/model.md F14), K' = 0.
+    a shell), mount k = 2·10⁵ N/m and c = 50 N s/m (docs/model.md F14), K' = 0. The vibration
+    model is the coupled one (docs/model.md F13); pass `vibration_model="thesis"` for the
+    per-contact model of §3.1.2 (needed by `excitation_form="eq_3_3"`).
     """
     n = layout.num_wheels
     if shape is None:

@@ -59,7 +59,7 @@ def _case(name):
         )
     if name == "eq_3_3":
         p = aj.thesis_orthogonal_params(contact_damping=8500.0, excitation_form="eq_3_3",
-                                        profile="half_sine")  # fmt: skip
+                                        profile="half_sine", vibration_model="thesis")  # fmt: skip
         return p, 5e-4, 10
     if name == "rigid_contact":
         return aj.thesis_orthogonal_params(rigid_contact=True), 1e-3, 10

@@ -372,7 +372,9 @@ def test_example_orthogonal_is_the_thesis_case(allclose):
     # the example reproduces Fig. 3.12, so it pins the printed profile
     assert allclose(
         cfg.params,
-        aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis", preload=PRELOAD),
+        aj.thesis_orthogonal_params(
+            contact_damping=8500.0, profile="thesis", preload=PRELOAD, vibration_model="thesis"
+        ),
     )
     assert allclose(cfg.drive, aj.constant_speed_drive([0.1, 1.2, 0.3]))
     assert cfg.run.t_end_s == 10.0

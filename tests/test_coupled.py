@@ -177,3 +177,25 @@ def test_coupled_gradients_wrt_stiffness_and_placement():
         e = jnp.zeros(2).at[i].set(h)
         fd = (float(fj(x0 + e)) - float(fj(x0 - e))) / (2 * h)
         assert g[i] == pytest.approx(fd, rel=1e-4)
+
+
+def test_the_coupled_model_is_the_default_and_the_thesis_reproduction_pins_its_own(tmp_path):
+    """docs/model.md F13: the coupled model is the default of the library (builders, schema,
+    presets, a config with no vibration key); the reproduction of thesis figures pins the
+    per-contact model, and `excitation_form="eq_3_3"` asks for it by name."""
+    from atlasjax._reproduce import _chapter3, _chapter4
+
+    lay = aj.presets.atlas(math.radians(40.0), sphere_radius=1.22, wheel_radius=0.0758)
+    assert aj.make_params(lay).vibration_model == "coupled"
+    assert aj.thesis_atlas_params().vibration_model == "coupled"
+    assert aj.thesis_orthogonal_params().vibration_model == "coupled"
+    bare = tmp_path / "bare.toml"
+    bare.write_text('preset = "orthogonal"\n')
+    assert aj.config.load_config(bare).build().params.vibration_model == "coupled"
+    assert _chapter3._orth(0.4485).vibration_model == "thesis"
+    assert _chapter4._atlas("standard", 1.9e5).vibration_model == "thesis"
+    with pytest.raises(ValueError, match="vibration_model='thesis'"):
+        aj.thesis_orthogonal_params(excitation_form="eq_3_3")
+    assert aj.thesis_orthogonal_params(
+        excitation_form="eq_3_3", vibration_model="thesis"
+    ).excitation_form == "eq_3_3"

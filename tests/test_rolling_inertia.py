@@ -131,6 +131,6 @@ def test_gradient_against_the_closed_form():
 
 def test_refused_without_the_coupled_model():
     with pytest.raises(ValueError, match="rolling_inertia"):
-        aj.make_params(_four(40.0), rolling_inertia=True)
+        aj.make_params(_four(40.0), rolling_inertia=True, vibration_model="thesis")
     p = aj.make_params(_four(40.0), vibration_model="coupled")
     assert dataclasses.replace(p, rolling_inertia=True).rolling_inertia

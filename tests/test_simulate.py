@@ -737,14 +737,18 @@ def test_state_space_is_stable_for_default_parameters():
 
 
 # ------------------------------------------------------------------ printed forcing (eq. 3.3)
+#: the printed forcing exists for the thesis' per-contact model only (not the default)
+THESIS = {"vibration_model": "thesis"}
+
+
 def test_printed_eq_3_3_forcing_reproduces_notes_prototype():
     """The prototype's peak (F14; 0.7172 mm, C = 8500) is the printed eq. 3.41 forcing −M_s r̈_w with
     r̈_w from eq. 3.3, which drops the impulses at the gap edges; the kinematic (default) form
     keeps them and gives 0.7140 mm with a 3× larger elastic part."""
     p33 = aj.thesis_orthogonal_params(
-        contact_damping=8500.0, excitation_form="eq_3_3", profile="thesis"
+        contact_damping=8500.0, excitation_form="eq_3_3", profile="thesis", **THESIS
     )
-    pk = aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis")
+    pk = aj.thesis_orthogonal_params(contact_damping=8500.0, profile="thesis", **THESIS)
     d = aj.constant_speed_drive(W_PROTOTYPE)
     r33 = _sim(p33, d, 10.0, dt=2.5e-4, substeps=40, save_history=False)
     rk = _sim(pk, d, 10.0, dt=2.5e-4, substeps=40, save_history=False)
@@ -766,7 +770,7 @@ def test_printed_and_kinematic_forcing_agree_for_smooth_profile():
     )
     peaks = []
     for form in ("kinematic", "eq_3_3"):
-        p = aj.make_params(lay, shape, contact_damping=8500.0, excitation_form=form)
+        p = aj.make_params(lay, shape, contact_damping=8500.0, excitation_form=form, **THESIS)
         peaks.append(_sim(p, d, 1.0, dt=2.5e-4, substeps=40, save_history=False))
     # Two discretisations of one ODE (FOH on e vs FOH on r̈_w): they differ by O((ω dt)²),
     # measured 1.1e-5 relative here.

@@ -373,6 +373,6 @@ def test_bad_inputs_are_refused_with_the_field_named():
         aj.periodic_response(p, jnp.ones(3), samples_per_pitch=7)
     with pytest.raises(ValueError, match="wheel_speeds"):
         aj.worst_phase_vibration(p, jnp.ones(4))
-    printed = aj.thesis_atlas_params(excitation_form="eq_3_3")
+    printed = aj.thesis_atlas_params(excitation_form="eq_3_3", vibration_model="thesis")
     with pytest.raises(ValueError, match="excitation_form"):
         aj.periodic_response(printed, jnp.ones(3))

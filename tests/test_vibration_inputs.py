@@ -48,7 +48,7 @@ def test_coupled_static_deflection_under_platform_acceleration():
 
 
 def test_per_contact_static_deflection_under_platform_acceleration():
-    p = _unequal(aj.thesis_orthogonal_params())
+    p = _unequal(aj.thesis_orthogonal_params(vibration_model="thesis"))
     nrm = -np.asarray(p.layout.contact_dirs)
     n = nrm.shape[0]
     x = _static(p, A)
@@ -100,7 +100,7 @@ def test_contact_force_fluctuation_is_the_contact_spring_and_damper(vibration_mo
     from atlasjax._vibration import output_maps, outputs
 
     if vibration_model == "thesis":
-        p = aj.thesis_orthogonal_params()
+        p = aj.thesis_orthogonal_params(vibration_model="thesis")
     else:
         p = aj.thesis_atlas_params(vibration_model="coupled")
     p = eqx.tree_at(lambda q: q.contact_damping, _unequal(p), jnp.array([6.0e3, 8.5e3, 1.2e4]))

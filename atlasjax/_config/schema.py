@@ -411,7 +411,7 @@ class PlatformTable(Table):
         "docs/model.md F5)", '"physical"')
     vibration_model: Choice(*VIBRATION_MODELS) = key(
         '"thesis" (independent per-contact 1-D models, §3.1.2) or "coupled" (3-D sphere centre, '
-        "exact for any layout, docs/model.md F13)", '"thesis"')
+        "exact for any layout, the default; docs/model.md F13)", '"coupled"')
     excitation_form: Choice(*EXCITATION_FORMS) = key(
         '"kinematic" (contact spring acts on s − Δ − e, exact for the kinked printed profile) '
         'or "eq_3_3" (printed eq. 3.41 forcing −M_s r̈_w with r̈_w from eq. 3.3, no impulses at '

@@ -51,7 +51,10 @@ def thesis_figures(params, drive) -> dict:
         and _same(params.closure_stiffness, 0.0)
         and _same(params.closure_axis_stiffness, 0.0)
         and _same(params.com_offset, 0.0)
-        and params.vibration_model == "thesis"
+        # either vibration model: on this orthogonal layout (no closure spring, no added
+        # rolling mass) the coupled model equals the per-contact one (docs/model.md,
+        # "Vibration", tested to 1e-9)
+        and not params.rolling_inertia
         and drive.wheel.times.shape[0] == 1
         and drive.platform_force.times.shape[0] == 1
         and _same(drive.wheel_angles0, 0.0)

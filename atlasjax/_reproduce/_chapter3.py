@@ -21,6 +21,7 @@ from ._common import (
     PROTOTYPE_TOTAL_C8500,
     R_B,
     R_CH3,
+    THESIS_MODEL,
     W_311,
     Context,
     I,
@@ -39,9 +40,10 @@ from ._common import (
 
 
 def _orth(eta, **kw):
-    """The §3.2.1 orthogonal platform with the printed eq. 3.11 wheel profile (pinned)."""
+    """The §3.2.1 orthogonal platform with the printed eq. 3.11 wheel profile and the
+    per-contact vibration model of §3.1.2 (both pinned)."""
     return aj.thesis_orthogonal_params(
-        eta=float(eta), **profile_kw(aj.thesis_orthogonal_params), **kw
+        eta=float(eta), **profile_kw(aj.thesis_orthogonal_params), **{**THESIS_MODEL, **kw}
     )
 
 

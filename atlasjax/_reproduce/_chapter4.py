@@ -30,6 +30,7 @@ from ._common import (
     R_B,
     R_CH3,
     R_R_MEC,
+    THESIS_MODEL,
     W_410,
     W_411,
     B,
@@ -454,6 +455,7 @@ def _atlas(kind, K, *, k=None, Kp=None, C=None, rr=R_R_MEC):
     if Kp is not None:
         kw["closure_stiffness"] = float(Kp)
     kw.update(profile_kw(aj.thesis_atlas_params))  # the printed eq. 3.11 profile, pinned
+    kw.update(THESIS_MODEL)  # and the per-contact model of §3.1.2
     return aj.thesis_atlas_params(ATLAS_ELEVATION, wheel=kind, mecanum_roller_radius=rr, **kw)
 
 

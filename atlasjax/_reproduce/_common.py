@@ -52,6 +52,11 @@ ORIGIN = {
 }
 
 
+#: the vibration model every item that reproduces a thesis figure runs: the per-contact
+#: vector sum of §3.1.2, pinned whatever the library's default ("coupled", docs/model.md F13)
+THESIS_MODEL = {"vibration_model": "thesis"}
+
+
 def profile_kw(fn) -> dict:
     """`{"profile": "thesis"}` when `fn` takes a `profile` keyword: every item that reproduces
     a thesis figure pins the printed eq. 3.11 profile, whatever the library's default."""

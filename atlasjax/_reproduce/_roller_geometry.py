@@ -15,6 +15,7 @@ from ._common import (
     NL,
     R_B,
     R_CH3,
+    THESIS_MODEL,
     W_311,
     W_410,
     Context,
@@ -41,7 +42,11 @@ def _geometric_orthogonal(ctx: Context, etas) -> dict:
     if todo:
         ps = [
             aj.thesis_orthogonal_params(
-                eta=e, profile="geometric", rigid_contact=True, rigid_mount=True
+                eta=e,
+                profile="geometric",
+                rigid_contact=True,
+                rigid_mount=True,
+                **THESIS_MODEL,
             )
             for e in todo
         ]

@@ -98,6 +98,10 @@ def figs_4_16_to_4_18() -> dict:
     return out
 
 
+#: the thesis' per-contact vibration model, pinned where its chapter-4 κ is reproduced
+THESIS = {"vibration_model": "thesis"}
+
+
 def kappa(t1: float) -> dict:
     """κ = peak Mecanum / peak standard (eq. 4.10) over K, Figs. 4.10-4.11 speeds, per profile
     of the standard wheel (thesis per-contact model, as the thesis)."""
@@ -114,13 +118,19 @@ def kappa(t1: float) -> dict:
     for name, w in cases.items():
         w = np.asarray(w)
         mec = [
-            float(run(aj.thesis_atlas_params(40.0, wheel="mecanum", contact_stiffness=K), w))
+            float(
+                run(aj.thesis_atlas_params(40.0, wheel="mecanum", contact_stiffness=K, **THESIS), w)
+            )
             for K in Ks
         ]
         out[name] = {"K_n_per_m": Ks, "mecanum_mm": [1e3 * m for m in mec]}
         for prof in PROFILES:
             std = [
-                float(run(aj.thesis_atlas_params(40.0, profile=prof, contact_stiffness=K), w))
+                float(
+                    run(
+                        aj.thesis_atlas_params(40.0, profile=prof, contact_stiffness=K, **THESIS), w
+                    )
+                )
                 for K in Ks
             ]
             k = [m / s for m, s in zip(mec, std)]
