@@ -68,14 +68,14 @@ def _toml(keys: dict, tables: dict | None = None) -> str:
     other `[optimize]` tables (objective tables replace, others merge key by key)."""
     import tomllib
 
-    from atlasjax._config.platform import dumps_toml, preset_text
+    import atlasjax as aj
 
-    cfg = tomllib.loads(preset_text("flagship"))
+    cfg = tomllib.loads(aj.config.preset_text("flagship"))
     opt = cfg["optimize"]
     for name, table in (tables or {}).items():
         opt[name] = dict(table) if name == "objective" else {**opt.get(name, {}), **table}
     opt["optimizer"] = {**opt.get("optimizer", {}), **keys}
-    return dumps_toml(cfg)
+    return aj.config.dumps_toml(cfg)
 
 
 def measure(label: str, keys: dict, work: Path, tables: dict | None = None) -> dict:

@@ -56,12 +56,8 @@ BATCH_CHUNK = 128
 
 def prototype_params(vibration_model="thesis"):
     """The 10-s thesis case, with the printed eq. 3.11 profile pinned."""
-    from atlasjax._reproduce._common import profile_kw
-
     return aj.thesis_orthogonal_params(
-        contact_damping=PROTO["C"],
-        vibration_model=vibration_model,
-        **profile_kw(aj.thesis_orthogonal_params),
+        contact_damping=PROTO["C"], vibration_model=vibration_model, profile="thesis"
     )
 
 

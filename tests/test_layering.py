@@ -210,3 +210,34 @@ def test_the_library_never_imports_the_cli_and_the_scripts_use_the_public_api(gr
             if hits := [n for n in names if n.startswith("atlasjax.")]:
                 private[name] = hits
     assert private == {}
+
+
+#: The benchmark modules' imports of private atlasjax modules, each because the benchmark
+#: measures that internal itself, not a capability the public API offers; a new one must be
+#: added here with its reason.
+BENCHMARK_INTERNALS = {
+    # the compiled-loop baseline re-implements the simulator's exact discretisation and must
+    # read the same matrices and gap-profile constants (not timed)
+    ("benchmarks._numba_loop", "atlasjax._vibration"),
+    ("benchmarks._numba_loop", "atlasjax._wheel_shape"),
+    # the bounds table analyses the blocked recurrence's chunk plan and operation count
+    ("benchmarks.simulation", "atlasjax._recurrence"),
+    # the independent SciPy solution of the thesis case (the live reference; it shares no
+    # code with the library, which is why it is not part of the public API)
+    ("benchmarks.simulation", "atlasjax._reproduce"),
+}
+
+
+def test_the_benchmarks_use_the_public_api_apart_from_the_internals_they_measure():
+    found = set()
+    for path in sorted((ROOT / "benchmarks").glob("*.py")):
+        mod = f"benchmarks.{path.stem}"
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom):
+                names = [node.module or ""]
+            for n in names:
+                parts = n.split(".")
+                if parts[0] == "atlasjax" and len(parts) > 1 and parts[1].startswith("_"):
+                    found.add((mod, ".".join(parts[:2])))
+    assert found == BENCHMARK_INTERNALS
