@@ -233,8 +233,13 @@ def _cases():
     for p in PROFILES:
         for v in p.variants:
             for fillet in (False, True) if v.fillet and p.shape_profile else (False,):
+                # the filleted geometric Mecanum envelope compiles for about 20 s on 2 cores
+                # and takes the code path of the sharp one (in the default run): slow set
+                marks = pytest.mark.slow if (v.form == "mecanum_geometric" and fillet) else ()
                 out.append(
-                    pytest.param(p, v, fillet, id=f"{p.name}-{v.kind}" + ("-fillet" * fillet))
+                    pytest.param(
+                        p, v, fillet, id=f"{p.name}-{v.kind}" + ("-fillet" * fillet), marks=marks
+                    )
                 )
     return out
 
