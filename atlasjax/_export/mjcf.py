@@ -88,6 +88,17 @@ contact adds a destabilising stiffness of about N⁰ᵢ/ρ along the roller's ro
 Cᵢ dt/m > 1 (m the sphere, or the wheel on a compliant mount): MuJoCo integrates the
 constraint force explicitly in r and ṙ.
 
+**Preloaded contacts** (`preload_margin=True`, compliant contacts only). The spring's free
+length is the touching geometry, so a load N⁰ᵢ presses the sphere N⁰ᵢ/Kᵢ into its rollers;
+once that exceeds the gap depth Δr (a preload does that), the loaded sphere straddles a gap
+on both rollers and no longer follows the envelope r_w(θ) that eq. 3.41 puts in series with
+the spring. With `preload_margin` each pair gets the margin N⁰ᵢ/Kᵢ: MuJoCo's constraint then
+measures r = distance − margin, so the spring carries N⁰ᵢ with the sphere exactly touching
+the geometry (`MjcfInfo.contact_margin`), and a roller's spring acts within that distance of
+the sphere. In a gap the next roller's corner then acts before the envelope reaches it;
+`atlasjax validate --design` therefore lets only the roller under each contact line touch
+(`_validate._mujoco._Envelope`).
+
 **Drive.** One `<velocity>` actuator per hub, force = kv (ctrl − θ̇), kv = `kv`
 (default 1000 N m s/rad: a 1 N m load changes the speed by 1 mrad/s; implicitfast integrates
 it unconditionally stably). Control values are the library's wheel speeds ω [rad/s].
@@ -158,6 +169,8 @@ class MjcfInfo(NamedTuple):
     - `contact_inertance`: (wheels,) the inerter 1/R that MuJoCo's soft constraint puts in
       parallel with each contact along its normal, d/((1 − d) Â) [kg] (module docstring).
     - `impratio`: the `impratio` option written into the model.
+    - `contact_margin`: (wheels,) the sphere-roller pairs' `margin` [m]: N⁰ᵢ/Kᵢ with
+      `preload_margin`, else 0.
     """
 
     hub_positions: np.ndarray
@@ -177,6 +190,7 @@ class MjcfInfo(NamedTuple):
     contact_solref: np.ndarray
     contact_inertance: np.ndarray
     impratio: float
+    contact_margin: np.ndarray
 
 
 def _np(x) -> np.ndarray:
@@ -455,7 +469,7 @@ def _build(params: PlatformParams, opts: dict):
                     f"end radius {end_rho:.4g} m and half-length."
                 )
             tol = tol_frac * depth if depth > 0 else 1e-6
-            if soft and N0[i] > 0.0:
+            if soft and N0[i] > 0.0 and not opts["preload_margin"]:
                 # the mesh must also resolve the static contact deflection N⁰/K
                 tol = min(tol, tol_frac * float(N0[i]) / float(K_c[i]))
             facets = opts["facets"] or _facets_for(rho, tol)
@@ -545,12 +559,19 @@ def _build(params: PlatformParams, opts: dict):
             solref = [float(opts["contact_timeconst"]), 1.0]
             sol = f'solref="{_fmt(solref)}" solimp="{_fmt([d_s, d_s, 0.001, 0.5, 2])}"'
             d_n = d_s
+        margin = 0.0
+        if soft and opts["preload_margin"]:
+            # the spring's free length reaches N⁰ᵢ/Kᵢ beyond the touching geometry: the loaded
+            # sphere rests on its wheels without overlapping them
+            margin = max(float(N0[i]) / float(K_c[i]), 0.0)
+            sol += f' margin="{margin:.17g}"'
         for rname, wk in zip(names, w_r):
             if abs(wk - w_r[0]) > 1e-9 * abs(w_r[0]):  # pragma: no cover - geometry invariant
                 raise AssertionError("rollers of one wheel with different inverse weights")
             pairs.append(
                 f'    <pair geom1="sphere_geom" geom2="{rname}_geom" condim="3" {fr} {sol}/>'
             )
+        info["contact_margin"].append(margin)
         info["diag_approx"].append(diag)
         info["contact_solref"].append(solref)
         info["contact_inertance"].append(d_n / ((1.0 - d_n) * diag))
@@ -621,6 +642,7 @@ def _build(params: PlatformParams, opts: dict):
             "diag_approx",
             "contact_solref",
             "contact_inertance",
+            "contact_margin",
         )
     }
     meta = MjcfInfo(
@@ -662,6 +684,7 @@ def _options(**kw) -> dict:
         compliant_mounts=False,
         contact="stiff",
         compliant_impedance=1.0e-3,
+        preload_margin=False,
         iterations=100,
         tolerance=1e-10,
         ccd_tolerance=1e-10,
@@ -685,6 +708,8 @@ def _options(**kw) -> dict:
             f"values make the parallel inerter d/(1 − d) Â⁻¹ heavy), got "
             f"{opts['compliant_impedance']!r}."
         )
+    if opts["preload_margin"] and opts["contact"] != "compliant":
+        raise ValueError("`preload_margin` needs contact='compliant'.")
     if opts["contact_timeconst"] < 2.0 * opts["timestep"]:
         raise ValueError(
             f"`contact_timeconst` ({opts['contact_timeconst']:g} s) must be at least twice the "
@@ -714,6 +739,7 @@ def to_mjcf(
     compliant_mounts: bool = False,
     contact: str = "stiff",
     compliant_impedance: float = 1.0e-3,
+    preload_margin: bool = False,
 ) -> str:
     """A roller-level MuJoCo model (MJCF text) of the platform `params` (see the module
     docstring for the geometry, contact, drive, mass and load conventions).
@@ -745,6 +771,10 @@ def to_mjcf(
       `rigid_contact=False` and K > 0).
     - `compliant_impedance`: the constant impedance d of the compliant contacts'
       normal rows, in [1e-4, 0.1]; it sets the parallel inerter d/((1 − d) Â) [kg].
+    - `preload_margin`: with `contact="compliant"`, each sphere-roller pair gets the margin
+      N⁰ᵢ/Kᵢ (the static deflection under the model's load): the contact springs carry the
+      static normal forces at zero geometric overlap, so that the loaded sphere rests on the
+      touching geometry (module docstring, "Preloaded contacts").
 
     **Returns:**
 
@@ -772,6 +802,7 @@ def to_mjcf(
         compliant_mounts=compliant_mounts,
         contact=contact,
         compliant_impedance=compliant_impedance,
+        preload_margin=preload_margin,
     )
     return _build(params, opts)[0]
 

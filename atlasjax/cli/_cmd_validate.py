@@ -8,11 +8,14 @@ plots into --out. `--quick` runs a reduced set (about 1-2 minutes on two cores).
 `--design design.toml` checks a design instead: that platform and its starting point
 (`--start`, a platform config file or a preset name; default the design's own preset) run the
 optimiser's constant-speed duty motions in MuJoCo, with the platforms' contact compliance
-exported, and in atlasjax (`atlasjax._validate._design`); prints and writes summary.json:
-peak |ΔR|, per-axis peak-to-peak, mean rates and the improvement ratios start/design in both
-engines. `--t-end` sets its horizon (default 1 s).
+exported, and in atlasjax, like for like (`atlasjax._validate._design`): the same preload on
+both platforms (`--preload`, default sized so that every contact stays pressed), metrics over
+the same window after the start transient (`--settle`, `--t-end`). Prints and writes
+summary.json: peak |ΔR|, per-axis peak-to-peak, mean rates, contacts, the improvement ratios
+start/design in both engines and per motion the verdict (confirmed within 10 % or not).
 
-Exit codes: 0 every target met; 1 a target missed (the report says which and by how much);
+Exit codes: 0 every target met (with --design: every improvement confirmed); 1 a target
+missed (the report says which and by how much);
 2 bad input; 4 MuJoCo is not installed (pip install 'atlasjax[mujoco]').
 """
 
@@ -59,9 +62,24 @@ def register(sub):
     p.add_argument(
         "--t-end",
         type=float,
-        default=1.0,
+        default=None,
         metavar="S",
-        help="simulated seconds per motion with --design (default 1)",
+        help="with --design: simulated seconds per motion (default: the settle time + 1 s)",
+    )
+    p.add_argument(
+        "--settle",
+        default="auto",
+        metavar="auto|S",
+        help="with --design: seconds left out before the metrics' window (default auto: the "
+        "platforms' slowest mode has decayed to 1e-3)",
+    )
+    p.add_argument(
+        "--preload",
+        default="auto",
+        metavar="auto|N",
+        help="with --design: preload [N] on both platforms along the sum of their contact "
+        "directions, on top of their own load (default auto: 1.5x the least that keeps "
+        "every atlasjax normal force >= 0)",
     )
     p.set_defaults(func=run)
 
@@ -128,11 +146,30 @@ def _load_start(start, design_cfg):
     )
 
 
+def _option(value, flag):
+    if value == "auto":
+        return value
+    try:
+        v = float(value)
+    except ValueError:
+        raise ConfigError(f"`{flag}` must be 'auto' or a number, got {value!r}.") from None
+    if not (v >= 0 and v < float("inf")):
+        raise ConfigError(f"`{flag}` must be a non-negative number, got {value!r}.")
+    return v
+
+
 def _run_design(args) -> int:
     design = load_config(args.design)
     start, start_src = _load_start(args.start, design)
-    if not (args.t_end > 0):
+    settle = _option(args.settle, "--settle")
+    preload = _option(args.preload, "--preload")
+    if args.t_end is not None and not (args.t_end > 0 and args.t_end < float("inf")):
         raise ConfigError(f"`--t-end` must be a positive number of seconds, got {args.t_end!r}.")
+    if args.t_end is not None and settle != "auto" and not args.t_end > settle:
+        raise ConfigError(
+            f"`--t-end` ({args.t_end:g} s) must be longer than `--settle` ({settle:g} s): the "
+            "metrics are taken over [settle, t_end]."
+        )
     bar = tqdm(
         total=2 * len(design_motions()),
         desc="validate --design",
@@ -146,7 +183,14 @@ def _run_design(args) -> int:
         bar.update(1)
 
     try:
-        summary = validate_design(design.params, start.params, t_end=args.t_end, progress=progress)
+        summary = validate_design(
+            design.params,
+            start.params,
+            t_end=args.t_end,
+            settle=settle,
+            preload=preload,
+            progress=progress,
+        )
     except ValueError as e:
         raise ConfigError(str(e)) from e
     finally:
@@ -156,10 +200,16 @@ def _run_design(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     text = dump_json(summary, out / "summary.json")
+    lines = summary_lines(summary)
+    (out / "report.md").write_text(
+        f"# Design check: {args.design} against {start_src}\n\n"
+        + "\n".join(f"- {line}" for line in lines)
+        + "\n"
+    )
     if args.json:
         print(text)
     else:
-        for line in summary_lines(summary):
+        for line in lines:
             print(line)
-        print(f"wrote {out}/summary.json ({summary['wall_s']:.0f} s)")
-    return 0
+        print(f"wrote {out}/summary.json and report.md ({summary['wall_s']:.0f} s)")
+    return 0 if summary["all_confirmed"] else 1
