@@ -233,9 +233,12 @@ def _cases():
     for p in PROFILES:
         for v in p.variants:
             for fillet in (False, True) if v.fillet and p.shape_profile else (False,):
-                # the filleted geometric Mecanum envelope compiles for about 20 s on 2 cores
-                # and takes the code path of the sharp one (in the default run): slow set
-                marks = pytest.mark.slow if (v.form == "mecanum_geometric" and fillet) else ()
+                # the geometric Mecanum envelope compiles for about 20 s on 2 cores (each of
+                # sharp and filleted): slow set; the default run checks its hot-loop and
+                # members-last evaluators against the brute-force envelope in
+                # tests/test_mecanum_geometry.py::test_registry_keeps_eq_4_6_and_selects_the_
+                # geometric_envelope (the blocked kernel is the members-last one)
+                marks = pytest.mark.slow if v.form == "mecanum_geometric" else ()
                 out.append(
                     pytest.param(
                         p, v, fillet, id=f"{p.name}-{v.kind}" + ("-fillet" * fillet), marks=marks

@@ -69,8 +69,10 @@ def test_gradient_matches_finite_differences():
         p = eqx.tree_at(lambda q: q.contact_stiffness, p0, p0.contact_stiffness * jnp.exp(logK))
         return vibration_term(p, duty, metric="worst_phase")[0]
 
+    # jitted: eagerly, the value and its gradient dispatch op by op (docs/testing.md)
+    f = jax.jit(f)
     x = jnp.array([0.1, -0.05, 0.02])
-    g = jax.grad(f)(x)
+    g = jax.jit(jax.grad(f))(x)
     # one directional derivative (every wheel's stiffness at once) against the gradient
     u = jnp.array([1.0, -0.5, 0.25])
     h = 1e-5
