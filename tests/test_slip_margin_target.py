@@ -34,8 +34,9 @@ def test_target_far_below_saturates_and_has_no_gradient():
 
     space = DesignSpace(p, free={"elevation": "tied"})
     x0 = jnp.asarray(space.initial_vector())
-    g = jax.grad(lambda x: slip_margin_term(space.to_params(x), duty, target_n=t)[0])(x0)
-    g_free = jax.grad(lambda x: slip_margin_term(space.to_params(x), duty)[0])(x0)
+    # jitted: an eager gradient dispatches op by op (docs/testing.md)
+    g = jax.jit(jax.grad(lambda x: slip_margin_term(space.to_params(x), duty, target_n=t)[0]))(x0)
+    g_free = jax.jit(jax.grad(lambda x: slip_margin_term(space.to_params(x), duty)[0]))(x0)
     g, g_free = float(g[0]), float(g_free[0])
     assert abs(g_free) > 1.0  # without a target, moving the contacts earns margin
     assert abs(g) < 1e-12 * abs(g_free)
