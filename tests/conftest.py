@@ -67,6 +67,26 @@ def allclose():
     return tree_allclose
 
 
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _load_script(relpath: str):
+    """A repository script (docs/scripts/…, optimize/…) imported as a module, by its path."""
+    import importlib.util
+
+    name = os.path.splitext(os.path.basename(relpath))[0]
+    spec = importlib.util.spec_from_file_location(name, os.path.join(_ROOT, relpath))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="session")
+def load_script():
+    """`load_script("docs/scripts/x.py")`: the script as a module (not a package module)."""
+    return _load_script
+
+
 def pytest_collection_modifyitems(config, items):
     """Under xdist (`--dist loadgroup`), tests are spread over the workers one by one, so
     that the heaviest file does not run alone at the end (with whole files as units, the

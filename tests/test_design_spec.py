@@ -408,17 +408,14 @@ def test_unreachable_acceleration_names_the_motor_limit_and_the_envelope():
 
 
 # ---------------------------------------------------------------------------- the study
-def test_docs_quote_the_kept_robust_preload_study():
+def test_docs_quote_the_kept_robust_preload_study(load_script):
     """docs/design.md's block is the rendering of the kept docs/robust_preload.json, and the
     kept study says what the docs claim: every robust preload within 1 % on its interval."""
-    import importlib.util
     import json
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    spec = importlib.util.spec_from_file_location("rp", root / "optimize" / "robust_preload.py")
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
+    m = load_script("optimize/robust_preload.py")
     kept = json.loads((root / "docs" / "robust_preload.json").read_text())
     text = (root / "docs" / "design.md").read_text()
     assert m.quoted(text, kept) == text, "run python optimize/robust_preload.py --keep"

@@ -3,25 +3,14 @@ run, and the kept run is what the library computes (the latter in the slow set).
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _script(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "docs" / "scripts" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
 
 @pytest.fixture(scope="module")
-def table_coupled():
-    return _script("table_coupled")
+def table_coupled(load_script):
+    return load_script("docs/scripts/table_coupled.py")
 
 
 def test_coupled_table_in_the_model_page_is_the_rendering_of_the_kept_run(table_coupled):

@@ -5,26 +5,14 @@ as it is now (a change of the flagship's study without a new kept run fails here
 from __future__ import annotations
 
 import copy
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _module():
-    path = ROOT / "optimize" / "flagship_atlas.py"
-    spec = importlib.util.spec_from_file_location("flagship_atlas", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
 
 @pytest.fixture(scope="module")
-def fa():
-    return _module()
+def fa(load_script):
+    return load_script("optimize/flagship_atlas.py")
 
 
 @pytest.fixture(scope="module")

@@ -5,8 +5,9 @@ live package by docs/scripts/api_index.py. Nothing here compiles."""
 from __future__ import annotations
 
 import ast
-import importlib.util
 from pathlib import Path
+
+import pytest
 
 import atlasjax as aj
 
@@ -15,25 +16,22 @@ NAMESPACE_FILES = ["__init__.py"] + [f"{ns}.py" for ns in ("config", "presets", 
 NAMESPACE_FILES += [f"{ns}.py" for ns in ("montecarlo", "robust", "design", "validate")]
 
 
-def _api_index():
-    path = ROOT / "docs" / "scripts" / "api_index.py"
-    spec = importlib.util.spec_from_file_location("api_index", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+@pytest.fixture(scope="module")
+def api_index(load_script):
+    return load_script("docs/scripts/api_index.py")
 
 
-def test_api_index_is_current():
+def test_api_index_is_current(api_index):
     """docs/api.md is what `python docs/scripts/api_index.py` writes from the package."""
-    index = _api_index()
+    index = api_index
     assert (ROOT / "docs" / "api.md").read_text() == index.render(), (
         "run PYTHONPATH=. python docs/scripts/api_index.py"
     )
 
 
-def test_every_public_name_says_what_it_is():
+def test_every_public_name_says_what_it_is(api_index):
     """Every public name of the index has a docstring (or, a constant, a `#:` comment)."""
-    index = _api_index()
+    index = api_index
     text = index.render()
     assert "| (a `" not in text
     for module in [aj] + [getattr(aj, ns) for ns in index.NAMESPACES]:

@@ -6,7 +6,6 @@ own numbers. Nothing here runs MuJoCo."""
 from __future__ import annotations
 
 import copy
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -18,12 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def vf():
-    path = ROOT / "docs" / "scripts" / "validate_flagship.py"
-    spec = importlib.util.spec_from_file_location("validate_flagship", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+def vf(load_script):
+    return load_script("docs/scripts/validate_flagship.py")
 
 
 @pytest.fixture(scope="module")
