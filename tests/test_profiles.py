@@ -316,3 +316,36 @@ def test_every_evaluator_layout_matches_the_reference(profile, v, fillet):
         if form in ("geometric", "sine") and not fillet:  # η = 0: no gap, exactly zero
             assert float(jnp.max(jnp.abs(got[0]))) == 0.0 == float(jnp.max(jnp.abs(hot[0])))
             assert float(jnp.max(jnp.abs(ef[0]))) == 0.0 == float(jnp.max(jnp.abs(edf[0])))
+
+
+def test_the_config_selects_a_mecanum_profile_and_writes_it_back(tmp_path):
+    """`[wheel_shape] profile` applies to Mecanum wheels too: eq. 4.6 ("thesis") by default,
+    the ideal rollers' envelope ("geometric", with its fillet) on request; a profile of
+    standard wheels only, or a fillet on eq. 4.6, is a `ConfigError` naming the key."""
+    from atlasjax._config.platform import params_to_dict
+
+    base = 'preset = "atlas"\n[layout]\nroller_angle_deg = 45.0\n[wheel_shape]\nkind = "mecanum"\n'
+    for extra, profile in (("", "thesis"), ('profile = "geometric"\n', "geometric")):
+        f = tmp_path / f"m_{profile}.toml"
+        f.write_text(base + extra)
+        shape = aj.config.load_config(f).params.shape
+        assert shape.kind == "mecanum" and shape.profile == profile
+        assert shape.form == variant(profile, "mecanum").form
+    f = tmp_path / "fillet.toml"
+    f.write_text(base + 'profile = "geometric"\nfillet_radius_m = 1.0e-3\n')
+    params = aj.config.load_config(f).params
+    np.testing.assert_allclose(np.asarray(params.shape.fillet_radius), 1e-3)
+    ws = params_to_dict(params)["wheel_shape"]
+    assert ws["profile"] == "geometric" and ws["fillet_radius_m"] == [1e-3] * 3
+    back = tmp_path / "back.toml"  # the written-out table loads to the same shape
+    back.write_text(aj.config.dumps_toml({"preset": "atlas", **params_to_dict(params)}))
+    again = aj.config.load_config(back).params.shape
+    assert again.profile == "geometric" and again.form == "mecanum_geometric"
+    np.testing.assert_allclose(np.asarray(again.fillet_radius), 1e-3)
+    for extra, key in (
+        ('profile = "half_sine"\n', "`profile`"),
+        ("fillet_radius_m = 1.0e-3\n", "`fillet_radius_m`"),
+    ):
+        f.write_text(base + extra)
+        with pytest.raises(aj.config.ConfigError, match=key):
+            aj.config.load_config(f).params  # the platform is built on first use

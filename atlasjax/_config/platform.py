@@ -93,7 +93,7 @@ def shape_from_table(table, layout) -> WheelShape:
     kind = vals.pop("kind", "standard")
     r_b = vals.get("base_radius_m", np.asarray(layout.wheel_radii))
     only = {
-        "standard": ("roundness", "profile", "fillet_radius_m"),
+        "standard": ("roundness",),
         "mecanum": ("roller_radius_m",),
     }
     for k in only["mecanum" if kind == "standard" else "standard"]:
@@ -127,8 +127,25 @@ def shape_from_table(table, layout) -> WheelShape:
                 fillet_radius=vals.get("fillet_radius_m", 0.0),
                 num_wheels=n,
             )
+        # Mecanum wheels default to eq. 4.6 (the thesis' profile and the presets'); "geometric"
+        # selects the ideal rollers' 3-D envelope (docs/model.md F21)
+        profile = vals.get("profile", "thesis")
+        try:
+            filleted = variant(profile, "mecanum").fillet
+        except ValueError as e:
+            raise ConfigError(f"[wheel_shape] `profile`: {e}") from e
+        if "fillet_radius_m" in vals and not filleted:
+            raise ConfigError(
+                "[wheel_shape] `fillet_radius_m` applies to profile = "
+                f"{or_quoted(fillet_profile_names('mecanum'))} only for Mecanum wheels."
+            )
         return WheelShape.mecanum(
-            vals.get("num_rollers", 16.0), vals.get("roller_radius_m", 9.0e-3), r_b, num_wheels=n
+            vals.get("num_rollers", 16.0),
+            vals.get("roller_radius_m", 9.0e-3),
+            r_b,
+            profile=profile,
+            fillet_radius=vals.get("fillet_radius_m", 0.0),
+            num_wheels=n,
         )
     except ConfigError:
         raise
@@ -411,7 +428,9 @@ def params_to_dict(params: PlatformParams) -> dict:
         if variant(sh.profile, sh.kind).fillet:
             ws["fillet_radius_m"] = _py(sh.fillet_radius)
     else:
-        ws["roller_radius_m"] = _py(sh.roller_radius)
+        ws.update(profile=sh.profile, roller_radius_m=_py(sh.roller_radius))
+        if variant(sh.profile, sh.kind).fillet:
+            ws["fillet_radius_m"] = _py(sh.fillet_radius)
     ws.update(num_rollers=_py(sh.num_rollers), base_radius_m=_py(sh.base_radius))
     out["wheel_shape"] = ws
     plat = {}

@@ -343,10 +343,12 @@ class WheelShapeTable(Table):
         '"standard" (eqs. 3.4-3.11) or "mecanum" (45° rollers, eqs. 4.1-4.6)', '"standard"')
     # the names and their descriptions are the profile registry's (`_profiles.PROFILES`)
     profile: Choice(*config_profile_names()) = key(
-        f"standard wheels only: {describe_profiles('standard')}", '"geometric"')
+        f"standard wheels: {describe_profiles('standard')}; Mecanum wheels: "
+        f"{describe_profiles('mecanum')}", '"geometric" (standard), "thesis" (mecanum)')
     fillet_radius_m: PerWheel("nonneg") = key(
-        f"standard wheels, profile {or_quoted(fillet_profile_names('standard'))} only: radius "
-        "of the rounded roller ends (0 = sharp ends)", "0")
+        f"profile {or_quoted(fillet_profile_names('standard'))} (standard) or "
+        f"{or_quoted(fillet_profile_names('mecanum'))} (mecanum) only: radius of the rounded "
+        "roller ends (0 = sharp ends)", "0")
     num_rollers: PerWheel("ge1") = key(
         "rollers per wheel nᵢ (may be fractional: a design variable)",
         "14 (standard), 16 (mecanum)")
