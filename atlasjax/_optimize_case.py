@@ -209,6 +209,7 @@ def run_study(
             t1=float(d_check["check_t_end_s"]),
             seed=int(d_check["check_seed"]),
             extra_omegas=d_check.get("check_omegas_rad_s", []),
+            settle="auto" if d_check.get("check_settle", True) else 0.0,
         )
         timing["held_out_check"] = time.perf_counter() - t0
     else:

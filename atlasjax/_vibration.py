@@ -30,9 +30,12 @@ static normal forces.
 
 from __future__ import annotations
 
+import math
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ._custom_types import Array, Float
 from ._kinematics import constraint_rows, least_squares_solve, rolling_directions
@@ -417,3 +420,31 @@ def natural_frequencies_eq_4_9(K, k, Kp, M_s, m, closure_sign="printed"):
     lam_lo = jnp.where(jnp.abs(lam_hi) > 0, c / (a * jnp.where(lam_hi == 0, 1.0, lam_hi)), 0.0)
     to_hz = lambda lam: jnp.sqrt(jnp.maximum(lam, 0.0)) / (2 * jnp.pi)
     return to_hz(lam_lo), to_hz(lam_hi)
+
+
+def slowest_decay_rate(params: PlatformParams) -> float:
+    """The decay rate [1/s] of the slowest mode of the linear vibration model: the smallest
+    −Re λ over the eigenvalues λ of its state matrix."""
+    m = build_linear_model(params)
+    M, D, S = (np.asarray(x, dtype=float) for x in (m.M, m.D, m.S))
+    n = M.shape[0]
+    if n == 0:
+        return math.inf
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, S), -np.linalg.solve(M, D)]])
+    return float(-np.max(np.linalg.eigvals(A).real))
+
+
+#: the settle time: the slowest mode has decayed to this fraction (rounded up to 0.05 s)
+SETTLE_DECAY = 1.0e-3
+
+
+def settle_time(*platforms: PlatformParams) -> float:
+    """The settle time [s]: the slowest mode of any platform (`slowest_decay_rate`) decays to
+    `SETTLE_DECAY` of its start, rounded up to 0.05 s."""
+    rate = min(slowest_decay_rate(p) for p in platforms)
+    if not (rate > 0):
+        raise ValueError(
+            f"a platform's vibration model does not decay (slowest rate {rate:.3g} 1/s): "
+            "give `settle` explicitly."
+        )
+    return 0.05 * math.ceil(math.log(1.0 / SETTLE_DECAY) / rate / 0.05 - 1e-9)

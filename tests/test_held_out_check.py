@@ -56,7 +56,11 @@ def _direct_peak(params, omega, phases, duty):
 def test_held_out_peaks_equal_direct_runs_and_the_sentence_follows(problem):
     res = _result(problem, 0.4)
     extra = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]  # roll is a duty motion: not repeated
-    ho = held_out_check(problem, res, phases=PHASES, t1=T1, seed=SEED, extra_omegas=extra)
+    ho = held_out_check(
+        problem, res, phases=PHASES, t1=T1, seed=SEED, extra_omegas=extra, settle=0.0
+    )  # from rest: one `simulate` call per run, as `_direct_peak`
+    assert ho["settle_s"] == 0.0 and "runs from rest" in ho["sentence"]
+    assert all(m["startup_before_m"] is None for m in ho["motions"])
     oms = [m["omega_rad_s"] for m in ho["motions"]]
     assert oms == [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
     assert [m["duty"] for m in ho["motions"]] == [True, True, False]
@@ -92,8 +96,46 @@ def test_held_out_peaks_equal_direct_runs_and_the_sentence_follows(problem):
     assert s in md and md.count("| (") == 3
 
 
+def test_the_settled_check_continues_each_run_and_reports_the_start_up_apart(problem):
+    """With a settle, each run turns `settle` seconds from rest, then `t1` seconds more from
+    the settled state: the two stages end where one run of `settle + t1` ends (to 1e-12),
+    the compared peak is that of the second stage, and the first stage's peak is reported
+    as the start-up transient."""
+    settle = 0.03
+    res = _result(problem, 0.4)
+    ho = held_out_check(problem, res, phases=1, t1=T1, seed=SEED, settle=settle)
+    assert ho["settle_s"] == pytest.approx(settle, abs=1e-15)
+    duty = problem.objective.duty
+    ph = np.random.default_rng(SEED).random((1, 3))[0]
+    for m in ho["motions"]:
+        w = aj.inverse_kinematics(res.params.layout, jnp.asarray(m["omega_rad_s"]))
+        th0 = jnp.asarray(ph) * 2.0 * jnp.pi / res.params.shape.num_rollers
+        kw = dict(dt=duty.dt, substeps=duty.substeps, smooth_p=duty.smooth_p, save_history=False)
+        r0 = aj.simulate(res.params, aj.constant_speed_drive(w, wheel_angles0=th0), settle, **kw)
+        r1 = aj.simulate(
+            res.params,
+            aj.constant_speed_drive(w, wheel_angles0=r0.final_wheel_angles),
+            T1,
+            X0=r0.final_state,
+            **kw,
+        )
+        whole = aj.simulate(
+            res.params, aj.constant_speed_drive(w, wheel_angles0=th0), settle + T1, **kw
+        )
+        np.testing.assert_allclose(r1.final_state, whole.final_state, rtol=0, atol=1e-12)
+        assert m["after_m"] == pytest.approx(float(r1.peak_displacement_m), rel=1e-9)
+        assert m["startup_after_m"] == pytest.approx(float(r0.peak_displacement_m), rel=1e-9)
+        assert float(whole.peak_displacement_m) == pytest.approx(
+            max(float(r0.peak_displacement_m), float(r1.peak_displacement_m)), rel=1e-9
+        )
+    s = ho["sentence"]
+    assert f"runs after a {settle:g}-s settle" in s
+    sa = max(m["startup_after_m"] for m in ho["motions"] if m["duty"])
+    assert f"{1e3 * sa:.4f} mm for the optimum" in s
+
+
 def test_an_unchanged_design_is_no_worse(problem):
-    ho = held_out_check(problem, _result(problem, 0.0), phases=1, t1=T1, seed=SEED)
+    ho = held_out_check(problem, _result(problem, 0.0), phases=1, t1=T1, seed=SEED, settle=0.0)
     assert ho["duty_no_worse"]
     assert all(m["change_pct"] == pytest.approx(0.0, abs=1e-9) for m in ho["motions"])
     assert "equals the start's" in ho["sentence"]

@@ -22,11 +22,10 @@ from atlasjax._validate._design import (
     mujoco_options,
     mujoco_timestep,
     required_preload,
-    settle_time,
-    slowest_decay_rate,
     validate_design,
     with_preload,
 )
+from atlasjax._vibration import settle_time, slowest_decay_rate
 
 mujoco = pytest.importorskip("mujoco")
 

@@ -512,7 +512,12 @@ class DutyCycleTable(Table):
         "length of the before/after traces in vibration.png", value=1.0)
     check_phases: Int("nonneg") = key(
         "random initial roller phases per motion of the held-out check (0: no check)", value=4)
-    check_t_end_s: Number("pos") = key("simulated time per held-out run", value=2.0)
+    check_t_end_s: Number("pos") = key(
+        "simulated time per held-out run, after the settle", value=2.0)
+    check_settle: Bool = key(
+        "the held-out runs first settle from rest, until the slowest mode of both designs has "
+        "decayed to 1e-3 (as `atlasjax validate --design`), and compare the peaks after it; "
+        "false: from rest, the start-up transient of a sudden speed step included", value=True)
     check_seed: Int() = key("seed of the held-out phases", value=1)
     check_omegas_rad_s: list[Vec3] = key(
         "extra motions of the held-out check, beside the vibration motions",

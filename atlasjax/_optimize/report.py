@@ -14,6 +14,7 @@ from .._kinematics import inverse_kinematics
 from .._simulate import constant_speed_drive, simulate
 from .._status import Status
 from .._trace_cache import cached_jit
+from .._vibration import settle_time
 from . import design, objectives
 from .design import ANGLE_KINDS
 from .objectives import SENSE
@@ -210,13 +211,23 @@ def _fmt_omega(om) -> str:
     return "(" + ", ".join(f"{v:g}" for v in np.round(np.asarray(om, float), 4)) + ")"
 
 
-def held_out_check(problem, res, *, phases: int, t1: float, seed: int, extra_omegas=()):
+def held_out_check(
+    problem, res, *, phases: int, t1: float, seed: int, extra_omegas=(), settle="auto"
+):
     """The optimum against the start on runs the optimiser did not see: the duty's vibration
     motions and `extra_omegas` (other motions, e.g. the three axes), each from `phases`
     random initial roller phases (uniform over a roller pitch per wheel, `seed`), for `t1`
     seconds, at the duty's step; simulated by `simulate` (the time-stepped recurrence,
     whatever the objective's vibration metric). A motion's peak is the largest true
     |ΔR| over its phases.
+
+    `settle` [s] (`"auto"`: `settle_time` of both designs, the slowest mode decayed to
+    10⁻³, as `atlasjax validate --design`): each run first turns its wheels for `settle`
+    seconds from rest in static equilibrium, and the compared peak is that of the next `t1`
+    seconds, continued from the settled state. The settle's own peak, the start-up
+    transient of a sudden speed step from rest, is reported beside (`startup_*`) but not
+    compared: the objective measures the steady vibration, and a motor does not step its
+    speed in zero time. `settle = 0` compares the runs from rest.
 
     **Returns:** a dict (result.json `held_out`): per motion the peaks before and after and
     the change, whether the optimum is no worse than the start on every duty motion
@@ -231,37 +242,67 @@ def held_out_check(problem, res, *, phases: int, t1: float, seed: int, extra_ome
     oms = np.concatenate([om_duty, np.asarray(extra).reshape(-1, 3)])
     n = duty.num_wheels
     ph = np.random.default_rng(seed).random((phases, n))
-
-    def one(params, Om, phase):
-        r = _phase_run(params, Om, phase, t1, duty, substeps=duty.substeps)
-        return r.peak_displacement_m, r.status
-
-    runs = jax.vmap(jax.vmap(one, in_axes=(None, None, 0)), in_axes=(None, 0, None))
-    closure = (t1, duty.dt, duty.substeps, duty.smooth_p)
-    fn = cached_jit(runs, name="held-out-check", closure=closure)
     space = problem.space
     p0 = space.to_params(space.initial_vector())
-    peaks, status = {}, 0
+    if isinstance(settle, str):
+        if settle != "auto":
+            raise ValueError(f"`settle` must be 'auto' or a time in seconds, got {settle!r}.")
+        settle = settle_time(p0, res.params)
+    settle = float(settle)
+    if not (math.isfinite(settle) and settle >= 0):
+        raise ValueError(f"`settle` must be >= 0 s, got {settle!r}.")
+    # the settle as whole steps of the duty's dt
+    settle = duty.dt * round(settle / duty.dt)
+
+    def one(params, Om, phase):
+        if settle == 0.0:
+            r = _phase_run(params, Om, phase, t1, duty, substeps=duty.substeps)
+            return r.peak_displacement_m, jnp.zeros(()), r.status
+        r0 = _phase_run(params, Om, phase, settle, duty, substeps=duty.substeps)
+        r = simulate(
+            params,
+            constant_speed_drive(
+                inverse_kinematics(params.layout, Om), wheel_angles0=r0.final_wheel_angles
+            ),
+            t1,
+            dt=duty.dt,
+            substeps=duty.substeps,
+            save_history=False,
+            smooth_p=duty.smooth_p,
+            X0=r0.final_state,
+        )
+        return r.peak_displacement_m, r0.peak_displacement_m, jnp.maximum(r.status, r0.status)
+
+    runs = jax.vmap(jax.vmap(one, in_axes=(None, None, 0)), in_axes=(None, 0, None))
+    closure = (t1, settle, duty.dt, duty.substeps, duty.smooth_p)
+    fn = cached_jit(runs, name="held-out-check", closure=closure)
+    peaks, startup, status = {}, {}, 0
     for label, p in (("before", p0), ("after", res.params)):
-        pk, st = fn(p, jnp.asarray(oms), jnp.asarray(ph))
+        pk, pk0, st = fn(p, jnp.asarray(oms), jnp.asarray(ph))
         peaks[label] = np.max(np.asarray(pk), 1)
+        startup[label] = np.max(np.asarray(pk0), 1)
         status = max(status, int(np.max(np.asarray(st))))
     motions = []
     for i, om in enumerate(oms):
         b, a = float(peaks["before"][i]), float(peaks["after"][i])
-        motions.append({
-            "omega_rad_s": om.tolist(),
-            "duty": i < len(om_duty),
-            "before_m": b,
-            "after_m": a,
-            "change_pct": 100.0 * (a / b - 1.0) if b > 0 else None,
-        })
+        motions.append(
+            {
+                "omega_rad_s": om.tolist(),
+                "duty": i < len(om_duty),
+                "before_m": b,
+                "after_m": a,
+                "change_pct": 100.0 * (a / b - 1.0) if b > 0 else None,
+                "startup_before_m": float(startup["before"][i]) if settle else None,
+                "startup_after_m": float(startup["after"][i]) if settle else None,
+            }
+        )
     duty_rows = [m for m in motions if m["duty"]]
     other = [m for m in motions if not m["duty"]]
     no_worse = all(m["after_m"] <= m["before_m"] for m in duty_rows)
+    after = f" after a {settle:g}-s settle" if settle else " from rest"
     head = (
         f"Held-out check ({phases} random roller phases per motion, seed {seed}, {t1:g} s "
-        f"runs, none of them seen by the optimiser; peak |ΔR| by `simulate`): "
+        f"runs{after}, none of them seen by the optimiser; peak |ΔR| by `simulate`): "
     )
     ch = [m["change_pct"] for m in duty_rows if m["change_pct"] is not None]
     if no_worse and ch and max(abs(c) for c in ch) < 1e-9:
@@ -276,9 +317,14 @@ def held_out_check(problem, res, *, phases: int, t1: float, seed: int, extra_ome
         )
     else:
         worse = [m for m in duty_rows if m["after_m"] > m["before_m"]]
-        text = "the optimum vibrates more than the start on " + "; ".join(
-            f"Ω = {_fmt_omega(m['omega_rad_s'])} rad/s (+{m['change_pct']:.1f} %)" for m in worse
-        ) + ": the improvement does not hold there."
+        text = (
+            "the optimum vibrates more than the start on "
+            + "; ".join(
+                f"Ω = {_fmt_omega(m['omega_rad_s'])} rad/s (+{m['change_pct']:.1f} %)"
+                for m in worse
+            )
+            + ": the improvement does not hold there."
+        )
     if other:
         better = sum(m["after_m"] <= m["before_m"] for m in other)
         w = max(other, key=lambda m: m["after_m"] / m["before_m"] if m["before_m"] > 0 else 0)
@@ -288,11 +334,20 @@ def held_out_check(problem, res, *, phases: int, t1: float, seed: int, extra_ome
             f"change there is {w['change_pct']:+.1f} % at Ω = {_fmt_omega(w['omega_rad_s'])} "
             f"rad/s."
         )
+    if settle and duty_rows:
+        sb = max(m["startup_before_m"] for m in duty_rows)
+        sa = max(m["startup_after_m"] for m in duty_rows)
+        text += (
+            f" The start-up transient of a sudden speed step from rest (the settle, not "
+            f"compared) peaks at {1e3 * sb:.4f} mm for the start and {1e3 * sa:.4f} mm for the "
+            f"optimum over the duty motions."
+        )
     if status:
         text += f" Some runs ended with status {status} ({Status(status).name})."
     return {
         "phases": phases,
         "t_end_s": t1,
+        "settle_s": settle,
         "seed": seed,
         "motions": motions,
         "duty_no_worse": bool(no_worse),
@@ -456,9 +511,15 @@ def report_markdown(result: dict, files: list[str]) -> str:
         ]
     ho = result.get("held_out")
     if ho:
-        lines += ["", "## Held-out check", "", ho["sentence"], "",
-                  "| Ω [rad/s] | duty motion | start [mm] | optimum [mm] | change |",
-                  "|---|---|---|---|---|"]
+        lines += [
+            "",
+            "## Held-out check",
+            "",
+            ho["sentence"],
+            "",
+            "| Ω [rad/s] | duty motion | start [mm] | optimum [mm] | change |",
+            "|---|---|---|---|---|",
+        ]
         for m in ho["motions"]:
             c = "n/a" if m["change_pct"] is None else f"{m['change_pct']:+.1f} %"
             lines.append(

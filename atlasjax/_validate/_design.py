@@ -58,7 +58,7 @@ from .._dynamics import static_normal_forces
 from .._export.mjcf import compliant_timestep_limit, mjcf_info
 from .._kinematics import inverse_kinematics
 from .._params import PlatformParams
-from .._vibration import build_linear_model
+from .._vibration import settle_time
 from ._atlasjax import run_atlasjax
 from ._compare import displacement_metrics, rate_metrics
 from ._mujoco import run_mujoco
@@ -76,8 +76,6 @@ TOLERANCE = 0.10
 #: rounded up to a multiple of `PRELOAD_STEP` [N]
 PRELOAD_SAFETY = 1.5
 PRELOAD_STEP = 10.0
-#: the settle time: the slowest mode has decayed to this fraction (rounded up to 0.05 s)
-SETTLE_DECAY = 1.0e-3
 #: the measurement window after the settle time when `t_end` is not given [s]
 WINDOW_S = 1.0
 #: MuJoCo's share of samples in contact that counts as "every contact pressed": the
@@ -147,30 +145,6 @@ def required_preload(params: PlatformParams, min_normal_forces) -> float:
             "platform: give `preload` explicitly."
         )
     return float(np.max(need))
-
-
-def slowest_decay_rate(params: PlatformParams) -> float:
-    """The decay rate [1/s] of the slowest mode of the linear vibration model: the smallest
-    −Re λ over the eigenvalues λ of its state matrix."""
-    m = build_linear_model(params)
-    M, D, S = (np.asarray(x, dtype=float) for x in (m.M, m.D, m.S))
-    n = M.shape[0]
-    if n == 0:
-        return math.inf
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, S), -np.linalg.solve(M, D)]])
-    return float(-np.max(np.linalg.eigvals(A).real))
-
-
-def settle_time(*platforms: PlatformParams) -> float:
-    """The settle time [s]: the slowest mode of any platform (`slowest_decay_rate`) decays to
-    `SETTLE_DECAY` of its start, rounded up to 0.05 s."""
-    rate = min(slowest_decay_rate(p) for p in platforms)
-    if not (rate > 0):
-        raise ValueError(
-            f"a platform's vibration model does not decay (slowest rate {rate:.3g} 1/s): "
-            "give `settle` explicitly."
-        )
-    return 0.05 * math.ceil(math.log(1.0 / SETTLE_DECAY) / rate / 0.05 - 1e-9)
 
 
 def _window(t: np.ndarray, settle: float) -> np.ndarray:
