@@ -11,6 +11,7 @@ import functools
 import json
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -19,7 +20,12 @@ import atlasjax as aj
 from atlasjax._optimize.constraints import Constraints
 from atlasjax._optimize.design import DesignSpace
 from atlasjax._optimize.objectives import DutyCycle, Objective
-from atlasjax._optimize.report import multistart_sentence, report_markdown, result_dict
+from atlasjax._optimize.report import (
+    active_bounds_sentence,
+    multistart_sentence,
+    report_markdown,
+    result_dict,
+)
 from atlasjax._optimize.run import (
     STOP_GRADIENT,
     STOP_LOSS,
@@ -254,8 +260,12 @@ def test_stopping_dict_says_when_the_returned_design_is_not_where_the_rule_stopp
     values = np.array([[1.0], [0.5], [0.4], [0.45], [0.46]])
     pg = np.array([[1.0], [0.5], [0.3], [1e-3], [1e-8]])
     res = types.SimpleNamespace(
-        best_start=0, rel_change=np.array([1e-3]), reason="converged: projected gradient",
-        stop_steps=np.array([4]), pg_norm=np.array([0.3]), value=0.4,
+        best_start=0,
+        rel_change=np.array([1e-3]),
+        reason="converged: projected gradient",
+        stop_steps=np.array([4]),
+        pg_norm=np.array([0.3]),
+        value=0.4,
         history={"value": values, "pg_norm": pg},
         tolerances={"gtol": 1e-6, "ftol": 0.0, "window": 2},
     )
@@ -263,9 +273,17 @@ def test_stopping_dict_says_when_the_returned_design_is_not_where_the_rule_stopp
     assert (st["step"], st["best_step"]) == (4, 2)
     assert st["pg_at_stop"] == pytest.approx(1e-8) and st["pg_norm"] == pytest.approx(0.3)
     result = {
-        "study": "t", "timing_s": {"total": 1.0, "first_call": 1.0}, "num_steps": 5,
-        "reason": st["reason"], "best_start": 0, "objective": {"before": 1.0, "after": 0.4},
-        "terms": {}, "diagnostics": {}, "variables": {}, "violations": {}, "stopping": st,
+        "study": "t",
+        "timing_s": {"total": 1.0, "first_call": 1.0},
+        "num_steps": 5,
+        "reason": st["reason"],
+        "best_start": 0,
+        "objective": {"before": 1.0, "after": 0.4},
+        "terms": {},
+        "diagnostics": {},
+        "variables": {},
+        "violations": {},
+        "stopping": st,
         "penalty": {"before": 0.0, "after": 0.0},
     }
     md = report_markdown(result, [])
@@ -276,3 +294,94 @@ def test_stopping_dict_says_when_the_returned_design_is_not_where_the_rule_stopp
     st = stopping_dict(res, {"optimize": {"optimizer": {}}})
     assert st["best_step"] >= st["step"]
     assert "lowest loss evaluated" not in report_markdown({**result, "stopping": st}, [])
+
+
+# ---------------------------------------------------------------------------- active bounds
+def test_active_bounds_report_the_multiplier_of_a_binding_bound():
+    """Upper bound 45° below the isotropic 54.7°: the isotropy falls towards 54.7°, so the
+    upper bound binds and its multiplier is −∂f/∂θ there (central finite difference in θ);
+    the lower bound 5° of the same box does not bind (the gradient points inwards)."""
+    prob = iso_problem(upper_deg=45.0)
+    sp = prob.space
+    c = prob.unit_coefficients()
+    spec = sp.kinds["elevation"]
+    loss = jax.jit(lambda y: prob.loss(y, c)[0])  # one compile, not eager dispatch
+    dloss = jax.jit(jax.grad(lambda y: prob.loss(y, c)[0]))
+
+    def f(theta):
+        return float(loss(jnp.asarray(spec.inverse(np.array([theta]), np.array([0])))))
+
+    def grad_at(theta):
+        x = jnp.asarray(spec.inverse(np.array([theta]), np.array([0])))
+        return np.asarray(x), np.asarray(dloss(x))
+
+    top = math.radians(45.0)
+    theta = top - 1e-6
+    x, g = grad_at(theta)
+    (b,) = sp.active_bounds(x, g)
+    h = 1e-7
+    dfdtheta = (f(theta + h) - f(theta - h)) / (2 * h)
+    assert dfdtheta < 0  # the loss still falls towards the isotropic elevation
+    assert b["name"] == "elevation[0,1,2]" and b["side"] == "upper" and b["binding"]
+    assert b["bound"] == pytest.approx(top, rel=1e-15)
+    assert b["multiplier"] == pytest.approx(-dfdtheta, rel=1e-5)
+    assert b["relax_gain"] == pytest.approx(-dfdtheta * math.radians(1.0), rel=1e-5)
+    # far from both bounds: nothing reported
+    x_mid, g_mid = grad_at(math.radians(30.0))
+    assert sp.active_bounds(x_mid, g_mid) == []
+    # at the lower bound the gradient points inwards: reported, not binding
+    x_lo, g_lo = grad_at(math.radians(5.0) + 1e-6)
+    (lo,) = sp.active_bounds(x_lo, g_lo)
+    assert lo["side"] == "lower" and not lo["binding"] and lo["multiplier"] < 0
+    assert lo["relax_gain"] == 0.0
+    sentence = active_bounds_sentence([b, lo])
+    assert "1 design variable(s) end on a binding bound (elevation[0,1,2] at its upper)" in sentence
+    assert f"by about {-dfdtheta * math.radians(1.0):.3g} to first order" in sentence
+    assert "1 sit(s) at a bound that does not bind" in sentence
+    assert active_bounds_sentence([]).startswith("No design variable ends on a bound")
+
+
+def test_a_log_space_bound_has_its_multiplier_per_unit_of_ln():
+    """∂f/∂ln K at a binding lower stiffness bound: the multiplier is ∂f/∂s / ln(hi/lo)."""
+    sp = DesignSpace(
+        atlas(), free={"contact_stiffness": "tied"}, bounds={"contact_stiffness": (1e5, 1e6)}
+    )
+    x = sp.kinds["contact_stiffness"].inverse(np.array([1e5 * (1 + 1e-6)]), np.array([0]))
+    g = np.array([2.5e-7])  # ∂f/∂u > 0: the loss rises with K, the lower bound binds
+    (b,) = sp.active_bounds(x, g)
+    s = float(sp.scaled(x)[0])
+    expected = 2.5e-7 / (s * (1 - s)) / math.log(10.0)
+    assert b["binding"] and b["side"] == "lower" and b["multiplier_per"] == "ln"
+    assert b["multiplier"] == pytest.approx(expected, rel=1e-9)
+    assert b["relax_gain"] == pytest.approx(expected * math.log(1.1), rel=1e-9)
+    assert b["relax_step"] == "÷1.1"
+
+
+# ---------------------------------------------------------------------------- per-wheel design
+def test_the_per_wheel_design_reaches_the_closed_form_isotropic_layout_from_an_irregular_start():
+    """Every wheel's elevation free and untied, from an irregular start (28°, 47°, 66°) at the
+    ring's azimuths 0°, 120°, 240°: the isotropy AᵀA = c𝟙 needs Σ sin²θᵢ cos 2λᵢ =
+    Σ sin²θᵢ sin 2λᵢ = 0, so sin²θᵢ all equal, and then tan θ = √2 (optimize/README.md):
+    the unique isotropic layout. L-BFGS reaches it on every wheel."""
+    el0 = np.radians([28.0, 47.0, 66.0])
+    lay = aj.Layout.from_angles(
+        np.radians([0.0, 120.0, 240.0]),
+        -el0,
+        np.zeros(3),
+        sphere_radius=1.22,
+        wheel_radii=0.0758,
+    )
+    p = aj.make_params(lay, gravity=(0.0, 0.0, -9.81))
+    space = DesignSpace(p, free={"elevation": "all"})
+    assert space.names == ("elevation[0]", "elevation[1]", "elevation[2]")  # untied
+    prob = Problem(space, Objective({"isotropy": 1.0}, DutyCycle.default(3, directions=6)), None)
+    res = optimize(prob, OptimizeConfig(method="lbfgs", steps=300, gtol=1e-9, ftol=0.0))
+    assert res.reason == STOP_GRADIENT
+    assert res.terms_before["isotropy"] > 1.05
+    el = np.array(list(space.describe(res.x).values()))
+    np.testing.assert_allclose(el, THETA_ISO, atol=1e-6)
+    assert res.terms_after["isotropy"] == pytest.approx(1.0, abs=1e-10)
+    A = np.asarray(aj.constraint_rows(res.params.layout))
+    G = A.T @ A
+    np.testing.assert_allclose(G, G[0, 0] * np.eye(3), atol=1e-8)
+    assert res.active_bounds == []  # an interior optimum

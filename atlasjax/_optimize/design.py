@@ -472,6 +472,66 @@ class DesignSpace:
             boxed = s - np.clip(s - gs, 0.0, 1.0)
         return np.where(k == 0, np.where(np.isfinite(boxed), boxed, 0.0), gs)
 
+    def active_bounds(self, x, g, tol: float = 1e-3) -> list[dict]:
+        """The bounds that the design `x` sits on, with their multipliers (numpy, one design).
+
+        A bounded variable is *at* a bound when its scaled position σ(u) is within `tol` of
+        0 or 1 (the parameterisation approaches a bound only asymptotically), and the bound
+        is *binding* when the gradient g = ∂f/∂u pushes against it (∂f/∂s > 0 at the lower
+        bound, < 0 at the upper one). For each such variable the entry gives:
+
+        - `multiplier`: the Lagrange multiplier of the bound, μ = |∂f/∂b| ≥ 0 when binding,
+          i.e. the rate at which the loss would fall if the bound were moved outwards, per
+          SI unit of the variable (per radian for angles) or, for the log-space kinds, per
+          unit of ln b (∂f/∂ln b = ∂f/∂s / ln(hi/lo)); negative when the design is near the
+          bound but the gradient points inwards (the bound does not bind);
+        - `relax_step` and `relax_gain`: a stated relaxation (1° for an angle, a factor 1.1
+          for a log-space quantity, 0.01 for the roundness) and the first-order loss decrease
+          μ · step it would buy. First order only: the true gain of a larger relaxation can
+          be smaller (the loss is curved) or the optimum may leave the bound.
+        """
+        s = self.scaled(x)
+        gs = self.scaled_gradient(x, g)
+        out = []
+        for j, (kind, wheels) in enumerate(self.owners):
+            spec = self.kinds[kind]
+            if not spec.bounded:
+                continue
+            i = wheels[0]
+            lo, hi = float(spec.lo[i]), float(spec.hi[i])
+            if s[j] <= tol:
+                side, bound, mu = "lower", lo, float(gs[j])
+            elif s[j] >= 1.0 - tol:
+                side, bound, mu = "upper", hi, -float(gs[j])
+            else:
+                continue
+            if not math.isfinite(mu):  # σσ' underflowed: the design is on the bound
+                mu = float(np.sign(g[j]) * (1 if side == "lower" else -1)) * math.inf
+            if spec.log:
+                mu /= math.log(hi / lo)
+                step, step_text = math.log(1.1), "×1.1" if side == "upper" else "÷1.1"
+            else:
+                mu /= hi - lo
+                step, step_text = (
+                    (math.radians(1.0), "1 deg") if kind in ANGLE_KINDS else (0.01, "0.01")
+                )
+            out.append(
+                {
+                    "name": self.names[j],
+                    "kind": kind,
+                    "side": side,
+                    "bound": bound,
+                    "unit": UNITS[kind],
+                    "scaled": float(s[j]),
+                    "binding": bool(mu > 0),
+                    "multiplier": mu,
+                    "multiplier_per": "ln" if spec.log else UNITS[kind],
+                    "relax_step": step_text,
+                    "relax_gain": max(mu, 0.0) * step,
+                }
+            )
+        return out
+
     def from_scaled(self, s) -> np.ndarray:
         """Design vector u of scaled variables s (inverse of `scaled`; a bounded s is
         clipped into [10⁻⁹, 1 − 10⁻⁹] so u stays finite)."""

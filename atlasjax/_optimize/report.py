@@ -99,6 +99,8 @@ def result_dict(problem, res, cfg, timing) -> dict:
             for o in res.optima
         ],
         "multistart": multistart_sentence(res.optima, len(res.values_starts)),
+        "active_bounds": list(res.active_bounds or []),
+        "active_bounds_sentence": active_bounds_sentence(res.active_bounds or []),
         # the shared status codes (`aj.Status`): a non-finite objective stops the run before
         # a result is written (`NonFiniteObjectiveError`, exit code 3), so a result is ok
         "status": int(Status.OK),
@@ -159,6 +161,35 @@ def multistart_sentence(optima: list, num_starts: int) -> str:
     return f"The best optimum (loss {best['value']:.6g}) was found {found}; " + (
         f"the starts reached {others} other optimum(s)." if others else "no other optimum."
     )
+
+
+def _bound_text(b) -> str:
+    v = b["bound"]
+    return f"{math.degrees(v):.4g} deg" if b["kind"] in ANGLE_KINDS else f"{v:.4g} {b['unit']}"
+
+
+def active_bounds_sentence(bounds: list) -> str:
+    """Computed sentences: which bounds the optimum sits on and what relaxing each buys."""
+    binding = [b for b in bounds if b["binding"]]
+    near = [b for b in bounds if not b["binding"]]
+    if not bounds:
+        return "No design variable ends on a bound: the optimum is inside the box."
+    parts = []
+    if binding:
+        best = max(binding, key=lambda b: b["relax_gain"])
+        parts.append(
+            f"{len(binding)} design variable(s) end on a binding bound "
+            f"({', '.join(b['name'] + ' at its ' + b['side'] for b in binding)}). "
+            f"Relaxing {best['name']}'s {best['side']} bound ({_bound_text(best)}) by "
+            f"{best['relax_step']} would lower the loss most, by about "
+            f"{best['relax_gain']:.3g} to first order."
+        )
+    if near:
+        parts.append(
+            f"{len(near)} sit(s) at a bound that does not bind (the gradient points inwards): "
+            f"{', '.join(b['name'] for b in near)}."
+        )
+    return " ".join(parts)
 
 
 def space_unit(kind):
@@ -534,6 +565,22 @@ def report_markdown(result: dict, files: list[str]) -> str:
                 design_text = ", ".join(f"{k} = {v:.5g}" for k, v in o["variables"].items())
                 starts = ", ".join(str(j) for j in o["starts"])
                 lines.append(f"| {i + 1} | {o['value']:.6g} | {starts} | {design_text} |")
+    if result.get("active_bounds_sentence"):
+        lines += ["", "## Bounds", "", result["active_bounds_sentence"]]
+        if result.get("active_bounds"):
+            lines += [
+                "",
+                "| variable | bound | value | binding | multiplier | relaxation "
+                "| first-order gain |",
+                "|---|---|---|---|---|---|---|",
+            ]
+            for b in result["active_bounds"]:
+                per = "per ln" if b["multiplier_per"] == "ln" else f"per {b['multiplier_per']}"
+                lines.append(
+                    f"| {b['name']} | {b['side']} | {_bound_text(b)} | "
+                    f"{'yes' if b['binding'] else 'no'} | {b['multiplier']:.3g} {per} | "
+                    f"{b['relax_step']} | {b['relax_gain']:.3g} |"
+                )
     lines += ["", "## Design variables", "", "| variable | before | after |", "|---|---|---|"]
     for k, v in result["variables"].items():
         lines.append(f"| {k} [{v['unit']}] | {v['before']:.6g} | {v['after']:.6g} |")

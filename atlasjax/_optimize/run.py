@@ -292,7 +292,9 @@ class OptimizeResult:
     (per start: the last relative loss change over the window, NaN before `window`
     steps), `tolerances` ({gtol, ftol, window}), `optima` (the distinct optima of the
     starts, best first: {value, x, starts, count}; `cluster_optima`), `scales`,
-    `term_names`, `variable_names`, `wall_time_s`, `first_call_s` (compile + first eval).
+    `term_names`, `variable_names`, `wall_time_s`, `first_call_s` (compile + first eval);
+    `grad` (∂f/∂u at `x`, the frozen variables zeroed) and `active_bounds` (the bounds `x`
+    sits on with their multipliers, `DesignSpace.active_bounds`).
     """
 
     x: np.ndarray
@@ -324,6 +326,8 @@ class OptimizeResult:
     variable_names: tuple
     wall_time_s: float
     first_call_s: float
+    grad: np.ndarray | None = None
+    active_bounds: list | None = None
 
 
 def _hash_tree(tree) -> str:
@@ -609,7 +613,8 @@ def optimize(
     save(step, reason)
     ib = int(np.argmin(best_f))
     (_, aux_b), g_b = _call(problem, jnp.asarray(best_x), coeffs)
-    pg_final = np.linalg.norm(space.projected_gradient(best_x, np.asarray(g_b) * mask_np), axis=1)
+    g_best = np.asarray(g_b) * mask_np
+    pg_final = np.linalg.norm(space.projected_gradient(best_x, g_best), axis=1)
     after = _aux_at(_np_tree(aux_b), ib, names)
     history = {k: np.asarray(v) for k, v in hist.items()}
     tail = "interrupted" if reason == "interrupted" else "max_steps"
@@ -646,6 +651,8 @@ def optimize(
         variable_names=tuple(space.names),
         wall_time_s=time.perf_counter() - t_start,
         first_call_s=first_call,
+        grad=g_best[ib],
+        active_bounds=space.active_bounds(best_x[ib], g_best[ib]),
     )
 
 
