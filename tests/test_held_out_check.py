@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import types
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -46,8 +47,12 @@ def _direct_peak(params, omega, phases, duty):
     for ph in phases:
         th0 = jnp.asarray(ph) * 2.0 * jnp.pi / params.shape.num_rollers
         r = aj.simulate(
-            params, aj.constant_speed_drive(w, wheel_angles0=th0), T1, dt=duty.dt,
-            substeps=duty.substeps, smooth_p=duty.smooth_p,
+            params,
+            aj.constant_speed_drive(w, wheel_angles0=th0),
+            T1,
+            dt=duty.dt,
+            substeps=duty.substeps,
+            smooth_p=duty.smooth_p,
         )
         peaks.append(float(r.peak_displacement_m))
     return max(peaks)
@@ -57,8 +62,15 @@ def test_held_out_peaks_equal_direct_runs_and_the_sentence_follows(problem):
     res = _result(problem, 0.4)
     extra = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]  # roll is a duty motion: not repeated
     ho = held_out_check(
-        problem, res, phases=PHASES, t1=T1, seed=SEED, extra_omegas=extra, settle=0.0
-    )  # from rest: one `simulate` call per run, as `_direct_peak`
+        problem,
+        res,
+        phases=PHASES,
+        t1=T1,
+        seed=SEED,
+        extra_omegas=extra,
+        settle=0.0,
+        worst_phase_runs=False,
+    )  # from rest, random phases only: one `simulate` call per run, as `_direct_peak`
     assert ho["settle_s"] == 0.0 and "runs from rest" in ho["sentence"]
     assert all(m["startup_before_m"] is None for m in ho["motions"])
     oms = [m["omega_rad_s"] for m in ho["motions"]]
@@ -103,7 +115,9 @@ def test_the_settled_check_continues_each_run_and_reports_the_start_up_apart(pro
     as the start-up transient."""
     settle = 0.03
     res = _result(problem, 0.4)
-    ho = held_out_check(problem, res, phases=1, t1=T1, seed=SEED, settle=settle)
+    ho = held_out_check(
+        problem, res, phases=1, t1=T1, seed=SEED, settle=settle, worst_phase_runs=False
+    )
     assert ho["settle_s"] == pytest.approx(settle, abs=1e-15)
     duty = problem.objective.duty
     ph = np.random.default_rng(SEED).random((1, 3))[0]
@@ -132,6 +146,24 @@ def test_the_settled_check_continues_each_run_and_reports_the_start_up_apart(pro
     assert f"runs after a {settle:g}-s settle" in s
     sa = max(m["startup_after_m"] for m in ho["motions"] if m["duty"])
     assert f"{1e3 * sa:.4f} mm for the optimum" in s
+
+
+def test_each_design_also_runs_from_its_own_worst_phases_and_reaches_that_peak(problem):
+    """Settled, each design's held-out peak includes a run from its own worst phases of the
+    steady state, so it reaches the worst-phase peak (to the time step's sampling) and
+    never exceeds it (the settled transient is 1e-3 of the start's)."""
+    res = _result(problem, 0.4)
+    ho = held_out_check(problem, res, phases=1, t1=T1, seed=SEED)
+    assert ho["settle_s"] > 0 and "own worst phases" in ho["sentence"]
+    p0 = problem.space.to_params(problem.space.initial_vector())
+    peak = jax.jit(  # one compile, not eager dispatch
+        lambda p, om: aj.worst_phase_vibration(p, aj.inverse_kinematics(p.layout, om)).peak_m
+    )
+    for m in ho["motions"]:
+        for side, params in (("before", p0), ("after", res.params)):
+            wp = float(peak(params, jnp.asarray(m["omega_rad_s"])))
+            assert m[f"worst_phase_{side}_m"] == pytest.approx(wp, rel=1e-12)
+            assert 0.99 * wp <= m[f"{side}_m"] <= 1.001 * wp, (m, side, wp)
 
 
 def test_an_unchanged_design_is_no_worse(problem):

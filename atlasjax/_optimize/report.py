@@ -13,6 +13,7 @@ import numpy as np
 from .._kinematics import inverse_kinematics
 from .._simulate import constant_speed_drive, simulate
 from .._status import Status
+from .._steady_state import worst_phase_vibration
 from .._trace_cache import cached_jit
 from .._vibration import settle_time
 from . import design, objectives
@@ -242,8 +243,24 @@ def _fmt_omega(om) -> str:
     return "(" + ", ".join(f"{v:g}" for v in np.round(np.asarray(om, float), 4)) + ")"
 
 
+def _worst_start(params, Om, back):
+    """Initial wheel angles that reach the steady state's worst angles `back` seconds later,
+    and that worst peak (`worst_phase_vibration`)."""
+    w = inverse_kinematics(params.layout, Om)
+    wp = worst_phase_vibration(params, w)
+    return wp.phases - w * back, wp.peak_m
+
+
 def held_out_check(
-    problem, res, *, phases: int, t1: float, seed: int, extra_omegas=(), settle="auto"
+    problem,
+    res,
+    *,
+    phases: int,
+    t1: float,
+    seed: int,
+    extra_omegas=(),
+    settle="auto",
+    worst_phase_runs: bool = True,
 ):
     """The optimum against the start on runs the optimiser did not see: the duty's vibration
     motions and `extra_omegas` (other motions, e.g. the three axes), each from `phases`
@@ -259,6 +276,13 @@ def held_out_check(
     transient of a sudden speed step from rest, is reported beside (`startup_*`) but not
     compared: the objective measures the steady vibration, and a motor does not step its
     speed in zero time. `settle = 0` compares the runs from rest.
+
+    With `worst_phase_runs`, each design also runs once per motion from its own worst
+    phases: the initial angles θ* − ω (settle + lead) reach, `lead` = 0.05 s into the
+    compared window, the angles θ* where `worst_phase_vibration` finds the steady state's
+    peak. Random phases alone favour a design whose wheels turn at commensurate speeds (the
+    symmetric start): its relative roller phases never drift, so a few random draws may all
+    miss its worst case, while an irregular design sweeps its phase torus within one run.
 
     **Returns:** a dict (result.json `held_out`): per motion the peaks before and after and
     the change, whether the optimum is no worse than the start on every duty motion
@@ -285,31 +309,33 @@ def held_out_check(
     # the settle as whole steps of the duty's dt
     settle = duty.dt * round(settle / duty.dt)
 
-    def one(params, Om, phase):
+    def run(params, Om, theta0):
+        w = inverse_kinematics(params.layout, Om)
+        kw = dict(dt=duty.dt, substeps=duty.substeps, save_history=False, smooth_p=duty.smooth_p)
         if settle == 0.0:
-            r = _phase_run(params, Om, phase, t1, duty, substeps=duty.substeps)
+            r = simulate(params, constant_speed_drive(w, wheel_angles0=theta0), t1, **kw)
             return r.peak_displacement_m, jnp.zeros(()), r.status
-        r0 = _phase_run(params, Om, phase, settle, duty, substeps=duty.substeps)
-        r = simulate(
-            params,
-            constant_speed_drive(
-                inverse_kinematics(params.layout, Om), wheel_angles0=r0.final_wheel_angles
-            ),
-            t1,
-            dt=duty.dt,
-            substeps=duty.substeps,
-            save_history=False,
-            smooth_p=duty.smooth_p,
-            X0=r0.final_state,
-        )
+        r0 = simulate(params, constant_speed_drive(w, wheel_angles0=theta0), settle, **kw)
+        drive = constant_speed_drive(w, wheel_angles0=r0.final_wheel_angles)
+        r = simulate(params, drive, t1, X0=r0.final_state, **kw)
         return r.peak_displacement_m, r0.peak_displacement_m, jnp.maximum(r.status, r0.status)
 
-    runs = jax.vmap(jax.vmap(one, in_axes=(None, None, 0)), in_axes=(None, 0, None))
+    runs = jax.vmap(jax.vmap(run, in_axes=(None, None, 0)), in_axes=(None, 0, 0))
     closure = (t1, settle, duty.dt, duty.substeps, duty.smooth_p)
     fn = cached_jit(runs, name="held-out-check", closure=closure)
-    peaks, startup, status = {}, {}, 0
+    # the worst run starts so that, `lead` seconds into the compared window, its wheels stand
+    # at the angles where the steady state peaks (`worst_phase_vibration`)
+    lead = min(0.05, 0.5 * t1)
+    worst_fn = jax.jit(jax.vmap(_worst_start, in_axes=(None, 0, None)))
+    peaks, startup, worst_peak, status = {}, {}, {}, 0
     for label, p in (("before", p0), ("after", res.params)):
-        pk, pk0, st = fn(p, jnp.asarray(oms), jnp.asarray(ph))
+        pitch = 2.0 * np.pi / np.asarray(p.shape.num_rollers, dtype=float)
+        theta = np.broadcast_to(ph * pitch, (len(oms), phases, n))
+        if worst_phase_runs:
+            th_w, pk_w = worst_fn(p, jnp.asarray(oms), settle + lead)
+            theta = np.concatenate([theta, np.asarray(th_w)[:, None, :]], 1)
+            worst_peak[label] = np.asarray(pk_w)
+        pk, pk0, st = fn(p, jnp.asarray(oms), jnp.asarray(theta))
         peaks[label] = np.max(np.asarray(pk), 1)
         startup[label] = np.max(np.asarray(pk0), 1)
         status = max(status, int(np.max(np.asarray(st))))
@@ -325,15 +351,26 @@ def held_out_check(
                 "change_pct": 100.0 * (a / b - 1.0) if b > 0 else None,
                 "startup_before_m": float(startup["before"][i]) if settle else None,
                 "startup_after_m": float(startup["after"][i]) if settle else None,
+                "worst_phase_before_m": (
+                    float(worst_peak["before"][i]) if worst_phase_runs else None
+                ),
+                "worst_phase_after_m": float(worst_peak["after"][i]) if worst_phase_runs else None,
             }
         )
     duty_rows = [m for m in motions if m["duty"]]
     other = [m for m in motions if not m["duty"]]
     no_worse = all(m["after_m"] <= m["before_m"] for m in duty_rows)
     after = f" after a {settle:g}-s settle" if settle else " from rest"
+    own = (
+        " and one from each design's own worst phases of the steady state, so that a design "
+        "cannot look better only because the random phases miss its worst case"
+        if worst_phase_runs
+        else ""
+    )
     head = (
-        f"Held-out check ({phases} random roller phases per motion, seed {seed}, {t1:g} s "
-        f"runs{after}, none of them seen by the optimiser; peak |ΔR| by `simulate`): "
+        f"Held-out check ({phases} random roller phases per motion, seed {seed}{own}; {t1:g} s "
+        f"runs{after}, simulated by `simulate`, not by the objective's steady-state metric; "
+        f"peak |ΔR|): "
     )
     ch = [m["change_pct"] for m in duty_rows if m["change_pct"] is not None]
     if no_worse and ch and max(abs(c) for c in ch) < 1e-9:
@@ -584,6 +621,15 @@ def report_markdown(result: dict, files: list[str]) -> str:
     lines += ["", "## Design variables", "", "| variable | before | after |", "|---|---|---|"]
     for k, v in result["variables"].items():
         lines.append(f"| {k} [{v['unit']}] | {v['before']:.6g} | {v['after']:.6g} |")
+    relaxed = [k for k in result["variables"] if k.startswith("num_rollers")]
+    if relaxed:
+        lines += [
+            "",
+            "The roller count is a continuous relaxation: a wheel to build rounds "
+            + ", ".join(f"{k} = {result['variables'][k]['after']:.3f}" for k in relaxed)
+            + " to a whole number of rollers, and its figures are those of the rounded count "
+            "only when rerun with it (design.toml keeps the relaxed value).",
+        ]
     lines += ["", "## Constraints (worst violation, ≤ 0 feasible)", ""]
     for k, v in result["violations"].items():
         lines.append(f"- {k}: {v['before']:.4g} → {v['after']:.4g}")
