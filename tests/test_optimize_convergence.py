@@ -385,3 +385,36 @@ def test_the_per_wheel_design_reaches_the_closed_form_isotropic_layout_from_an_i
     G = A.T @ A
     np.testing.assert_allclose(G, G[0, 0] * np.eye(3), atol=1e-8)
     assert res.active_bounds == []  # an interior optimum
+
+
+def test_the_roller_count_is_a_continuous_design_variable_with_exact_gradients(tmp_path):
+    """`num_rollers` relaxed to a real number: `to_params` sets the wheels' roller counts, and
+    the gradient of the worst-phase vibration term through the design vector equals a
+    central finite difference; its default bounds are [n₀/2, 2n₀]; the config names it."""
+    p = atlas(contact_damping=8500.0)
+    space = DesignSpace(p, free={"num_rollers": "tied"})
+    spec = space.kinds["num_rollers"]
+    np.testing.assert_allclose([spec.lo[0], spec.hi[0]], [7.0, 28.0])
+    x = spec.inverse(np.array([15.3]), np.array([0]))
+    np.testing.assert_allclose(np.asarray(space.to_params(jnp.asarray(x)).shape.num_rollers), 15.3)
+    duty = DutyCycle.default(3, directions=6, vibration_omegas=[[0.0, 0.0, 1.0]])
+    obj = Objective({"vibration": 1.0}, duty, options={"vibration": {"metric": "worst_phase"}})
+    f = jax.jit(lambda y: obj.evaluate(space.to_params(y))[0]["vibration"])
+    g = float(jax.jit(jax.grad(f))(jnp.asarray(x))[0])
+    h = 1e-5
+    fd = (float(f(jnp.asarray(x + h))) - float(f(jnp.asarray(x - h)))) / (2 * h)
+    assert abs(g) > 0 and g == pytest.approx(fd, rel=1e-5)
+    races = aj.config.resolve(
+        {"layout": {"preset": "atlas_demonstrator"}, "wheel_shape": {"profile": "races"}}
+    ).params
+    assert int(races.shape.races) == 2
+    with pytest.raises(ValueError, match="multi-race"):
+        DesignSpace(races, free={"num_rollers": "all"})
+    cfg = tmp_path / "n.toml"
+    cfg.write_text(
+        'preset = "atlas"\n[optimize.variables]\nnum_rollers = "tied"\n'
+        "[optimize.bounds]\nnum_rollers = [10.0, 20.0]\n"
+    )
+    problem, *_ = aj.optimize.build_study(aj.config.load_config(cfg))
+    assert problem.space.names == ("num_rollers[0,1,2]",)
+    np.testing.assert_allclose(problem.space.kinds["num_rollers"].lo, 10.0)

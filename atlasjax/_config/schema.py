@@ -488,6 +488,7 @@ class BoundsTable(Table):
     mount_stiffness_n_per_m: Bound = key("mount stiffness bounds")
     mount_damping_n_s_per_m: Bound = key("mount damping bounds")
     roundness: Bound = key("roundness η bounds")
+    num_rollers: Bound = key("roller count bounds (a continuous relaxation)", "[n₀/2, 2n₀]")
 
 
 class DutyCycleTable(Table):
@@ -578,7 +579,7 @@ class OptimizeStudy(Table):
     variables: dict[str, Any] = key(
         'design variables: kind = "tied" | "all" | [wheel indices] | false (kinds: azimuth, '
         "elevation, tilt, roller_angle, wheel_radius, contact_stiffness, contact_damping, "
-        "mount_stiffness, mount_damping, roundness)",
+        "mount_stiffness, mount_damping, roundness, num_rollers)",
         "elevation, tilt, contact stiffness and damping, tied")
     ties: dict[str, Any] = key('kind = "all" | [[wheels], ...]', "none")
     bounds: BoundsTable = table(BoundsTable, "see `[optimize.bounds]`")

@@ -14,6 +14,7 @@ Every design variable *kind* is one per-wheel quantity of the platform:
 | `mount_stiffness` | kᵢ [N/m] (eq. 3.42) | sigmoid in log space | [k₀/10, 10k₀] |
 | `mount_damping` | cᵢ [N s/m] (eq. 3.42) | sigmoid in log space | [c₀/10, 10c₀] |
 | `roundness` | roundness ratio ηᵢ (eq. 3.10) | sigmoid onto [lo, hi] | [0.05, 0.95] |
+| `num_rollers` | rollers per wheel nᵢ, relaxed (eqs. 3.4-3.11) | sigmoid | [n₀/2, 2n₀] |
 
 Bounds are therefore enforced **by the parameterisation**: every value the optimiser can
 reach lies strictly inside its bounds, and the optimum on a bound is approached
@@ -32,7 +33,9 @@ multi-start runs; `DesignSpace.to_params` is differentiable and jit/vmap-safe.
 Consistency rules when geometry changes (documented assumptions):
 - a changed wheel radius also changes the wheel-shape base radius r_b and scales the wheel
   inertia with r² (the solid-disc law I = ½ m r² used by `make_params`);
-- a changed contact point or tilt rebuilds R̂ᵢ and v̂ᵢ with `contact_frame` (eq. 2.45).
+- a changed contact point or tilt rebuilds R̂ᵢ and v̂ᵢ with `contact_frame` (eq. 2.45);
+- the roller count is relaxed to a real number: the gap profile, its period 2π/nᵢ and the
+  worst-phase metric are smooth in nᵢ (a built wheel rounds it, and the report says so).
 """
 
 from __future__ import annotations
@@ -60,6 +63,7 @@ KINDS = (
     "mount_stiffness",
     "mount_damping",
     "roundness",
+    "num_rollers",
 )
 ANGLE_KINDS = ("azimuth", "elevation", "tilt", "roller_angle")
 LOG_KINDS = (
@@ -80,6 +84,7 @@ UNITS = {
     "mount_stiffness": "N/m",
     "mount_damping": "N s/m",
     "roundness": "-",
+    "num_rollers": "-",
 }
 #: Default bounds: absolute pairs, or ("relative", lo_factor, hi_factor) of the start value.
 DEFAULT_BOUNDS = {
@@ -93,6 +98,7 @@ DEFAULT_BOUNDS = {
     "mount_stiffness": ("relative", 0.1, 10.0),
     "mount_damping": ("relative", 0.1, 10.0),
     "roundness": (0.05, 0.95),
+    "num_rollers": ("relative", 0.5, 2.0),
 }
 #: Physical domain of each kind (open interval); bounds must lie inside it.
 DOMAIN = {
@@ -106,6 +112,7 @@ DOMAIN = {
     "mount_stiffness": (0.0, math.inf),
     "mount_damping": (0.0, math.inf),
     "roundness": (0.0, 1.0),
+    "num_rollers": (1.0, math.inf),
 }
 
 
@@ -264,6 +271,11 @@ class DesignSpace:
                     "`roundness` cannot be a design variable of Mecanum wheels (η = 1 by "
                     "construction, eq. 4.6); vary `wheel_radius` or the roller angle instead."
                 )
+            if kind == "num_rollers" and int(base.shape.races) > 1:
+                raise ValueError(
+                    "`num_rollers` cannot be a design variable of multi-race wheels (their "
+                    "rollers per race come from the layout, docs/model.md F23)."
+                )
             if spec.log and np.any(start[wheels] <= 0):
                 i = wheels[int(np.argmin(start[wheels]))]
                 raise ValueError(
@@ -390,6 +402,8 @@ class DesignSpace:
             wheel_inertias = p.wheel_inertias * (r / jnp.asarray(self.start["wheel_radius"])) ** 2
         if "roundness" in free:
             shape = eqx.tree_at(lambda s: s.roundness, shape, v["roundness"])
+        if "num_rollers" in free:
+            shape = eqx.tree_at(lambda s: s.num_rollers, shape, v["num_rollers"])
         fields = ("contact_stiffness", "contact_damping", "mount_stiffness", "mount_damping")
         new = [v[f] if f in free else getattr(p, f) for f in fields]
         return eqx.tree_at(
@@ -595,6 +609,7 @@ def start_values(params: PlatformParams) -> dict[str, np.ndarray]:
         "mount_stiffness": np.asarray(params.mount_stiffness, dtype=float),
         "mount_damping": np.asarray(params.mount_damping, dtype=float),
         "roundness": np.asarray(params.shape.roundness, dtype=float),
+        "num_rollers": np.asarray(params.shape.num_rollers, dtype=float),
     }
 
 
