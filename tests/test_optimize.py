@@ -382,12 +382,16 @@ def _reduced_flagship_all_kinds():
 
 
 def test_gradient_vibration_and_flagship_terms_every_kind():
-    """The simulator's smooth peak (coupled model) and the other flagship terms w.r.t. all ten
-    kinds (each tied across the wheels), short runs. h = 1e-4 balances truncation (∝ h²)
+    """The simulator's smooth peak (coupled model) and the other flagship terms w.r.t. all
+    eleven kinds (each tied across the wheels), short runs. h = 1e-4 balances truncation (∝ h²)
     against the ~1e-11 relative noise of the simulated peak."""
     prob, _ = _reduced_flagship_all_kinds()
     assert len(prob.space.names) == len(KINDS)
-    x = prob.space.initial_vector() + 0.05 * jnp.sin(1.7 * jnp.arange(prob.space.size, dtype=float))
+    dx = 0.05 * jnp.sin(1.7 * jnp.arange(prob.space.size, dtype=float))
+    # the roller count (the last kind) stays at its start value, so the other kinds are
+    # checked at the same point as before it became a design variable
+    dx = dx.at[prob.space.names.index("num_rollers[0,1,2]")].set(0.0)
+    x = prob.space.initial_vector() + dx
     g, fd = fd_check(prob, x, prob.unit_coefficients("vibration"), 1e-4)
     assert np.all(np.abs(g) > 0)  # the peak depends on every kind
     assert_grad_matches(prob, g, fd, "vibration", 1e-4)
