@@ -418,3 +418,17 @@ def test_the_roller_count_is_a_continuous_design_variable_with_exact_gradients(t
     problem, *_ = aj.optimize.build_study(aj.config.load_config(cfg))
     assert problem.space.names == ("num_rollers[0,1,2]",)
     np.testing.assert_allclose(problem.space.kinds["num_rollers"].lo, 10.0)
+
+
+def test_a_saturated_bound_is_reported_as_unresolved_not_as_slack():
+    """Driven far onto its bound (u = −60: σ(u)σ(−u) ≈ 1e-26), the gradient underflows to
+    exactly 0; that is not a slack bound, and the report says its multiplier is unresolved."""
+    sp = DesignSpace(atlas(), free={"roundness": "tied"})
+    (b,) = sp.active_bounds(np.array([-60.0]), np.array([0.0]))
+    assert b["side"] == "lower" and b["binding"] is None and b["multiplier"] is None
+    text = active_bounds_sentence([b])
+    assert "1 sit(s) so far onto a bound that the parameterisation has saturated" in text
+    assert "roundness[0,1,2] at its lower" in text
+    # a finite gradient at the same point still gives a resolved, binding multiplier
+    (c,) = sp.active_bounds(np.array([-20.0]), np.array([1e-9]))
+    assert c["binding"] is True and c["multiplier"] > 0

@@ -503,6 +503,10 @@ class DesignSpace:
           for a log-space quantity, 0.01 for the roundness) and the first-order loss decrease
           μ · step it would buy. First order only: the true gain of a larger relaxation can
           be smaller (the loss is curved) or the optimum may leave the bound.
+
+        A variable driven so far onto its bound that σ(u)σ(−u) < 10⁻¹² and the gradient
+        underflows to 0 is *saturated*: `binding`, `multiplier` and `relax_gain` are None (the
+        optimiser pushed it there, but its multiplier is not resolved in float64).
         """
         s = self.scaled(x)
         gs = self.scaled_gradient(x, g)
@@ -519,8 +523,25 @@ class DesignSpace:
                 side, bound, mu = "upper", hi, -float(gs[j])
             else:
                 continue
-            if not math.isfinite(mu):  # σσ' underflowed: the design is on the bound
-                mu = float(np.sign(g[j]) * (1 if side == "lower" else -1)) * math.inf
+            u = float(np.asarray(x, dtype=float)[j])
+            if float(_expit(u) * _expit(-u)) < 1e-12 and (g[j] == 0 or not math.isfinite(mu)):
+                # the sigmoid has saturated: ∂f/∂u underflows to 0 and ∂f/∂s is not resolved
+                out.append(
+                    {
+                        "name": self.names[j],
+                        "kind": kind,
+                        "side": side,
+                        "bound": bound,
+                        "unit": UNITS[kind],
+                        "scaled": float(s[j]),
+                        "binding": None,
+                        "multiplier": None,
+                        "multiplier_per": "ln" if spec.log else UNITS[kind],
+                        "relax_step": None,
+                        "relax_gain": None,
+                    }
+                )
+                continue
             if spec.log:
                 mu /= math.log(hi / lo)
                 step, step_text = math.log(1.1), "×1.1" if side == "upper" else "÷1.1"

@@ -172,7 +172,8 @@ def _bound_text(b) -> str:
 def active_bounds_sentence(bounds: list) -> str:
     """Computed sentences: which bounds the optimum sits on and what relaxing each buys."""
     binding = [b for b in bounds if b["binding"]]
-    near = [b for b in bounds if not b["binding"]]
+    near = [b for b in bounds if b["binding"] is False]
+    saturated = [b for b in bounds if b["binding"] is None]
     if not bounds:
         return "No design variable ends on a bound: the optimum is inside the box."
     parts = []
@@ -189,6 +190,12 @@ def active_bounds_sentence(bounds: list) -> str:
         parts.append(
             f"{len(near)} sit(s) at a bound that does not bind (the gradient points inwards): "
             f"{', '.join(b['name'] for b in near)}."
+        )
+    if saturated:
+        parts.append(
+            f"{len(saturated)} sit(s) so far onto a bound that the parameterisation has "
+            "saturated (the gradient underflows to 0 in float64, so the multiplier is not "
+            f"resolved): {', '.join(b['name'] + ' at its ' + b['side'] for b in saturated)}."
         )
     return " ".join(parts)
 
@@ -613,6 +620,12 @@ def report_markdown(result: dict, files: list[str]) -> str:
             ]
             for b in result["active_bounds"]:
                 per = "per ln" if b["multiplier_per"] == "ln" else f"per {b['multiplier_per']}"
+                if b["binding"] is None:
+                    lines.append(
+                        f"| {b['name']} | {b['side']} | {_bound_text(b)} | saturated | "
+                        "not resolved | | |"
+                    )
+                    continue
                 lines.append(
                     f"| {b['name']} | {b['side']} | {_bound_text(b)} | "
                     f"{'yes' if b['binding'] else 'no'} | {b['multiplier']:.3g} {per} | "
