@@ -1,0 +1,109 @@
+"""Keep a run of `atlasjax validate --quick` and quote its agreement table in
+docs/validation.md.
+
+    atlasjax validate --quick --out out/validate
+    PYTHONPATH=. python docs/scripts/validate_quick.py out/validate/summary.json
+
+The second step copies the run's summary.json into docs/validate_quick.json (with the date,
+the machine and the command) and writes its rendering (`render`) between the markers of
+docs/validation.md; tests/test_validate_quick_quote.py checks that the two agree and that the
+sentence on the targets follows from the kept verdicts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+KEPT = ROOT / "docs" / "validate_quick.json"
+DOC = ROOT / "docs" / "validation.md"
+BEGIN = "<!-- BEGIN VALIDATE QUICK: docs/scripts/validate_quick.py -->"
+END = "<!-- END VALIDATE QUICK -->"
+COMMAND = "atlasjax validate --quick"
+#: how the table names each profile entry of a case
+LABELS = {
+    "geometric_no_rolling_inertia": "geometric, no rolling inertia",
+    "mecanum": "eq. 4.6",
+}
+
+
+def _label(case: dict, prof: str) -> str:
+    if prof == "geometric" and "rolling inertia" in case["title"]:
+        return "geometric, rolling inertia"
+    return LABELS.get(prof, prof)
+
+
+def _row(values, fmt) -> str:
+    return ", ".join(fmt.format(v) for v in values)
+
+
+def render(kept: dict) -> str:
+    """The Markdown block docs/validation.md quotes, read from the kept run."""
+    m, s = kept["meta"], kept["summary"]
+    n = len(s["verdicts"])
+    met = sum(v["passed"] for v in s["verdicts"])
+    exit_text = "It exits 0" if s["all_targets_met"] else "It exits 1"
+    lines = [
+        f"Kept run (`{m['command']}`, {m['cpus']} CPUs, {m['date']}): {s['t_end_s']:g} s "
+        f"simulated per case, MuJoCo step {s['mujoco_timestep_s']:g} s, wall "
+        f"{s['wall_s']:.0f} s (the atlasjax compiles dominate). {exit_text}: {met} of {n} "
+        "targets met.",
+        "",
+        "| case | profile | peak abs(ΔR) atlasjax / MuJoCo [µm] | peak err | p2p x, y, z err [%] "
+        "| rms diff [µm] | MuJoCo mean rate vs J ω |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, c in s["cases"].items():
+        first = True
+        for prof, e in c["profiles"].items():
+            k = e["comparison"]
+            a, mj = e["atlasjax_displacement"], e["mujoco_displacement"]
+            rate = f"{c['mujoco_rate']['mean_rate_error_pct']:.2f} %" if first else ""
+            lines.append(
+                f"| {name} | {_label(c, prof)} | {1e6 * a['peak_m']:.0f} / "
+                f"{1e6 * mj['peak_m']:.0f} | {k['peak_error_pct']:+.2f} % | "
+                f"{_row(k['p2p_axis_error_pct'], '{:+.2f}')} | "
+                f"{_row([1e6 * x for x in k['rms_difference_m']], '{:.1f}')} | {rate} |"
+            )
+            first = False
+    missed = [v["sentence"] for v in s["verdicts"] if not v["passed"]]
+    lines += ["", "Targets missed: " + ("none." if not missed else " ".join(missed))]
+    return "\n".join(lines)
+
+
+def quoted(text: str, kept: dict) -> str:
+    """`text` with the block between the markers replaced by `render(kept)`."""
+    a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+    return text[:a] + "\n" + render(kept) + "\n" + text[b:]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("summary", help="the summary.json of `atlasjax validate --quick`")
+    args = ap.parse_args(argv)
+    summary = json.loads(Path(args.summary).read_text())
+    if not summary.get("quick"):
+        ap.error("the summary is of a full run; keep a `validate --quick` run")
+    kept = {
+        "meta": {
+            "command": COMMAND,
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        },
+        "summary": summary,
+    }
+    KEPT.write_text(json.dumps(kept, indent=1) + "\n")
+    DOC.write_text(quoted(DOC.read_text(), kept))
+    print(f"kept {KEPT.relative_to(ROOT)}; quoted in {DOC.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
