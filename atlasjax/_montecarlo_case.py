@@ -48,6 +48,7 @@ def config_from_dict(
         t1=run.t_end_s,
         dt=run.dt_s,
         substeps=run.substeps,
+        worst_phase=study.worst_phase,
     )
     spreads = spreads_from_study(study, params)
     try:
@@ -107,7 +108,8 @@ def mc_estimate(mc, num_wheels: int) -> dict:
     """Steps and memory of one chunk of a Monte Carlo study (refused when out of reach)."""
     s = mc.scenario
     if not s.simulate:
-        return {"num_steps": 0, "memory_bytes": 0.0, "message": "kinematic metrics only"}
+        what = "kinematic and worst-phase metrics" if s.worst_phase else "kinematic metrics only"
+        return {"num_steps": 0, "memory_bytes": 0.0, "message": what}
     est = estimate(
         s.t1, s.dt, s.substeps, num_wheels, save_history=False, batch=min(mc.chunk_size, mc.samples)
     )

@@ -623,3 +623,34 @@ def test_simulating_chunks_on_one_cpu_device_are_capped_where_jaxlib_deadlocks(m
     assert mr._cpu_safe_chunk(4 * cap, 1, mesh, False) == 4 * cap
     monkeypatch.setattr(mr, "affected", lambda v: False)
     assert mr._cpu_safe_chunk(4 * cap, 1, mesh, True) == 4 * cap
+
+
+def test_the_worst_phase_metric_of_every_part_equals_its_direct_evaluation(reference_run):
+    """`[montecarlo] worst_phase = true` (without the simulation): the same parts as the
+    reference run (the draws depend on seed and index only), and each part's
+    `worst_phase_peak_m` and elastic part are `worst_phase_vibration` of that part's
+    parameters, evaluated one by one; unlike the simulated peak they do not depend on the
+    horizon."""
+    d = kinematic_study()
+    d["montecarlo"]["worst_phase"] = True
+    cfg = mcfg.config_from_dict(d, samples=6)
+    res = mr.run_montecarlo(cfg, None, progress=False)
+    k = len(mc.KINEMATIC_METRICS)
+    assert res.metric_names == list(mc.KINEMATIC_METRICS) + list(mc.WORST_PHASE_METRICS)
+    np.testing.assert_array_equal(res.variates, reference_run.variates[:6])
+    np.testing.assert_allclose(res.metrics[:, :k], reference_run.metrics[:6, :k], rtol=1e-13)
+    w = cfg.scenario.wheel_speeds
+    one = jax.jit(lambda p: aj.worst_phase_vibration(p, w))
+    for i in range(6):
+        wp = one(cfg.model.apply(jnp.asarray(res.variates[i])))
+        assert res.metric("worst_phase_peak_m")[i] == pytest.approx(float(wp.peak_m), rel=1e-10)
+        assert res.metric("worst_phase_elastic_peak_m")[i] == pytest.approx(
+            float(wp.peak_elastic_m), rel=1e-10
+        )
+    peaks = res.metric("worst_phase_peak_m")
+    assert np.all(res.status == 0) and np.ptp(peaks) > 0.01 * peaks.mean()  # parts differ
+    assert "worst_phase_peak_m" in res.summary["metrics"]
+    longer = copy.deepcopy(d)  # the horizon does not enter the worst-phase metric
+    longer["montecarlo"]["run"]["t_end_s"] = 3.0
+    res3 = mr.run_montecarlo(mcfg.config_from_dict(longer, samples=6), None, progress=False)
+    np.testing.assert_allclose(res3.metrics, res.metrics, rtol=1e-13, atol=1e-18)

@@ -616,6 +616,10 @@ class MonteCarloStudy(Table):
     sensitivities: Bool = key("gradient sensitivities at the nominal (forward mode)", value=True)
     devices: Int("ge1") = key("devices to shard each chunk over", "all")
     simulate: Bool = key("simulate every sample (false: kinematic metrics only)", value=True)
+    worst_phase: Bool = key(
+        "also the worst steady-state vibration of every sample over all its roller phases "
+        "(`worst_phase_peak_m`, `worst_phase_elastic_peak_m`; docs/model.md F22): independent "
+        "of the horizon and of where the part's rollers happen to start", value=False)
     run: RunTable = key(
         "time settings of the per-sample runs, merged key by key over `[run]`", "`[run]`")
     parameters: dict[str, SpreadTable] = key(

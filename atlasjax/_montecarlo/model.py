@@ -24,6 +24,9 @@ Each sample yields the metrics of `metric_names(scenario)`:
 - statics: the smallest static normal force (eq. 3.37 at rest; 0 without gravity or preload);
 - simulation (`simulate`, ch. 3): peak sphere-centre displacement, its elastic part, the
   required preload (eqs. 3.45-3.46), the minimum kinetic-slip margin;
+- steady state (`worst_phase_vibration`, docs/model.md F22; `Scenario.worst_phase`): the
+  worst steady-state peak |ΔR| over every initial roller phase and its elastic part, which
+  depend neither on the horizon nor on where the part's rollers happen to start;
 - a status (`atlasjax._status.Status`): simulation failures, a singular layout, or non-finite
   values; a failed sample names its drawn coordinate furthest out (`furthest_parameters`).
 
@@ -51,6 +54,7 @@ from .._params import PlatformParams
 from .._simulate import _unstable, constant_speed_drive, simulate
 from .._status import Status
 from .._status import status_message as _status_message
+from .._steady_state import worst_phase_vibration
 from .._vibration import build_linear_model
 
 DISTRIBUTIONS = ("normal", "uniform", "truncated_normal", "lognormal")
@@ -81,6 +85,7 @@ SIMULATION_METRICS = (
     "required_preload_n",
     "min_slip_margin_n",
 )
+WORST_PHASE_METRICS = ("worst_phase_peak_m", "worst_phase_elastic_peak_m")
 
 # Plain array fields of `PlatformParams` (and its layout / wheel shape) that a spread may
 # address, with their unit (for reports). Aliases map friendly names onto them.
@@ -719,18 +724,25 @@ def apply_deviations(params: PlatformParams, spreads, deviations) -> PlatformPar
 
 class Scenario(eqx.Module):
     """What each sample evaluates: the nominal (commanded) wheel speeds ω [rad/s], and the
-    simulation settings (static: `simulate`, `t1`, `dt`, `substeps`; see `simulate`)."""
+    simulation settings (static: `simulate`, `t1`, `dt`, `substeps`; see `simulate`);
+    `worst_phase` adds the worst steady-state vibration over every roller phase
+    (`worst_phase_vibration`)."""
 
     wheel_speeds: Array
     simulate: bool = eqx.field(static=True, default=True)
     t1: float = eqx.field(static=True, default=1.0)
     dt: float = eqx.field(static=True, default=1e-3)
     substeps: int = eqx.field(static=True, default=10)
+    worst_phase: bool = eqx.field(static=True, default=False)
 
 
 def metric_names(scenario: Scenario) -> tuple[str, ...]:
     """Names of the per-sample metrics, in the order of `evaluate`'s output."""
-    return KINEMATIC_METRICS + (SIMULATION_METRICS if scenario.simulate else ())
+    return (
+        KINEMATIC_METRICS
+        + (SIMULATION_METRICS if scenario.simulate else ())
+        + (WORST_PHASE_METRICS if scenario.worst_phase else ())
+    )
 
 
 def sigma_min(layout) -> Array:
@@ -774,6 +786,12 @@ def evaluate(params: PlatformParams, scenario: Scenario):
             res.min_slip_margin_n,
         ]
         sim_status = res.status.astype(jnp.int32)
+    if scenario.worst_phase:
+        wp = worst_phase_vibration(params, w)
+        vals += [wp.peak_m, wp.peak_elastic_m]
+        if not scenario.simulate:  # the same instability test as `simulate`'s status 2
+            unstable = _unstable(build_linear_model(params))
+            sim_status = jnp.where(unstable, 2, sim_status).astype(jnp.int32)
     metrics = jnp.stack([jnp.asarray(v, dtype=w.dtype) for v in vals])
     leaves = [x for x in jax.tree_util.tree_leaves(params) if jnp.issubdtype(x.dtype, jnp.floating)]
     finite = jnp.all(jnp.isfinite(metrics))
