@@ -48,3 +48,12 @@ def test_a_changed_number_changes_the_quote(vq, kept):
     assert vq.render(other) != vq.render(kept)
     other["summary"]["verdicts"][0]["passed"] = False
     assert "Targets missed: " + other["summary"]["verdicts"][0]["sentence"] in vq.render(other)
+
+
+def test_the_readme_sentences_are_rendered_from_the_kept_run(vq, kept):
+    text = vq.README.read_text()
+    assert text.count(vq.BEGIN_SHORT) == 1 and text.count(vq.END_SHORT) == 1
+    assert vq.quoted_short(text, kept) == text, "run docs/scripts/validate_quick.py again"
+    short = vq.render_short(kept)
+    met = sum(v["passed"] for v in kept["summary"]["verdicts"])
+    assert f"meets {met} of its {len(kept['summary']['verdicts'])} targets" in short

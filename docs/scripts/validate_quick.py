@@ -77,10 +77,59 @@ def render(kept: dict) -> str:
     return "\n".join(lines)
 
 
+README = ROOT / "README.md"
+BEGIN_SHORT = "<!-- BEGIN VALIDATE QUICK SHORT: docs/scripts/validate_quick.py -->"
+END_SHORT = "<!-- END VALIDATE QUICK SHORT -->"
+
+
+def render_short(kept: dict) -> str:
+    """The sentences README.md quotes, computed from the kept run."""
+    m, s = kept["meta"], kept["summary"]
+    n = len(s["verdicts"])
+    met = sum(v["passed"] for v in s["verdicts"])
+    three, four, rates, printed = [], [], [], []
+    for c in s["cases"].values():
+        rates.append(abs(c["mujoco_rate"]["mean_rate_error_pct"]))
+        for prof, e in c["profiles"].items():
+            k = e["comparison"]
+            worst = max([abs(k["peak_error_pct"])] + [abs(x) for x in k["p2p_axis_error_pct"]])
+            if prof == "geometric":
+                (four if "four" in c["title"] else three).append(worst)
+            elif prof == "geometric_no_rolling_inertia":
+                no_rolling = max(abs(x) for x in k["p2p_axis_error_pct"])
+            elif prof == "thesis":
+                printed += [x for x in k["peak_to_peak_ratio"]]
+    text = (
+        f"Its kept run (`{m['command']}`, {m['date']}, {s['wall_s']:.0f} s on {m['cpus']} "
+        f"CPUs) meets {met} of its {n} targets: on the three-wheel Atlas cases the default "
+        f"geometric profile agrees with MuJoCo within {max(three):.1f} % (peak and per-axis "
+        f"peak-to-peak displacement)"
+    )
+    if four:
+        text += (
+            f", on four wheels with compliant mounts within {max(four):.1f} % once the "
+            f"sphere's rolling added mass is in the model (without it "
+            f"{no_rolling:.1f} % on the worst axis, docs/model.md F20)"
+        )
+    text += f", and MuJoCo's mean sphere rate is within {max(rates):.2f} % of J ω."
+    if printed:
+        text += (
+            f" The printed eq. 3.11 profile's peak-to-peak is {min(printed):.1f}-"
+            f"{max(printed):.1f}× MuJoCo's."
+        )
+    return text
+
+
 def quoted(text: str, kept: dict) -> str:
     """`text` with the block between the markers replaced by `render(kept)`."""
     a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
     return text[:a] + "\n" + render(kept) + "\n" + text[b:]
+
+
+def quoted_short(text: str, kept: dict) -> str:
+    """README.md's text with its short block replaced by `render_short(kept)`."""
+    a, b = text.index(BEGIN_SHORT) + len(BEGIN_SHORT), text.index(END_SHORT)
+    return text[:a] + "\n" + render_short(kept) + "\n" + text[b:]
 
 
 def main(argv=None) -> int:
@@ -101,7 +150,8 @@ def main(argv=None) -> int:
     }
     KEPT.write_text(json.dumps(kept, indent=1) + "\n")
     DOC.write_text(quoted(DOC.read_text(), kept))
-    print(f"kept {KEPT.relative_to(ROOT)}; quoted in {DOC.relative_to(ROOT)}")
+    README.write_text(quoted_short(README.read_text(), kept))
+    print(f"kept {KEPT.relative_to(ROOT)}; quoted in {DOC.relative_to(ROOT)} and README.md")
     return 0
 
 
