@@ -80,6 +80,20 @@ def spec_from_config(config: Config, *, samples=None, seed=None) -> DesignSpec:
             f"([spec.requirements] `slip_probability_max` = {t}); at least "
             f"{minimum_samples(1.0 - t, conf)} are needed, and about 100/{t:g} resolve it."
         )
+    tv = req.vibration_probability_max
+    if tv is not None:
+        if req.vibration_peak_max_m is None:
+            raise ConfigError(
+                "[spec.requirements] `vibration_probability_max` needs `vibration_peak_max_m`: "
+                "the probability is of a part's peak exceeding it."
+            )
+        if upper_rank(sz.vibration_samples, 1.0 - tv, conf) is None:
+            raise ConfigError(
+                f"[spec.sizing] `vibration_samples` = {sz.vibration_samples} parts cannot bound "
+                f"the {1 - tv:.4g}-quantile of the vibration peak at {conf:.0%} confidence "
+                f"([spec.requirements] `vibration_probability_max` = {tv}); at least "
+                f"{minimum_samples(1.0 - tv, conf)} are needed."
+            )
     if sz.verify_seed == sd:
         raise ConfigError(
             f"[spec.sizing] `verify_seed` must differ from `seed` (both {sd}): the check "
@@ -113,6 +127,8 @@ def spec_from_config(config: Config, *, samples=None, seed=None) -> DesignSpec:
         motor_torque_max=req.motor_torque_max_n_m,
         motor_speed_max=req.motor_speed_max_rad_s,
         vibration_peak_max=req.vibration_peak_max_m,
+        vibration_probability_max=req.vibration_probability_max,
+        vibration_samples=sz.vibration_samples,
         wheel_types=tuple(dict.fromkeys(ch.wheel_types)),
         wheel_counts=tuple(dict.fromkeys(ch.wheel_counts)),
         rank_by=ch.rank_by,
@@ -141,6 +157,16 @@ def _refusal(result: dict, spec: DesignSpec) -> ConfigError:
                 f"{c['label']}: needs {c['motor_torque_n_m']:.4g} N m per wheel, beyond "
                 f"[spec.requirements] `motor_torque_max_n_m` = {spec.motor_torque_max:g} "
                 "(lower [spec.motion] `acceleration_rad_s2`, or a stronger motor)"
+            )
+        elif c["reason"] == "vibration" and "vibration_parts" in c:
+            vp = c["vibration_parts"]
+            lines.append(
+                f"{c['label']}: the {vp['quantile_level']:.4g}-quantile of its parts' "
+                f"worst-phase vibration peaks is bounded by "
+                f"{vp['sizing']['peak_m']['upper']:.4g} m, above [spec.requirements] "
+                f"`vibration_peak_max_m` = {spec.vibration_peak_max:g} at "
+                f"`vibration_probability_max` = {spec.vibration_probability_max:g} (tighter "
+                "tolerances, a larger probability, or stiffer or damped contacts)"
             )
         elif c["reason"] == "vibration":
             lines.append(
@@ -255,6 +281,7 @@ def summary_dict(config: Config, spec: DesignSpec, result: dict, tol) -> dict:
             "motor_torque_max_n_m": spec.motor_torque_max,
             "motor_speed_max_rad_s": spec.motor_speed_max,
             "vibration_peak_max_m": spec.vibration_peak_max,
+            "vibration_probability_max": spec.vibration_probability_max,
             "wheel_types": list(spec.wheel_types),
             "wheel_counts": list(spec.wheel_counts),
             "rank_by": spec.rank_by,

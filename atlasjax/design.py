@@ -19,6 +19,7 @@ from ._design.sizing import part_loads as part_loads
 from ._design.sizing import sample_critical_preloads as sample_critical_preloads
 from ._design.sizing import sample_direct_slip as sample_direct_slip
 from ._design.sizing import sample_torques as sample_torques
+from ._design.sizing import sample_vibration_peaks as sample_vibration_peaks
 from ._design.sizing import torque_and_speed as torque_and_speed
 from ._design.statistics import clopper_pearson as clopper_pearson
 from ._design.statistics import lower_rank as lower_rank
@@ -31,6 +32,7 @@ from ._design.study import candidate_params as candidate_params
 from ._design.study import design_params as design_params
 from ._design.study import run_design as run_design
 from ._design.study import size_candidate as size_candidate
+from ._design.study import vibration_over_parts as vibration_over_parts
 from ._design_case import default_design_config as default_design_config
 from ._design_case import run_design_case as run_design_case
 from ._design_case import sheet_config as sheet_config

@@ -385,6 +385,20 @@ def _spec_error(extra: dict, match: str):
         ({"spec.motion": {"directions": 7}}, r"\[spec.motion\] `directions`"),
         ({"spec.payload": {"mass_kg": -1.0}}, r"\[spec.payload\] `mass_kg` must be non-neg"),
         ({"spec": {"speed": 1.0}}, r"unknown key\(s\) 'speed' in \[spec\]"),
+        (
+            {"spec.requirements": {"vibration_probability_max": 0.01}},
+            r"`vibration_probability_max` needs `vibration_peak_max_m`",
+        ),
+        (
+            {
+                "spec.requirements": {
+                    "vibration_probability_max": 0.01,
+                    "vibration_peak_max_m": 1e-3,
+                },
+                "spec.sizing": {"vibration_samples": 100},
+            },
+            r"\[spec.sizing\] `vibration_samples` = 100.*at least 299",
+        ),
         ({"platform": {"friction": [0.6, 0.6, 0.6]}}, r"\[platform\] `friction`.*one number"),
     ],
 )
@@ -522,3 +536,72 @@ def test_vibration_ripple_raises_the_preload_and_is_reported(tmp_path):
     assert c1["preload_n"] > c0["preload_n"]
     assert all(r >= 0 for r in c1["normal_force_ripple_n"]) and max(c1["normal_force_ripple_n"]) > 0
     assert "Roller-gap ripple" in (tmp_path / "on" / "report.md").read_text()
+
+
+# ---------------------------------------------------------------------------- vibration
+def test_the_vibration_requirement_over_the_parts_is_their_order_statistic():
+    """`vibration_probability_max`: every part's worst-phase peak over the envelope's
+    speeds, driven at the nominal layout's commanded speeds, equals `worst_phase_vibration`
+    of that part evaluated alone; the requirement is met exactly when the distribution-free
+    bound on the (1 − t_v)-quantile of the sizing parts is at most the limit; the
+    independent parts give the share above it with its interval."""
+    from atlasjax._montecarlo.model import UncertaintyModel, make_spread
+
+    cfg = aj.config.resolve(tomllib.loads(SMALL_SPEC))
+    env = D.motion_envelope(2.0, 8.0, D.cube_directions(6))
+    nominal = D.candidate_params(cfg.params, "standard", 3, D.DesignSpec(envelope=env))
+    spreads = (make_spread(nominal, "roundness", relative_pct=10.0),)
+    kw = dict(envelope=env, vibration_samples=80, chunk_size=40, vibration_probability_max=0.05)
+    probe = D.vibration_over_parts(nominal, spreads, D.DesignSpec(vibration_peak_max=1.0, **kw))
+    bound = probe["sizing"]["peak_m"]
+    assert probe["meets"] and bound["samples"] == 80
+    assert bound["rank"] == D.upper_rank(80, 0.95, 0.95)
+    # each part's peak, evaluated alone
+    model = UncertaintyModel(nominal, spreads)
+    om = np.unique(np.round(np.asarray(env.omega), 12), axis=0)
+    om = om[np.linalg.norm(om, axis=1) > 0]
+    w = np.stack([np.asarray(aj.inverse_kinematics(nominal.layout, jnp.asarray(o))) for o in om])
+    key = jax.random.PRNGKey(0)
+    peaks = np.asarray(D.sample_vibration_peaks(model, jnp.asarray(w), key, jnp.arange(80)))
+    one = jax.jit(lambda p, wi: aj.worst_phase_vibration(p, wi).peak_m)
+    for i in (0, 41):
+        part = model.apply(model.draw(key, i))
+        direct = max(float(one(part, jnp.asarray(wi))) for wi in w)
+        assert peaks[i] == pytest.approx(direct, rel=1e-12)
+    assert bound["upper"] == pytest.approx(np.sort(peaks)[bound["rank"] - 1], rel=1e-12)
+    assert np.ptp(peaks) > 0.05 * np.median(peaks)  # the roundness spread matters
+    # a limit between the median and the bound is not met; at the bound it is
+    med = float(np.median(peaks))
+    tight = D.vibration_over_parts(nominal, spreads, D.DesignSpec(vibration_peak_max=med, **kw))
+    assert not tight["meets"]
+    at = D.vibration_over_parts(
+        nominal, spreads, D.DesignSpec(vibration_peak_max=bound["upper"], **kw)
+    )
+    assert at["meets"]
+    check = at["verification"]["above_max"]
+    assert at["verification"]["seed"] == 1 and check["samples"] == 80
+    assert check["low"] <= check["share"] <= check["high"]
+    with pytest.raises(ValueError, match="needs `vibration_peak_max`"):
+        D.DesignSpec(envelope=env, vibration_probability_max=0.05)
+    with pytest.raises(ValueError, match="at least 59 are needed"):
+        D.DesignSpec(vibration_peak_max=1.0, **{**kw, "vibration_samples": 50})
+
+
+# a whole design with the parts' vibration (about a minute on 2 cores): slow set; the
+# default run checks the requirement's statistics (the test above) and its config errors
+@pytest.mark.slow
+def test_a_design_with_a_probabilistic_vibration_requirement_writes_it_on_the_sheet(tmp_path):
+    text = SMALL_SPEC.replace("wheel_counts = [3, 4]", "wheel_counts = [3]")
+    text = text.replace(
+        "[spec.sizing]",
+        "[spec.requirements]\nvibration_peak_max_m = 0.05\nvibration_probability_max = 0.05\n"
+        "[spec.sizing]\nvibration_samples = 100",
+    )
+    s = D.run_design_case(aj.config.resolve(tomllib.loads(text)), tmp_path)
+    chosen = next(c for c in s["candidates"] if c["label"] == s["chosen"])
+    vp = chosen["vibration_parts"]
+    assert vp["meets"] and vp["sizing"]["peak_m"]["upper"] <= 0.05
+    report = (tmp_path / "report.md").read_text()
+    assert "Vibration of the built parts" in report
+    assert f"{vp['verification']['above_max']['count']} of 100" in report
+    assert s["spec"]["vibration_probability_max"] == 0.05

@@ -701,6 +701,10 @@ class SpecRequirementsTable(Table):
         "largest worst-phase steady-state sphere-centre displacement of the nominal design at "
         "the envelope's speeds (docs/model.md F22; none: not checked; a compile per candidate)",
         "none")
+    vibration_probability_max: Number("prob") = key(
+        "with `vibration_peak_max_m`: the largest allowed probability that a built part's "
+        "worst-phase peak exceeds it, in (0, 1), sized at `confidence` on "
+        "[spec.sizing] `vibration_samples` parts (none: the nominal part only)", "none")
 
 
 class SpecChoicesTable(Table):
@@ -724,6 +728,9 @@ class SpecSizingTable(Table):
         "parts of the independent check of the chosen design", value=10000)
     verify_seed: Int() = key("seed of the independent check (differs from `seed`)", value=1)
     chunk_size: Int("ge1") = key("parts evaluated at once (memory)", value=1024)
+    vibration_samples: Int("ge1") = key(
+        "parts whose worst-phase peaks size `vibration_probability_max` (and as many with "
+        "`verify_seed` check it)", value=1000)
     vibration_ripple: Bool = key(
         "the slip test also survives each wheel's worst-phase normal-force drop of the "
         "nominal design at the envelope's speeds (docs/model.md F22; a compile per "

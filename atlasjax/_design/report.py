@@ -51,6 +51,11 @@ def report_markdown(summary: dict) -> str:
         )
         + (
             f"; worst-phase vibration peak ≤ {_g(sp['vibration_peak_max_m'])} m"
+            + (
+                f" for all but {_pct(sp['vibration_probability_max'])} of the built parts"
+                if sp.get("vibration_probability_max") is not None
+                else " (nominal part)"
+            )
             if sp.get("vibration_peak_max_m") is not None
             else ""
         )
@@ -108,6 +113,18 @@ def report_markdown(summary: dict) -> str:
         L.append(
             "- **Vibration**: the design's worst-phase steady-state peak at the envelope's "
             f"speeds is {_g(chosen['vibration_peak_m'])} m (nominal part)."
+        )
+    if "vibration_parts" in chosen:
+        vp = chosen["vibration_parts"]
+        sz_v, ck = vp["sizing"], vp["verification"]
+        L.append(
+            f"- **Vibration of the built parts**: over {vp['samples']} parts (seed "
+            f"{sz_v['seed']}) the {vp['quantile_level']:.4g}-quantile of the worst-phase peak "
+            f"is {_g(sz_v['peak_m']['estimate'])} m, bounded at {vp['confidence']:.0%} "
+            f"confidence by {_g(sz_v['peak_m']['upper'])} m ≤ "
+            f"{_g(sp['vibration_peak_max_m'])} m; on {ck['above_max']['samples']} independent "
+            f"parts (seed {ck['seed']}) {_share(ck['above_max'])} exceed it, against the "
+            f"allowed {_pct(sp['vibration_probability_max'])}."
         )
     v = ver["slip"]
     if v["high"] <= t:

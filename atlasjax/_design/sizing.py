@@ -48,6 +48,7 @@ from .._dynamics import (
 )
 from .._kinematics import constraint_rows
 from .._params import PlatformParams
+from .._steady_state import worst_phase_vibration
 from .envelope import Envelope
 
 _IDENTITY = jnp.array([1.0, 0.0, 0.0, 0.0])
@@ -180,6 +181,19 @@ def sample_torques(model, env, direction, preload, key, indices):
 def sample_direct_slip(model, env, direction, preload, key, indices):
     """`direct_slip` of the parts `indices` at `preload` (vmapped)."""
     return jax.vmap(lambda i: direct_slip(_part(model, key, i), env, direction, preload))(indices)
+
+
+@eqx.filter_jit
+def sample_vibration_peaks(model, wheel_speeds, key, indices):
+    """Each part's largest worst-phase steady-state peak [m] (`worst_phase_vibration`) over
+    the rows of `wheel_speeds` (speeds, wheels): the commanded speeds of the nominal
+    layout, which the built part is driven at (vmapped over parts and speeds)."""
+
+    def one(i):
+        p = _part(model, key, i)
+        return jnp.max(jax.vmap(lambda w: worst_phase_vibration(p, w).peak_m)(wheel_speeds))
+
+    return jax.vmap(one)(indices)
 
 
 def chunked(fn, samples: int, chunk: int, *args, **kwargs) -> tuple[np.ndarray, ...]:

@@ -38,7 +38,7 @@ from .envelope import (
     isotropic_layout,
     preload_direction,
 )
-from .statistics import quantile_bound, share, upper_rank
+from .statistics import minimum_samples, quantile_bound, share, upper_rank
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +53,12 @@ class DesignSpec:
     - `vibration_peak_max` [m]: the largest worst-phase steady-state sphere-centre
       displacement (`worst_phase_vibration`) of the nominal design at the envelope's speeds;
       None: not checked.
+    - `vibration_probability_max` t_v ∈ (0, 1): with `vibration_peak_max`, the requirement
+      is on the built parts, not on the nominal one: the distribution-free `confidence`
+      upper bound on the (1 − t_v)-quantile of the parts' worst-phase peaks (driven at the
+      nominal design's wheel speeds) must not exceed `vibration_peak_max`; None: the
+      nominal part only. `vibration_samples` parts (seed `seed`) decide it, as many with
+      `verify_seed` check it.
     - `vibration_ripple`: the slip test also survives the nominal design's worst-phase
       normal-force drop per wheel at the envelope's speeds (`normal_force_ripple`).
     - `wheel_types` (keys of `WHEEL_TYPES`), `wheel_counts` (≥ 3), `rank_by`
@@ -69,6 +75,8 @@ class DesignSpec:
     motor_torque_max: float | None = None
     motor_speed_max: float | None = None
     vibration_peak_max: float | None = None
+    vibration_probability_max: float | None = None
+    vibration_samples: int = 1000
     vibration_ripple: bool = False
     wheel_types: tuple[str, ...] = ("standard", "mecanum")
     wheel_counts: tuple[int, ...] = (3, 4)
@@ -90,6 +98,18 @@ class DesignSpec:
                 raise ValueError(f"unknown wheel type {w!r}; choose from {list(WHEEL_TYPES)}.")
         if any(n < 3 for n in self.wheel_counts):
             raise ValueError(f"`wheel_counts` must all be >= 3, got {list(self.wheel_counts)}.")
+        tv = self.vibration_probability_max
+        if tv is not None:
+            if self.vibration_peak_max is None:
+                raise ValueError("`vibration_probability_max` needs `vibration_peak_max`.")
+            if not 0.0 < tv < 1.0:
+                raise ValueError(f"`vibration_probability_max` must lie in (0, 1), got {tv}.")
+            if upper_rank(self.vibration_samples, 1.0 - tv, self.confidence) is None:
+                raise ValueError(
+                    f"`vibration_samples` = {self.vibration_samples} parts cannot bound the "
+                    f"{1 - tv:.4g}-quantile at {self.confidence:.0%} confidence; at least "
+                    f"{minimum_samples(1.0 - tv, self.confidence)} are needed."
+                )
         if upper_rank(self.samples, 1.0 - t, self.confidence) is None:
             raise ValueError(
                 f"`samples` = {self.samples} parts cannot bound the {1 - t:.4g}-quantile at "
@@ -285,7 +305,13 @@ def run_design(
                 progress(f"vibration of {c['label']}")
             p = design_params(params[c["label"]], c["preload_n"])
             c["vibration_peak_m"] = vibration_peak(p, spec.envelope)
-            if c["vibration_peak_m"] > spec.vibration_peak_max:
+            ok = c["vibration_peak_m"] <= spec.vibration_peak_max
+            if ok and spec.vibration_probability_max is not None:
+                if progress:
+                    progress(f"vibration of the parts of {c['label']}")
+                c["vibration_parts"] = vibration_over_parts(p, spreads_for(p), spec)
+                ok = c["vibration_parts"]["meets"]
+            if not ok:
                 c.update(feasible=False, reason="vibration")
             else:
                 break
@@ -328,6 +354,37 @@ def vibration_peak(params: PlatformParams, env: Envelope) -> float:
         for w in om
     ]
     return max(peaks, default=0.0)
+
+
+def vibration_over_parts(design: PlatformParams, spreads, spec: DesignSpec) -> dict:
+    """The probabilistic vibration requirement (`DesignSpec.vibration_probability_max`):
+    every part's worst-phase peak over the envelope's speeds at the nominal design's wheel
+    speeds (`sizing.sample_vibration_peaks`), the distribution-free upper bound on their
+    (1 − t_v)-quantile from the sizing parts (seed `seed`), which decides, and the share
+    above `vibration_peak_max` with its interval on as many independent parts
+    (`verify_seed`)."""
+    model = UncertaintyModel(design, tuple(spreads))
+    om = _speeds(spec.envelope)
+    if len(om) == 0:
+        w = jnp.zeros((1, design.num_wheels))
+    else:
+        w = jax.vmap(lambda o: inverse_kinematics(design.layout, o))(jnp.asarray(om))
+    n, ch = spec.vibration_samples, spec.chunk_size
+    q = 1.0 - spec.vibration_probability_max
+    out = {"samples": n, "quantile_level": q, "confidence": spec.confidence}
+    for name, seed in (("sizing", spec.seed), ("verification", spec.verify_seed)):
+        (peaks,) = sizing.chunked(
+            sizing.sample_vibration_peaks, n, ch, model, w, jax.random.PRNGKey(seed)
+        )
+        out[name] = {
+            "seed": seed,
+            "peak_m": quantile_bound(peaks, q, spec.confidence),
+            "median_m": _f(np.median(peaks)),
+            "above_max": share(peaks > spec.vibration_peak_max, spec.confidence),
+        }
+    upper = out["sizing"]["peak_m"]["upper"]
+    out["meets"] = bool(upper is not None and upper <= spec.vibration_peak_max)
+    return out
 
 
 def design_params(nominal: PlatformParams, preload: float) -> PlatformParams:
