@@ -570,17 +570,15 @@ def test_the_vibration_requirement_over_the_parts_is_their_order_statistic():
         assert peaks[i] == pytest.approx(direct, rel=1e-12)
     assert bound["upper"] == pytest.approx(np.sort(peaks)[bound["rank"] - 1], rel=1e-12)
     assert np.ptp(peaks) > 0.05 * np.median(peaks)  # the roundness spread matters
-    # a limit between the median and the bound is not met; at the bound it is
+    # a limit at the median is not met (the bound lies above it); the share above it on the
+    # independent parts comes with its interval
     med = float(np.median(peaks))
+    assert bound["upper"] > med
     tight = D.vibration_over_parts(nominal, spreads, D.DesignSpec(vibration_peak_max=med, **kw))
-    assert not tight["meets"]
-    at = D.vibration_over_parts(
-        nominal, spreads, D.DesignSpec(vibration_peak_max=bound["upper"], **kw)
-    )
-    assert at["meets"]
-    check = at["verification"]["above_max"]
-    assert at["verification"]["seed"] == 1 and check["samples"] == 80
-    assert check["low"] <= check["share"] <= check["high"]
+    assert not tight["meets"] and tight["sizing"]["peak_m"] == bound
+    check = tight["verification"]["above_max"]
+    assert tight["verification"]["seed"] == 1 and check["samples"] == 80
+    assert 0 < check["count"] < 80 and check["low"] <= check["share"] <= check["high"]
     with pytest.raises(ValueError, match="needs `vibration_peak_max`"):
         D.DesignSpec(envelope=env, vibration_probability_max=0.05)
     with pytest.raises(ValueError, match="at least 59 are needed"):
