@@ -221,6 +221,97 @@ def rank(candidates: list[dict]) -> list[dict]:
     )
 
 
+MOTION_NAMES = {"about_z": "yaw", "about_x": "roll", "about_y": "pitch"}
+
+
+def mujoco_check(cands: list[dict]) -> dict | None:
+    """`aj.validate.validate_design` (MuJoCo against atlasjax, like for like: preload, settle,
+    compliant contacts, the rolling added mass in atlasjax's prediction) of the best-ranked
+    standard candidate against its ring start; None without MuJoCo or a standard candidate
+    (the check covers single-race standard wheels)."""
+    import tomllib
+
+    import atlasjax as aj
+
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        return None
+    best = next((c for c in cands if c["wheel_type"] == "standard"), None)
+    if best is None:
+        return None
+    out = Path(best["out"])
+
+    def params(path):
+        return aj.config.resolve(tomllib.loads(path.read_text())).params
+
+    s = aj.validate.validate_design(
+        params(out / "design.toml"), params(out / "tied" / "config_used.toml")
+    )
+    motions = {}
+    for name, runs in s["motions"].items():
+        v, imp = runs["verdict"], runs["improvement"]
+        motions[MOTION_NAMES.get(name, name)] = {
+            "ratio_mujoco": v["ratio_mujoco"],
+            "ratio_atlasjax": v["ratio_atlasjax"],
+            "ratio_as_given": imp.get("atlasjax_as_given", {}).get("peak"),
+            "relative_difference": v["relative_difference"],
+            "confirmed": v["confirmed"],
+        }
+    return {
+        "candidate": best["label"],
+        "preload_n": s["preload_n"],
+        "settle_s": s["settle_s"],
+        "t_end_s": s["t_end_s"],
+        "tolerance": s["tolerance"],
+        "all_confirmed": s["all_confirmed"],
+        "wall_s": s["wall_s"],
+        "motions": motions,
+    }
+
+
+def check_sentences(check: dict | None) -> list[str]:
+    """The MuJoCo check in computed sentences."""
+    if check is None:
+        return ["No MuJoCo check (MuJoCo is not installed, or no standard candidate)."]
+    tol = 100 * check["tolerance"]
+    parts = [
+        f"{name} {m['ratio_mujoco']:.3f}× against {m['ratio_atlasjax']:.3f}× "
+        f"({100 * m['relative_difference']:+.1f} %, "
+        f"{'confirmed' if m['confirmed'] else 'not confirmed'})"
+        for name, m in check["motions"].items()
+    ]
+    given = [m["ratio_as_given"] for m in check["motions"].values() if m["ratio_as_given"]]
+    worse_mj = [name for name, m in check["motions"].items() if m["ratio_mujoco"] < 1]
+    text = [
+        f"MuJoCo check of the best standard layout ({check['candidate']} wheels against its "
+        f"ring start; `atlasjax validate --design`: preload {check['preload_n']:.4g} N, "
+        f"metrics over [{check['settle_s']:.3g}, {check['t_end_s']:.3g}] s from every wheel "
+        "on a roller middle): the improvement start/design of the peak |ΔR|, MuJoCo against "
+        "atlasjax with the rolling added mass, is "
+        + "; ".join(parts)
+        + ". "
+        + (
+            f"Every motion is confirmed within {tol:g} %."
+            if check["all_confirmed"]
+            else f"Not every motion is confirmed within {tol:g} %."
+        )
+    ]
+    if worse_mj:
+        text.append(
+            f"At these roller phases MuJoCo finds the design worse than its start on "
+            f"{', '.join(worse_mj)}: the ranking figure is the worst over every phase, and "
+            "one phase set can favour either design."
+        )
+    if given:
+        text.append(
+            "The study's own model (no rolling added mass) predicts "
+            + ", ".join(f"{g:.3f}×" for g in given)
+            + " at these phases."
+        )
+    return text
+
+
 def _mm(x) -> str:
     return f"{1e3 * x:.4f}"
 
@@ -315,6 +406,8 @@ def table(summary: dict) -> list[str]:
     lines = [
         *sentences(ranked, motions),
         "",
+        *(check_sentences(summary["mujoco_check"]) if "mujoco_check" in summary else []),
+        "",
         "| rank | candidate | worst-phase peak, "
         + ", ".join(motions)
         + " [mm] | worst [mm] | tied optimum's worst [mm] | ring start's worst [mm] | ξ_min | "
@@ -383,6 +476,11 @@ def main(argv=None) -> int:
     ap.add_argument("--starts", type=int, default=DEFAULTS["starts"], help="tied-stage starts")
     ap.add_argument("--steps", type=int, default=DEFAULTS["steps"], help="per-wheel step cap")
     ap.add_argument("--keep", action="store_true", help="keep the run and quote it")
+    ap.add_argument(
+        "--check-only",
+        action="store_true",
+        help="only (re)run the MuJoCo check of the summary.json in --out",
+    )
     args = ap.parse_args(argv)
     if args.keep and any(getattr(args, k) != v for k, v in DEFAULTS.items()):
         ap.error("--keep keeps the default study: no --counts, --types, --starts or --steps")
@@ -397,6 +495,17 @@ def main(argv=None) -> int:
     if any(n < 3 for n in counts):
         ap.error(f"every wheel count must be at least 3, got {args.counts}")
     out = Path(args.out)
+    if args.check_only:
+        summary = json.loads((out / "summary.json").read_text())
+        summary["mujoco_check"] = mujoco_check(summary["candidates"])
+        (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+        (out / "report.md").write_text(report(summary))
+        print("\n".join(check_sentences(summary["mujoco_check"])))
+        if args.keep:
+            KEPT.write_text(json.dumps(summary, indent=1) + "\n")
+            quote(summary)
+            print(f"kept {KEPT.relative_to(ROOT)}; quoted in optimize/README.md")
+        return 0
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     cands = []
@@ -432,6 +541,9 @@ def main(argv=None) -> int:
             )
             cands.append(c)
             summary = write()
+    summary["mujoco_check"] = mujoco_check(summary["candidates"])
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (out / "report.md").write_text(report(summary))
     print(report(summary))
     if args.keep:
         KEPT.write_text(json.dumps(summary, indent=1) + "\n")

@@ -153,6 +153,48 @@ def test_the_kept_study_is_quoted_exactly_and_its_verdict_follows_from_its_numbe
         (t, n) for t in ("standard", "mecanum") for n in (3, 4, 5, 6)
     )
     assert [c["label"] for c in study.rank(cands)] == [c["label"] for c in cands]
+    check = kept.get("mujoco_check")
+    assert check is not None, "the kept study carries its MuJoCo check"
+    best_standard = next(c for c in cands if c["wheel_type"] == "standard")
+    assert check["candidate"] == best_standard["label"]
+    for m in check["motions"].values():  # each verdict follows from its own numbers
+        assert m["confirmed"] == (abs(m["relative_difference"]) <= check["tolerance"])
+    assert check["all_confirmed"] == all(m["confirmed"] for m in check["motions"].values())
     for c in cands:  # the ranking figure is the worst over the duty motions
         assert c["optimum"]["worst_motion_peak_m"] == max(c["optimum"]["worst_phase_peak_m"])
         assert c["start"]["worst_motion_peak_m"] == max(c["start"]["worst_phase_peak_m"])
+
+
+def test_the_mujoco_check_is_stated_from_its_numbers(study):
+    check = {
+        "candidate": "4 standard",
+        "preload_n": 250.0,
+        "settle_s": 0.55,
+        "t_end_s": 1.55,
+        "tolerance": 0.1,
+        "all_confirmed": False,
+        "wall_s": 55.0,
+        "motions": {
+            "yaw": {
+                "ratio_mujoco": 0.924,
+                "ratio_atlasjax": 0.870,
+                "ratio_as_given": 0.79,
+                "relative_difference": 0.062,
+                "confirmed": True,
+            },
+            "pitch": {
+                "ratio_mujoco": 1.243,
+                "ratio_atlasjax": 1.120,
+                "ratio_as_given": 0.73,
+                "relative_difference": 0.110,
+                "confirmed": False,
+            },
+        },
+    }
+    text = " ".join(study.check_sentences(check))
+    assert "yaw 0.924× against 0.870× (+6.2 %, confirmed)" in text
+    assert "pitch 1.243× against 1.120× (+11.0 %, not confirmed)" in text
+    assert "Not every motion is confirmed within 10 %." in text
+    assert "MuJoCo finds the design worse than its start on yaw" in text
+    assert "predicts 0.790×, 0.730×" in text
+    assert study.check_sentences(None)[0].startswith("No MuJoCo check")
