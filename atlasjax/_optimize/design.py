@@ -523,24 +523,20 @@ class DesignSpace:
                 side, bound, mu = "upper", hi, -float(gs[j])
             else:
                 continue
+            entry = {
+                "name": self.names[j],
+                "kind": kind,
+                "side": side,
+                "bound": bound,
+                "unit": UNITS[kind],
+                "scaled": float(s[j]),
+                "multiplier_per": "ln" if spec.log else UNITS[kind],
+            }
             u = float(np.asarray(x, dtype=float)[j])
             if float(_expit(u) * _expit(-u)) < 1e-12 and (g[j] == 0 or not math.isfinite(mu)):
                 # the sigmoid has saturated: ∂f/∂u underflows to 0 and ∂f/∂s is not resolved
-                out.append(
-                    {
-                        "name": self.names[j],
-                        "kind": kind,
-                        "side": side,
-                        "bound": bound,
-                        "unit": UNITS[kind],
-                        "scaled": float(s[j]),
-                        "binding": None,
-                        "multiplier": None,
-                        "multiplier_per": "ln" if spec.log else UNITS[kind],
-                        "relax_step": None,
-                        "relax_gain": None,
-                    }
-                )
+                entry.update(binding=None, multiplier=None, relax_step=None, relax_gain=None)
+                out.append(entry)
                 continue
             if spec.log:
                 mu /= math.log(hi / lo)
@@ -550,21 +546,13 @@ class DesignSpace:
                 step, step_text = (
                     (math.radians(1.0), "1 deg") if kind in ANGLE_KINDS else (0.01, "0.01")
                 )
-            out.append(
-                {
-                    "name": self.names[j],
-                    "kind": kind,
-                    "side": side,
-                    "bound": bound,
-                    "unit": UNITS[kind],
-                    "scaled": float(s[j]),
-                    "binding": bool(mu > 0),
-                    "multiplier": mu,
-                    "multiplier_per": "ln" if spec.log else UNITS[kind],
-                    "relax_step": step_text,
-                    "relax_gain": max(mu, 0.0) * step,
-                }
+            entry.update(
+                binding=bool(mu > 0),
+                multiplier=mu,
+                relax_step=step_text,
+                relax_gain=max(mu, 0.0) * step,
             )
+            out.append(entry)
         return out
 
     def from_scaled(self, s) -> np.ndarray:
