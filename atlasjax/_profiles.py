@@ -45,6 +45,10 @@ class Variant:
       primitives).
     - `mjcf_exact`: whether the sphere's contact envelope on those rollers is this profile
       (so MuJoCo reproduces its excitation and the validation's targets apply).
+    - `sine_half_periods`: form `"sine"` only, the half periods of the sine inside the gap,
+      r_w = r_b − Δr sin(h π φ/θ_s): 2 for the printed full period (eq. 3.11), 1 for the
+      single dip. The evaluators read the wave number from it, and the kink at the gap's
+      start exists at η = 1 only for an odd h (an even h joins the next gap smoothly).
     - `mujoco_case`: whether `atlasjax validate` runs this profile against MuJoCo:
       `"quick"` (every run), `"full"` (not in quick mode) or `None` (no MuJoCo case). The
       standard-wheel cases read it; the one Mecanum case (`mecanum40_s1`) runs eq. 4.6
@@ -58,6 +62,7 @@ class Variant:
     mjcf_rollers: str = "barrel"
     mjcf_exact: bool = False
     mujoco_case: Literal["quick", "full"] | None = None
+    sine_half_periods: int | None = None
 
 
 @dataclass(frozen=True)
@@ -118,6 +123,7 @@ PROFILES: tuple[Profile, ...] = (
                 "sine",
                 "printed eq. 3.11, dip then bump above r_b",
                 mujoco_case="quick",
+                sine_half_periods=2,
             ),
             Variant(
                 "mecanum",
@@ -130,7 +136,11 @@ PROFILES: tuple[Profile, ...] = (
     ),
     Profile(
         "half_sine",
-        (Variant("standard", "sine", "single sine dip", mujoco_case="full"),),
+        (
+            Variant(
+                "standard", "sine", "single sine dip", mujoco_case="full", sine_half_periods=1
+            ),
+        ),
     ),
     Profile(
         "races",

@@ -56,6 +56,15 @@ _RACES = (1, 2, 3)
 _ARRAY_FIELDS = ("num_rollers", "roundness", "base_radius", "roller_radius", "fillet_radius")
 
 
+
+def _half_periods(shape) -> int:
+    """The sine's half periods inside the gap of a `"sine"`-form profile (the registry's
+    `Variant.sine_half_periods`: 2 for the printed eq. 3.11, 1 for the single dip)."""
+    h = variant(shape.profile, shape.kind).sine_half_periods
+    if h is None:
+        raise ValueError(f"profile {shape.profile!r} is not a sine profile")
+    return h
+
 def _as_float_array(x: ArrayLike) -> Array:
     """Convert to a JAX array with a floating dtype (integers go to the default float)."""
     x = jnp.asarray(x)
@@ -640,8 +649,7 @@ def profile_constants(shape: WheelShape, sphere_radius: ScalarLike) -> ProfileCo
         depth = -_geometric_value(inner, outer, 0.5 * width)
         return ProfileConstants(pitch, width, zero, depth, offset, inner, outer, *(zero,) * 7)
     safe_gap = jnp.where(gap > 0.0, gap, 1.0)  # double where: no division by zero anywhere
-    cycles = 2.0 if shape.profile == "thesis" else 1.0
-    k = cycles * jnp.pi / safe_gap
+    k = _half_periods(shape) * jnp.pi / safe_gap
     depth = gap_depth(n, shape.roundness, shape.base_radius, sphere_radius)
     return ProfileConstants(pitch, gap, k, depth, *(zero,) * 10)
 
@@ -1108,7 +1116,8 @@ def kink_angles(shape: WheelShape) -> KinkAngles:
         return KinkAngles(centre, jnp.stack([has, jnp.zeros_like(has)], axis=-1))
     has_gap = shape.roundness > 0.0
     partial = shape.roundness < 1.0
-    start = has_gap & partial if shape.profile == "thesis" else has_gap
+    # an even number of half periods joins the next gap smoothly at η = 1 (docs: `Variant`)
+    start = has_gap & partial if _half_periods(shape) % 2 == 0 else has_gap
     end = has_gap & partial
     return KinkAngles(angles, jnp.stack([start, end], axis=-1))
 
@@ -1186,8 +1195,7 @@ def peak_excitation(shape: WheelShape, sphere_radius: ScalarLike) -> PeakExcitat
         return PeakExcitation(consts.depth, slope, jnp.where(has, a + a**2 / b, 0.0))
     gap = shape.roundness * 2.0 * jnp.pi / n
     has_gap = gap > 0.0
-    cycles = 2.0 if shape.profile == "thesis" else 1.0
-    k = cycles * jnp.pi / jnp.where(has_gap, gap, 1.0)
+    k = _half_periods(shape) * jnp.pi / jnp.where(has_gap, gap, 1.0)
     depth = gap_depth(n, shape.roundness, shape.base_radius, sphere_radius)
     return PeakExcitation(
         depth,

@@ -349,3 +349,20 @@ def test_the_config_selects_a_mecanum_profile_and_writes_it_back(tmp_path):
         f.write_text(base + extra)
         with pytest.raises(aj.config.ConfigError, match=key):
             aj.config.load_config(f).params  # the platform is built on first use
+
+
+def test_the_sine_profiles_take_their_wave_from_the_registry():
+    """Every "sine"-form variant states its half periods, and the evaluator's wave number is
+    h π / θ_s for it (no profile name is read inside the evaluators)."""
+    from atlasjax._wheel_shape import profile_constants
+
+    sines = [(p.name, v) for p in PROFILES for v in p.variants if v.form == "sine"]
+    assert sines and all(v.sine_half_periods in (1, 2) for _, v in sines)
+    assert all(
+        v.sine_half_periods is None for p in PROFILES for v in p.variants if v.form != "sine"
+    )
+    for name, v in sines:
+        shape = aj.WheelShape.standard(14.0, 0.4, R_B, profile=name)
+        c = profile_constants(shape, 1.22)
+        gap = 0.4 * 2 * np.pi / 14
+        np.testing.assert_allclose(np.asarray(c.k), v.sine_half_periods * np.pi / gap, rtol=1e-14)
