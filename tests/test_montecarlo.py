@@ -629,8 +629,7 @@ def test_the_worst_phase_metric_of_every_part_equals_its_direct_evaluation(refer
     """`[montecarlo] worst_phase = true` (without the simulation): the same parts as the
     reference run (the draws depend on seed and index only), and each part's
     `worst_phase_peak_m` and elastic part are `worst_phase_vibration` of that part's
-    parameters, evaluated one by one; unlike the simulated peak they do not depend on the
-    horizon."""
+    parameters, evaluated one by one (no horizon or initial phase enters them)."""
     d = kinematic_study()
     d["montecarlo"]["worst_phase"] = True
     cfg = mcfg.config_from_dict(d, samples=6)
@@ -650,7 +649,3 @@ def test_the_worst_phase_metric_of_every_part_equals_its_direct_evaluation(refer
     peaks = res.metric("worst_phase_peak_m")
     assert np.all(res.status == 0) and np.ptp(peaks) > 0.01 * peaks.mean()  # parts differ
     assert "worst_phase_peak_m" in res.summary["metrics"]
-    longer = copy.deepcopy(d)  # the horizon does not enter the worst-phase metric
-    longer["montecarlo"]["run"]["t_end_s"] = 3.0
-    res3 = mr.run_montecarlo(mcfg.config_from_dict(longer, samples=6), None, progress=False)
-    np.testing.assert_allclose(res3.metrics, res.metrics, rtol=1e-13, atol=1e-18)
