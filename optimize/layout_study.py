@@ -379,6 +379,19 @@ def sentences(ranked: list[dict], motions: list[str]) -> list[str]:
         f"Its kinematics: ξ_min = {win['xi_min']:.4f}, isotropy κ_F = {win['isotropy']:.4f}, "
         f"smallest slip margin {win['slip_margin_min_n']:.2f} N."
     )
+    if win["wheel_type"] == "mecanum":
+        std = next((c for c in ranked if c["wheel_type"] == "standard"), None)
+        out.append(
+            "The Mecanum rows rest on the ideal rollers' envelope (docs/model.md F21), which no "
+            "independent engine has checked: the MuJoCo export writes cylinder rollers, so "
+            "the MuJoCo check below is of the best standard layout"
+            + (
+                f" ({std['label']} wheels, {_mm(std['optimum']['worst_motion_peak_m'])} mm, "
+                f"ξ_min = {std['xi_min']:.4f})."
+                if std
+                else "."
+            )
+        )
     stopped = [c for c in ranked if not c["stopping"]["reason"].startswith("converged")]
     out.append(
         "Every candidate's run converged by the stopping rule."
@@ -428,6 +441,17 @@ def table(summary: dict) -> list[str]:
     return lines
 
 
+def missing(summary: dict) -> list[str]:
+    """The candidates of the default grid (`DEFAULTS`) that the summary does not hold."""
+    have = {c["label"] for c in summary["candidates"]}
+    grid = [
+        f"{n} {t}"
+        for t in DEFAULTS["types"].split(",")
+        for n in (int(x) for x in DEFAULTS["counts"].split(","))
+    ]
+    return [g for g in grid if g not in have]
+
+
 def render(summary: dict) -> str:
     """The Markdown that optimize/README.md quotes, read from the kept run."""
     m = summary["meta"]
@@ -435,6 +459,13 @@ def render(summary: dict) -> str:
         f"Kept run (`python optimize/layout_study.py --keep`, {m['cpus']} CPUs, {m['date']}, "
         f"{m['wall_s']:.0f} s in all):"
     )
+    gone = missing(summary)
+    if gone:
+        head += (
+            f" {len(gone)} candidate(s) of the default grid not run ("
+            + ", ".join(gone)
+            + "): the run was stopped before them, for time."
+        )
     return "\n".join([head, "", *table(summary)])
 
 

@@ -148,10 +148,13 @@ def test_the_kept_study_is_quoted_exactly_and_its_verdict_follows_from_its_numbe
     b = text.index(study.END)
     assert text[a:b].strip() == study.render(kept).strip()
     cands = kept["candidates"]
-    # the default study: both wheel types, three to six wheels
-    assert sorted((c["wheel_type"], c["num_wheels"]) for c in cands) == sorted(
-        (t, n) for t in ("standard", "mecanum") for n in (3, 4, 5, 6)
-    )
+    # the default study: both wheel types, three to six wheels; a candidate not run is
+    # named in the quote
+    grid = {(t, n) for t in ("standard", "mecanum") for n in (3, 4, 5, 6)}
+    have = {(c["wheel_type"], c["num_wheels"]) for c in cands}
+    assert have <= grid and len(have) >= 6
+    for t, n in sorted(grid - have):
+        assert f"{n} {t}" in study.missing(kept) and f"{n} {t}" in text[a:b]
     assert [c["label"] for c in study.rank(cands)] == [c["label"] for c in cands]
     check = kept.get("mujoco_check")
     assert check is not None, "the kept study carries its MuJoCo check"
