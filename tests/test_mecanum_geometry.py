@@ -171,9 +171,12 @@ def _ideal(case):
 @pytest.mark.parametrize(
     "name",
     # the conforming case (about 20 s on 2 cores) is the fillet case's code path with an
-    # envelope curvature: slow set (CI time); the other three stay in the default run
+    # envelope curvature, and the seamless one (13 s) the gapless case of the same evaluator:
+    # slow set (CI time); the other two stay in the default run
     [
-        pytest.param(n, marks=pytest.mark.slow) if n == "alpha45_N16_conforming_fillet" else n
+        pytest.param(n, marks=pytest.mark.slow)
+        if n in ("alpha45_N16_conforming_fillet", "alpha30_N16_seamless")
+        else n
         for n in CASES
     ],
 )
