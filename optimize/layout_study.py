@@ -129,6 +129,9 @@ def per_wheel_config(tied_design: dict, wheel_type: str, n: int, *, steps: int) 
     return cfg
 
 
+_PEAKS = None
+
+
 def _peaks(params, omegas):
     import jax
 
@@ -146,7 +149,10 @@ def physical_figures(params, duty_omegas) -> dict:
     import jax
     import jax.numpy as jnp
 
-    peaks = np.asarray(jax.jit(_peaks)(params, jnp.asarray(duty_omegas, dtype=float)))
+    global _PEAKS
+    if _PEAKS is None:  # one jitted wrapper: a design of known shape reuses its compile
+        _PEAKS = jax.jit(_peaks)
+    peaks = np.asarray(_PEAKS(params, jnp.asarray(duty_omegas, dtype=float)))
     return {"worst_phase_peak_m": peaks.tolist(), "worst_motion_peak_m": float(peaks.max())}
 
 
