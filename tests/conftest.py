@@ -13,9 +13,19 @@ os.environ.setdefault("ATLASJAX_NO_COMPILE_CACHE", "1")
 # 5.8 to 3.6 s. It changes the machine code XLA emits, not the HLO program or its
 # operations, and every tolerance in the suite holds at both levels (both were run in full);
 # set ATLASJAX_TEST_XLA_OPT=default to compile as users do.
-if os.environ.get("ATLASJAX_TEST_XLA_OPT", "0") != "default":
+#
+# With it, XLA's CPU fusions are emitted by its older element-wise emitters instead of the
+# MLIR fusion emitters (`--xla_cpu_use_fusion_emitters=false`): the same HLO program and
+# operations, about half the compile time (a simulation 3.0 -> 1.9 s, its gradient 2.3 ->
+# 1.3 s; the default suite 12 min 48 s -> 6 min 30 s on 2 cores). The two emitters round
+# some fused expressions differently: programs that give equal bits under the users'
+# compiler (a batch of 7 against one of 8) then agree to a few ulp. The checks of such
+# equalities use `same_bits` below, exact when ATLASJAX_TEST_XLA_OPT=default.
+USER_CODEGEN = os.environ.get("ATLASJAX_TEST_XLA_OPT", "0") == "default"
+if not USER_CODEGEN:
     os.environ["XLA_FLAGS"] = (
-        os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
+        os.environ.get("XLA_FLAGS", "")
+        + " --xla_backend_optimization_level=0 --xla_cpu_use_fusion_emitters=false"
     ).strip()
 
 import tempfile  # noqa: E402
@@ -65,6 +75,25 @@ def tree_allclose(a, b, *, rtol=None, atol=None):
 @pytest.fixture
 def allclose():
     return tree_allclose
+
+
+def assert_same_bits(a, b, *, rtol=1e-15, atol=0.0):
+    """Equal bit for bit when the suite compiles as users do (`USER_CODEGEN`); under the
+    suite's fast compiler flags, within `rtol` (default: a few ulp) and `atol`: the two
+    emitters round some fused expressions differently (see the flags above). A caller
+    that widens `rtol` says in a comment what the difference propagates through."""
+    a, b = np.asarray(a), np.asarray(b)
+    if USER_CODEGEN or not np.issubdtype(a.dtype, np.floating):
+        np.testing.assert_array_equal(a, b)
+    else:
+        assert a.shape == b.shape
+        np.testing.assert_allclose(a, b, rtol=rtol, atol=atol)
+
+
+@pytest.fixture
+def same_bits():
+    """`assert_same_bits` as a fixture."""
+    return assert_same_bits
 
 
 _ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -139,8 +139,13 @@ def _brute_excitation(rollers, theta, s_fn, u_end, rho_f):
 
 
 def _profile_fn(rollers):
+    # jitted: the brute force evaluates the meridian on thousands of grids, and an eager
+    # call dispatches its operations one by one (the same arithmetic, compiled once per
+    # grid shape)
+    prof = jax.jit(lambda u: mec.roller_profile(rollers, u))
+
     def s_fn(u):
-        s, rho = mec.roller_profile(rollers, jnp.asarray(u, dtype=float))
+        s, rho = prof(jnp.asarray(u, dtype=float))
         return np.asarray(s), np.asarray(rho)
 
     return s_fn
@@ -168,18 +173,9 @@ def _ideal(case):
     )
 
 
-@pytest.mark.parametrize(
-    "name",
-    # the conforming case (about 20 s on 2 cores) is the fillet case's code path with an
-    # envelope curvature, and the seamless one (13 s) the gapless case of the same evaluator:
-    # slow set (CI time); the other two stay in the default run
-    [
-        pytest.param(n, marks=pytest.mark.slow)
-        if n in ("alpha45_N16_conforming_fillet", "alpha30_N16_seamless")
-        else n
-        for n in CASES
-    ],
-)
+# all four cases run by default: with the meridian jitted (`_profile_fn`) the brute force
+# of a case takes 1-6 s on one core, where it took 8-22 s evaluated eagerly
+@pytest.mark.parametrize("name", list(CASES))
 def test_envelope_matches_brute_force_contact(name):
     case = CASES[name]
     rollers = _ideal(case)
@@ -447,7 +443,9 @@ def test_registry_keeps_eq_4_6_and_selects_the_geometric_envelope():
     )
     want = _excite(rollers, theta, R)
     slope = jax.jit(jax.vmap(jax.vmap(jax.grad(lambda t: mec.envelope_excitation(rollers, t, R)))))
-    np.testing.assert_allclose(ev[:, :3], want, rtol=0, atol=1e-17)
+    # e = λ − R − r_b is computed at the scale of R: 1e-16 is below half an ulp of R
+    # (1.1e-16); the suite's fast emitters round the subtraction 1.6e-17 apart (conftest)
+    np.testing.assert_allclose(ev[:, :3], want, rtol=0, atol=1e-16)
     np.testing.assert_allclose(ev[:, 3:], slope(theta) * theta_dot, rtol=1e-12, atol=1e-20)
     # members last: constants (wheels, B), angles (…, wheels, B)
     last = jax.jit(lambda c, t, w: profile_value_rate_members_last("mecanum_geometric", c, t, w))

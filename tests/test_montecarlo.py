@@ -93,7 +93,7 @@ def reference_run():
     return mr.run_montecarlo(mcfg.config_from_dict(study_dict()), None, progress=False)
 
 
-def test_four_devices_equal_single_device(four_device_child, reference_run):
+def test_four_devices_equal_single_device(four_device_child, reference_run, same_bits):
     proc, d = four_device_child
     ref = reference_run
     out, err = proc.communicate(timeout=300)
@@ -107,8 +107,8 @@ def test_four_devices_equal_single_device(four_device_child, reference_run):
         with np.load(d / f"res_{chunk}.npz") as z:
             np.testing.assert_array_equal(z["index"], ref.index)
             # the draws are bitwise identical (fold_in(key, i) per sample) ...
-            np.testing.assert_array_equal(z["variates"], ref.variates)
-            np.testing.assert_array_equal(z["values"], ref.values)
+            same_bits(z["variates"], ref.variates)
+            same_bits(z["values"], ref.values)
             np.testing.assert_array_equal(z["status"], ref.status)
             # ... and the metrics equal to round-off (XLA may pick other kernels for another
             # batch shape; 1e-12 relative is ~4 ulp-level orders above float64 eps)
@@ -167,15 +167,15 @@ def kinematic_study(**sections):
     return d
 
 
-def test_deterministic_regardless_of_chunk_size(reference_run):
+def test_deterministic_regardless_of_chunk_size(reference_run, same_bits):
     """The draws depend on (seed, sample index) only: a kinematics-only run with chunk 7
     draws exactly the samples of the simulation run with chunk 8 (another program, another
     batch shape) and gives the same kinematic metrics."""
     config = mcfg.config_from_dict(kinematic_study(), chunk_size=7)
     run = mr.run_montecarlo(config, None, progress=False)
     ref = reference_run
-    np.testing.assert_array_equal(run.variates, ref.variates)
-    np.testing.assert_array_equal(run.values, ref.values)
+    same_bits(run.variates, ref.variates)
+    same_bits(run.values, ref.values)
     k = len(mc.KINEMATIC_METRICS)
     assert run.metric_names == ref.metric_names[:k]
     np.testing.assert_allclose(run.metrics, ref.metrics[:, :k], rtol=1e-13, atol=1e-18)
@@ -183,7 +183,7 @@ def test_deterministic_regardless_of_chunk_size(reference_run):
     longer = mr.run_montecarlo(
         mcfg.config_from_dict(kinematic_study(), chunk_size=7, samples=30), None, progress=False
     )
-    np.testing.assert_array_equal(longer.variates[:SAMPLES], ref.variates)
+    same_bits(longer.variates[:SAMPLES], ref.variates)
     # another seed, other samples
     other = mr.run_montecarlo(
         mcfg.config_from_dict(kinematic_study(), chunk_size=7, seed=8), None, progress=False
@@ -625,7 +625,9 @@ def test_simulating_chunks_on_one_cpu_device_are_capped_where_jaxlib_deadlocks(m
     assert mr._cpu_safe_chunk(4 * cap, 1, mesh, True) == 4 * cap
 
 
-def test_the_worst_phase_metric_of_every_part_equals_its_direct_evaluation(reference_run):
+def test_the_worst_phase_metric_of_every_part_equals_its_direct_evaluation(
+    reference_run, same_bits
+):
     """`[montecarlo] worst_phase = true` (without the simulation): the same parts as the
     reference run (the draws depend on seed and index only), and each part's
     `worst_phase_peak_m` and elastic part are `worst_phase_vibration` of that part's
@@ -636,7 +638,7 @@ def test_the_worst_phase_metric_of_every_part_equals_its_direct_evaluation(refer
     res = mr.run_montecarlo(cfg, None, progress=False)
     k = len(mc.KINEMATIC_METRICS)
     assert res.metric_names == list(mc.KINEMATIC_METRICS) + list(mc.WORST_PHASE_METRICS)
-    np.testing.assert_array_equal(res.variates, reference_run.variates[:6])
+    same_bits(res.variates, reference_run.variates[:6])
     np.testing.assert_allclose(res.metrics[:, :k], reference_run.metrics[:6, :k], rtol=1e-13)
     w = cfg.scenario.wheel_speeds
     one = jax.jit(lambda p: aj.worst_phase_vibration(p, w))

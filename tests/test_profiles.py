@@ -270,9 +270,11 @@ def test_every_evaluator_layout_matches_the_reference(profile, v, fillet):
     - the batched simulator's members-last kernel (exact phase, polynomial sine) to 1e-14 of
       the depth and of the largest θ̇ de/dθ, per member;
     - the blocked pass's kernel (`profile_value_rate_fast`) and the members-last one with
-      the vectorised phase (the same kernel: equal bit for bit) point by point, up to the
-      floor reduction's few ulp of θ (|θ| ≤ 300: δ = 2e-13 rad, moving e by |de/dθ| δ and ė
-      by |d²e/dθ²| δ |θ̇|) and 1e-14 of the depth (slope) for the polynomial sine."""
+      the vectorised phase (one kernel in two batch layouts: equal to 1e-14) point by
+      point, up to the floor reduction's few ulp of θ (|θ| ≤ 300: δ = 2e-13 rad, moving e
+      by |de/dθ| δ and ė by |d²e/dθ²| δ |θ̇|) and 1e-14 of the depth (slope) for the
+      polynomial sine;
+    - everywhere an absolute floor of 1e-16 m (1e-16 |θ̇| on ė), below an ulp of R."""
     rng = np.random.default_rng(11)
     eps = float(np.finfo(float).eps)
     for members, R in _members(profile, v, fillet):
@@ -287,32 +289,47 @@ def test_every_evaluator_layout_matches_the_reference(profile, v, fillet):
         depth = np.array([float(jnp.max(jnp.abs(c.depth))) for c in consts])[:, None, None]
         slope = np.asarray(jnp.max(jnp.abs(de), axis=(1, 2)))[:, None, None]
 
+        # e is a difference of lengths at the scale of R (~1 m), so no evaluator can do
+        # better than a fraction of an ulp of 1 m (2.2e-16) in absolute terms: an absolute
+        # floor of 1e-16 m on e and 1e-16 |θ̇| on ė, which matters only on a member whose
+        # depth or slope is ~0 (η = 1). Measured: the races' hot loop and reference differ
+        # by 2.8e-17 m on e as users compile (the geometric profile likewise), and by
+        # 2.2e-17 |θ̇| on ė under the suite's fast emitters (tests/conftest.py)
+        floor_e = floor_v = 1e-16
+
         def close(e_got, ev_got, delta):
             """Within the rounding that an angle error δ and the polynomial sine allow."""
-            bound_e = jnp.abs(de) * delta + 1e-14 * depth
-            bound_v = (jnp.abs(d2e) * delta + 1e-14 * slope) * jnp.abs(thd)
+            bound_e = jnp.abs(de) * delta + 1e-14 * depth + floor_e
+            bound_v = (jnp.abs(d2e) * delta + 1e-14 * slope + floor_v) * jnp.abs(thd)
             ok_e = jnp.abs(e_got - e) <= bound_e
             return bool(jnp.all(ok_e) & jnp.all(jnp.abs(ev_got - de * thd) <= bound_v))
 
         hot = jnp.stack([_value_rate(form, c, t, w) for c, t, w in zip(consts, th, thd)])
-        assert bool(jnp.all(jnp.abs(hot[..., :3] - e) <= 1e-15 * depth))
+        assert bool(jnp.all(jnp.abs(hot[..., :3] - e) <= 1e-15 * depth + floor_e))
         assert close(hot[..., :3], hot[..., 3:], 4.0 * eps * jnp.abs(th))
         # members last: constants (wheels, B), angles (…, wheels, B)
         last = ProfileConstants(*[jnp.stack(x, -1) for x in zip(*consts)])
         args = (last, jnp.moveaxis(th, 0, -1), jnp.moveaxis(thd, 0, -1))
         got = jnp.moveaxis(_last(form, *args), -1, 0)
         assert got.shape == ref_ev.shape and bool(jnp.all(jnp.isfinite(got)))
-        err_e = np.abs(np.asarray(got - ref_ev))[..., :3] / (depth + 1e-300)
-        err_v = np.abs(np.asarray(got - ref_ev))[..., 3:] / (slope * np.max(np.abs(thd)) + 1e-300)
+        diff_e = np.abs(np.asarray(got - ref_ev))[..., :3]
+        diff_v = np.abs(np.asarray(got - ref_ev))[..., 3:]
+        rate_scale = float(np.max(np.abs(thd)))
         # the polynomial sine: rounding of its alternating terms, ~1e-15 of the depth
-        assert np.max(err_e) < 1e-14 and np.max(err_v) < 1e-14
+        assert np.all(diff_e < 1e-14 * depth + floor_e)
+        assert np.all(diff_v < (1e-14 * slope + floor_v) * rate_scale + 1e-300)
         # the blocked pass's kernel and the members-last one with the vectorised phase
         fast = [_fast(form, c, t, w) for c, t, w in zip(consts, th, thd)]
         ef, edf = (jnp.stack(x) for x in zip(*fast))
         assert bool(jnp.all(jnp.isfinite(ef)) & jnp.all(jnp.isfinite(edf)))
         assert close(ef, edf, 2e-13)
         inexact = jnp.moveaxis(_last(form, *args, exact=False), -1, 0)
-        np.testing.assert_array_equal(inexact, jnp.concatenate([ef, edf], -1))
+        # one kernel, two batch layouts: they round apart by 1 ulp (1.6e-16 relative, as
+        # users compile; more under the suite's fast emitters): 1e-14 relative, and the
+        # absolute floor of the rate
+        np.testing.assert_allclose(
+            inexact, jnp.concatenate([ef, edf], -1), rtol=1e-14, atol=floor_v * rate_scale
+        )
         if form in ("geometric", "sine") and not fillet:  # η = 0: no gap, exactly zero
             assert float(jnp.max(jnp.abs(got[0]))) == 0.0 == float(jnp.max(jnp.abs(hot[0])))
             assert float(jnp.max(jnp.abs(ef[0]))) == 0.0 == float(jnp.max(jnp.abs(edf[0])))
