@@ -797,28 +797,11 @@ def profile_value_rate(
     form: str, consts: ProfileConstants, theta: Array, theta_dot: Array
 ) -> Array:
     """[e, ė] stacked on the last axis (…, 2·wheels), with ė = θ̇ de/dθ (eq. 3.2). The
-    simulator's hot loop; same values as `profile_derivatives` to rounding (the sine forms
-    take cos x = sin(x + π/2), so one sine evaluation serves both)."""
+    simulator's sequential hot loop: `_value_rate_kernel` with XLA's `sin` (one call serves
+    both halves, cos x = sin(x + π/2)) and the exact phase reduction; same values as
+    `profile_derivatives` to rounding."""
     _check_form(form)
-    if form == "races":
-        e, de = _races_derivatives(consts, theta, order=1)
-        return jnp.concatenate([e, de * theta_dot], -1)
-    if form == "mecanum_geometric":
-        e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
-        return jnp.concatenate([e, de * theta_dot], -1)
-    if form == "geometric":
-        e, de, _, _, _ = _geometric_derivatives(consts, theta)
-        return jnp.concatenate([e, de * theta_dot], -1)
-    if form == "mecanum":
-        x = consts.k * theta
-        inside = jnp.ones(theta.shape, dtype=bool)
-    else:
-        phi, inside = _gap_phase(consts, theta)
-        x = consts.k * phi
-    d = jnp.broadcast_to(consts.depth, theta.shape)
-    arg = jnp.concatenate([x, x + 0.5 * jnp.pi], -1)
-    amp = jnp.concatenate([-d, -d * consts.k * theta_dot], -1)
-    return jnp.where(jnp.concatenate([inside, inside], -1), amp * jnp.sin(arg), 0.0)
+    return _value_rate_kernel(form, consts, theta, theta_dot, exact=True, polynomial=False)
 
 
 #: Taylor coefficients of sin y / y in powers of y², to y²⁶ (|error| < 3e-17 on [−π, π])
@@ -857,24 +840,55 @@ def _geometric_envelope_fast(consts: ProfileConstants, phi):
 
 
 def _value_rate_kernel(
-    form: str, consts: ProfileConstants, theta: Array, theta_dot: Array, *, exact: bool
-) -> tuple[Array, Array]:
-    """(e, ė) elementwise (every leaf of `consts` broadcasts against `theta`, in any
-    layout) from vectorisable operations only: the one kernel of the members-last and the
-    blocked-pass layouts (`profile_value_rate_members_last`, `profile_value_rate_fast`),
-    which differ in how they stack the pair and in `exact` (the phase reduction of
-    `_gap_phase`). The sine forms take `_sin_pi` of the reduced angle: inside the gap
-    x = k φ ∈ [0, 2π) for the printed profile, [0, π) for the half sine, so sin x =
-    sin(π − x) and cos x = sin(π/2 − x), both arguments wrapped into [−π, π]; the geometric
-    form takes sin(ψ/2) and cos(ψ/2) = sin(π/2 − ψ/2) by the same polynomial (ψ ∈ [0, π/2])
-    and a square root (`_geometric_envelope_fast`). Eq. 4.6 keeps `sin`/`cos`; the races
-    and geometric Mecanum envelopes are the reference's own forward derivatives."""
+    form: str,
+    consts: ProfileConstants,
+    theta: Array,
+    theta_dot: Array,
+    *,
+    exact: bool,
+    polynomial: bool = True,
+):
+    """The one (e, ė) evaluator of every profile form (eqs. 3.2, 3.8-3.11, 4.6, the
+    geometric and races envelopes): every leaf of `consts` broadcasts against `theta`, in
+    any layout. Its three callers differ only in these switches and in how they stack the
+    pair:
+
+    - `polynomial=False` (the sequential hot loop, `profile_value_rate`, which returns
+      [e, ė] concatenated on the last axis): XLA's `sin`, one call on [x, x + π/2] for
+      both halves, and the reference's geometric derivatives;
+    - `polynomial=True` (the members-last and blocked-pass layouts,
+      `profile_value_rate_members_last`, `profile_value_rate_fast`, which return a pair):
+      vectorisable operations only. The sine forms take `_sin_pi` of the reduced angle:
+      inside the gap x = k φ ∈ [0, 2π) for the printed profile, [0, π) for the half sine,
+      so sin x = sin(π − x) and cos x = sin(π/2 − x), both arguments wrapped into [−π, π];
+      the geometric form takes sin(ψ/2) and cos(ψ/2) = sin(π/2 − ψ/2) by the same
+      polynomial (ψ ∈ [0, π/2]) and a square root (`_geometric_envelope_fast`); eq. 4.6
+      keeps `sin`/`cos`;
+    - `exact`: the phase reduction of `_gap_phase` (True: `mod`; False: the vectorised
+      floor form).
+
+    The races and geometric Mecanum envelopes are the reference's own forward derivatives
+    in every mode."""
     if form == "races":
         e, de = _races_derivatives(consts, theta, order=1)
-        return e, de * theta_dot
+        return _pair(e, de * theta_dot, polynomial)
     if form == "mecanum_geometric":
         e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
-        return e, de * theta_dot
+        return _pair(e, de * theta_dot, polynomial)
+    if not polynomial:
+        if form == "geometric":
+            e, de, _, _, _ = _geometric_derivatives(consts, theta)
+            return jnp.concatenate([e, de * theta_dot], -1)
+        if form == "mecanum":
+            x = consts.k * theta
+            inside = jnp.ones(theta.shape, dtype=bool)
+        else:
+            phi, inside = _gap_phase(consts, theta)
+            x = consts.k * phi
+        d = jnp.broadcast_to(consts.depth, theta.shape)
+        arg = jnp.concatenate([x, x + 0.5 * jnp.pi], -1)
+        amp = jnp.concatenate([-d, -d * consts.k * theta_dot], -1)
+        return jnp.where(jnp.concatenate([inside, inside], -1), amp * jnp.sin(arg), 0.0)
     if form == "mecanum":
         x = consts.k * theta
         d = -consts.depth
@@ -890,6 +904,11 @@ def _value_rate_kernel(
     y2 = 0.5 * jnp.pi - x
     y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
     return d * _sin_pi(y1), (d * consts.k * theta_dot) * _sin_pi(y2)
+
+
+def _pair(e: Array, e_dot: Array, as_tuple: bool):
+    """(e, ė) as a pair, or [e, ė] concatenated on the last axis (the hot loop's form)."""
+    return (e, e_dot) if as_tuple else jnp.concatenate([e, e_dot], -1)
 
 
 def profile_value_rate_members_last(
