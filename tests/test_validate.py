@@ -97,3 +97,23 @@ def test_four_wheels_need_the_rolling_inertia():
     assert abs(p2p) <= TARGETS["p2p_displacement_error_pct"]
     assert abs(errs[NO_ROLLING_INERTIA][1]) > TARGETS["p2p_displacement_error_pct"]
     assert abs(errs[NO_ROLLING_INERTIA][1]) > 2.0 * abs(p2p)
+
+
+def test_mecanum_case_title_is_read_from_its_wheels():
+    """The Mecanum case's title states the wheels it runs, read from their shape: the
+    thesis wheel (16 rollers, r_r = 9 mm), and another roller count and radius when the
+    shape changes (a typed title would go on saying 16 and 9 mm)."""
+    from atlasjax._validate._cases import build_cases, mecanum_label
+
+    case = next(c for c in build_cases(quick=True) if c.params.shape.kind == "mecanum")
+    assert "Mecanum wheels (α = 45°, 16 rollers, r_r = 9 mm)" in case.title
+    p = aj.thesis_atlas_params(elevation_deg=40.0, wheel="mecanum", **RIGID)
+    other = aj.WheelShape.mecanum([12.0, 12.0, 14.0], 0.011, 0.0758)
+    p2 = eqx_replace_shape(p, other)
+    assert mecanum_label(p2) == "Mecanum wheels (α = 45°, 12/14 rollers, r_r = 11 mm)"
+
+
+def eqx_replace_shape(params, shape):
+    import equinox as eqx
+
+    return eqx.tree_at(lambda q: q.shape, params, shape)

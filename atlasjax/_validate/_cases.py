@@ -148,12 +148,12 @@ def build_cases(quick: bool) -> list[Case]:
                     std_profiles,
                 )
             )
+    mec = thesis_atlas_params(elevation_deg=40.0, wheel="mecanum", **RIGID)
     cases.append(
         Case(
             "mecanum40_s1",
-            "Atlas 40°, Mecanum wheels (α = 45°, 16 rollers, r_r = 9 mm), ω = "
-            f"{_fmt_speeds(SPEED_SETS['s1'])} rad/s",
-            thesis_atlas_params(elevation_deg=40.0, wheel="mecanum", **RIGID),
+            f"Atlas 40°, {mecanum_label(mec)}, ω = {_fmt_speeds(SPEED_SETS['s1'])} rad/s",
+            mec,
             np.asarray(SPEED_SETS["s1"]),
             ("mecanum",),
         )
@@ -187,6 +187,21 @@ def build_cases(quick: bool) -> list[Case]:
         )
     )
     return cases
+
+
+def mecanum_label(params: PlatformParams) -> str:
+    """"Mecanum wheels (α = 45°, N rollers, r_r = … mm)", read from `params.shape` (the
+    roller angle is the model's fixed 45°, eq. 4.1); per-wheel values are listed when the
+    wheels differ."""
+    sh = params.shape
+
+    def fmt(vals, f):
+        vals = np.unique(np.round(np.asarray(vals, dtype=float), 9))
+        return "/".join(f(v) for v in vals)
+
+    n = fmt(sh.num_rollers, lambda v: f"{v:g}")
+    rr = fmt(sh.roller_radius, lambda v: f"{v * 1e3:.3g}")
+    return f"Mecanum wheels (α = 45°, {n} rollers, r_r = {rr} mm)"
 
 
 def _fmt_speeds(w) -> str:

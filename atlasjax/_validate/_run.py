@@ -116,21 +116,22 @@ def run_cases(quick: bool, progress=None) -> dict:
                 progress(f"{case.name}/{prof}")
         entry["mujoco_rate"] = rate_metrics(mj.omega, np.broadcast_to(J_w[0], mj.omega.shape))
         val = entry["mujoco_rate"]["mean_rate_error_pct"]
-        if case.name.startswith(("atlas", "mecanum", "four")):
-            ok, s = verdict(
-                f"{case.name}, MuJoCo mean sphere rate vs J ω", val, TARGETS["mean_rate_error_pct"]
+        # every case gets the rate verdict where its profile is a target or it is Mecanum
+        is_mecanum = case.params.shape.kind == "mecanum"
+        ok, s = verdict(
+            f"{case.name}, MuJoCo mean sphere rate vs J ω", val, TARGETS["mean_rate_error_pct"]
+        )
+        if set(case.profiles) & set(TARGET_PROFILES) or is_mecanum:
+            verdicts.append(
+                {
+                    "case": case.name,
+                    "metric": "mean_rate_error_pct",
+                    "value": val,
+                    "target": TARGETS["mean_rate_error_pct"],
+                    "passed": ok,
+                    "sentence": s,
+                }
             )
-            if set(case.profiles) & set(TARGET_PROFILES) or case.name.startswith("mecanum"):
-                verdicts.append(
-                    {
-                        "case": case.name,
-                        "metric": "mean_rate_error_pct",
-                        "value": val,
-                        "target": TARGETS["mean_rate_error_pct"],
-                        "passed": ok,
-                        "sentence": s,
-                    }
-                )
         entry["case_wall_s"] = time.perf_counter() - t0
         results[case.name] = entry
     out["cases"] = results
