@@ -157,6 +157,9 @@ def render(run: dict) -> str:
     best = min(comp, key=lambda r: r["loss"])
     d = rows[0]
     gap = (d["loss"] - best["loss"]) / max(abs(best["loss"]), 1.0)
+    others = [r for r in comp if r is not d] or [d]
+    other = min(others, key=lambda r: r["loss"])
+    gap_other = (d["loss"] - other["loss"]) / max(abs(other["loss"]), 1.0)
     lines.append("")
     if len(comp) < len(rows):
         lines.append(
@@ -167,7 +170,11 @@ def render(run: dict) -> str:
         f"Lowest loss of the flagship's objective: {best['label']} ({best['loss']:.5f}, from "
         f"{d['loss_start']:.5f} at the start)"
         + (
-            ", the default."
+            # the default is the lowest: its gap is measured to the best of the others, so
+            # the sentence still states the target and how far the runner-up is
+            f", the default: {100 * gap:.2f} % of max(|f|, 1) above the lowest (target "
+            f"{LOSS_GAP.text()}); the best other method, {other['label']}, reached "
+            f"{other['loss']:.5f}, {100 * abs(gap_other):.2f} % of max(|f|, 1) above the default."
             if best is d
             else f"; the default reached {d['loss']:.5f}, "
             f"{100 * gap:.2f} % of max(|f|, 1) above it (target {LOSS_GAP.text()})."
