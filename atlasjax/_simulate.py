@@ -48,10 +48,12 @@ from ._recurrence import blocked_maps, chunk_plan, chunk_recurrence
 from ._schedule import Schedule
 from ._status import Status
 from ._status import status_message as _status_message
+from ._steady_state import superposition_run
 from ._vibration import (
     build_linear_model,
     discretise,
     equilibrium_state,
+    excitation_scale,
     output_maps,
     outputs,
     state_space,
@@ -59,9 +61,6 @@ from ._vibration import (
 )
 from ._wheel_shape import (
     ProfileConstants,
-    gap_depth,
-    mecanum_depth,
-    peak_excitation,
     profile_constants,
     profile_derivatives,
     profile_value_rate,
@@ -71,7 +70,7 @@ from ._wheel_shape import (
 )
 
 DRIVE_MODES = ("speed", "torque")
-RECURRENCES = ("blocked", "sequential")
+RECURRENCES = ("blocked", "sequential", "superposition")
 
 #: The simulator's codes of the shared `Status` (messages: `aj.status_message`).
 STATUS_OK = int(Status.OK)
@@ -210,19 +209,6 @@ class SimulationResult(eqx.Module):
     status: Array = None
 
 
-def excitation_scale(params: PlatformParams):
-    """Scale s [m] for the smooth peak: √n · max Δrᵢ (an upper bound of the rigid excitation)."""
-    sh = params.shape
-    R = params.layout.sphere_radius
-    if sh.kind == "mecanum":
-        dr = mecanum_depth(sh.roller_radius, R)
-    elif sh.form == "races":  # the races' envelope (F23): far shallower than one race's gap
-        dr = peak_excitation(sh, R).position
-    else:
-        dr = gap_depth(sh.num_rollers, sh.roundness, sh.base_radius, R)
-    return jnp.sqrt(float(params.num_wheels)) * jnp.max(dr) + 1e-12
-
-
 def _rigid_fields(params, drive, t, y):
     """Rigid-body vector field f(t, y, args) for torque drive; y = (q, Ω, θ)."""
     q, Om, th = y
@@ -345,7 +331,15 @@ def _simulate(
       1.5x slower (docs/performance.md), so batched callers (Monte Carlo, the optimiser's
       vibration term, robust design) keep the default and single runs (`atlasjax
       simulate`, the MuJoCo validation) ask for "blocked". Torque drives always use the
-      sequential scan.
+      sequential scan. "superposition": for constant wheel speeds and a constant platform
+      force, the vibration is the sum of each wheel's periodic response over one roller
+      pitch and the modal transient (`superposition_run`, default nodes), evaluated on the
+      fine grid in blocks, with no sequential pass over the horizon; the rigid part,
+      the slip margin and the required normal forces as the recurrence's. Its nodes are
+      not the fine steps, so its figures equal the recurrence's to the discretisation
+      error (second order between the nodes; tests/test_steady_state.py), not to
+      rounding. No history, no progress reports, no printed eq. 3.3 forcing (each is a
+      `ValueError` naming the option).
 
     **Returns:** `SimulationResult`. Never raises on value problems: a non-finite state sets
     `status`, so one bad member does not kill a vmapped batch; so does a vibration step
@@ -385,6 +379,8 @@ def _simulate(
         raise ValueError(f"`recurrence` must be one of {RECURRENCES}, got {recurrence!r}.")
     if checkpoint not in (True, False, "auto"):
         raise ValueError(f"`checkpoint` must be True, False or 'auto', got {checkpoint!r}.")
+    if recurrence == "superposition":
+        _check_superposition(params, drive, save_history, progress)
     lay = params.layout
     R = lay.sphere_radius
     model = build_linear_model(params)
@@ -396,6 +392,10 @@ def _simulate(
     maps = _RigidMaps(jacobian(lay), N0, traction_map(params))
     scale = excitation_scale(params)
     A_rows = constraint_rows(lay)
+    if recurrence == "superposition":
+        return _superposition_result(
+            params, drive, maps, N0, n_macro, substeps, dt, smooth_p, X0, model
+        )
     import diffrax  # here, not at the top: diffrax costs 0.4 s of every command's start
 
     term = diffrax.ODETerm(rigid_vector_field)
@@ -712,6 +712,82 @@ _simulate_jit = jax.jit(_simulate, static_argnames=_STATIC_OPTIONS)
 
 
 _DEFAULT_DT = inspect.signature(_simulate).parameters["dt"].default
+
+
+def _check_superposition(params, drive, save_history, progress) -> None:
+    """Trace-time checks of `recurrence="superposition"`, each naming the option."""
+    why = None
+    if drive.mode != "speed":
+        why = f"a speed drive (`drive.mode` is {drive.mode!r})"
+    elif drive.wheel.times.shape[0] != 1:
+        why = f"constant wheel speeds (`drive.wheel` has {drive.wheel.times.shape[0]} knots)"
+    elif drive.platform_force.times.shape[0] != 1:
+        why = "a constant platform force (`drive.platform_force` is a schedule)"
+    elif save_history:
+        why = "`save_history=False` (it keeps no history)"
+    elif progress is not None:
+        why = "`progress=None` (it has no sequential pass to report)"
+    elif params.excitation_form == "eq_3_3":
+        why = "the kinematic excitation form (`excitation_form` is 'eq_3_3')"
+    if why:
+        raise ValueError(f"`recurrence='superposition'` needs {why}.")
+
+
+def _superposition_result(params, drive, maps, N0, n_macro, substeps, dt, smooth_p, X0, model):
+    """`SimulationResult` of a constant-speed run by superposition (`superposition_run`):
+    the rigid part on the macro grid as the recurrence's, the vibration statistics on the
+    fine grid t_k = k dt, k = 1..n_macro·substeps."""
+    H = dt * substeps
+    q0 = drive.q0 / safe_norm(drive.q0)
+    ms = _rigid_speed_path(params, maps, drive, q0, H, n_macro)
+    run = superposition_run(
+        params,
+        ms.w[0],
+        n_macro * H,
+        dt=dt,
+        wheel_angles0=drive.wheel_angles0,
+        X0=X0,
+        smooth_p=smooth_p,
+        platform_acceleration=ms.a[0],
+        traction=ms.lam,
+        traction_substeps=substeps,
+    )
+    req = run.required_normal_forces_n
+    pass_hz = _roller_pass_rate(ms.w, params.shape.num_rollers) / (2 * jnp.pi)
+    per_pass = 1.0 / jnp.where(pass_hz > 0, pass_hz * dt, 0.0)
+    finite = jnp.all(jnp.isfinite(run.final_state)) & jnp.isfinite(run.peak_displacement_m)
+    unstable = _unstable(model) if model.num_dof else jnp.asarray(False)
+    status = jnp.where(
+        ~finite,
+        STATUS_NONFINITE,
+        jnp.where(
+            unstable,
+            STATUS_UNSTABLE,
+            jnp.where(per_pass < MIN_STEPS_PER_PASS, STATUS_UNRESOLVED, STATUS_OK),
+        ),
+    )
+    return SimulationResult(
+        trajectory=None,
+        peak_displacement_m=run.peak_displacement_m,
+        peak_elastic_displacement_m=run.peak_elastic_displacement_m,
+        smooth_peak_displacement_m=run.smooth_peak_displacement_m,
+        smooth_peak_elastic_m=run.smooth_peak_elastic_m,
+        min_slip_margin_n=run.min_slip_margin_n,
+        required_normal_forces_n=req,
+        static_normal_forces_n=N0,
+        required_preload_n=required_preload(params, req),
+        max_dynamic_normal_force_n=run.max_dynamic_normal_force_n,
+        final_q=ms.q[-1],
+        final_Omega=ms.Om[-1],
+        final_wheel_angles=ms.th[-1],
+        final_state=run.final_state,
+        **_no_rate_statistics(),
+        roller_pass_hz=pass_hz,
+        steps_per_roller_pass=per_pass,
+        num_steps=n_macro * substeps,
+        num_macro_steps=n_macro,
+        status=status.astype(jnp.int32),
+    )
 
 
 @functools.wraps(_simulate)

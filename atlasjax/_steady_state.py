@@ -52,10 +52,16 @@ import jax
 import jax.numpy as jnp
 
 from ._custom_types import Array
+from ._dynamics import minimum_normal_forces, static_normal_forces
 from ._params import PlatformParams
 from ._phi import phi_step
-from ._simulate import excitation_scale  # the same scale as simulate's smooth peak
-from ._vibration import build_linear_model, equilibrium_state, output_maps, state_space
+from ._vibration import (
+    build_linear_model,
+    equilibrium_state,
+    excitation_scale,
+    output_maps,
+    state_space,
+)
 from ._wheel_shape import ProfileConstants, kink_angles, profile_constants, profile_value_rate
 
 #: ‖A h‖₁ above which a wheel's node step h is not taken: the wheel is quasi-static (its
@@ -430,16 +436,23 @@ class SteadyStateRun(eqx.Module):
     - `peak_displacement_m`, `peak_elastic_displacement_m`: max over the output grid of |ΔR|
       and |ΔR − ΔR_rigid|; `smooth_peak_displacement_m`: the p-mean of |ΔR| (as `simulate`'s
       `smooth_p`);
+    - `smooth_peak_elastic_m`: the same p-mean of the elastic part;
     - `max_dynamic_normal_force_n` (wheels,): max |ΔN|; `min_normal_force_change_n`
       (wheels,): min ΔN (the largest unloading);
+    - with `traction` given: `min_slip_margin_n`, min over the grid and the wheels of
+      μ (N₀ + ΔN − N_min(λ)) [N], and `required_normal_forces_n` (wheels,), max of
+      N_min(λ) − ΔN (eq. 3.46, as `simulate`); NaN without it;
     - `final_state`: the reduced vibration state at `t1`; `num_points`: output points.
     """
 
     peak_displacement_m: Array
     peak_elastic_displacement_m: Array
     smooth_peak_displacement_m: Array
+    smooth_peak_elastic_m: Array
     max_dynamic_normal_force_n: Array
     min_normal_force_change_n: Array
+    min_slip_margin_n: Array
+    required_normal_forces_n: Array
     final_state: Array
     num_points: int = eqx.field(static=True)
 
@@ -472,6 +485,8 @@ def superposition_run(
     platform_acceleration=None,
     nodes_at: str = "kinks",
     direct: str = "exact",
+    traction=None,
+    traction_substeps: int = 1,
 ) -> SteadyStateRun:
     """A constant-speed run from t = 0 to `t1` on the output grid t_k = k·dt, evaluated as
     the sum of the per-wheel periodic responses and the transient (module docstring).
@@ -493,6 +508,10 @@ def superposition_run(
     the one interval that holds a kink, so the nodes must be fine: the benchmark's 10-s
     case matches its converged reference with 8192 nodes a pitch). The transient is
     added while it exceeds 1e-14 of the steady state and skipped after it.
+    `traction` (macro points, wheels): the rigid part's traction λ [N] at t = m·H,
+    H = `traction_substeps`·dt (m = 0..K/`traction_substeps`), interpolated linearly in
+    between, as `simulate` does; with it the slip margin and the required normal forces
+    are evaluated on the grid too.
 
     **Returns:** `SteadyStateRun`.
     """
@@ -592,22 +611,54 @@ def superposition_run(
             st[2] + jnp.sum(jnp.where(valid, _pow(r2 / scale**2, half_p, int_pow), 0.0)),
             jnp.maximum(st[3], jnp.max(big, 0)),
             jnp.minimum(st[4], jnp.min(low, 0)),
-        )
+            st[5] + jnp.sum(jnp.where(valid, _pow(e2 / scale**2, half_p, int_pow), 0.0)),
+        ) + (_friction_stats(st[6:], k, valid, dN) if with_traction else ())
         return (Pb @ d if nz else d, st), None
 
+    with_traction = traction is not None
+    if with_traction:
+        lam = jnp.asarray(traction)
+        sub = int(traction_substeps)
+        if sub < 1 or K % sub or lam.shape != (K // sub + 1, n):
+            raise ValueError(
+                f"`traction` must have shape ({K} / traction_substeps + 1, {n}) with "
+                f"`traction_substeps` ({traction_substeps}) dividing the {K} steps, got "
+                f"shape {lam.shape}."
+            )
+        N0 = static_normal_forces(params)
+        mu = params.friction
+
+        def _friction_stats(st, k, valid, dN):
+            # fine step k lies in macro step m = ⌊(k − 1)/sub⌋ at s = (k − m·sub)/sub ∈ (0, 1]
+            kk = jnp.clip(k, 1, K)
+            m = jnp.floor((kk - 1) / sub)
+            frac = ((kk - m * sub) / sub)[:, None]
+            mi = m.astype(jnp.int32)
+            lam_k = (1 - frac) * lam[mi] + frac * lam[mi + 1]
+            n_min = minimum_normal_forces(params, lam_k)
+            margin = jnp.where(valid[:, None], mu * (N0 + dN - n_min), jnp.inf)
+            need = jnp.where(valid[:, None], n_min - dN, -jnp.inf)
+            return (jnp.minimum(st[0], jnp.min(margin, 0)), jnp.maximum(st[1], jnp.max(need, 0)))
+
     z = jnp.asarray(0.0)
-    st0 = (z, z, z, jnp.zeros(n), jnp.full(n, jnp.inf))
+    st0 = (z, z, z, jnp.zeros(n), jnp.full(n, jnp.inf), z)
+    if with_traction:
+        st0 = st0 + (jnp.full(n, jnp.inf), jnp.full(n, -jnp.inf))
     (_, st), _ = jax.lax.scan(body, (d0, st0), jnp.arange(nb))
     if nz:
         final = pr.state_at(th0 + K * dt * w) + phi_step(ss.A, K * dt)[0] @ d0
     else:
         final = jnp.zeros(0)
+    nan = jnp.asarray(jnp.nan)
     return SteadyStateRun(
         peak_displacement_m=_sqrt(st[0]),
         peak_elastic_displacement_m=_sqrt(st[1]),
         smooth_peak_displacement_m=scale * (st[2] / K) ** (1.0 / smooth_p),
+        smooth_peak_elastic_m=scale * (st[5] / K) ** (1.0 / smooth_p),
         max_dynamic_normal_force_n=st[3],
         min_normal_force_change_n=st[4],
+        min_slip_margin_n=jnp.min(st[6]) if with_traction else nan,
+        required_normal_forces_n=st[7] if with_traction else jnp.full(n, jnp.nan),
         final_state=final,
         num_points=K,
     )

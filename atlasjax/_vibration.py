@@ -41,6 +41,7 @@ from ._custom_types import Array, Float
 from ._kinematics import constraint_rows, least_squares_solve, rolling_directions
 from ._params import PlatformParams
 from ._phi import phi_step
+from ._wheel_shape import gap_depth, mecanum_depth, peak_excitation
 
 
 class LinearModel(eqx.Module):
@@ -448,3 +449,16 @@ def settle_time(*platforms: PlatformParams) -> float:
             "give `settle` explicitly."
         )
     return 0.05 * math.ceil(math.log(1.0 / SETTLE_DECAY) / rate / 0.05 - 1e-9)
+
+
+def excitation_scale(params: PlatformParams):
+    """Scale s [m] for the smooth peak: √n · max Δrᵢ (an upper bound of the rigid excitation)."""
+    sh = params.shape
+    R = params.layout.sphere_radius
+    if sh.kind == "mecanum":
+        dr = mecanum_depth(sh.roller_radius, R)
+    elif sh.form == "races":  # the races' envelope (F23): far shallower than one race's gap
+        dr = peak_excitation(sh, R).position
+    else:
+        dr = gap_depth(sh.num_rollers, sh.roundness, sh.base_radius, R)
+    return jnp.sqrt(float(params.num_wheels)) * jnp.max(dr) + 1e-12

@@ -376,3 +376,86 @@ def test_bad_inputs_are_refused_with_the_field_named():
     printed = aj.thesis_atlas_params(excitation_form="eq_3_3", vibration_model="thesis")
     with pytest.raises(ValueError, match="excitation_form"):
         aj.periodic_response(printed, jnp.ones(3))
+
+
+# ------------------------------------------------------------ simulate by superposition
+_STATS = (
+    "peak_displacement_m",
+    "peak_elastic_displacement_m",
+    "smooth_peak_displacement_m",
+    "smooth_peak_elastic_m",
+    "max_dynamic_normal_force_n",
+    "required_normal_forces_n",
+    "required_preload_n",
+    "min_slip_margin_n",
+    "final_state",
+)
+
+
+def test_simulate_by_superposition_converges_with_the_recurrence():
+    """`simulate(recurrence="superposition")` for a constant-speed run from rest at
+    arbitrary phases, incommensurate pitches, one wheel backwards, with a platform force (so
+    the traction, the slip margin and the required normal forces are not trivial), against
+    the sequential recurrence on the same output grid: the rigid part is the same, and the
+    vibration statistics converge together as dt shrinks. They are not equal at the default
+    step: the recurrence holds the excitation linearly between fine steps and so cuts every
+    roller cusp, while the superposition's nodes start on the kinks (256 a pitch, 8 exact
+    sub-steps each); the normal forces, which carry the damper's c ė, feel that most."""
+    p = _atlas()
+    w = jnp.array([1.3 * V, -0.7 * V, 0.9 * V])
+    drive = aj.constant_speed_drive(
+        w, wheel_angles0=jnp.array([0.3, 1.1, -0.7]), platform_force=(40.0, -25.0, 10.0)
+    )
+    diff = {}
+    for f in (1, 16):
+        kw = dict(dt=DT / f, substeps=10 * f, save_history=False)
+        seq = aj.simulate(p, drive, 0.3, **kw)
+        sup = aj.simulate(p, drive, 0.3, recurrence="superposition", **kw)
+        assert int(sup.status) == 0 == int(seq.status)
+        assert sup.num_steps == seq.num_steps and sup.trajectory is None
+        for name in ("final_q", "final_Omega", "final_wheel_angles", "static_normal_forces_n"):
+            np.testing.assert_array_equal(getattr(sup, name), getattr(seq, name))
+        diff[f] = {n: _rel(getattr(sup, n), getattr(seq, n)) for n in _STATS}
+    assert np.isnan(float(sup.mean_rate_error))  # no history: no rate statistics
+    # measured at dt = 2e-4 s: displacement statistics 3e-5 to 3e-4, normal-force ones 0.26
+    # to 0.42, the final state 0.058; at dt/16 below 4e-5, 0.024 and 0.0025 (the last is the
+    # superposition's own node error: 256 against 1024 nodes a pitch differ by 2.5e-3)
+    for n in _STATS[:4]:
+        assert diff[1][n] < 1e-3 and diff[16][n] < 1e-4, n
+    for n in _STATS[4:]:
+        assert diff[16][n] < 0.2 * diff[1][n] and diff[16][n] < 0.05, n
+
+
+def test_simulate_by_superposition_vmaps_and_differentiates():
+    p = _atlas()
+    drive = aj.constant_speed_drive(jnp.array([V, -V, 0.5 * V]))
+    kw = dict(dt=DT, substeps=10, save_history=False, recurrence="superposition")
+
+    def peak(k):
+        q = eqx.tree_at(lambda q: q.contact_stiffness, p, k)
+        return aj.simulate(q, drive, 0.1, **kw).smooth_peak_displacement_m
+
+    k0 = p.contact_stiffness
+    ks = jnp.stack([k0, 1.5 * k0])
+    batch = jax.vmap(peak)(ks)
+    one = [float(peak(k)) for k in ks]
+    np.testing.assert_allclose(batch, one, rtol=1e-12)
+    g = np.asarray(jax.jit(jax.grad(peak))(k0))  # (wheels,)
+    h = 1e-4 * np.asarray(k0) * np.array([1.0, -0.5, 0.3])  # one direction, central FD
+    fd = (float(peak(k0 + h)) - float(peak(k0 - h))) / 2
+    assert np.all(np.isfinite(g)) and abs(float(g @ h) / fd - 1) < 1e-5
+
+
+def test_simulate_by_superposition_refuses_what_it_cannot_run():
+    p = _atlas()
+    drive = aj.constant_speed_drive(jnp.array([V, V, V]))
+    with pytest.raises(ValueError, match="save_history"):
+        aj.simulate(p, drive, 0.05, dt=DT, recurrence="superposition")
+    ramp = eqx.tree_at(
+        lambda d: d.wheel, drive, aj.Schedule(jnp.array([0.0, 0.1]), jnp.ones((2, 3)))
+    )
+    with pytest.raises(ValueError, match="constant wheel speeds"):
+        aj.simulate(p, ramp, 0.05, dt=DT, save_history=False, recurrence="superposition")
+    torque = aj.constant_torque_drive(jnp.ones(3))
+    with pytest.raises(ValueError, match="speed drive"):
+        aj.simulate(p, torque, 0.05, dt=DT, save_history=False, recurrence="superposition")
