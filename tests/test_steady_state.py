@@ -459,3 +459,23 @@ def test_simulate_by_superposition_refuses_what_it_cannot_run():
     torque = aj.constant_torque_drive(jnp.ones(3))
     with pytest.raises(ValueError, match="speed drive"):
         aj.simulate(p, torque, 0.05, dt=DT, save_history=False, recurrence="superposition")
+
+
+def test_damped_contact_normal_force_maximum_is_a_spike_the_default_grid_undersamples():
+    """docs/model.md F22, finding: with contact damping the normal force spikes at every
+    roller cusp (c ė jumps there), so max |ΔN| sampled on the output grid rises as the
+    grid is refined, while the peak of |ΔR| is converged at the default step (the
+    chapter-4 Atlas with c = 8500 N s/m at 5× the README speeds; with a platform force and
+    1 s, max |ΔN| went from 575 N at dt = 2.5e-4 s to 839 N at dt/16)."""
+    p = aj.thesis_atlas_params(contact_damping=8500.0)
+    w = 5.0 * jnp.array([0.1, 1.2, 0.9])
+    runs = [aj.superposition_run(p, w, 0.25, dt=2.5e-4 / f) for f in (1, 16)]
+    dn = [float(jnp.max(r.max_dynamic_normal_force_n)) for r in runs]
+    assert dn[1] > 1.3 * dn[0]
+    assert _rel(runs[0].peak_displacement_m, runs[1].peak_displacement_m) < 1e-3
+    undamped = aj.thesis_atlas_params()  # c = 0: no spike, the maximum is converged
+    assert float(jnp.max(undamped.contact_damping)) == 0.0
+    flat = [aj.superposition_run(undamped, w, 0.25, dt=2.5e-4 / f) for f in (1, 16)]
+    # a smooth maximum sampled on a grid: second order in dt (measured 1.8e-3), far from
+    # the damped case's tens of per cent
+    assert _rel(flat[0].max_dynamic_normal_force_n, flat[1].max_dynamic_normal_force_n) < 5e-3
