@@ -20,10 +20,14 @@ from .targets import TARGETS
 CHUNK_2DEV = 8
 
 
-def _run(samples: int, devices=None, chunk_size=None) -> dict:
-    from atlasjax.montecarlo import default_config, run_montecarlo
+def _run(samples: int, devices=None, chunk_size=None, worst_phase=False) -> dict:
+    from atlasjax.montecarlo import config_from_dict, default_config_dict, run_montecarlo
 
-    cfg = default_config(samples=samples, chunk_size=chunk_size)
+    d = default_config_dict()
+    if worst_phase:  # the steady-state metric instead of the 1-s simulation
+        d["montecarlo"]["simulate"] = False
+        d["montecarlo"]["worst_phase"] = True
+    cfg = config_from_dict(d, samples=samples, chunk_size=chunk_size)
     cfg.sensitivities = False
     cfg.devices = devices
     res = run_montecarlo(cfg, None, progress=False)
@@ -72,7 +76,29 @@ def run(quick: bool) -> list[Case]:
             note=f"{r['failures']} failed members",
             extra=r,
         ),
+        _worst_phase_case(n // 4, r),
     ]
+
+
+def _worst_phase_case(n: int, sim: dict) -> Case:
+    """The default study with `[montecarlo] worst_phase = true, simulate = false`: each part's
+    worst steady-state vibration over every roller phase (independent of horizon and initial
+    phases) instead of a 1-s run from one phase; information beside the target row."""
+    r = _run(n, worst_phase=True)
+    minutes = STUDY.size / r["samples_per_s"] / 60.0
+    return Case(
+        "montecarlo",
+        f"default study with the worst-phase metric, {STUDY.size:.0e} samples (information)",
+        f"{n} samples measured, chunk 256; worst_phase = true, simulate = false; extrapolated "
+        "linearly as above",
+        f"{minutes:.2f} min extrapolated ({r['samples_per_s']:.1f} samples/s)",
+        f"the simulated study {STUDY.size / sim['samples_per_s'] / 60.0:.2f} min",
+        minutes,
+        unit="min",
+        note=f"compile {r['compile_s']:.1f} s not included; {r['failures']} failed members; "
+        "another metric than the target row's (the worst over the phase torus, not one run)",
+        extra=dict(r, extrapolated_min=minutes),
+    )
 
 
 def scaling(quick: bool) -> list[Case]:
