@@ -670,15 +670,7 @@ def _simulate(
         & jnp.isfinite(stats.peak_displacement)
         & jnp.all(jnp.isfinite(mf.Om))
     )
-    unstable = _unstable(model) if nz else jnp.asarray(False)
-    pass_hz = pass_rate / (2 * jnp.pi)
-    per_pass = 1.0 / jnp.where(pass_hz > 0, pass_hz * dt, 0.0)  # inf when the wheels rest
-    unresolved = per_pass < MIN_STEPS_PER_PASS
-    status = jnp.where(
-        ~finite,
-        STATUS_NONFINITE,
-        jnp.where(unstable, STATUS_UNSTABLE, jnp.where(unresolved, STATUS_UNRESOLVED, STATUS_OK)),
-    )
+    pass_hz, per_pass, status = _run_status(model, finite, pass_rate, dt)
     return SimulationResult(
         trajectory=traj,
         peak_displacement_m=stats.peak_displacement,
@@ -712,6 +704,21 @@ _simulate_jit = jax.jit(_simulate, static_argnames=_STATIC_OPTIONS)
 
 
 _DEFAULT_DT = inspect.signature(_simulate).parameters["dt"].default
+
+
+def _run_status(model, finite, pass_rate, dt):
+    """(roller-pass frequency [Hz], fine steps per pass, `Status` code) of a run: non-finite
+    over unstable over unresolved (fewer than `MIN_STEPS_PER_PASS` steps a pass) over ok."""
+    unstable = _unstable(model) if model.num_dof else jnp.asarray(False)
+    pass_hz = pass_rate / (2 * jnp.pi)
+    per_pass = 1.0 / jnp.where(pass_hz > 0, pass_hz * dt, 0.0)  # inf when the wheels rest
+    unresolved = per_pass < MIN_STEPS_PER_PASS
+    status = jnp.where(
+        ~finite,
+        STATUS_NONFINITE,
+        jnp.where(unstable, STATUS_UNSTABLE, jnp.where(unresolved, STATUS_UNRESOLVED, STATUS_OK)),
+    )
+    return pass_hz, per_pass, status
 
 
 def _check_superposition(params, drive, save_history, progress) -> None:
@@ -753,19 +760,9 @@ def _superposition_result(params, drive, maps, N0, n_macro, substeps, dt, smooth
         traction_substeps=substeps,
     )
     req = run.required_normal_forces_n
-    pass_hz = _roller_pass_rate(ms.w, params.shape.num_rollers) / (2 * jnp.pi)
-    per_pass = 1.0 / jnp.where(pass_hz > 0, pass_hz * dt, 0.0)
     finite = jnp.all(jnp.isfinite(run.final_state)) & jnp.isfinite(run.peak_displacement_m)
-    unstable = _unstable(model) if model.num_dof else jnp.asarray(False)
-    status = jnp.where(
-        ~finite,
-        STATUS_NONFINITE,
-        jnp.where(
-            unstable,
-            STATUS_UNSTABLE,
-            jnp.where(per_pass < MIN_STEPS_PER_PASS, STATUS_UNRESOLVED, STATUS_OK),
-        ),
-    )
+    pass_rate = _roller_pass_rate(ms.w, params.shape.num_rollers)
+    pass_hz, per_pass, status = _run_status(model, finite, pass_rate, dt)
     return SimulationResult(
         trajectory=None,
         peak_displacement_m=run.peak_displacement_m,
