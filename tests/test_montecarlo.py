@@ -174,6 +174,8 @@ def test_deterministic_regardless_of_chunk_size(reference_run, same_bits):
     config = mcfg.config_from_dict(kinematic_study(), chunk_size=7)
     run = mr.run_montecarlo(config, None, progress=False)
     ref = reference_run
+    # equal bits as users compile; under the suite's fast emitters (tests/conftest.py) the
+    # two batch shapes round the draws' transform apart: 21 of 572 variates, by ≤ 4.4e-16
     same_bits(run.variates, ref.variates)
     same_bits(run.values, ref.values)
     k = len(mc.KINEMATIC_METRICS)
