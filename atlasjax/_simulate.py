@@ -379,8 +379,9 @@ def _simulate(
         raise ValueError(f"`recurrence` must be one of {RECURRENCES}, got {recurrence!r}.")
     if checkpoint not in (True, False, "auto"):
         raise ValueError(f"`checkpoint` must be True, False or 'auto', got {checkpoint!r}.")
-    if recurrence == "superposition":
+    if recurrence == "superposition":  # before the recurrence's own set-up, which it skips
         _check_superposition(params, drive, save_history, progress)
+        return _superposition_result(params, drive, n_macro, substeps, dt, smooth_p, X0)
     lay = params.layout
     R = lay.sphere_radius
     model = build_linear_model(params)
@@ -392,10 +393,6 @@ def _simulate(
     maps = _RigidMaps(jacobian(lay), N0, traction_map(params))
     scale = excitation_scale(params)
     A_rows = constraint_rows(lay)
-    if recurrence == "superposition":
-        return _superposition_result(
-            params, drive, maps, N0, n_macro, substeps, dt, smooth_p, X0, model
-        )
     import diffrax  # here, not at the top: diffrax costs 0.4 s of every command's start
 
     term = diffrax.ODETerm(rigid_vector_field)
@@ -740,11 +737,13 @@ def _check_superposition(params, drive, save_history, progress) -> None:
         raise ValueError(f"`recurrence='superposition'` needs {why}.")
 
 
-def _superposition_result(params, drive, maps, N0, n_macro, substeps, dt, smooth_p, X0, model):
+def _superposition_result(params, drive, n_macro, substeps, dt, smooth_p, X0):
     """`SimulationResult` of a constant-speed run by superposition (`superposition_run`):
     the rigid part on the macro grid as the recurrence's, the vibration statistics on the
     fine grid t_k = k dt, k = 1..n_macro·substeps."""
     H = dt * substeps
+    N0 = static_normal_forces(params)
+    maps = _RigidMaps(jacobian(params.layout), N0, traction_map(params))
     q0 = drive.q0 / safe_norm(drive.q0)
     ms = _rigid_speed_path(params, maps, drive, q0, H, n_macro)
     run = superposition_run(
@@ -762,7 +761,7 @@ def _superposition_result(params, drive, maps, N0, n_macro, substeps, dt, smooth
     req = run.required_normal_forces_n
     finite = jnp.all(jnp.isfinite(run.final_state)) & jnp.isfinite(run.peak_displacement_m)
     pass_rate = _roller_pass_rate(ms.w, params.shape.num_rollers)
-    pass_hz, per_pass, status = _run_status(model, finite, pass_rate, dt)
+    pass_hz, per_pass, status = _run_status(build_linear_model(params), finite, pass_rate, dt)
     return SimulationResult(
         trajectory=None,
         peak_displacement_m=run.peak_displacement_m,

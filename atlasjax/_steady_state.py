@@ -586,6 +586,33 @@ def superposition_run(
     half_p = 0.5 * smooth_p
     int_pow = float(half_p).is_integer()
 
+    with_traction = traction is not None
+    if with_traction:
+        lam = jnp.asarray(traction)
+        sub = int(traction_substeps)
+        if sub < 1 or K % sub or lam.shape != (K // sub + 1, n):
+            raise ValueError(
+                f"`traction` must have shape ({K} / traction_substeps + 1, {n}) with "
+                f"`traction_substeps` ({traction_substeps}) dividing the {K} steps, got "
+                f"shape {lam.shape}."
+            )
+        N0 = static_normal_forces(params)
+        mu = params.friction
+
+        def _friction_stats(st, k, valid, dN):
+            # the slip margin and required normal forces of simulate's `_fold_stats`, with λ
+            # interpolated as there: fine step k lies in macro step m = ⌊(k − 1)/sub⌋ at
+            # s = (k − m·sub)/sub ∈ (0, 1]
+            kk = jnp.clip(k, 1, K)
+            m = jnp.floor((kk - 1) / sub)
+            frac = ((kk - m * sub) / sub)[:, None]
+            mi = m.astype(jnp.int32)
+            lam_k = (1 - frac) * lam[mi] + frac * lam[mi + 1]
+            n_min = minimum_normal_forces(params, lam_k)
+            margin = jnp.where(valid[:, None], mu * (N0 + dN - n_min), jnp.inf)
+            need = jnp.where(valid[:, None], n_min - dN, -jnp.inf)
+            return (jnp.minimum(st[0], jnp.min(margin, 0)), jnp.maximum(st[1], jnp.max(need, 0)))
+
     def body(carry, b):
         d, st = carry
         k = b.astype(offs.dtype) * block + offs
@@ -614,31 +641,6 @@ def superposition_run(
             st[5] + jnp.sum(jnp.where(valid, _pow(e2 / scale**2, half_p, int_pow), 0.0)),
         ) + (_friction_stats(st[6:], k, valid, dN) if with_traction else ())
         return (Pb @ d if nz else d, st), None
-
-    with_traction = traction is not None
-    if with_traction:
-        lam = jnp.asarray(traction)
-        sub = int(traction_substeps)
-        if sub < 1 or K % sub or lam.shape != (K // sub + 1, n):
-            raise ValueError(
-                f"`traction` must have shape ({K} / traction_substeps + 1, {n}) with "
-                f"`traction_substeps` ({traction_substeps}) dividing the {K} steps, got "
-                f"shape {lam.shape}."
-            )
-        N0 = static_normal_forces(params)
-        mu = params.friction
-
-        def _friction_stats(st, k, valid, dN):
-            # fine step k lies in macro step m = ⌊(k − 1)/sub⌋ at s = (k − m·sub)/sub ∈ (0, 1]
-            kk = jnp.clip(k, 1, K)
-            m = jnp.floor((kk - 1) / sub)
-            frac = ((kk - m * sub) / sub)[:, None]
-            mi = m.astype(jnp.int32)
-            lam_k = (1 - frac) * lam[mi] + frac * lam[mi + 1]
-            n_min = minimum_normal_forces(params, lam_k)
-            margin = jnp.where(valid[:, None], mu * (N0 + dN - n_min), jnp.inf)
-            need = jnp.where(valid[:, None], n_min - dN, -jnp.inf)
-            return (jnp.minimum(st[0], jnp.min(margin, 0)), jnp.maximum(st[1], jnp.max(need, 0)))
 
     z = jnp.asarray(0.0)
     st0 = (z, z, z, jnp.zeros(n), jnp.full(n, jnp.inf), z)

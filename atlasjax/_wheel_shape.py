@@ -56,7 +56,6 @@ _RACES = (1, 2, 3)
 _ARRAY_FIELDS = ("num_rollers", "roundness", "base_radius", "roller_radius", "fillet_radius")
 
 
-
 def _half_periods(shape) -> int:
     """The sine's half periods inside the gap of a `"sine"`-form profile (the registry's
     `Variant.sine_half_periods`: 2 for the printed eq. 3.11, 1 for the single dip)."""
@@ -64,6 +63,7 @@ def _half_periods(shape) -> int:
     if h is None:
         raise ValueError(f"profile {shape.profile!r} is not a sine profile")
     return h
+
 
 def _as_float_array(x: ArrayLike) -> Array:
     """Convert to a JAX array with a floating dtype (integers go to the default float)."""
@@ -801,7 +801,8 @@ def profile_value_rate(
     both halves, cos x = sin(x + π/2)) and the exact phase reduction; same values as
     `profile_derivatives` to rounding."""
     _check_form(form)
-    return _value_rate_kernel(form, consts, theta, theta_dot, exact=True, polynomial=False)
+    e, e_dot = _value_rate_kernel(form, consts, theta, theta_dot, exact=True, polynomial=False)
+    return jnp.concatenate([e, e_dot], -1)
 
 
 #: Taylor coefficients of sin y / y in powers of y², to y²⁶ (|error| < 3e-17 on [−π, π])
@@ -849,18 +850,17 @@ def _value_rate_kernel(
     polynomial: bool = True,
 ):
     """The one (e, ė) evaluator of every profile form (eqs. 3.2, 3.8-3.11, 4.6, the
-    geometric and races envelopes): every leaf of `consts` broadcasts against `theta`, in
-    any layout. Its three callers differ only in these switches and in how they stack the
-    pair:
+    geometric and races envelopes), returned as a pair: every leaf of `consts` broadcasts
+    against `theta`, in any layout. Its three callers differ only in these switches and in
+    how they stack the pair:
 
-    - `polynomial=False` (the sequential hot loop, `profile_value_rate`, which returns
-      [e, ė] concatenated on the last axis): XLA's `sin`, one call on [x, x + π/2] for
-      both halves, and the reference's geometric derivatives;
+    - `polynomial=False` (the sequential hot loop, `profile_value_rate`): XLA's `sin`, one
+      call on [x, x + π/2] for both halves, and the reference's geometric derivatives;
     - `polynomial=True` (the members-last and blocked-pass layouts,
-      `profile_value_rate_members_last`, `profile_value_rate_fast`, which return a pair):
-      vectorisable operations only. The sine forms take `_sin_pi` of the reduced angle:
-      inside the gap x = k φ ∈ [0, 2π) for the printed profile, [0, π) for the half sine,
-      so sin x = sin(π − x) and cos x = sin(π/2 − x), both arguments wrapped into [−π, π];
+      `profile_value_rate_members_last`, `profile_value_rate_fast`): vectorisable
+      operations only. The sine forms take `_sin_pi` of the reduced angle: inside the gap
+      x = k φ ∈ [0, 2π) for the printed profile, [0, π) for the half sine, so
+      sin x = sin(π − x) and cos x = sin(π/2 − x), both arguments wrapped into [−π, π];
       the geometric form takes sin(ψ/2) and cos(ψ/2) = sin(π/2 − ψ/2) by the same
       polynomial (ψ ∈ [0, π/2]) and a square root (`_geometric_envelope_fast`); eq. 4.6
       keeps `sin`/`cos`;
@@ -871,14 +871,14 @@ def _value_rate_kernel(
     in every mode."""
     if form == "races":
         e, de = _races_derivatives(consts, theta, order=1)
-        return _pair(e, de * theta_dot, polynomial)
+        return e, de * theta_dot
     if form == "mecanum_geometric":
         e, de = _mecanum_geometric_derivatives(consts, theta, order=1)
-        return _pair(e, de * theta_dot, polynomial)
+        return e, de * theta_dot
     if not polynomial:
         if form == "geometric":
             e, de, _, _, _ = _geometric_derivatives(consts, theta)
-            return jnp.concatenate([e, de * theta_dot], -1)
+            return e, de * theta_dot
         if form == "mecanum":
             x = consts.k * theta
             inside = jnp.ones(theta.shape, dtype=bool)
@@ -888,7 +888,9 @@ def _value_rate_kernel(
         d = jnp.broadcast_to(consts.depth, theta.shape)
         arg = jnp.concatenate([x, x + 0.5 * jnp.pi], -1)
         amp = jnp.concatenate([-d, -d * consts.k * theta_dot], -1)
-        return jnp.where(jnp.concatenate([inside, inside], -1), amp * jnp.sin(arg), 0.0)
+        both = jnp.where(jnp.concatenate([inside, inside], -1), amp * jnp.sin(arg), 0.0)
+        m = theta.shape[-1]
+        return both[..., :m], both[..., m:]
     if form == "mecanum":
         x = consts.k * theta
         d = -consts.depth
@@ -904,11 +906,6 @@ def _value_rate_kernel(
     y2 = 0.5 * jnp.pi - x
     y2 = jnp.clip(jnp.where(y2 < -jnp.pi, y2 + 2.0 * jnp.pi, y2), -jnp.pi, jnp.pi)
     return d * _sin_pi(y1), (d * consts.k * theta_dot) * _sin_pi(y2)
-
-
-def _pair(e: Array, e_dot: Array, as_tuple: bool):
-    """(e, ė) as a pair, or [e, ė] concatenated on the last axis (the hot loop's form)."""
-    return (e, e_dot) if as_tuple else jnp.concatenate([e, e_dot], -1)
 
 
 def profile_value_rate_members_last(

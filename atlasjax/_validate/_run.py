@@ -99,39 +99,20 @@ def run_cases(quick: bool, progress=None) -> dict:
                         "p2p_displacement_error_pct",
                     ),
                 ):
-                    ok, s = verdict(
-                        f"{case.name}, {prof} profile, {what} vs MuJoCo", val, TARGETS[key]
-                    )
                     verdicts.append(
-                        {
-                            "case": case.name,
-                            "metric": key,
-                            "value": val,
-                            "target": TARGETS[key],
-                            "passed": ok,
-                            "sentence": s,
-                        }
+                        _verdict_entry(
+                            case.name, key, val, f"{case.name}, {prof} profile, {what} vs MuJoCo"
+                        )
                     )
             if progress is not None:
                 progress(f"{case.name}/{prof}")
         entry["mujoco_rate"] = rate_metrics(mj.omega, np.broadcast_to(J_w[0], mj.omega.shape))
         val = entry["mujoco_rate"]["mean_rate_error_pct"]
-        # every case gets the rate verdict where its profile is a target or it is Mecanum
+        # a case gets the rate verdict where its profile is a target, or where it is Mecanum
         is_mecanum = case.params.shape.kind == "mecanum"
-        ok, s = verdict(
-            f"{case.name}, MuJoCo mean sphere rate vs J ω", val, TARGETS["mean_rate_error_pct"]
-        )
         if set(case.profiles) & set(TARGET_PROFILES) or is_mecanum:
-            verdicts.append(
-                {
-                    "case": case.name,
-                    "metric": "mean_rate_error_pct",
-                    "value": val,
-                    "target": TARGETS["mean_rate_error_pct"],
-                    "passed": ok,
-                    "sentence": s,
-                }
-            )
+            what = f"{case.name}, MuJoCo mean sphere rate vs J ω"
+            verdicts.append(_verdict_entry(case.name, "mean_rate_error_pct", val, what))
         entry["case_wall_s"] = time.perf_counter() - t0
         results[case.name] = entry
     out["cases"] = results
@@ -182,3 +163,16 @@ def convergence(quick: bool, progress=None) -> list[dict]:
         if progress is not None:
             progress(f"sweep dt={dt:g} tau={tau:g}")
     return rows
+
+
+def _verdict_entry(case: str, key: str, value, what: str) -> dict:
+    """One verdict of the summary: `value` against `TARGETS[key]`, with its sentence."""
+    ok, sentence = verdict(what, value, TARGETS[key])
+    return {
+        "case": case,
+        "metric": key,
+        "value": value,
+        "target": TARGETS[key],
+        "passed": ok,
+        "sentence": sentence,
+    }
