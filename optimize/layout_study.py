@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import functools
 import json
 import sys
 import time
@@ -129,9 +130,6 @@ def per_wheel_config(tied_design: dict, wheel_type: str, n: int, *, steps: int) 
     return cfg
 
 
-_PEAKS = None
-
-
 def _peaks(params, omegas):
     import jax
 
@@ -143,16 +141,20 @@ def _peaks(params, omegas):
     return jax.vmap(one)(omegas)
 
 
+@functools.cache
+def _peaks_jit():
+    """One jitted `_peaks`: every design of a known shape reuses its compile."""
+    import jax
+
+    return jax.jit(_peaks)
+
+
 def physical_figures(params, duty_omegas) -> dict:
     """The comparison figures of one design: the worst-phase peak of each duty motion [m]
     (`aj.worst_phase_vibration` at the defaults, one compiled call for all motions)."""
-    import jax
     import jax.numpy as jnp
 
-    global _PEAKS
-    if _PEAKS is None:  # one jitted wrapper: a design of known shape reuses its compile
-        _PEAKS = jax.jit(_peaks)
-    peaks = np.asarray(_PEAKS(params, jnp.asarray(duty_omegas, dtype=float)))
+    peaks = np.asarray(_peaks_jit()(params, jnp.asarray(duty_omegas, dtype=float)))
     return {"worst_phase_peak_m": peaks.tolist(), "worst_motion_peak_m": float(peaks.max())}
 
 
@@ -502,6 +504,12 @@ def report(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def _write(out: Path, summary: dict) -> None:
+    """summary.json and report.md of the study in `out`."""
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (out / "report.md").write_text(report(summary))
+
+
 def main(argv=None) -> int:
     import os
     import platform
@@ -535,8 +543,7 @@ def main(argv=None) -> int:
     if args.check_only:
         summary = json.loads((out / "summary.json").read_text())
         summary["mujoco_check"] = mujoco_check(summary["candidates"])
-        (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-        (out / "report.md").write_text(report(summary))
+        _write(out, summary)
         print("\n".join(check_sentences(summary["mujoco_check"])))
         if args.keep:
             KEPT.write_text(json.dumps(summary, indent=1) + "\n")
@@ -560,8 +567,7 @@ def main(argv=None) -> int:
             "motions": motions,
             "candidates": rank(cands),
         }
-        (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-        (out / "report.md").write_text(report(summary))
+        _write(out, summary)
         return summary
 
     for t in types:
@@ -579,8 +585,7 @@ def main(argv=None) -> int:
             cands.append(c)
             summary = write()
     summary["mujoco_check"] = mujoco_check(summary["candidates"])
-    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    (out / "report.md").write_text(report(summary))
+    _write(out, summary)
     print(report(summary))
     if args.keep:
         KEPT.write_text(json.dumps(summary, indent=1) + "\n")
