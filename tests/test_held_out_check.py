@@ -108,9 +108,6 @@ def test_held_out_peaks_equal_direct_runs_and_the_sentence_follows(problem):
     assert s in md and md.count("| (") == 3
 
 
-# direct reruns of the settled stages (18 s in CI): slow set; the default run keeps the
-# settled check end to end (each design's own worst phases reach their steady-state peak)
-@pytest.mark.slow
 def test_the_settled_check_continues_each_run_and_reports_the_start_up_apart(problem):
     """With a settle, each run turns `settle` seconds from rest, then `t1` seconds more from
     the settled state: the two stages end where one run of `settle + t1` ends (to 1e-12),

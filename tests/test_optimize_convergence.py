@@ -134,9 +134,6 @@ def test_optimum_on_a_bound_converges_on_the_projected_gradient():
 
 
 # ---------------------------------------------------------------------------- L-BFGS
-# three optimiser runs (15 s in CI): slow set; the default run keeps L-BFGS to a closed-form
-# optimum (the per-wheel isotropy test below) and Adam's stopping rule (the tests above)
-@pytest.mark.slow
 def test_lbfgs_reaches_the_known_optimum_in_fewer_steps_than_adam():
     prob = iso_problem()
     tol = dict(gtol=1e-6, ftol=0.0)

@@ -626,12 +626,7 @@ def test_vmap_uses_the_members_last_profile_and_matches_per_member_runs(profile,
     np.testing.assert_allclose(jb, js, rtol=1e-10, atol=1e-16)
 
 
-@pytest.mark.parametrize(
-    "recurrence",
-    # the blocked pass (18 s in CI) reports through the same callback; its results equal the
-    # sequential scan's in tests/test_blocked_recurrence.py: slow set (CI time)
-    ["sequential", pytest.param("blocked", marks=pytest.mark.slow)],
-)
+@pytest.mark.parametrize("recurrence", ["sequential", "blocked"])
 def test_progress_callback_reports_macro_steps_without_changing_results(recurrence):
     p = aj.thesis_orthogonal_params(contact_damping=8500.0)
     d = aj.constant_speed_drive(W_PROTOTYPE)
