@@ -41,8 +41,10 @@ class Variant:
       show it.
     - `fillet`: whether the evaluator reads `WheelShape.fillet_radius` (rounded roller ends).
     - `mjcf_rollers`: the rollers `to_mjcf` writes for a wheel of this profile: `"barrel"`
-      (convex meshes of barrel rollers on the rim circle) or `"cylinder"` (45° cylinder
-      primitives).
+      (convex meshes of barrel rollers on the rim circle), `"cylinder"` (45° cylinder
+      primitives) or `"ideal"` (convex meshes of the ideal Mecanum rollers of
+      `_mecanum.MecanumRollers.ideal`, the surfaces of revolution that touch the wheel's
+      envelope).
     - `mjcf_exact`: whether the sphere's contact envelope on those rollers is this profile
       (so MuJoCo reproduces its excitation and the validation's targets apply).
     - `sine_half_periods`: form `"sine"` only, the half periods of the sine inside the gap,
@@ -51,8 +53,9 @@ class Variant:
       start exists at η = 1 only for an odd h (an even h joins the next gap smoothly).
     - `mujoco_case`: whether `atlasjax validate` runs this profile against MuJoCo:
       `"quick"` (every run), `"full"` (not in quick mode) or `None` (no MuJoCo case). The
-      standard-wheel cases read it; the one Mecanum case (`mecanum40_s1`) runs eq. 4.6
-      under the label "mecanum".
+      cases read it per wheel kind; the Mecanum case with cylinder rollers
+      (`mecanum40_s1`) runs eq. 4.6 under the label "mecanum", the one with ideal rollers
+      (`mecanum40_ideal_s1`) the geometric envelope.
     """
 
     kind: str
@@ -111,7 +114,9 @@ PROFILES: tuple[Profile, ...] = (
                 "3-D contact envelope of ideal 45° rollers touching the wheel's cylindrical "
                 "envelope, a cusp at each hand-over; docs/model.md F21",
                 fillet=True,
-                mjcf_rollers="cylinder",
+                mjcf_rollers="ideal",
+                mjcf_exact=True,
+                mujoco_case="quick",
             ),
         ),
     ),

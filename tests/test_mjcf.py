@@ -3,10 +3,13 @@ rollers spin freely and the sphere rests where the geometry says (eq. 3.6)."""
 
 import math
 
+import equinox as eqx
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import atlasjax as aj
+from atlasjax import _mecanum as mec
 from atlasjax._export.mjcf import to_mjcf_with_info
 
 mujoco = pytest.importorskip("mujoco")
@@ -23,9 +26,17 @@ def _four_wheel():
     return aj.make_params(lay)
 
 
+def _ideal_mecanum(elevation_deg=40.0):
+    """The thesis Mecanum platform with ideal rollers (`profile="geometric"`, F21)."""
+    p = aj.thesis_atlas_params(elevation_deg=elevation_deg, wheel="mecanum")
+    shape = aj.WheelShape.mecanum(16.0, 9e-3, 0.0758, profile="geometric", num_wheels=3)
+    return eqx.tree_at(lambda q: q.shape, p, shape)
+
+
 CASES = {
     "standard": lambda: aj.thesis_atlas_params(),
     "mecanum": lambda: aj.thesis_atlas_params(wheel="mecanum"),
+    "mecanum_ideal": _ideal_mecanum,
     "dual_race": lambda: aj.make_params(aj.presets.atlas_demonstrator()),
     "four_wheel": _four_wheel,
 }
@@ -142,6 +153,71 @@ def test_static_height(where):
         # within 1 % of Δr: mesh chordal error (≤ 0.5 % Δr) and the contact's penetration
         np.testing.assert_allclose(x, want, atol=0.01 * dr)
         assert x[2] < -0.9 * dr / math.sin(math.radians(40.0))
+
+
+def test_ideal_mecanum_rollers_are_the_envelopes_rollers():
+    """The exported ideal Mecanum roller (F21) in its body frame: every mesh vertex lies on
+    the surface of revolution of `_mecanum.roller_profile` (z along the roller axis from the
+    axis point r_b − ρ₀ from the hub, radius ρ(z)), the vertex rings span the meridian from
+    end to end, and the mesh meets its chordal tolerance."""
+    p = _ideal_mecanum()
+    model, info = _load(p)
+    rollers = mec.MecanumRollers.ideal(16.0, 0.0758, 9e-3)
+    g = model.geom(f"{info.roller_names[0][0]}_geom")
+    mesh = model.mesh(int(g.dataid[0]))
+    verts = model.mesh_vert[mesh.vertadr[0] : mesh.vertadr[0] + mesh.vertnum[0]]
+    # MuJoCo stores mesh vertices in the geom's inertial frame: back to the body frame
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, model.geom_quat[g.id])
+    x = verts @ rot.reshape(3, 3).T + model.geom_pos[g.id]
+    body = model.body(info.roller_names[0][0])
+    np.testing.assert_allclose(body.pos, info.roller_centres[0][0] - info.hub_positions[0])
+    np.testing.assert_allclose(np.linalg.norm(body.pos), 0.0758 - 9e-3, rtol=1e-14)
+    u = np.linspace(-1.0, 1.0, 4001) * float(rollers.end_parameter)
+    s, rho = (np.asarray(v) for v in mec.roller_profile(rollers, jnp.asarray(u)))
+    r_v = np.hypot(x[:, 0], x[:, 1])
+    # each vertex on the meridian, to 5e-9 m: MuJoCo stores mesh vertices in float32
+    # (1.2e-9 m at 2 cm) and the dense grid's interpolation errs by ≤ 2e-10 m
+    np.testing.assert_allclose(r_v, np.interp(x[:, 2], s, rho), rtol=0, atol=5e-9)
+    assert x[:, 2].min() == pytest.approx(-s[-1], abs=5e-9)
+    assert x[:, 2].max() == pytest.approx(s[-1], abs=5e-9)
+    assert r_v.max() == pytest.approx(9e-3, abs=5e-9)  # the middle ring is exact
+    depth = float(mec.envelope_depth(rollers, 0.5 * math.pi / 16, 1.22))
+    np.testing.assert_allclose(info.depth, depth, rtol=1e-12)
+    assert np.all(info.facet_error <= 0.005 * depth + 1e-18)
+
+
+@pytest.mark.parametrize("frac", [0.3, 0.6, 0.9, 1.0])
+def test_ideal_mecanum_static_height_follows_the_envelope(frac):
+    """Three ideal Mecanum wheels at the same wheel angle, the sphere settled under gravity in
+    MuJoCo (its own collision engine, the exported meshes): the sphere sinks by the F21
+    envelope's depth along every contact normal, ΔR = [R̂]⁻ᵀ (−e, −e, −e), from the roller
+    middle (frac = 0, where it rests at r_b) to the hand-over cusp (frac = 1, 68 µm)."""
+    p = _ideal_mecanum()
+    model, info = _load(p)
+    rollers = mec.MecanumRollers.ideal(16.0, 0.0758, 9e-3)
+    Rh = np.asarray(p.layout.contact_dirs)
+
+    def settle(theta):
+        data = mujoco.MjData(model)
+        for i in range(3):
+            data.qpos[model.jnt_qposadr[model.joint(f"wheel{i}_hinge").id]] = theta
+        for _ in range(1500):
+            mujoco.mj_step(model, data)
+        return data.qpos[:3].copy()
+
+    mid = 1.5 * math.pi / 16
+    x0 = settle(mid)  # the soft contact's static penetration (0.6 µm along each normal)
+    theta = mid + frac * math.pi / 16
+    x = settle(theta) - x0
+    e = float(mec.envelope_excitation(rollers, theta, 1.22))
+    want = np.linalg.solve(Rh, np.full(3, -e))
+    # along each normal within 1.5e-6 m = 2.2 % of the 68 µm depth: the mesh's chordal
+    # error (≤ 0.34 µm around and along the axis, so ≤ 0.68 µm together) plus the change of
+    # the soft contact's penetration with the contact's load and curvature (measured: at most
+    # 0.76 µm along the normal)
+    np.testing.assert_allclose(Rh @ x, Rh @ want, rtol=0, atol=1.5e-6)
+    assert abs(e) > 5e-6  # the sphere really sinks here: the check can fail
 
 
 def test_default_load_presses_the_sphere_onto_the_wheels():

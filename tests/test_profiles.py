@@ -138,7 +138,9 @@ def test_the_type_aliases_and_forms_are_the_registry():
     assert set(FORMS) == {v.form for p in PROFILES for v in p.variants}
     assert all(v.kind in _profiles.KINDS for p in PROFILES for v in p.variants)
     assert all(v.mujoco_case in ("quick", "full", None) for p in PROFILES for v in p.variants)
-    assert all(v.mjcf_rollers in ("barrel", "cylinder") for p in PROFILES for v in p.variants)
+    assert all(
+        v.mjcf_rollers in ("barrel", "cylinder", "ideal") for p in PROFILES for v in p.variants
+    )
     with pytest.raises(ValueError, match="form"):
         profile_derivatives("square", None, jnp.zeros(3))
 
@@ -156,11 +158,23 @@ def test_the_validation_cases_and_the_exporter_read_the_registry():
     assert set(case_profiles(False).values()) == {tuple(run)}
     assert set(case_profiles(True).values()) == {tuple(quick)}
     assert TARGET_PROFILES == tuple(n for n in run if variant(n, "standard").mjcf_exact)
+    # the Mecanum cases: one per kind of MJCF rollers among the Mecanum profiles that have a
+    # MuJoCo case, each running its profile (eq. 4.6 under the label "mecanum")
+    mec_cases = [c for c in build_cases(True) if c.params.shape.kind == "mecanum"]
+    mec_run = {
+        variant(n, "mecanum").mjcf_rollers
+        for n in profile_names("mecanum")
+        if variant(n, "mecanum").mujoco_case
+    }
+    assert {variant(c.params.shape.profile, "mecanum").mjcf_rollers for c in mec_cases} == mec_run
+    for c in mec_cases:
+        want = "mecanum" if c.params.shape.profile == "thesis" else c.params.shape.profile
+        assert c.profiles == (want,)
     for p, v in _shape_variants():
         shape = _members(p, v, fillet=False)[0][0][2]
         params = eqx.tree_at(lambda q: q.shape, aj.thesis_atlas_params(40.0, wheel=v.kind), shape)
         facets = mjcf_info(params).facets
-        # barrel rollers are meshes (facets around the axis), cylinders primitives
+        # barrel and ideal rollers are meshes (facets around the axis), cylinders primitives
         assert np.all(facets == 0) if v.mjcf_rollers == "cylinder" else np.all(facets > 0)
 
 

@@ -99,6 +99,34 @@ def test_four_wheels_need_the_rolling_inertia():
     assert abs(errs[NO_ROLLING_INERTIA][1]) > 2.0 * abs(p2p)
 
 
+def test_ideal_mecanum_rollers_meet_the_targets_and_eq_4_6_does_not():
+    """Mecanum wheels whose rollers are the ideal profile of docs/model.md F21, exported as
+    meshes and run in MuJoCo (1.5 s): atlasjax's geometric Mecanum envelope meets the
+    displacement and rate targets. Eq. 4.6 against the same rollers (both measured from the
+    roller middle) has nearly the same swing (2 Δr = 66 µm against the 68 µm depth) but a
+    sine for a cusp: it misses the worst-axis peak-to-peak by more than twice the target and
+    its traces differ by over ten times as much, so the comparison can fail."""
+    from atlasjax._validate._cases import build_cases, is_target
+
+    case = next(c for c in build_cases(quick=True) if c.name == "mecanum40_ideal_s1")
+    assert case.profiles == ("geometric",) and is_target("mecanum", "geometric")
+    assert not is_target("mecanum", "mecanum") and not is_target("mecanum", "thesis")
+    info = mjcf_info(case.params, timestep=DT)
+    mj = run_mujoco(case.params, case.wheel_speeds, T_END, timestep=DT)
+    res = run_atlasjax(case.params, case.wheel_speeds, info.reference_angles, T_END, DT)
+    np.testing.assert_allclose(res.displacement[0], 0.0, atol=1e-15)  # on roller middles
+    c = compare(mj.t, mj.position, res.t, res.displacement)
+    assert abs(c["peak_error_pct"]) <= TARGETS["peak_displacement_error_pct"]
+    assert abs(c["p2p_worst_error_pct"]) <= TARGETS["p2p_displacement_error_pct"]
+    r = rate_metrics(mj.omega, np.broadcast_to(res.omega_kinematic[0], mj.omega.shape))
+    assert r["mean_rate_error_pct"] <= TARGETS["mean_rate_error_pct"]
+    thesis = eqx_replace_shape(case.params, aj.WheelShape.mecanum(16.0, 9e-3, 0.0758, num_wheels=3))
+    res46 = run_atlasjax(thesis, case.wheel_speeds, info.reference_angles, T_END, DT)
+    c46 = compare(mj.t, mj.position + res46.displacement[0], res46.t, res46.displacement)
+    assert abs(c46["p2p_worst_error_pct"]) > 2 * TARGETS["p2p_displacement_error_pct"]
+    assert np.max(c46["rms_difference_m"]) > 10 * np.max(c["rms_difference_m"])
+
+
 def test_mecanum_case_title_is_read_from_its_wheels():
     """The Mecanum case's title states the wheels it runs, read from their shape: the
     thesis wheel (16 rollers, r_r = 9 mm), and another roller count and radius when the

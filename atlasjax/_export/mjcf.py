@@ -18,11 +18,11 @@ centring roller k at ψ_k = θ_s + θ_b/2 + k 2π/N.
 rim material moves in (α = `layout.roller_angles`, eq. 2.113: 90° standard, 45° Mecanum);
 this is the axis whose kinematic row R̂ × a ∝ Ω̂ + cot α v̂ is eq. 2.118's. Which rollers a
 single-race wheel gets is its profile's `mjcf_rollers` in the profile registry
-(`_profiles.PROFILES`): barrel rollers for every standard-wheel profile, cylinders for both
-Mecanum ones. Only where the registry's `mjcf_exact` holds (the standard geometric envelope)
-is the sphere's contact on them that profile: no rollers produce the printed eq. 3.11 or the
-half sine, eq. 4.6 is a planar picture of cylinder rollers (docs/validation.md), and the
-ideal 45° rollers of the geometric Mecanum envelope have no MJCF model yet.
+(`_profiles.PROFILES`): barrel rollers for every standard-wheel profile, cylinders for eq. 4.6
+Mecanum wheels and ideal rollers for the geometric Mecanum profile. Only where the registry's
+`mjcf_exact` holds (the standard and the Mecanum geometric envelopes) is the sphere's contact
+on them that profile: no rollers produce the printed eq. 3.11 or the half sine, and eq. 4.6
+is a planar picture of cylinder rollers (docs/validation.md).
 
 - Standard (barrel) rollers: the surface of revolution about the roller axis of the rim arc
   of radius r_b, so in the wheel plane the profile lies exactly on the rim circle; coverage
@@ -39,6 +39,13 @@ ideal 45° rollers of the geometric Mecanum envelope have no MJCF model yet.
   ellipse of eq. 4.1), axes at α, centred at r_b + Δr − r_r from the hub (Δr of eq. 4.4, so
   that the sphere over a roller centre is at r_w = r_b + Δr, eq. 4.6's maximum); roller k at
   ψ_k = 3π/(2N) + k 2π/N, where eq. 4.6 peaks.
+- Ideal Mecanum rollers (`mjcf_rollers == "ideal"`, `WheelShape.mecanum(profile=
+  "geometric")`): the surface of revolution of `_mecanum.roller_profile` (docs/model.md F21)
+  about the axis at α through (r_b − r_r) b(ψ_k), from end to end of its pitch, with the
+  shape's end fillets; roller k at ψ_k = 3π/(2N) + k 2π/N, so the sphere over a roller
+  middle rests at r_b. A convex mesh (its meridian ρ(s) is concave, checked at export):
+  `facets` around the axis and the meridian sampled until every chord is within
+  `facet_tolerance` × the hand-over depth (68 µm for the thesis wheel, so ≤ 0.34 µm).
 - Dual-race wheels: two races of N = `rollers_per_race` barrel rollers (radius r_r), the race
   planes ±d/2 along the axle (race 1 on the −Ω̂ side, eq. 2.63), offset by half a pitch
   (race 1 centred at π/(2N), race 2 at 3π/(2N): the race index floor(Nθ/π) mod 2 of
@@ -138,10 +145,12 @@ import math
 from typing import NamedTuple
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .._dynamics import static_normal_forces
+from .._mecanum import MecanumRollers, _end_geometry, _geom, envelope_depth, roller_profile
 from .._params import PlatformParams
 from .._profiles import variant
 
@@ -262,6 +271,51 @@ def _barrel_profile(r_b, r_axis, half_cover, fillet, n_arc, n_fillet=12):
     return np.asarray(z), np.asarray(rho)
 
 
+# compiled once per process: evaluated eagerly, the Newton solves of the ideal roller's ends
+# and envelope dispatch operation by operation (about 20 s per export)
+_ideal_meridian = jax.jit(roller_profile)
+_ideal_ends = jax.jit(lambda rollers: _end_geometry(rollers.kind, _geom(rollers)))
+_ideal_depth = jax.jit(
+    lambda rollers, R: envelope_depth(rollers, 0.5 * jnp.pi / rollers.num_rollers, R)
+)
+
+
+def _ideal_mecanum_profile(rollers: MecanumRollers, tol: float, n_min: int = 17):
+    """(z, ρ) samples of an ideal Mecanum roller's generating curve from end to end (z along
+    the roller axis from the axis point nearest the wheel centre): the meridian of
+    `roller_profile` over [−u_f, u_f] (u_f = u_e for sharp ends), then the end fillets (the
+    circle of radius ρ_f about (s_c, r_c), tangent to the meridian at u_f and to the end face,
+    `_mecanum._end_geometry`). The meridian is sampled uniformly in u, the count doubled until
+    every chord lies within `tol` of the curve (checked at the chord midpoints' parameters,
+    where a chord of a curve with bounded curvature deviates most); the fillet in steps with
+    ρ_f (1 − cos(δω/2)) ≤ tol. ρ(z) is concave (checked here), so the convex hull MuJoCo
+    collides with is the roller itself, exact at the vertex rings."""
+    s_e, edge, u_f, s_c, r_c, w_t = (float(v) for v in _ideal_ends(rollers))
+    rho_f = float(rollers.fillet_radius)
+    n = n_min
+    while True:
+        u = np.linspace(-u_f, u_f, n)
+        z, rr = (np.asarray(v) for v in _ideal_meridian(rollers, jnp.asarray(u)))
+        um = jnp.asarray(0.5 * (u[1:] + u[:-1]))
+        zm, rm = (np.asarray(v) for v in _ideal_meridian(rollers, um))
+        dz, dr = np.diff(z), np.diff(rr)
+        dev = np.abs((zm - z[:-1]) * dr - (rm - rr[:-1]) * dz) / np.hypot(dz, dr)
+        if float(np.max(dev)) <= tol or n > 4097:
+            break
+        n = 2 * n - 1
+    if rho_f > 0.0:
+        dw = 2.0 * math.acos(max(1.0 - tol / rho_f, 0.0))
+        m = max(int(math.ceil((0.5 * math.pi - w_t) / dw)) + 1, 4)
+        ang = np.linspace(w_t, 0.5 * math.pi, m)[1:]
+        fz, fr = s_c + rho_f * np.sin(ang), r_c + rho_f * np.cos(ang)
+        z = np.concatenate([-fz[::-1], z, fz])
+        rr = np.concatenate([fr[::-1], rr, fr])
+    slopes = np.diff(rr) / np.diff(z)
+    if np.any(np.diff(slopes) > 1e-12):  # pragma: no cover - holds for κ = 0, α in (0, π/2]
+        raise ValueError("the ideal Mecanum roller's meridian is not concave: no convex mesh")
+    return z, rr, s_e, edge
+
+
 def _mesh_vertices(z, rho, facets) -> np.ndarray:
     phi = 2.0 * math.pi * np.arange(facets) / facets
     ring = np.stack([np.cos(phi), np.sin(phi)], -1)
@@ -357,7 +411,9 @@ def _build(params: PlatformParams, opts: dict):
     r_b_sh = _np(sh.base_radius)
     r_r_sh = _np(sh.roller_radius)
     fillet_all = _np(getattr(sh, "fillet_radius", np.zeros(n)))
-    cylinders = variant(sh.profile, sh.kind).mjcf_rollers == "cylinder"  # else barrels
+    rollers_kind = variant(sh.profile, sh.kind).mjcf_rollers
+    cylinders = rollers_kind == "cylinder"
+    ideal = rollers_kind == "ideal"  # ideal Mecanum rollers; else barrels
     tol_frac = float(opts["facet_tolerance"])
     F = _load(params)
     g_mj = _np(params.gravity) + (F - float(params.sphere_mass) * _np(params.gravity)) / float(
@@ -426,16 +482,24 @@ def _build(params: PlatformParams, opts: dict):
             depth = _gap_depth(N, float(opts["dual_race_gap"]), r_b, R)
             fillet = 0.0
             ref_angle = first[0]
-        elif cylinders:
+        elif cylinders or ideal:
             N = int(round(float(N_sh[i])))
             rho = float(r_r_sh[i])
             pitch = 2.0 * math.pi / N
-            depth = _mecanum_depth(rho, R)
+            if ideal:
+                # the rollers of `WheelShape.mecanum(profile="geometric")` at the layout's α
+                fillet = float(fillet_all[i])
+                mec = MecanumRollers.ideal(
+                    float(N), r_b, rho, float(alpha[i]), fillet_radius=fillet
+                )
+                depth = float(_ideal_depth(mec, R))  # at the hand-over cusp
+            else:
+                depth = _mecanum_depth(rho, R)
+                fillet = 0.0
             races = [(0, 0.0)]
             first = [3.0 * math.pi / (2.0 * N)]
             hub = (R + r_b) * Rh[i]
             cover = pitch
-            fillet = 0.0
             ref_angle = first[0]
         else:
             N = int(round(float(N_sh[i])))
@@ -460,6 +524,24 @@ def _build(params: PlatformParams, opts: dict):
             geom_kw = f'type="cylinder" size="{_fmt([rho, half_len])}"'
             facets, ferr = 0, 0.0
             vol_len = 2.0 * half_len
+        elif ideal and not dual:
+            axis_r = r_b - rho
+            tol = tol_frac * depth
+            if soft and N0[i] > 0.0 and not opts["preload_margin"]:
+                tol = min(tol, tol_frac * float(N0[i]) / float(K_c[i]))
+            facets = opts["facets"] or _facets_for(rho, tol)
+            z, rr, s_end, _ = _ideal_mecanum_profile(mec, tol)
+            key = ("ideal", round(r_b, 12), round(rho, 12), round(float(alpha[i]), 12), fillet)
+            key += (facets, len(z))
+            if key not in mesh_cache:
+                name = f"roller_mesh{len(mesh_cache)}"
+                assets.append(
+                    f'    <mesh name="{name}" vertex="{_fmt(_mesh_vertices(z, rr, facets))}"/>'
+                )
+                mesh_cache[key] = name
+            geom_kw = f'type="mesh" mesh="{mesh_cache[key]}"'
+            ferr = max(rho * (1.0 - math.cos(math.pi / facets)), tol)
+            vol_len = 2.0 * s_end
         else:
             axis_r = r_b - rho
             half_cover = 0.5 * cover

@@ -63,6 +63,21 @@ QUICK_PROFILES = tuple(
 #: the profiles whose MJCF rollers realise their own contact envelope: the validation's
 #: targets apply to them (the registry's `mjcf_exact`)
 TARGET_PROFILES = tuple(n for n in STANDARD_PROFILES if variant(n, "standard").mjcf_exact)
+#: the profile label of the Mecanum case with cylinder rollers (eq. 4.6 on the atlasjax side)
+EQ46 = "mecanum"
+
+
+def is_target(kind: str, label: str) -> bool:
+    """Whether the validation's targets apply to a case's atlasjax profile `label` on wheels
+    of `kind`: the profile's MJCF rollers realise its own envelope (the registry's
+    `mjcf_exact`). Labels that are not registry profiles (eq. 4.6's "mecanum", the
+    geometric profile without the rolling added mass) carry no target."""
+    try:
+        return variant(label, kind).mjcf_exact
+    except ValueError:
+        return False
+
+
 #: the geometric profile with `rolling_inertia=False` (shows what the rolling added mass does)
 NO_ROLLING_INERTIA = "geometric_no_rolling_inertia"
 RIGID = dict(vibration_model="coupled", rigid_contact=True, rigid_mount=True)
@@ -152,10 +167,29 @@ def build_cases(quick: bool) -> list[Case]:
     cases.append(
         Case(
             "mecanum40_s1",
-            f"Atlas 40°, {mecanum_label(mec)}, ω = {_fmt_speeds(SPEED_SETS['s1'])} rad/s",
+            f"Atlas 40°, {mecanum_label(mec)}, cylinder rollers, "
+            f"ω = {_fmt_speeds(SPEED_SETS['s1'])} rad/s",
             mec,
             np.asarray(SPEED_SETS["s1"]),
-            ("mecanum",),
+            (EQ46,),
+        )
+    )
+    sh = mec.shape
+    ideal = eqx.tree_at(
+        lambda p: p.shape,
+        mec,
+        WheelShape.mecanum(
+            sh.num_rollers, sh.roller_radius, sh.base_radius, profile="geometric"
+        ),
+    )
+    cases.append(
+        Case(
+            "mecanum40_ideal_s1",
+            f"Atlas 40°, {mecanum_label(ideal)}, ideal rollers (docs/model.md F21), "
+            f"ω = {_fmt_speeds(SPEED_SETS['s1'])} rad/s",
+            ideal,
+            np.asarray(SPEED_SETS["s1"]),
+            ("geometric",),
         )
     )
     lay4 = four_wheel_layout()

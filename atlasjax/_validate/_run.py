@@ -13,7 +13,7 @@ from .._dynamics import static_normal_forces
 from .._export.mjcf import _load, mjcf_info
 from .._params import thesis_atlas_params
 from ._atlasjax import run_atlasjax
-from ._cases import RIGID, SPEED_SETS, TARGET_PROFILES, build_cases, with_profile
+from ._cases import EQ46, RIGID, SPEED_SETS, build_cases, is_target, with_profile
 from ._compare import TARGETS, compare, displacement_metrics, rate_metrics, verdict
 from ._mujoco import run_mujoco
 
@@ -73,7 +73,7 @@ def run_cases(quick: bool, progress=None) -> dict:
             entry["contact_damping_n_s_per_m"] = C
         traces[case.name] = {"mujoco": mj, "profiles": {}}
         for prof in case.profiles:
-            p = with_profile(params, prof) if prof != "mecanum" else params
+            p = with_profile(params, prof) if prof != EQ46 else params
             aj = run_atlasjax(p, case.wheel_speeds, info.reference_angles, t_end, MJ_DT)
             # MuJoCo's displacement is relative to its settled state on roller middles:
             # add the model's own displacement at those wheel angles (0 on a roller for the
@@ -90,7 +90,8 @@ def run_cases(quick: bool, progress=None) -> dict:
                 "atlasjax_wall_s": aj.wall_s,
             }
             traces[case.name]["profiles"][prof] = (aj, mj_x)
-            if prof in TARGET_PROFILES:
+            kind = case.params.shape.kind
+            if is_target(kind, prof):
                 for what, val, key in (
                     ("peak |ΔR|", cmp["peak_error_pct"], "peak_displacement_error_pct"),
                     (
@@ -108,9 +109,10 @@ def run_cases(quick: bool, progress=None) -> dict:
                 progress(f"{case.name}/{prof}")
         entry["mujoco_rate"] = rate_metrics(mj.omega, np.broadcast_to(J_w[0], mj.omega.shape))
         val = entry["mujoco_rate"]["mean_rate_error_pct"]
-        # a case gets the rate verdict where its profile is a target, or where it is Mecanum
-        is_mecanum = case.params.shape.kind == "mecanum"
-        if set(case.profiles) & set(TARGET_PROFILES) or is_mecanum:
+        # a case gets the rate verdict where one of its profiles is a target, or where it is
+        # Mecanum (the kinematics of eq. 2.118's rows hold on cylinder rollers too)
+        kind = case.params.shape.kind
+        if any(is_target(kind, prof) for prof in case.profiles) or kind == "mecanum":
             what = f"{case.name}, MuJoCo mean sphere rate vs J ω"
             verdicts.append(_verdict_entry(case.name, "mean_rate_error_pct", val, what))
         entry["case_wall_s"] = time.perf_counter() - t0

@@ -87,14 +87,17 @@ def render_short(kept: dict) -> str:
     m, s = kept["meta"], kept["summary"]
     n = len(s["verdicts"])
     met = sum(v["passed"] for v in s["verdicts"])
-    three, four, rates, printed = [], [], [], []
+    three, four, mecanum, rates, printed = [], [], [], [], []
     for c in s["cases"].values():
         rates.append(abs(c["mujoco_rate"]["mean_rate_error_pct"]))
         for prof, e in c["profiles"].items():
             k = e["comparison"]
             worst = max([abs(k["peak_error_pct"])] + [abs(x) for x in k["p2p_axis_error_pct"]])
             if prof == "geometric":
-                (four if "four" in c["title"] else three).append(worst)
+                if "Mecanum" in c["title"]:
+                    mecanum.append(worst)
+                else:
+                    (four if "four" in c["title"] else three).append(worst)
             elif prof == "geometric_no_rolling_inertia":
                 no_rolling = max(abs(x) for x in k["p2p_axis_error_pct"])
             elif prof == "thesis":
@@ -110,6 +113,11 @@ def render_short(kept: dict) -> str:
             f", on four wheels with compliant mounts within {max(four):.1f} % once the "
             f"sphere's rolling added mass is in the model (without it "
             f"{no_rolling:.1f} % on the worst axis, docs/model.md F20)"
+        )
+    if mecanum:
+        text += (
+            f", on Mecanum wheels with ideal rollers (docs/model.md F21) the geometric "
+            f"Mecanum envelope within {max(mecanum):.1f} %"
         )
     text += f", and MuJoCo's mean sphere rate is within {max(rates):.2f} % of J ω."
     if printed:
