@@ -57,7 +57,6 @@ import jax.numpy as jnp
 import numpy as np
 
 import atlasjax as aj
-from atlasjax._wheel_shape import peak_excitation
 
 ROOT = Path(__file__).resolve().parents[1]
 KEPT = ROOT / "optimize" / "wheel_type_study.json"
@@ -173,7 +172,7 @@ def row_metrics(key, label, params, duty):
     t0 = time.perf_counter()
     peaks = np.asarray(worst_phase_peaks(params, motion_omegas()))
     xi = _xi(params, duty)
-    ex = peak_excitation(params.shape, params.layout.sphere_radius)
+    ex = aj.peak_excitation(params.shape, params.layout.sphere_radius)
     lay, sh = params.layout, params.shape
     names = list(MOTIONS)
     k = int(np.argmax(peaks))

@@ -145,3 +145,63 @@ def eqx_replace_shape(params, shape):
     import equinox as eqx
 
     return eqx.tree_at(lambda q: q.shape, params, shape)
+
+
+def test_worst_axis_judges_the_axes_that_move():
+    """The worst-axis peak-to-peak error is taken over the axes whose MuJoCo peak-to-peak is
+    at least a tenth of the largest: a planar motion's third axis (micrometres of noise
+    against hundreds) is reported per axis but not judged; with every axis moving, the
+    worst is the largest error in magnitude."""
+    from atlasjax._validate._compare import SIGNIFICANT_AXIS_SHARE
+
+    t = np.linspace(0.0, 1.0, 2001)
+    wave = np.sin(2 * np.pi * 7 * t)
+    mj = np.stack([600e-6 * wave, 8e-6 * wave, 400e-6 * wave], -1)
+    aj = np.stack([612e-6 * wave, 0.0 * wave, 398e-6 * wave], -1)
+    c = compare(t, mj, t, aj)
+    assert c["p2p_axes_judged"].tolist() == [True, False, True]
+    assert c["p2p_axis_error_pct"][1] == pytest.approx(-100.0)
+    assert c["p2p_worst_error_pct"] == pytest.approx(2.0, rel=1e-9)
+    # the third axis at the threshold is judged, and then it is the worst
+    mj[:, 1] = SIGNIFICANT_AXIS_SHARE * 600e-6 * wave
+    c = compare(t, mj, t, aj)
+    assert c["p2p_axes_judged"].all() and c["p2p_worst_error_pct"] == pytest.approx(-100.0)
+
+
+def test_compliant_step_keeps_the_dashpot_accurate():
+    """`mujoco_timestep(..., damping_accuracy=ε)`: the longest round fraction of 0.2 ms with
+    C dt/m ≤ ε on every contact (MuJoCo integrates the dashpot explicitly); without ε only
+    the stability limits apply; an undamped contact is limited by its stiffness only."""
+    from atlasjax._validate._design import MJ_DT, mujoco_timestep
+
+    p = aj.thesis_atlas_params(rigid_contact=False, rigid_mount=True, contact_damping=8500.0)
+    dt = mujoco_timestep(p, damping_accuracy=0.02)
+    k = round(MJ_DT / dt)
+    assert abs(k * dt - MJ_DT) < 1e-18
+    assert 8500.0 * dt / 5.0 <= 0.02 < 8500.0 * (MJ_DT / (k - 1)) / 5.0
+    assert mujoco_timestep(p) > 2 * dt  # stability alone allows far longer steps
+    p0 = aj.thesis_atlas_params(rigid_contact=False, rigid_mount=True, contact_damping=0.0)
+    assert mujoco_timestep(p0, damping_accuracy=0.02) == mujoco_timestep(p0)
+    with pytest.raises(ValueError, match="damping_accuracy"):
+        mujoco_timestep(p, damping_accuracy=0.0)
+
+
+def test_untuned_compliant_contact_meets_the_targets():
+    """The thesis Atlas with its own contact stiffness and damping (K = 188 208 N/m,
+    C = 8500 N s/m, the quick set's compliant case: roll at 1 rad/s, where the sphere also
+    moves sideways and its rolling added mass acts), exported with the same springs and
+    dashpots, on a short window (0.3 s after the settle time; the validation's window is
+    1 s): atlasjax's peak |ΔR| and worst-axis peak-to-peak are within the targets of
+    MuJoCo's, with every contact pressed."""
+    from atlasjax._validate._compliant import LABEL, build_compliant_cases, run_compliant_case
+    from atlasjax._validate._run import DAMPING_ACCURACY
+
+    (case,) = build_compliant_cases(quick=True)
+    assert case.damping == 8500.0 and not case.params.rigid_contact
+    entry, _ = run_compliant_case(case, DAMPING_ACCURACY, window_s=0.3)
+    c = entry["profiles"][LABEL]["comparison"]
+    assert entry["contacts_pressed"]
+    assert abs(c["peak_error_pct"]) <= TARGETS["peak_displacement_error_pct"]
+    assert abs(c["p2p_worst_error_pct"]) <= TARGETS["p2p_displacement_error_pct"]
+    # the motion is sideways and vertical: x and z are judged, y (noise) is not
+    assert c["p2p_axes_judged"].tolist() == [True, False, True]

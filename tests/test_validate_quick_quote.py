@@ -20,6 +20,12 @@ def kept(vq):
     return json.loads(vq.KEPT.read_text())
 
 
+@pytest.fixture(scope="module", params=["quick", "full"])
+def either(vq, request):
+    """The kept quick run and the kept full run."""
+    return json.loads((vq.KEPT if request.param == "quick" else vq.KEPT_FULL).read_text())
+
+
 def test_the_quote_equals_the_rendering_of_the_kept_run(vq, kept):
     text = vq.DOC.read_text()
     assert text.count(vq.BEGIN) == 1 and text.count(vq.END) == 1
@@ -27,14 +33,27 @@ def test_the_quote_equals_the_rendering_of_the_kept_run(vq, kept):
     assert kept["summary"]["quick"] is True
 
 
-def test_the_kept_verdicts_follow_from_the_kept_numbers(kept):
-    """Each verdict's value is the case's own figure, and `passed` is |value| ≤ target."""
-    s = kept["summary"]
+def test_the_full_quote_equals_the_rendering_of_the_kept_full_run(vq):
+    full = json.loads(vq.KEPT_FULL.read_text())
+    text = vq.DOC.read_text()
+    assert text.count(vq.BEGIN_FULL) == 1 and text.count(vq.END_FULL) == 1
+    assert vq.quoted(text, full) == text, "run docs/scripts/validate_quick.py on a new full run"
+    assert full["summary"]["quick"] is False and full["meta"]["command"] == vq.COMMAND_FULL
+
+
+def test_the_kept_verdicts_follow_from_the_kept_numbers(either):
+    """Each verdict's value is the case's own figure, and `passed` is |value| ≤ target (and,
+    for the compliant cases, every contact pressed)."""
+    s = either["summary"]
     for v in s["verdicts"]:
-        assert v["passed"] == (abs(v["value"]) <= v["target"])
+        pressed = v.get("contacts_pressed", True)
+        assert v["passed"] == (abs(v["value"]) <= v["target"] and pressed)
         c = s["cases"][v["case"]]
+        k = c["profiles"][v["profile"]]["comparison"] if v.get("profile") else None
         if v["metric"] == "peak_displacement_error_pct":
-            assert v["value"] == c["profiles"]["geometric"]["comparison"]["peak_error_pct"]
+            assert v["value"] == k["peak_error_pct"]
+        elif v["metric"] == "p2p_displacement_error_pct":
+            assert v["value"] == k["p2p_worst_error_pct"]
         elif v["metric"] == "mean_rate_error_pct":
             assert v["value"] == pytest.approx(c["mujoco_rate"]["mean_rate_error_pct"])
     assert s["all_targets_met"] == all(v["passed"] for v in s["verdicts"])

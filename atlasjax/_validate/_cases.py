@@ -99,6 +99,9 @@ class Case:
     profiles: tuple[str, ...]
     elastic: bool = False
     extra: dict = field(default_factory=dict)
+    #: for a case run at the thesis' values that misses its targets: what is missing, and
+    #: where it is measured (the report prints it beside the verdicts; nothing is tuned away)
+    known_miss: str = ""
 
 
 def available_profiles() -> tuple[str, ...]:
@@ -132,17 +135,22 @@ def with_profile(params: PlatformParams, profile: str) -> PlatformParams:
     return eqx.tree_at(lambda p: p.shape, params, new)
 
 
-def four_wheel_layout() -> Layout:
-    """Four standard wheels at 90° azimuth steps, 40° below the equator, actuation tilt 0°
-    (a non-singular, over-actuated layout whose internal friction mode exerts no net force on
-    the sphere centre, see the module docstring)."""
+def four_wheel_layout(tilts_deg=(0.0, 0.0, 0.0, 0.0)) -> Layout:
+    """Four standard wheels at 90° azimuth steps, 40° below the equator, actuation tilts
+    `tilts_deg` (default 0°: a non-singular, over-actuated layout whose internal friction
+    mode exerts no net force on the sphere centre, see the module docstring)."""
     return Layout.from_angles(
         np.radians([0.0, 90.0, 180.0, 270.0]),
         np.full(4, -math.radians(40.0)),
-        np.zeros(4),
+        np.radians(np.asarray(tilts_deg, dtype=float)),
         sphere_radius=1.22,
         wheel_radii=0.0758,
     )
+
+
+#: the four-wheel case at the thesis' values (full set only): tilts 0°/20° alternating,
+#: 800 N preload, the thesis' mount damping 50 N s/m
+THESIS_FOUR_WHEEL = dict(tilts_deg=(0.0, 20.0, 0.0, 20.0), preload_n=800.0, mount_damping=50.0)
 
 
 def build_cases(quick: bool) -> list[Case]:
@@ -178,9 +186,7 @@ def build_cases(quick: bool) -> list[Case]:
     ideal = eqx.tree_at(
         lambda p: p.shape,
         mec,
-        WheelShape.mecanum(
-            sh.num_rollers, sh.roller_radius, sh.base_radius, profile="geometric"
-        ),
+        WheelShape.mecanum(sh.num_rollers, sh.roller_radius, sh.base_radius, profile="geometric"),
     )
     cases.append(
         Case(
@@ -192,39 +198,60 @@ def build_cases(quick: bool) -> list[Case]:
             ("geometric",),
         )
     )
-    lay4 = four_wheel_layout()
-    u = np.sum(np.asarray(lay4.contact_dirs), 0)
-    u /= np.linalg.norm(u)
-    base4 = make_params(
-        lay4,
-        sphere_mass=5.0,
-        vibration_model="coupled",
-        rigid_contact=True,
-        rigid_mount=False,
-        rolling_inertia=True,
-        mount_damping=FOUR_WHEEL_MOUNT_DAMPING,
-        preload=tuple(FOUR_WHEEL_PRELOAD_N * u),
-    )
     Om = np.array([0.03, -0.05, 0.09])
-    w4 = np.asarray(inverse_kinematics(lay4, Om))
-    cases.append(
-        Case(
-            "four_wheel_40",
-            "four standard wheels at 40° (tilt 0°) on compliant mounts (k = 2·10⁵ N/m, "
-            f"c = {FOUR_WHEEL_MOUNT_DAMPING:g} N s/m), {FOUR_WHEEL_PRELOAD_N:g} N preload, "
-            "rolling inertia, ω = J⁻¹ Ω for Ω = "
-            f"{_fmt_speeds(Om)} rad/s",
-            base4,
-            w4,
-            (("geometric", NO_ROLLING_INERTIA) if "geometric" in profiles else profiles[:1]),
-            extra={"compliant_mounts": True},
+    four = [("four_wheel_40", (0.0,) * 4, FOUR_WHEEL_PRELOAD_N, FOUR_WHEEL_MOUNT_DAMPING)]
+    if not quick:
+        t = THESIS_FOUR_WHEEL
+        four.append(("four_wheel_thesis", t["tilts_deg"], t["preload_n"], t["mount_damping"]))
+    for name, tilts, preload, damping in four:
+        lay4 = four_wheel_layout(tilts)
+        u = np.sum(np.asarray(lay4.contact_dirs), 0)
+        u /= np.linalg.norm(u)
+        base4 = make_params(
+            lay4,
+            sphere_mass=5.0,
+            vibration_model="coupled",
+            rigid_contact=True,
+            rigid_mount=False,
+            rolling_inertia=True,
+            mount_damping=damping,
+            preload=tuple(preload * u),
         )
-    )
+        w4 = np.asarray(inverse_kinematics(lay4, Om))
+        tilt_text = "/".join(f"{v:g}" for v in dict.fromkeys(tilts))
+        thesis = name == "four_wheel_thesis"
+        cases.append(
+            Case(
+                name,
+                f"four standard wheels at 40° (tilt {tilt_text}°) on compliant mounts "
+                f"(k = 2·10⁵ N/m, c = {damping:g} N s/m), {preload:g} N preload, rolling "
+                f"inertia, ω = J⁻¹ Ω for Ω = {_fmt_speeds(Om)} rad/s"
+                + (", the thesis' values" if thesis else ""),
+                base4,
+                w4,
+                (
+                    (("geometric",) if thesis else ("geometric", NO_ROLLING_INERTIA))
+                    if "geometric" in profiles
+                    else profiles[:1]
+                ),
+                extra={"compliant_mounts": True},
+                known_miss=(
+                    "three effects the linear model does not have, measured in "
+                    'docs/validation.md ("Four wheels: what it took"): the internal friction '
+                    "mode of unequal tilts pushes the centre (|g| = 0.27 for 0°/20°), the "
+                    "contact normal tilts on a roller corner (its lateral push grows with the "
+                    "preload), and at 50 N s/m every cusp impact rings the lightly damped "
+                    "mount modes (damping ratios 0.017-0.031)"
+                    if thesis
+                    else ""
+                ),
+            )
+        )
     return cases
 
 
 def mecanum_label(params: PlatformParams) -> str:
-    """"Mecanum wheels (α = 45°, N rollers, r_r = … mm)", read from `params.shape` (the
+    """ "Mecanum wheels (α = 45°, N rollers, r_r = … mm)", read from `params.shape` (the
     roller angle is the model's fixed 45°, eq. 4.1); per-wheel values are listed when the
     wheels differ."""
     sh = params.shape

@@ -41,17 +41,32 @@ def displacement_metrics(x: np.ndarray) -> dict:
     }
 
 
+#: the worst-axis peak-to-peak judges the axes whose MuJoCo peak-to-peak is at least this
+#: share of the largest axis': a motion that is essentially planar (roll of the three-wheel
+#: Atlas: x and z) leaves MuJoCo a few micrometres of facet and contact noise on its third
+#: axis, whose relative error says nothing about the model (every axis of the rigid cases
+#: is above it)
+SIGNIFICANT_AXIS_SHARE = 0.1
+
+
 def compare(mj_t, mj_x, aj_t, aj_x) -> dict:
     """atlasjax against MuJoCo: relative errors [%] of the displacement figures and the RMS
-    difference of the traces [m] (atlasjax interpolated onto MuJoCo's times)."""
+    difference of the traces [m] (atlasjax interpolated onto MuJoCo's times). The worst-axis
+    peak-to-peak error is the largest in magnitude over the axes in `p2p_axes_judged`
+    (MuJoCo's peak-to-peak ≥ `SIGNIFICANT_AXIS_SHARE` of its largest); every axis' error is
+    in `p2p_axis_error_pct`."""
     m, a = displacement_metrics(mj_x), displacement_metrics(aj_x)
     xi = np.stack([np.interp(mj_t, aj_t, aj_x[:, k]) for k in range(3)], -1)
-    p2p_err = 100.0 * (a["p2p_axis_m"] - m["p2p_axis_m"]) / m["p2p_axis_m"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p2p_err = 100.0 * (a["p2p_axis_m"] - m["p2p_axis_m"]) / m["p2p_axis_m"]
+    judged = m["p2p_axis_m"] >= SIGNIFICANT_AXIS_SHARE * np.max(m["p2p_axis_m"])
+    worst = np.where(judged, np.abs(p2p_err), -1.0)
     return {
         "peak_error_pct": 100.0 * (a["peak_m"] - m["peak_m"]) / m["peak_m"],
         "peak_axis_error_pct": 100.0 * (a["peak_axis_m"] - m["peak_axis_m"]) / m["peak_axis_m"],
         "p2p_axis_error_pct": p2p_err,
-        "p2p_worst_error_pct": float(p2p_err[np.argmax(np.abs(p2p_err))]),
+        "p2p_axes_judged": judged,
+        "p2p_worst_error_pct": float(p2p_err[np.argmax(worst)]),
         "rms_difference_m": np.sqrt(np.mean((xi - mj_x) ** 2, 0)),
         "peak_to_peak_ratio": a["p2p_axis_m"] / m["p2p_axis_m"],
     }

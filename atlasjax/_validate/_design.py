@@ -55,7 +55,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._dynamics import static_normal_forces
-from .._export.mjcf import compliant_timestep_limit, mjcf_info
+from .._export.mjcf import _lightest, compliant_timestep_limit, mjcf_info
 from .._kinematics import inverse_kinematics
 from .._params import PlatformParams
 from .._vibration import settle_time
@@ -92,10 +92,23 @@ def design_motions(speed: float = DESIGN_SPEED) -> dict[str, np.ndarray]:
     return {k: speed * np.asarray(v, dtype=float) for k, v in DESIGN_AXES.items()}
 
 
-def mujoco_timestep(*platforms: PlatformParams) -> float:
+def mujoco_timestep(*platforms: PlatformParams, damping_accuracy: float | None = None) -> float:
     """The MuJoCo step of the check [s]: the longest round fraction MJ_DT/k that the compliant
-    contacts (and mounts) of every platform allow (`compliant_timestep_limit`)."""
+    contacts (and mounts) of every platform allow (`compliant_timestep_limit`) and, with
+    `damping_accuracy` ε, that also keeps Cᵢ dt/m ≤ ε on every contact (m the lightest body
+    it moves along its normal). MuJoCo integrates a contact's dashpot explicitly: the fast,
+    overdamped contact pole C/m then decays by 1 − (C/m) dt per step instead of
+    e^{−(C/m) dt}, a rate error of about ε/2, which stability alone (ε = 1) leaves at up to
+    50 % (docs/validation.md, "Compliant dynamics": the measured convergence)."""
     limit = min(compliant_timestep_limit(p, compliant_mounts=not p.rigid_mount) for p in platforms)
+    if damping_accuracy is not None:
+        if not (math.isfinite(damping_accuracy) and 0.0 < damping_accuracy <= 1.0):
+            raise ValueError(f"`damping_accuracy` must lie in (0, 1], got {damping_accuracy!r}.")
+        for p in platforms:
+            m = _lightest(p, not p.rigid_mount)
+            C = np.asarray(p.contact_damping, dtype=float)
+            if np.any(C > 0):
+                limit = min(limit, float(np.min(damping_accuracy * m[C > 0] / C[C > 0])))
     return MJ_DT if limit >= MJ_DT else MJ_DT / math.ceil(MJ_DT / limit * (1.0 - 1e-12))
 
 
@@ -151,8 +164,8 @@ def _window(t: np.ndarray, settle: float) -> np.ndarray:
     return t >= settle - 1e-9
 
 
-def _atlasjax_run(params, w, angles, t_end, settle):
-    aj = run_atlasjax(params, w, angles, t_end, AJ_DT)
+def _atlasjax_run(params, w, angles, t_end, settle, dt=AJ_DT):
+    aj = run_atlasjax(params, w, angles, t_end, dt)
     win = _window(aj.t, settle)
     return aj, {
         "displacement": displacement_metrics(aj.displacement[win]),
@@ -161,13 +174,20 @@ def _atlasjax_run(params, w, angles, t_end, settle):
     }
 
 
-def _one(params, Om, t_end, settle, opts, aj0=None) -> dict:
-    """Both engines on one platform and motion (`params` carries the check's preload); `aj0`
-    the atlasjax run of the sizing (the platform's own load), for `preload_effect_m`."""
+def both_engines(params, Om, t_end, settle, opts, aj_dt: float = AJ_DT):
+    """MuJoCo (`opts`: `mujoco_options`) and atlasjax with the rolling added mass on one
+    platform (carrying the check's preload) and constant sphere rate Ω, sampled at the same
+    instants every `aj_dt` [s] (a multiple of MuJoCo's step). Returns `(w, info, mj, mj_x,
+    aj, aj_metrics)`: the wheel speeds, the export's `MjcfInfo`, the `MujocoRun`, MuJoCo's
+    displacement on atlasjax's reference, the atlasjax run and its metrics over the window
+    [settle, t_end]."""
     w = np.asarray(inverse_kinematics(params.layout, Om), dtype=float)
     info = mjcf_info(params, **opts)
-    t0 = time.perf_counter()
-    stride = int(round(AJ_DT / opts["timestep"]))
+    stride = int(round(aj_dt / opts["timestep"]))
+    if stride < 1 or abs(stride * opts["timestep"] - aj_dt) > 1e-9 * aj_dt:
+        raise ValueError(
+            f"the sample step {aj_dt:g} s must be a multiple of MuJoCo's {opts['timestep']:g} s."
+        )
     K = float(np.sum(np.asarray(params.contact_stiffness)))
     c_settle = 2.0 * math.sqrt(K * float(params.sphere_mass))  # critical on the contacts
     mj = run_mujoco(
@@ -181,10 +201,18 @@ def _one(params, Om, t_end, settle, opts, aj0=None) -> dict:
         **opts,
     )
     predicted = dataclasses.replace(params, rolling_inertia=True)
-    aj, aj_m = _atlasjax_run(predicted, w, info.reference_angles, t_end, settle)
+    aj, aj_m = _atlasjax_run(predicted, w, info.reference_angles, t_end, settle, aj_dt)
     # MuJoCo's displacement is relative to its settled state on roller middles: add the
     # model's own displacement at those wheel angles (as `atlasjax validate` does)
     mj_x = mj.position + aj.displacement[0]
+    return w, info, mj, mj_x, aj, aj_m
+
+
+def _one(params, Om, t_end, settle, opts, aj0=None) -> dict:
+    """Both engines on one platform and motion (`params` carries the check's preload); `aj0`
+    the atlasjax run of the sizing (the platform's own load), for `preload_effect_m`."""
+    t0 = time.perf_counter()
+    w, info, mj, mj_x, aj, aj_m = both_engines(params, Om, t_end, settle, opts)
     win = _window(mj.t, settle)
     Jw = np.broadcast_to(aj.omega_kinematic[0], mj.omega[win].shape)
     out = {

@@ -13,6 +13,7 @@ import numpy as np
 from .._export.mjcf import to_mjcf_with_info
 from .._kinematics import jacobian
 from .._params import PlatformParams
+from .._profiles import variant
 
 
 def import_mujoco():
@@ -148,8 +149,8 @@ def run_mujoco(
     constant wheel speeds ω [rad/s] from those wheel angles for `t_end` seconds.
 
     `settle_damping` [N s/m] damps the sphere centre's translation during the settle only.
-    `envelope_contacts` (single-race standard wheels) lets only the roller under each
-    contact line touch the sphere (`_Envelope`).
+    `envelope_contacts` (single-race wheels with barrel or ideal Mecanum rollers) lets only
+    the roller under each contact line touch the sphere (`_Envelope`).
 
     The driven run starts in the rigid-kinematics state: hubs at ω, the sphere at Ω = J ω
     (eq. 2.15), every roller at the spin that rolls it without slip on the sphere at its
@@ -169,8 +170,13 @@ def run_mujoco(
         data.qpos[qa] = info.reference_angles[i]
     env = None
     if envelope_contacts:
-        if params.shape.kind == "mecanum" or any(t != "single" for t in lay.race_types):
-            raise ValueError("`envelope_contacts` needs single-race standard wheels.")
+        rollers = variant(params.shape.profile, params.shape.kind).mjcf_rollers
+        if rollers == "cylinder" or any(t != "single" for t in lay.race_types):
+            raise ValueError(
+                "`envelope_contacts` needs single-race wheels with barrel rollers (standard) "
+                "or ideal rollers (Mecanum, profile 'geometric'): their support changes hands "
+                "midway between roller middles."
+            )
         env = _Envelope(mujoco, model, info, hubs)
         env.update(data)
     dt = model.opt.timestep

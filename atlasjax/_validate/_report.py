@@ -138,17 +138,45 @@ def write_report(out: Path, summary: dict, plots: list[str], conv_plot: str | No
     npass = sum(v["passed"] for v in summary["verdicts"])
     L += ["", f"{npass} of {len(summary['verdicts'])} targets met.", ""]
     L += ["## Cases", ""]
+    failed = {v["case"] for v in summary["verdicts"] if not v["passed"]}
     for name, c in summary["cases"].items():
         mr = c["mujoco_rate"]
-        L += [
-            f"### {name}: {c['title']}",
-            "",
-            f"Static penetration {_f(1e6 * np.asarray(c['static_penetration_m']))} µm "
-            f"(gap depth Δr {1e6 * float(np.max(c['gap_depth_m'])):.4g} µm, mesh chordal "
-            f"bound {1e6 * float(np.max(c['facet_error_bound_m'])):.3g} µm); MuJoCo "
-            f"{c['mujoco_steps']} steps in {c['mujoco_wall_s']:.1f} s.",
-            "",
-        ]
+        if "preload_n" in c:  # a compliant case (`_compliant`)
+            L += [
+                f"### {name}: {c['title']}",
+                "",
+                f"Preload {c['preload_n']:.4g} N (atlasjax needs {c['preload_required_n']:.4g} N "
+                f"on the platform's own load to keep every contact pressed); metrics over "
+                f"[{c['settle_s']:.3g}, {c['t_end_s']:.3g}] s; MuJoCo step "
+                f"{1e6 * c['mujoco_timestep_s']:.4g} µs (C dt/m ≤ {c['damping_accuracy']:g}), "
+                f"{c['mujoco_steps']} steps in {c['mujoco_wall_s']:.1f} s; MuJoCo in contact "
+                + ", ".join(f"{100 * v:.2f}" for v in c["mujoco_contact_fraction"])
+                + " % of the samples; smallest normal forces MuJoCo "
+                + _f(np.asarray(c["min_normal_force_n"]["mujoco"]), "{:.4g}")
+                + " N, atlasjax "
+                + _f(np.asarray(c["min_normal_force_n"]["atlasjax"]), "{:.4g}")
+                + " N"
+                + ("" if c["contacts_pressed"] else " (a contact lifted off: not comparable)")
+                + ".",
+                "",
+            ]
+            if c.get("known_miss") and name in failed:
+                L += [
+                    f"Run at the thesis' values, untuned; where it misses: {c['known_miss']}.",
+                    "",
+                ]
+        else:
+            L += [
+                f"### {name}: {c['title']}",
+                "",
+                f"Static penetration {_f(1e6 * np.asarray(c['static_penetration_m']))} µm "
+                f"(gap depth Δr {1e6 * float(np.max(c['gap_depth_m'])):.4g} µm, mesh chordal "
+                f"bound {1e6 * float(np.max(c['facet_error_bound_m'])):.3g} µm); MuJoCo "
+                f"{c['mujoco_steps']} steps in {c['mujoco_wall_s']:.1f} s.",
+                "",
+            ]
+        if c.get("known_miss") and name in failed:
+            L += [f"Run at the thesis' values, untuned; where it misses: {c['known_miss']}.", ""]
         if "contact_stiffness_n_per_m" in c:
             L += [
                 f"Elastic contacts: K = {c['contact_stiffness_n_per_m']:.4g} N/m (MuJoCo's "

@@ -15,10 +15,15 @@ from .._params import thesis_atlas_params
 from ._atlasjax import run_atlasjax
 from ._cases import EQ46, RIGID, SPEED_SETS, build_cases, is_target, with_profile
 from ._compare import TARGETS, compare, displacement_metrics, rate_metrics, verdict
+from ._compliant import LABEL, build_compliant_cases, run_compliant_case
 from ._mujoco import run_mujoco
 
 MJ_DT = 2.0e-4
 MJ_TAU = 1.0e-3
+#: the compliant cases' MuJoCo step: Cᵢ dt/m ≤ this on every contact (`mujoco_timestep`);
+#: measured on the roll case at C = 8500 N s/m, MuJoCo's worst-axis peak-to-peak moves by
+#: 1.0 % from ε = 0.0425 to 0.017 and by 0.3 % from 0.017 to 0.0085 (docs/validation.md)
+DAMPING_ACCURACY = 0.02
 
 
 def _elastic(params, mj):
@@ -66,6 +71,8 @@ def run_cases(quick: bool, progress=None) -> dict:
             "gap_depth_m": info.depth,
             "profiles": {},
         }
+        if case.known_miss:
+            entry["known_miss"] = case.known_miss
         params = case.params
         if case.elastic:
             params, K, C = _elastic(params, mj)
@@ -102,7 +109,11 @@ def run_cases(quick: bool, progress=None) -> dict:
                 ):
                     verdicts.append(
                         _verdict_entry(
-                            case.name, key, val, f"{case.name}, {prof} profile, {what} vs MuJoCo"
+                            case.name,
+                            key,
+                            val,
+                            f"{case.name}, {prof} profile, {what} vs MuJoCo",
+                            profile=prof,
                         )
                     )
             if progress is not None:
@@ -117,6 +128,25 @@ def run_cases(quick: bool, progress=None) -> dict:
             verdicts.append(_verdict_entry(case.name, "mean_rate_error_pct", val, what))
         entry["case_wall_s"] = time.perf_counter() - t0
         results[case.name] = entry
+    for case in build_compliant_cases(quick):
+        entry, (aj, mj_x, mj) = run_compliant_case(case, DAMPING_ACCURACY)
+        results[case.name] = entry
+        traces[case.name] = {"mujoco": mj, "profiles": {LABEL: (aj, mj_x)}}
+        cmp = entry["profiles"][LABEL]["comparison"]
+        pressed = "" if entry["contacts_pressed"] else " (a contact lifted off)"
+        for what, val, key in (
+            ("peak |ΔR|", cmp["peak_error_pct"], "peak_displacement_error_pct"),
+            ("worst-axis peak-to-peak", cmp["p2p_worst_error_pct"], "p2p_displacement_error_pct"),
+        ):
+            v = _verdict_entry(
+                case.name, key, val, f"{case.name}, {what} vs MuJoCo{pressed}", profile=LABEL
+            )
+            # unpressed contacts: the engines describe different motions, no agreement claimed
+            v["contacts_pressed"] = entry["contacts_pressed"]
+            v["passed"] = bool(v["passed"] and entry["contacts_pressed"])
+            verdicts.append(v)
+        if progress is not None:
+            progress(case.name)
     out["cases"] = results
     out["verdicts"] = verdicts
     return out, traces
@@ -167,11 +197,13 @@ def convergence(quick: bool, progress=None) -> list[dict]:
     return rows
 
 
-def _verdict_entry(case: str, key: str, value, what: str) -> dict:
-    """One verdict of the summary: `value` against `TARGETS[key]`, with its sentence."""
+def _verdict_entry(case: str, key: str, value, what: str, profile: str | None = None) -> dict:
+    """One verdict of the summary: `value` against `TARGETS[key]`, with its sentence
+    (`profile`: the atlasjax profile the value is of; None for MuJoCo's own rate)."""
     ok, sentence = verdict(what, value, TARGETS[key])
     return {
         "case": case,
+        "profile": profile,
         "metric": key,
         "value": value,
         "target": TARGETS[key],
