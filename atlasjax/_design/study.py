@@ -15,6 +15,7 @@ needs, no tolerances) is judged on the same sample.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -28,7 +29,8 @@ from .._dynamics import preload_response
 from .._kinematics import inverse_kinematics, jacobian
 from .._montecarlo.model import UncertaintyModel
 from .._params import PlatformParams, make_params
-from .._steady_state import worst_phase_vibration
+from .._steady_state import QUASI_STATIC_NORM, worst_phase_vibration
+from .._vibration import build_linear_model
 from .._wheel_shape import WheelShape
 from . import sizing
 from .envelope import (
@@ -325,21 +327,109 @@ def _speeds(env: Envelope) -> np.ndarray:
     return om[np.linalg.norm(om, axis=1) > 0]
 
 
-def normal_force_ripple(params: PlatformParams, env: Envelope) -> np.ndarray:
+#: The resolution rule of the normal-force ripple (`ripple_samples_per_pitch`): the node
+#: spacing in time of every moving wheel's table is at most this fraction of the fastest
+#: time constant 1/|λ|max of the linear vibration model (docs/design.md; the second-order
+#: hold's error in the drop falls as the square of this fraction,
+#: tests/test_normal_force_resolution.py)
+RIPPLE_NODE_SPACING = 0.125
+#: nodes per roller pitch: at least `worst_phase_vibration`'s default, at most the cap that
+#: bounds the tables' memory; powers of two, so the few resolutions a study meets share
+#: their compiled programs
+RIPPLE_MIN_NODES = 128
+RIPPLE_MAX_NODES = 16384
+#: points per node interval searched for the extremes (`worst_phase_vibration`'s default:
+#: the error is the hold's, between the nodes, which sub-points do not reduce)
+RIPPLE_REFINE = 4
+
+
+def _state_matrix(params: PlatformParams) -> np.ndarray:
+    """The linear vibration model's state matrix, built as `slowest_decay_rate` builds
+    it ((0, 0) without vibration states)."""
+    m = build_linear_model(params)
+    M, D, S = (np.asarray(x, dtype=float) for x in (m.M, m.D, m.S))
+    n = M.shape[0]
+    if n == 0:
+        return np.zeros((0, 0))
+    return np.block(
+        [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, S), -np.linalg.solve(M, D)]]
+    )
+
+
+def fastest_rate(params: PlatformParams) -> float:
+    """The fastest rate [1/s] of the linear vibration model: the largest |λ| over the
+    eigenvalues λ of its state matrix (with damped contacts the overdamped contact mode,
+    about C/m; without, the stiffest oscillation); 0 without vibration states. `params`
+    must be concrete."""
+    A = _state_matrix(params)
+    return float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+
+
+def ripple_samples_per_pitch(params: PlatformParams, wheel_speeds) -> int:
+    """Nodes per roller pitch (a Python int, for `worst_phase_vibration`'s
+    `samples_per_pitch`) that resolve the normal-force extremes at the wheel speeds
+    (wheels,) or (speeds, wheels) [rad/s]: the smallest power of two, at least
+    `RIPPLE_MIN_NODES`, whose node spacing in time P / (M |ωᵢ|) (P = 2π/Nᵢ the roller
+    pitch) is at most `RIPPLE_NODE_SPACING` / `fastest_rate` for every moving wheel,
+    capped at `RIPPLE_MAX_NODES`.
+
+    Why: with damped contacts the normal force carries C ė, and the stiff contact mode
+    (time constant 1/|λ|max, about m/C) follows its changes far faster than a node
+    interval lasts at the envelope's speeds; the tables hold the excitation linearly
+    between nodes, so a node spacing longer than that time constant misplaces the damper
+    force, and the extremes of ΔN move with the resolution (docs/model.md F22). The rule
+    makes the per-pitch grid finer as the speed falls (a pitch lasts longer) and as the
+    damping rises (the mode gets faster); without damping it asks for few nodes. A wheel
+    the tables treat as quasi-static even at the cap (`QUASI_STATIC_NORM`, as
+    `periodic_response` decides) does not count. `params` must be concrete (the rule runs
+    once, outside any trace)."""
+    A = _state_matrix(params)
+    w = np.abs(np.atleast_2d(np.asarray(wheel_speeds, dtype=float)))
+    if not A.size or w.size == 0:
+        return RIPPLE_MIN_NODES
+    lam = float(np.max(np.abs(np.linalg.eigvals(A))))
+    n = params.num_wheels
+    pitch = 2.0 * np.pi / np.broadcast_to(np.asarray(params.shape.num_rollers, float), (n,))
+    norm_a = float(np.max(np.sum(np.abs(A), axis=0)))
+    moving = w * (RIPPLE_MAX_NODES * QUASI_STATIC_NORM) > pitch * norm_a
+    if not moving.any():
+        return RIPPLE_MIN_NODES
+    longest = float(np.max(np.where(moving, pitch / np.where(moving, w, 1.0), 0.0)))
+    need = max(lam * longest / RIPPLE_NODE_SPACING, 1.0)
+    return int(min(RIPPLE_MAX_NODES, max(RIPPLE_MIN_NODES, 2 ** math.ceil(math.log2(need)))))
+
+
+@functools.partial(jax.jit, static_argnames=("samples_per_pitch", "refine"))
+def _min_normal_force_change(params, wheel_speeds, *, samples_per_pitch, refine):
+    return worst_phase_vibration(
+        params, wheel_speeds, samples_per_pitch=samples_per_pitch, refine=refine
+    ).min_normal_force_change_n
+
+
+def normal_force_ripple(
+    params: PlatformParams, env: Envelope, samples_per_pitch=None
+) -> np.ndarray:
     """(wheels,) [N]: the largest drop of each wheel's normal force below its static value
     over every initial roller phase (`worst_phase_vibration`'s
     `min_normal_force_change_n`, docs/model.md F22), over the envelope's distinct non-zero
     speeds; 0 when the envelope has none. The vibration model is linear, so the drop does
-    not depend on the preload."""
+    not depend on the preload. The tables have `ripple_samples_per_pitch` nodes per
+    pitch at the envelope's wheel speeds (one resolution for all of them), or
+    `samples_per_pitch` when given, and `RIPPLE_REFINE` points per node interval."""
+    om = _speeds(env)
+    if len(om) == 0:
+        return np.zeros(params.num_wheels)
+    W = np.stack([np.asarray(inverse_kinematics(params.layout, jnp.asarray(w))) for w in om])
+    M = ripple_samples_per_pitch(params, W) if samples_per_pitch is None else samples_per_pitch
     drops = [
         -np.asarray(
-            worst_phase_vibration(
-                params, inverse_kinematics(params.layout, jnp.asarray(w))
-            ).min_normal_force_change_n
+            _min_normal_force_change(
+                params, jnp.asarray(w), samples_per_pitch=int(M), refine=RIPPLE_REFINE
+            )
         )
-        for w in _speeds(env)
+        for w in W
     ]
-    return np.maximum(np.max(drops, axis=0), 0.0) if drops else np.zeros(params.num_wheels)
+    return np.maximum(np.max(drops, axis=0), 0.0)
 
 
 def vibration_peak(params: PlatformParams, env: Envelope) -> float:
