@@ -251,3 +251,22 @@ def test_cli_validate_design(tmp_path, capsys):
     other = copy.deepcopy(s["motions"]["about_x"])
     other["improvement"]["mujoco"]["peak"] *= 1.5
     assert not motion_verdict("about_x", other)["confirmed"]
+
+
+def test_envelope_contacts_take_ideal_mecanum_rollers_and_refuse_cylinders():
+    """The design check's one-roller-per-wheel contact (`envelope_contacts`) needs a support
+    that changes hands midway between roller middles: barrels and the ideal Mecanum rollers
+    of the geometric profile (F21) have it, eq. 4.6's cylinders do not. On ideal rollers a
+    short compliant run keeps every wheel touching through one roller at a time."""
+    from atlasjax._validate._mujoco import run_mujoco
+
+    base = aj.thesis_atlas_params(wheel="mecanum", rigid_contact=False, rigid_mount=True)
+    shape = aj.WheelShape.mecanum(16.0, 9e-3, 0.0758, profile="geometric", num_wheels=3)
+    ideal = dataclasses.replace(base, shape=shape)
+    w = np.asarray(aj.inverse_kinematics(ideal.layout, np.array([0.0, 0.0, 1.0])))
+    opts = mujoco_options(ideal)
+    run = run_mujoco(ideal, w, 0.05, settle_s=0.05, envelope_contacts=True, **opts)
+    np.testing.assert_array_equal(run.contact_fraction, 1.0)
+    assert np.all(run.normal_forces[1:] > 0.0)
+    with pytest.raises(ValueError, match="envelope_contacts"):
+        run_mujoco(base, w, 0.01, envelope_contacts=True, **mujoco_options(base))

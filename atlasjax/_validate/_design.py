@@ -35,7 +35,8 @@ pressed. The comparison is made like for like:
   [`settle`, `t_end`], after the start transient: `settle` (default `settle_time`) is the
   time in which the slowest mode of either platform decays by `SETTLE_DECAY`. One MuJoCo
   time step for both platforms (≤ 0.2 ms, a round fraction of it, what the stiffer
-  contacts need: `compliant_timestep_limit`); atlasjax samples every 0.2 ms, MuJoCo's
+  contacts need, `compliant_timestep_limit`, and what keeps the dashpots accurate,
+  `DAMPING_ACCURACY`); atlasjax samples every 0.2 ms, MuJoCo's
   samples are taken at the same instants.
 
 Per platform, motion and engine: the peak of |ΔR| and the per-axis peak-to-peak of the
@@ -55,7 +56,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._dynamics import static_normal_forces
-from .._export.mjcf import _lightest, compliant_timestep_limit, mjcf_info
+from .._export.mjcf import compliant_timestep_limit, mjcf_info
 from .._kinematics import inverse_kinematics
 from .._params import PlatformParams
 from .._vibration import settle_time
@@ -82,6 +83,10 @@ WINDOW_S = 1.0
 #: dashpot on the faceted corners of spinning rollers zeroes a contact force for a step
 #: now and then (a few samples per 10⁴ on the flagship's start, C = 8500 N s/m)
 MIN_CONTACT_FRACTION = 0.999
+#: MuJoCo's step keeps Cᵢ dt/m ≤ this on every contact (`mujoco_timestep`): MuJoCo integrates
+#: the dashpot explicitly, and the stability limit alone leaves the fast contact pole's rate
+#: up to 50 % off (docs/validation.md, "Compliant dynamics, untuned": the kept measurement)
+DAMPING_ACCURACY = 0.02
 #: MuJoCo: vertices around a barrel roller's axis, and the settle before the wheels turn [s]
 MJ_FACETS = 768
 MJ_SETTLE_S = 0.2
@@ -95,20 +100,24 @@ def design_motions(speed: float = DESIGN_SPEED) -> dict[str, np.ndarray]:
 def mujoco_timestep(*platforms: PlatformParams, damping_accuracy: float | None = None) -> float:
     """The MuJoCo step of the check [s]: the longest round fraction MJ_DT/k that the compliant
     contacts (and mounts) of every platform allow (`compliant_timestep_limit`) and, with
-    `damping_accuracy` ε, that also keeps Cᵢ dt/m ≤ ε on every contact (m the lightest body
-    it moves along its normal). MuJoCo integrates a contact's dashpot explicitly: the fast,
-    overdamped contact pole C/m then decays by 1 − (C/m) dt per step instead of
-    e^{−(C/m) dt}, a rate error of about ε/2, which stability alone (ε = 1) leaves at up to
-    50 % (docs/validation.md, "Compliant dynamics": the measured convergence)."""
+    `damping_accuracy` ε, that also keeps Cᵢ dt/M_s ≤ ε on every contact (M_s the sphere's
+    mass). MuJoCo integrates a contact's dashpot explicitly: the fast, overdamped contact
+    pole C/M_s then decays by 1 − (C/M_s) dt per step instead of e^{−(C/M_s) dt}, a rate error
+    of about ε/2, which stability alone (ε = 1) leaves at up to 50 % (docs/validation.md,
+    "Compliant dynamics, untuned": the measured convergence). A wheel on a compliant mount
+    has a faster pole, C/m_w, which this holds to the stability limit only."""
     limit = min(compliant_timestep_limit(p, compliant_mounts=not p.rigid_mount) for p in platforms)
     if damping_accuracy is not None:
         if not (math.isfinite(damping_accuracy) and 0.0 < damping_accuracy <= 1.0):
             raise ValueError(f"`damping_accuracy` must lie in (0, 1], got {damping_accuracy!r}.")
         for p in platforms:
-            m = _lightest(p, not p.rigid_mount)
+            # the sphere's pole C/M_s, where the step error was measured; a wheel on a
+            # compliant mount has a faster one, C/m_w, held to the stability limit only
+            # (resolving it would take steps of about a microsecond)
+            m = float(p.sphere_mass)
             C = np.asarray(p.contact_damping, dtype=float)
             if np.any(C > 0):
-                limit = min(limit, float(np.min(damping_accuracy * m[C > 0] / C[C > 0])))
+                limit = min(limit, damping_accuracy * m / float(np.max(C)))
     return MJ_DT if limit >= MJ_DT else MJ_DT / math.ceil(MJ_DT / limit * (1.0 - 1e-12))
 
 
@@ -308,6 +317,7 @@ def validate_design(
     preload="auto",
     speed: float = DESIGN_SPEED,
     motions=None,
+    damping_accuracy: float | None = DAMPING_ACCURACY,
     progress=None,
 ) -> dict:
     """Run the start and the design on every motion of `design_motions(speed)` in both
@@ -316,7 +326,9 @@ def validate_design(
     **Arguments:** `settle` [s] ("auto": `settle_time`) and `t_end` [s] (default `settle` +
     `WINDOW_S`): the metrics' window [settle, t_end]; `preload` [N] along each platform's
     `preload_direction`, on top of its own load ("auto": sized from atlasjax's runs of
-    these motions); `motions`: names of `design_motions` to run (default all).
+    these motions); `motions`: names of `design_motions` to run (default all);
+    `damping_accuracy`: MuJoCo's step keeps Cᵢ dt/m ≤ this on every contact
+    (`mujoco_timestep`; None: the stability limits only).
 
     **Returns:** the summary dict: `motions` {name: {"start": run, "design": run,
     "improvement": {engine: {"peak", "p2p_worst"}}, "verdict"}} with each run's metrics
@@ -359,7 +371,7 @@ def validate_design(
         if unknown or not motions:
             raise ValueError(f"`motions` must name some of {list(motions_om)}, got {motions!r}.")
         motions_om = {k: v for k, v in motions_om.items() if k in motions}
-    dt = mujoco_timestep(design, start)
+    dt = mujoco_timestep(design, start, damping_accuracy=damping_accuracy)
     # the sizing: atlasjax on the platforms' own load (the prediction's model)
     sizing, need, own_min = {}, {}, {}
     for label, p in platforms.items():
