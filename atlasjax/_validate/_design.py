@@ -83,7 +83,7 @@ WINDOW_S = 1.0
 #: dashpot on the faceted corners of spinning rollers zeroes a contact force for a step
 #: now and then (a few samples per 10⁴ on the flagship's start, C = 8500 N s/m)
 MIN_CONTACT_FRACTION = 0.999
-#: MuJoCo's step keeps Cᵢ dt/m ≤ this on every contact (`mujoco_timestep`): MuJoCo integrates
+#: MuJoCo's step keeps Cᵢ dt/M_s ≤ this on every contact (`mujoco_timestep`): MuJoCo integrates
 #: the dashpot explicitly, and the stability limit alone leaves the fast contact pole's rate
 #: up to 50 % off (docs/validation.md, "Compliant dynamics, untuned": the kept measurement)
 DAMPING_ACCURACY = 0.02
@@ -327,7 +327,7 @@ def validate_design(
     `WINDOW_S`): the metrics' window [settle, t_end]; `preload` [N] along each platform's
     `preload_direction`, on top of its own load ("auto": sized from atlasjax's runs of
     these motions); `motions`: names of `design_motions` to run (default all);
-    `damping_accuracy`: MuJoCo's step keeps Cᵢ dt/m ≤ this on every contact
+    `damping_accuracy`: MuJoCo's step keeps Cᵢ dt/M_s ≤ this on every contact
     (`mujoco_timestep`; None: the stability limits only).
 
     **Returns:** the summary dict: `motions` {name: {"start": run, "design": run,

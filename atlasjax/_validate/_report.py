@@ -148,7 +148,7 @@ def write_report(out: Path, summary: dict, plots: list[str], conv_plot: str | No
                 f"Preload {c['preload_n']:.4g} N (atlasjax needs {c['preload_required_n']:.4g} N "
                 f"on the platform's own load to keep every contact pressed); metrics over "
                 f"[{c['settle_s']:.3g}, {c['t_end_s']:.3g}] s; MuJoCo step "
-                f"{1e6 * c['mujoco_timestep_s']:.4g} µs (C dt/m ≤ {c['damping_accuracy']:g}), "
+                f"{1e6 * c['mujoco_timestep_s']:.4g} µs (C dt/M_s ≤ {c['damping_accuracy']:g}), "
                 f"{c['mujoco_steps']} steps in {c['mujoco_wall_s']:.1f} s; MuJoCo in contact "
                 + ", ".join(f"{100 * v:.2f}" for v in c["mujoco_contact_fraction"])
                 + " % of the samples; smallest normal forces MuJoCo "

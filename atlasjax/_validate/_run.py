@@ -16,14 +16,11 @@ from ._atlasjax import run_atlasjax
 from ._cases import EQ46, RIGID, SPEED_SETS, build_cases, is_target, with_profile
 from ._compare import TARGETS, compare, displacement_metrics, rate_metrics, verdict
 from ._compliant import LABEL, build_compliant_cases, run_compliant_case
+from ._design import DAMPING_ACCURACY
 from ._mujoco import run_mujoco
 
 MJ_DT = 2.0e-4
 MJ_TAU = 1.0e-3
-#: the compliant cases' MuJoCo step: Cᵢ dt/m ≤ this on every contact (`mujoco_timestep`);
-#: measured on the roll case at C = 8500 N s/m, MuJoCo's worst-axis peak-to-peak moves by
-#: 1.0 % from ε = 0.0425 to 0.017 and by 0.3 % from 0.017 to 0.0085 (docs/validation.md)
-DAMPING_ACCURACY = 0.02
 
 
 def _elastic(params, mj):
