@@ -37,12 +37,12 @@ def test_a_changed_number_changes_the_quote(cc, kept):
 
 
 def test_the_validation_step_rule_is_resolved_by_the_kept_steps(kept):
-    """The coarsest kept step that `_run.DAMPING_ACCURACY` allows (C dt/m ≤ ε) gives MuJoCo
+    """The coarsest kept step that `_design.DAMPING_ACCURACY` allows (C dt/m ≤ ε) gives MuJoCo
     within a quarter of the validation's 3 % target of the finest kept step, so the step
     error the rule leaves is small against the target; the coarsest kept step (the
     stability limit's regime) is further off than that."""
     from atlasjax._validate._compare import TARGETS
-    from atlasjax._validate._run import DAMPING_ACCURACY
+    from atlasjax._validate._design import DAMPING_ACCURACY
 
     rows = sorted(kept["run"]["steps"], key=lambda r: r["damping_accuracy"])
     finest = rows[0]["mujoco_p2p_axis_m"][0]

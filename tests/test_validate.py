@@ -194,7 +194,7 @@ def test_untuned_compliant_contact_meets_the_targets():
     1 s): atlasjax's peak |ΔR| and worst-axis peak-to-peak are within the targets of
     MuJoCo's, with every contact pressed."""
     from atlasjax._validate._compliant import LABEL, build_compliant_cases, run_compliant_case
-    from atlasjax._validate._run import DAMPING_ACCURACY
+    from atlasjax._validate._design import DAMPING_ACCURACY
 
     (case,) = build_compliant_cases(quick=True)
     assert case.damping == 8500.0 and not case.params.rigid_contact

@@ -3,7 +3,7 @@ docs/validation.md ("Compliant dynamics, untuned"):
 
 1. MuJoCo's step: the roll case at the thesis damping (C = 8500 N s/m) with MuJoCo at
    several steps, atlasjax sampled at one step, the worst-axis peak-to-peak of both engines
-   (what `_run.DAMPING_ACCURACY` is chosen from);
+   (what `_design.DAMPING_ACCURACY` is chosen from);
 2. the undamped resonance: the roll case at C = 0 over a longer window, per axis the
    peak-to-peak and the dominant frequency of both engines' traces (a Hann window and a
    parabolic interpolation of the spectral peak).
