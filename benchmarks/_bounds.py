@@ -181,7 +181,9 @@ def _montecarlo(c: Case, cases) -> tuple[str, str]:
         "the φ-function step (adopted: the per-member discretisation no longer computes "
         "five Padé orders and 16 squarings of a 36 × 36 matrix under vmap), two forms of the "
         "per-member excitation-by-map product (slower), 2 host devices (no gain on 2 cores: "
-        f"the scaling row). {PERF}, 'Targets'"
+        "the scaling row), the worst-phase study instead of the simulation (`worst_phase = "
+        "true, simulate = false`: slower on CPU, its information row); not tried: an "
+        f"accelerator (none lent to this project's runs). {PERF}, 'Targets'"
     )
     return bound + ".", tried
 
@@ -251,7 +253,35 @@ def _loop(c: Case, cases) -> tuple[str, str]:
     return bound + ".", tried
 
 
+def _flagship_step(c: Case, cases) -> tuple[str, str]:
+    x = c.extra
+    need = x["former_step_s"] / c.target
+    bound = (
+        f"{c.target:g}× the former step's {fmt_s(x['former_step_s'])} needs today's step within "
+        f"{fmt_s(need)}; this run: {fmt_s(x['today_step_s'])}. Today's vibration term has a "
+        "third motion (pitch, which the former duty left out and which its optimum made "
+        "worse), and each motion's worst phase builds every wheel's periodic response over a "
+        "pitch and searches the phase torus in 128 directions, forward and reverse; the rest "
+        "of the loss (ξ over 26 directions, slip, preload, constraints) is the same on both "
+        "sides"
+    )
+    worst = _find(cases, "worst-phase metric of a layout")
+    if worst is not None:
+        bound += (
+            f" (the worst-phase metric of one motion alone: {fmt_s(worst.extra['run_s'])} "
+            f"forward, its gradient {fmt_s(worst.extra['grad_s'])}, this run)"
+        )
+    tried = (
+        "the worst-phase metric's defaults (128 nodes a pitch, refined 4×, 128 directions: "
+        "the peaks' accuracy, docs/model.md F22); not tried: coarser tables or fewer "
+        "directions inside the optimiser's loss with the reported peak at the defaults, "
+        f"sharing work between the motions (their wheel speeds differ). {PERF}, 'Targets'"
+    )
+    return bound + ".", tried
+
+
 RULES = (
+    ("flagship optimiser step", _flagship_step),
     ("10-s case by superposition vs the compiled loop", _loop),
     ("10-s case by superposition vs fastest matched scipy", _superposition),
     ("single sim vs fastest matched", _single),

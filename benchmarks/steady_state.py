@@ -286,4 +286,58 @@ def run(quick: bool, results: dict) -> list[Case]:
             ),
         )
     )
+    # ------------------------------------------------------------ the flagship's step
+    cases.append(_flagship_step(reps))
     return cases
+
+
+def _flagship_config(former: bool) -> dict:
+    """The flagship study (`atlasjax optimize` without a file); `former`: its objective and
+    duty cycle as the former default set them (`optimize_methods.FORMER_DEFAULT`: the
+    short-run vibration metric on yaw and roll, 8 phases of 0.25 s)."""
+    import copy
+
+    from atlasjax._config.optimize import FLAGSHIP
+
+    from .optimize_methods import FORMER_DEFAULT
+
+    cfg = copy.deepcopy(FLAGSHIP)
+    if former:
+        opt = cfg["optimize"]
+        opt["objective"] = copy.deepcopy(FORMER_DEFAULT["objective"])
+        opt["duty_cycle"].update(FORMER_DEFAULT["duty_cycle"])
+    return cfg
+
+
+def _flagship_step(reps: int) -> Case:
+    """Warm value-and-gradient of the flagship loss at its start (one start), the former
+    vibration term against today's, interleaved, minimum of `reps` each."""
+    preps, sizes = [], []
+    for former in (True, False):
+        problem, _, _ = aj.optimize.build_study(_flagship_config(former))
+        x = problem.space.initial_vector()[None]
+        c = problem.unit_coefficients()
+        preps.append(Prepared(lambda X, c=c, pr=problem: pr.value_and_grad(X, c), x))
+        sizes.append(problem.space.size)
+    for p in preps:
+        p.run()
+    times = [[], []]
+    for _ in range(reps):
+        for k, p in enumerate(preps):
+            times[k].append(p.run())
+    t_old, t_new = (min(t) for t in times)
+    return Case(
+        "steady",
+        "flagship optimiser step: former short-run vibration term vs worst phase",
+        f"the flagship study's loss and gradient at its start, one start ({sizes[1]} "
+        "variables); former: the short runs of 2 motions (8 phases x 0.25 s, dt 1 ms, 10 "
+        "substeps) and a rewarded slip margin; today: the worst phase of 3 motions",
+        f"today {fmt_s(t_new)}",
+        f"former {fmt_s(t_old)}",
+        t_old / t_new,
+        **TARGETS["flagship_step_speedup"].fields(),
+        note=f"compile: former {preps[0].compile_s:.1f} s, today {preps[1].compile_s:.1f} s; "
+        "the answers: the held-out check of the kept flagship (optimize/README.md) compares "
+        "today's optimum with its start on runs neither objective saw",
+        extra=dict(former_step_s=t_old, today_step_s=t_new, variables=sizes[1]),
+    )

@@ -148,10 +148,17 @@ _ENTRIES = (
         "settings), warm: cheap enough to sit inside an optimiser's loss",
     ),
     Target(
-        "montecarlo_default_study", 5.0, "<=", "min",
+        "flagship_step_speedup", 5.0, ">=", "x",
+        "one warm step (value and gradient, one start) of the flagship objective as the former "
+        "default set it (16 short runs: yaw and roll, 8 roller phases, 0.25 s) against the "
+        "same step with today's worst-phase vibration term (yaw, roll and pitch): the "
+        "structure of the problem pays inside the optimiser",
+    ),
+    Target(
+        "montecarlo_default_study", 1.0, "<=", "min",
         "{size} samples of the default Monte Carlo study (`atlasjax montecarlo`), "
         "extrapolated from the measured rate, compile excluded: a full tolerance study runs "
-        "in minutes",
+        "in a minute",
         size=10**6,
     ),
     Target(
