@@ -297,11 +297,9 @@ def _flagship_config(former: bool) -> dict:
     short-run vibration metric on yaw and roll, 8 phases of 0.25 s)."""
     import copy
 
-    from atlasjax._config.optimize import FLAGSHIP
-
     from .optimize_methods import FORMER_DEFAULT
 
-    cfg = copy.deepcopy(FLAGSHIP)
+    cfg = copy.deepcopy(dict(aj.optimize.FLAGSHIP))
     if former:
         opt = cfg["optimize"]
         opt["objective"] = copy.deepcopy(FORMER_DEFAULT["objective"])
