@@ -187,16 +187,13 @@ def test_ideal_mecanum_rollers_are_the_envelopes_rollers():
     assert np.all(info.facet_error <= 0.005 * depth + 1e-18)
 
 
-@pytest.mark.parametrize("frac", [0.3, 0.6, 0.9, 1.0])
-def test_ideal_mecanum_static_height_follows_the_envelope(frac):
-    """Three ideal Mecanum wheels at the same wheel angle, the sphere settled under gravity in
-    MuJoCo (its own collision engine, the exported meshes): the sphere sinks by the F21
-    envelope's depth along every contact normal, ΔR = [R̂]⁻ᵀ (−e, −e, −e), from the roller
-    middle (frac = 0, where it rests at r_b) to the hand-over cusp (frac = 1, 68 µm)."""
+@pytest.fixture(scope="module")
+def ideal_settle():
+    """The exported ideal Mecanum platform, a settle function (all three wheels at one wheel
+    angle, the sphere settled under its load in MuJoCo) and the settled position on roller
+    middles (the soft contact's static penetration, 0.6 µm along each normal)."""
     p = _ideal_mecanum()
-    model, info = _load(p)
-    rollers = mec.MecanumRollers.ideal(16.0, 0.0758, 9e-3)
-    Rh = np.asarray(p.layout.contact_dirs)
+    model, _ = _load(p)
 
     def settle(theta):
         data = mujoco.MjData(model)
@@ -206,8 +203,19 @@ def test_ideal_mecanum_static_height_follows_the_envelope(frac):
             mujoco.mj_step(model, data)
         return data.qpos[:3].copy()
 
+    return p, settle, settle(1.5 * math.pi / 16)
+
+
+@pytest.mark.parametrize("frac", [0.3, 0.6, 0.9, 1.0])
+def test_ideal_mecanum_static_height_follows_the_envelope(ideal_settle, frac):
+    """Three ideal Mecanum wheels at the same wheel angle, the sphere settled under gravity in
+    MuJoCo (its own collision engine, the exported meshes): the sphere sinks by the F21
+    envelope's depth along every contact normal, ΔR = [R̂]⁻ᵀ (−e, −e, −e), from the roller
+    middle (frac = 0, where it rests at r_b) to the hand-over cusp (frac = 1, 68 µm)."""
+    p, settle, x0 = ideal_settle
+    rollers = mec.MecanumRollers.ideal(16.0, 0.0758, 9e-3)
+    Rh = np.asarray(p.layout.contact_dirs)
     mid = 1.5 * math.pi / 16
-    x0 = settle(mid)  # the soft contact's static penetration (0.6 µm along each normal)
     theta = mid + frac * math.pi / 16
     x = settle(theta) - x0
     e = float(mec.envelope_excitation(rollers, theta, 1.22))

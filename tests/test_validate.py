@@ -101,7 +101,7 @@ def test_four_wheels_need_the_rolling_inertia():
 
 def test_ideal_mecanum_rollers_meet_the_targets_and_eq_4_6_does_not():
     """Mecanum wheels whose rollers are the ideal profile of docs/model.md F21, exported as
-    meshes and run in MuJoCo (1.5 s): atlasjax's geometric Mecanum envelope meets the
+    meshes and run in MuJoCo (1 s): atlasjax's geometric Mecanum envelope meets the
     displacement and rate targets. Eq. 4.6 against the same rollers (both measured from the
     roller middle) has nearly the same swing (2 Δr = 66 µm against the 68 µm depth) but a
     sine for a cusp: it misses the worst-axis peak-to-peak by more than twice the target and
@@ -111,9 +111,10 @@ def test_ideal_mecanum_rollers_meet_the_targets_and_eq_4_6_does_not():
     case = next(c for c in build_cases(quick=True) if c.name == "mecanum40_ideal_s1")
     assert case.profiles == ("geometric",) and is_target("mecanum", "geometric")
     assert not is_target("mecanum", "mecanum") and not is_target("mecanum", "thesis")
+    t_end = 1.0  # 1.0 s: about 40 roller hand-overs per wheel at these speeds
     info = mjcf_info(case.params, timestep=DT)
-    mj = run_mujoco(case.params, case.wheel_speeds, T_END, timestep=DT)
-    res = run_atlasjax(case.params, case.wheel_speeds, info.reference_angles, T_END, DT)
+    mj = run_mujoco(case.params, case.wheel_speeds, t_end, timestep=DT)
+    res = run_atlasjax(case.params, case.wheel_speeds, info.reference_angles, t_end, DT)
     np.testing.assert_allclose(res.displacement[0], 0.0, atol=1e-15)  # on roller middles
     c = compare(mj.t, mj.position, res.t, res.displacement)
     assert abs(c["peak_error_pct"]) <= TARGETS["peak_displacement_error_pct"]
@@ -121,7 +122,7 @@ def test_ideal_mecanum_rollers_meet_the_targets_and_eq_4_6_does_not():
     r = rate_metrics(mj.omega, np.broadcast_to(res.omega_kinematic[0], mj.omega.shape))
     assert r["mean_rate_error_pct"] <= TARGETS["mean_rate_error_pct"]
     thesis = eqx_replace_shape(case.params, aj.WheelShape.mecanum(16.0, 9e-3, 0.0758, num_wheels=3))
-    res46 = run_atlasjax(thesis, case.wheel_speeds, info.reference_angles, T_END, DT)
+    res46 = run_atlasjax(thesis, case.wheel_speeds, info.reference_angles, t_end, DT)
     c46 = compare(mj.t, mj.position + res46.displacement[0], res46.t, res46.displacement)
     assert abs(c46["p2p_worst_error_pct"]) > 2 * TARGETS["p2p_displacement_error_pct"]
     assert np.max(c46["rms_difference_m"]) > 10 * np.max(c["rms_difference_m"])
