@@ -14,6 +14,7 @@ Timing: the same repetitions and statistic on both sides (interleaved calls, min
 
 from __future__ import annotations
 
+import copy
 import time
 
 import equinox as eqx
@@ -25,6 +26,7 @@ import atlasjax as aj
 
 from . import _numba_loop
 from ._common import Case, Prepared, Timing, fmt_s
+from .optimize_methods import FORMER_DEFAULT
 from .simulation import MATCH, W, _rel, batch_thetas, member_params, prototype_params
 from .targets import TARGETS
 
@@ -295,10 +297,6 @@ def _flagship_config(former: bool) -> dict:
     """The flagship study (`atlasjax optimize` without a file); `former`: its objective and
     duty cycle as the former default set them (`optimize_methods.FORMER_DEFAULT`: the
     short-run vibration metric on yaw and roll, 8 phases of 0.25 s)."""
-    import copy
-
-    from .optimize_methods import FORMER_DEFAULT
-
     cfg = copy.deepcopy(dict(aj.optimize.FLAGSHIP))
     if former:
         opt = cfg["optimize"]

@@ -44,9 +44,9 @@ from .._vibration import settle_time
 from ._compare import compare, displacement_metrics, rate_metrics
 from ._design import (
     AJ_DT,
-    PRELOAD_SAFETY,
-    PRELOAD_STEP,
     _atlasjax_run,
+    _window,
+    auto_preload,
     both_engines,
     mujoco_options,
     mujoco_timestep,
@@ -128,6 +128,19 @@ def _settle(params: PlatformParams) -> float:
         return 0.0
 
 
+def own_load_preload(
+    params: PlatformParams, omega, t_end: float, settle: float, opts: dict
+) -> tuple[float, float]:
+    """`(P, need)` [N]: the preload of the check (`auto_preload`) and the one atlasjax needs
+    to keep every contact pressed (`required_preload`), from its run of `params` on their own
+    load at the constant sphere rate `omega` from the export's (`opts`) roller middles."""
+    angles = mjcf_info(params, **opts).reference_angles
+    w = np.asarray(inverse_kinematics(params.layout, omega), dtype=float)
+    own, _ = _atlasjax_run(params, w, angles, t_end, settle, AJ_DT)
+    need = required_preload(params, np.min(own.normal_forces, 0))
+    return auto_preload(need), need
+
+
 def run_compliant_case(
     case: CompliantCase, damping_accuracy: float, window_s: float = WINDOW_S
 ) -> tuple[dict, tuple]:
@@ -142,16 +155,11 @@ def run_compliant_case(
     stride = max(int(math.floor(SAMPLE_STEP / dt * (1.0 + 1e-9))), 1)
     aj_dt = stride * dt
     opts = mujoco_options(p, dt)
-    # the preload: atlasjax on the platform's own load
-    angles = mjcf_info(p, **opts).reference_angles
-    w = np.asarray(inverse_kinematics(p.layout, case.omega), dtype=float)
-    own, _ = _atlasjax_run(p, w, angles, t_end, settle, AJ_DT)
-    need = required_preload(p, np.min(own.normal_forces, 0))
-    P = PRELOAD_STEP * math.ceil(PRELOAD_SAFETY * need / PRELOAD_STEP - 1e-9)
+    P, need = own_load_preload(p, case.omega, t_end, settle, opts)
     loaded = with_preload(p, P)
     w, info, mj, mj_x, aj, _ = both_engines(loaded, case.omega, t_end, settle, opts, aj_dt)
-    win_mj = mj.t >= settle - 1e-9
-    win_aj = aj.t >= settle - 1e-9
+    win_mj = _window(mj.t, settle)
+    win_aj = _window(aj.t, settle)
     cmp = compare(mj.t[win_mj], mj_x[win_mj], aj.t[win_aj], aj.displacement[win_aj])
     pressed = bool(np.min(mj.contact_fraction) >= 0.999 and np.min(aj.normal_forces) > 0.0)
     entry = {

@@ -169,6 +169,12 @@ def required_preload(params: PlatformParams, min_normal_forces) -> float:
     return float(np.max(need))
 
 
+def auto_preload(needed: float) -> float:
+    """The check's preload [N] for the required one `needed` (`required_preload`): times
+    `PRELOAD_SAFETY`, rounded up to a multiple of `PRELOAD_STEP`."""
+    return PRELOAD_STEP * math.ceil(PRELOAD_SAFETY * needed / PRELOAD_STEP - 1e-9)
+
+
 def _window(t: np.ndarray, settle: float) -> np.ndarray:
     return t >= settle - 1e-9
 
@@ -386,7 +392,7 @@ def validate_design(
         need[label] = required_preload(p, own_min[label])
     needed = max(need.values())
     if preload_v is None:
-        P = PRELOAD_STEP * math.ceil(PRELOAD_SAFETY * needed / PRELOAD_STEP - 1e-9)
+        P = auto_preload(needed)
     else:
         P = preload_v
     loaded = {k: with_preload(p, P) for k, p in platforms.items()}

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
 import sys
@@ -60,18 +59,14 @@ def _dominant(t, x):
 def run() -> dict:
     import atlasjax._precision  # noqa: F401  (float64)
     from atlasjax._validate import _design as D
-    from atlasjax._validate._compliant import _settle, build_compliant_cases
+    from atlasjax._validate._compliant import _settle, build_compliant_cases, own_load_preload
 
     cases = {c.name: c for c in build_compliant_cases(False)}
     case = cases["atlas40_compliant_c8500_roll"]
     p = case.params
     settle = _settle(p)
     t_end = settle + WINDOW
-    info = D.mjcf_info(p, **D.mujoco_options(p, STEPS[0]))
-    w = np.asarray(D.inverse_kinematics(p.layout, case.omega), dtype=float)
-    own, _ = D._atlasjax_run(p, w, info.reference_angles, t_end, settle)
-    need = D.required_preload(p, np.min(own.normal_forces, 0))
-    P = D.PRELOAD_STEP * math.ceil(D.PRELOAD_SAFETY * need / D.PRELOAD_STEP - 1e-9)
+    P, _ = own_load_preload(p, case.omega, t_end, settle, D.mujoco_options(p, STEPS[0]))
     loaded = D.with_preload(p, P)
     m = float(p.sphere_mass)
     C = float(np.asarray(p.contact_damping)[0])
@@ -79,25 +74,20 @@ def run() -> dict:
     for dt in STEPS:
         opts = D.mujoco_options(loaded, dt)
         _, _, mj, mj_x, aj, _ = D.both_engines(loaded, case.omega, t_end, settle, opts, SAMPLE)
-        win = mj.t >= settle - 1e-9
         rows.append(
             {
                 "mujoco_timestep_s": dt,
                 "damping_accuracy": C * dt / m,
-                "mujoco_p2p_axis_m": np.ptp(mj_x[win], 0).tolist(),
-                "atlasjax_p2p_axis_m": np.ptp(aj.displacement[aj.t >= settle - 1e-9], 0).tolist(),
+                "mujoco_p2p_axis_m": np.ptp(mj_x[D._window(mj.t, settle)], 0).tolist(),
+                "atlasjax_p2p_axis_m": np.ptp(aj.displacement[D._window(aj.t, settle)], 0).tolist(),
                 "mujoco_wall_s": mj.wall_s,
             }
         )
         print(f"dt = {dt:g} s: MuJoCo p2p x {1e6 * rows[-1]['mujoco_p2p_axis_m'][0]:.2f} um")
     res = cases["atlas40_compliant_c0_roll"]
     q = res.params
-    own0, _ = D._atlasjax_run(q, w, info.reference_angles, RESONANCE_T, 0.0)
-    P0 = D.PRELOAD_STEP * math.ceil(
-        D.PRELOAD_SAFETY * D.required_preload(q, np.min(own0.normal_forces, 0)) / D.PRELOAD_STEP
-        - 1e-9
-    )
     dt0 = 5.0e-5
+    P0, _ = own_load_preload(q, res.omega, RESONANCE_T, 0.0, D.mujoco_options(q, dt0))
     q0 = D.with_preload(q, P0)
     _, _, mj, mj_x, aj, _ = D.both_engines(
         q0, res.omega, RESONANCE_T, 0.0, D.mujoco_options(q0, dt0), dt0
