@@ -160,11 +160,6 @@ def write_report(out: Path, summary: dict, plots: list[str], conv_plot: str | No
                 + ".",
                 "",
             ]
-            if c.get("known_miss") and name in failed:
-                L += [
-                    f"Run at the thesis' values, untuned; where it misses: {c['known_miss']}.",
-                    "",
-                ]
         else:
             L += [
                 f"### {name}: {c['title']}",

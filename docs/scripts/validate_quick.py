@@ -131,11 +131,8 @@ def render_short(kept: dict) -> str:
                     mecanum.append(worst)
                 else:
                     (four if "four" in c["title"] else three).append(worst)
-            elif prof == "compliant":
-                judged = [
-                    abs(x) for x, j in zip(k["p2p_axis_error_pct"], k["p2p_axes_judged"]) if j
-                ]
-                compliant.append(max([abs(k["peak_error_pct"])] + judged))
+            elif prof == "compliant":  # the worst-axis error is over the axes that move
+                compliant.append(max(abs(k["peak_error_pct"]), abs(k["p2p_worst_error_pct"])))
             elif prof == "geometric_no_rolling_inertia":
                 no_rolling = max(abs(x) for x in k["p2p_axis_error_pct"])
             elif prof == "thesis":
