@@ -29,6 +29,7 @@ from atlasjax._optimize.report import (
 from atlasjax._optimize.run import (
     STOP_GRADIENT,
     STOP_LOSS,
+    STOP_NO_DESCENT,
     OptimizeConfig,
     Problem,
     optimize,
@@ -149,6 +150,69 @@ def test_lbfgs_reaches_the_known_optimum_in_fewer_steps_than_adam():
     lr = both.history["lr"]
     assert np.all(np.isfinite(lr[:5])) and np.all(np.isnan(lr[5:]))
     assert both.num_steps < adam.num_steps
+
+
+def test_lbfgs_line_search_reuses_its_evaluation_and_meets_strong_wolfe(monkeypatch):
+    """The line search calls the loop's compiled value-and-gradient, and its evaluation at
+    the accepted point is the next step's: on this smooth problem L-BFGS takes one or two
+    trials a step, so the run evaluates at most about twice per step (the zoom line search
+    it replaced compiled the loss a second time and re-evaluated the accepted point). Each
+    accepted step meets both strong Wolfe conditions."""
+    import atlasjax._optimize.run as run_mod
+
+    prob = iso_problem()
+    calls = []
+    real = run_mod._call
+
+    def counting(problem, X, coeffs):
+        out = real(problem, X, coeffs)
+        calls.append((np.asarray(X).copy(), np.asarray(out[0][0]), np.asarray(out[1])))
+        return out
+
+    monkeypatch.setattr(run_mod, "_call", counting)
+    res = optimize(prob, OptimizeConfig(method="lbfgs", steps=100, gtol=1e-8, ftol=0.0))
+    assert res.reason == STOP_GRADIENT and res.num_steps >= 3
+    loop_calls = len(calls) - 3  # the calibration and the two final evaluations
+    assert res.num_steps <= loop_calls <= 2 * res.num_steps
+    # the recorded losses are evaluations the line search made and accepted, in order
+    f = res.history["value"][:, 0]
+    assert np.all(np.diff(f) < 0.0)
+    at = {float(fv[0]): (X[0], g[0]) for X, fv, g in calls}
+    pts = [at[float(v)] for v in f]
+    for (x0, g0), (x1, g1), f0, f1 in zip(pts, pts[1:], f, f[1:]):
+        s_k = x1 - x0
+        assert f1 <= f0 + run_mod.WOLFE_C1 * g0 @ s_k  # sufficient decrease
+        assert abs(g1 @ s_k) <= run_mod.WOLFE_C2 * abs(g0 @ s_k)  # strong curvature
+
+
+def test_lbfgs_stops_with_no_descent_on_a_jump_instead_of_spinning():
+    """A loss with an upward jump right where its gradient points downhill (a kink the
+    gradient cannot see): no step length decreases it, nor does −g after the memory is
+    reset, so the start stops as "stopped: no descent" after two such steps, not at the
+    cap, and is not reported as converged."""
+    space = DesignSpace(
+        atlas(),
+        free={"elevation": "tied"},
+        bounds={"elevation": (math.radians(10.0), math.radians(80.0))},
+    )
+    jump = math.radians(50.0)
+
+    def ramp(params):  # falls towards higher θ, but jumps up by 1 at 50°: minimum at 50⁻
+        th = -jnp.arcsin(params.layout.contact_dirs[0, 2])
+        return -th + jnp.where(th > jump, 1.0, 0.0)
+
+    obj = Objective(
+        {"ramp": 1.0},
+        DutyCycle.default(3, directions=6),
+        custom_terms={"ramp": ramp},
+        normalise=False,
+    )
+    prob = Problem(space, obj, NO_CONSTRAINTS)
+    res = optimize(prob, OptimizeConfig(method="lbfgs", steps=200, gtol=1e-10, ftol=0.0))
+    assert res.reason == STOP_NO_DESCENT and res.reasons == (STOP_NO_DESCENT,)
+    assert not res.converged.any() and res.num_steps < 60
+    el = math.degrees(elevation(prob, res.x))
+    assert 49.0 < el < 50.0  # it got as close to the jump as the line search resolves
 
 
 # ---------------------------------------------------------------------------- multi-start

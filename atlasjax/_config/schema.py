@@ -540,7 +540,7 @@ class OptimizerTable(Table):
     """`[optimize.optimizer]`: `aj.optimize.OptimizeConfig`."""
 
     method: Choice("adam", "lbfgs", "adam+lbfgs") = key(
-        '"adam", "lbfgs" (optax.lbfgs, zoom line search) or "adam+lbfgs" (`adam_steps` Adam '
+        '"adam", "lbfgs" (optax.lbfgs, strong Wolfe line search) or "adam+lbfgs" (`adam_steps` Adam '
         "steps, then L-BFGS)", value="adam")
     steps: Int("ge1") = key(
         "maximum number of steps, the cap (`--steps` overrides; the flagship sets 300)",

@@ -13,6 +13,9 @@ otherwise "max_steps". 0 switches either test off.
 Determinism: the loop is a pure function of the step index. Step k evaluates the loss and
 its gradient at xₖ for every start (one jitted, vmapped `value_and_grad`), records them,
 checks convergence on the host, and applies one optax update (a second jitted function).
+L-BFGS's step length comes from a weak Wolfe line search on the host (`_wolfe_search`)
+that calls the same compiled value-and-gradient; its evaluation at the accepted point is
+the next step's (re-evaluated after a resume, the same function on the same inputs).
 The learning-rate schedule reads the step count inside the optax state, and nothing else
 carries hidden state, so a run stopped after k steps (`max_steps`, an interrupt) and resumed
 from its checkpoint replays the remaining steps with the same compiled functions on the same
@@ -52,7 +55,10 @@ METHODS = ("adam", "lbfgs", "adam+lbfgs")
 STOP_GRADIENT = "converged: projected gradient"
 STOP_LOSS = "converged: loss change"
 #: The stop reasons of a start by code (0: still running when the loop ended).
-STOP_REASONS = {1: STOP_GRADIENT, 2: STOP_LOSS}
+STOP_NO_DESCENT = "stopped: no descent"
+#: (3: L-BFGS found no decrease along its direction nor, after a memory reset, along −g:
+#: a kink or the loss's rounding floor; not converged by the rule)
+STOP_REASONS = {1: STOP_GRADIENT, 2: STOP_LOSS, 3: STOP_NO_DESCENT}
 SCHEDULES = ("cosine", "exponential", "constant")
 CHECKPOINT_NPZ = "checkpoint.npz"
 CHECKPOINT_JSON = "checkpoint.json"
@@ -67,8 +73,8 @@ class NonFiniteObjectiveError(FloatingPointError):
 class OptimizeConfig:
     """Settings of the optimiser loop.
 
-    - `method`: "adam", "lbfgs" (`optax.lbfgs` with its zoom line search, on the smooth
-      loss) or "adam+lbfgs" (`adam_steps` Adam steps from a start far from the optimum,
+    - `method`: "adam", "lbfgs" (`optax.lbfgs` with a weak Wolfe line search, on the
+      smooth loss) or "adam+lbfgs" (`adam_steps` Adam steps from a start far from the optimum,
       then L-BFGS's fast local convergence from where Adam ended).
     - `steps`: maximum number of steps (the cap; 200 here, the config's default is the
       flagship's, `[optimize.optimizer]`); `learning_rate` (Adam peak rate, in
@@ -148,8 +154,8 @@ class OptimizeConfig:
 
     def optimizer(self, phase: str | None = None) -> optax.GradientTransformation:
         """The optax optimiser of `phase` (default: the first of `phases`)."""
-        if (phase or self.phases[0]) == "lbfgs":
-            return optax.lbfgs()
+        if (phase or self.phases[0]) == "lbfgs":  # its step: `_wolfe_search`
+            return optax.lbfgs(linesearch=None)
         return optax.adam(self.schedule_fn())
 
 
@@ -463,6 +469,7 @@ def optimize(
         lambda a: jnp.broadcast_to(jnp.asarray(a, dtype=jnp.asarray(a).dtype), (S,) + jnp.shape(a)),
         state,
     )
+    fresh = state  # the initial states: a start's L-BFGS memory is reset to its own
     X = X0
     step = 0
     hist = {k: [] for k in HISTORY_KEYS}
@@ -533,10 +540,16 @@ def optimize(
         from tqdm.auto import tqdm
 
         bar = tqdm(total=total_steps, initial=step, desc="optimize", leave=True, dynamic_ncols=True)
+    ahead = None  # the line search's evaluation at X: (coeffs, f, aux, g)
+    stuck = np.zeros(S, np.int64)  # consecutive L-BFGS steps without decrease, per start
     try:
         while step < stop_at and active.any():
             coeffs_k = problem.step_coefficients(coeffs, step)
-            (f, aux), g = _call(problem, X, coeffs_k)
+            if ahead is not None and np.array_equal(np.asarray(ahead[0]), np.asarray(coeffs_k)):
+                f, aux, g = ahead[1:]
+            else:
+                (f, aux), g = _call(problem, X, coeffs_k)
+            ahead = None
             g = g * gmask
             f_np, g_np = np.asarray(f), np.asarray(g)
             if not (np.all(np.isfinite(f_np[active])) and np.all(np.isfinite(g_np[active]))):
@@ -549,6 +562,7 @@ def optimize(
             gn = np.linalg.norm(g_np, axis=1)
             pgn = np.linalg.norm(space.projected_gradient(np.asarray(X), g_np), axis=1)
             ph = config.phase_at(step)
+            no_descent = np.zeros(S, bool)
             with _optax_promotion():
                 lr = float(sched(step)) if phases[ph] == "adam" else float("nan")
             better = active & (f_np < best_f)
@@ -563,7 +577,27 @@ def optimize(
             conv_pg = active & (pgn < config.gtol)
             conv_f = active & ~conv_pg & (rel < config.ftol)
             now_active = active & ~(conv_pg | conv_f)
-            X_new, sub = updates[ph](X, state[ph], g, f, jnp.asarray(now_active), coeffs_k)
+            if phases[ph] == "lbfgs":
+                D, sub = updates[ph](X, state[ph], g, jnp.asarray(now_active))
+                X_new, f_a, aux_a, g_a, curved, moved = _wolfe_search(
+                    problem, X, D, f_np, aux, g_np, coeffs_k, now_active, gmask
+                )
+                stuck = np.where(now_active & ~moved, stuck + 1, 0)
+                no_descent = stuck >= 2  # also along −g after the reset below
+                now_active = now_active & ~no_descent
+                reset = now_active & ~curved  # no curvature to store: fresh memory (−g next)
+                if reset.any():
+                    sub = jax.tree_util.tree_map(
+                        lambda a, b: jnp.where(
+                            jnp.asarray(reset).reshape((-1,) + (1,) * (a.ndim - 1)), b, a
+                        ),
+                        sub,
+                        fresh[ph],
+                    )
+                X_new = jnp.asarray(X_new)
+                ahead = (coeffs_k, jnp.asarray(f_a), aux_a, jnp.asarray(g_a))
+            else:
+                X_new, sub = updates[ph](X, state[ph], g, jnp.asarray(now_active))
             jax.block_until_ready(X_new)
             # commit the step as a whole (an interrupt leaves a consistent state to save)
             for k, v in zip(
@@ -572,7 +606,8 @@ def optimize(
             ):
                 hist[k].append(v)
             stop_code = np.where(conv_pg, 1, np.where(conv_f, 2, stop_code))
-            stop_step = np.where(conv_pg | conv_f, step, stop_step)
+            stop_code = np.where(no_descent, 3, stop_code)
+            stop_step = np.where(conv_pg | conv_f | no_descent, step, stop_step)
             last_rel = np.where(active, rel, last_rel)
             X, active = X_new, now_active
             state = state[:ph] + (sub,) + state[ph + 1 :]
@@ -638,7 +673,7 @@ def optimize(
         violations_after=after[3],
         history=history,
         num_steps=step,
-        converged=~np.asarray(active),
+        converged=np.isin(stop_code, (1, 2)),
         reason=reason,
         reasons=reasons,
         stop_steps=np.where(stop_step >= 0, stop_step, step),
@@ -690,13 +725,20 @@ def _call(problem, X, coeffs):
 
 def _update_fn(problem, config: OptimizeConfig, phase: str):
     """Jitted, vmapped optax update of one optimiser of the run (`phase`: "adam" or
-    "lbfgs") `(X, state, G, F, active, coeffs) -> (X, state)`; stopped starts (`active`
-    False) stay put. The box bounds need nothing here: they are the parameterisation's
-    (design.py), so both optimisers work on unconstrained variables. L-BFGS is given the
-    value and gradient the loop evaluated at X (what `optax.value_and_grad_from_state`
-    would return there; the loop needs the aux terms of every step anyway) and the loss as
-    the zoom line search's `value_fn`. Cached on the problem per optimiser settings, so
-    repeated and resumed runs reuse the compiled update."""
+    "lbfgs"); stopped starts (`active` False) stay put. The box bounds need nothing here:
+    they are the parameterisation's (design.py), so both optimisers work on unconstrained
+    variables.
+
+    - Adam: `(X, state, G, active) -> (X_new, state)`.
+    - L-BFGS: `(X, state, G, active) -> (D, state)`, the quasi-Newton direction
+      D = −H G (`optax.lbfgs` without a line search, which updates its memory from the
+      params and gradients it is given). The step along D is `_wolfe_search`'s, on the
+      host, with the loop's own compiled value-and-gradient: no second compiled copy of
+      the loss (optax's zoom line search inside the update compiled one, about 36 s cold
+      for the flagship, and re-evaluated the accepted point).
+
+    Cached on the problem per optimiser settings, so repeated and resumed runs reuse the
+    compiled update."""
     key = (  # L-BFGS has no settings here; Adam's schedule reads these
         ("lbfgs",)
         if phase == "lbfgs"
@@ -716,21 +758,90 @@ def _update_fn(problem, config: OptimizeConfig, phase: str):
         return cache[key]
     opt = config.optimizer(phase)
 
-    def one(x, st, g, f, act, coeffs):
+    def one(x, st, g, act):
         with _optax_promotion():
-            if phase == "lbfgs":
-                value_fn = lambda y: problem.loss(y, coeffs)[0]
-                upd, new = opt.update(g, st, x, value=f, grad=g, value_fn=value_fn)
-            else:
-                upd, new = opt.update(g, st, x)
-        x_new = optax.apply_updates(x, upd)
-        x_new = jnp.where(act, x_new, x)
+            upd, new = opt.update(g, st, x)
         new = jax.tree_util.tree_map(lambda a, b: jnp.where(act, a, b), new, st)
-        return x_new, new
+        if phase == "lbfgs":
+            return jnp.where(act, upd, 0.0), new
+        return jnp.where(act, optax.apply_updates(x, upd), x), new
 
-    fn = jax.jit(jax.vmap(one, in_axes=(0, 0, 0, 0, 0, None)))
+    fn = jax.jit(jax.vmap(one))
     cache[key] = fn
     return fn
+
+
+#: Strong Wolfe constants of the L-BFGS line search (sufficient decrease, curvature; the
+#: usual quasi-Newton values, Nocedal & Wright §3.1) and its most trial steps per step.
+WOLFE_C1, WOLFE_C2, WOLFE_TRIES = 1e-4, 0.9, 12
+
+
+def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask):
+    """A strong Wolfe line search along D for every active start, batched: each trial
+    evaluates all starts with the loop's compiled value-and-gradient (accepted and stopped
+    starts are re-evaluated where they stand). From t = 1 the step doubles while the loss
+    still descends steeply along D, and bisects its bracket once a step is too long or
+    passes the line's minimum, until sufficient decrease f(x + tD) ≤ f + c₁ t gᵀD and
+    |∇f(x + tD)ᵀD| ≤ c₂ |gᵀD| both hold (Nocedal & Wright §3.1). A direction that is not one
+    of descent falls back to −g. A start whose search fails keeps the best
+    sufficient-decrease point found, or stays where it is.
+
+    **Returns:** `(X_new, f_new, aux_new, g_new, curved, moved)`, with the loss, aux and
+    gradient at X_new (the next step's evaluation), `curved` (starts): the accepted step
+    has positive curvature sᵀy > 0, so L-BFGS may store it, and `moved` (starts): the loss
+    decreased sufficiently (False for a start that found no such step)."""
+    X, D, f, g = (np.asarray(a, dtype=float) for a in (X, D, f, g))
+    slope = np.sum(g * D, axis=1)
+    steep = active & ~(slope < 0.0)
+    D = np.where(steep[:, None], -g, D)
+    slope = np.where(steep, -np.sum(g * g, axis=1), slope)
+    moving = active & (slope < 0.0)
+    acc_X, acc_f, acc_g = X.copy(), f.copy(), g.copy()
+    acc_aux = jax.tree_util.tree_map(np.array, aux)
+    fb = np.zeros(len(X), bool)  # a sufficient-decrease point is held as fallback
+    fb_X, fb_f, fb_g, fb_aux = acc_X.copy(), acc_f.copy(), acc_g.copy(), acc_aux
+    t = np.where(moving, 1.0, 0.0)
+    lo, hi = np.zeros(len(X)), np.full(len(X), np.inf)
+    done = ~moving
+
+    def take(mask, Xt, ft, gt, auxt, into):
+        Xa, fa, ga, auxa = into
+        Xa = np.where(mask[:, None], Xt, Xa)
+        fa = np.where(mask, ft, fa)
+        ga = np.where(mask[:, None], gt, ga)
+        auxa = jax.tree_util.tree_map(
+            lambda a, b: np.where(mask.reshape((-1,) + (1,) * (a.ndim - 1)), b, a), auxa, auxt
+        )
+        return Xa, fa, ga, auxa
+
+    for _ in range(WOLFE_TRIES):
+        if done.all():
+            break
+        Xt = X + t[:, None] * D
+        (ft, auxt), gt = _call(problem, jnp.asarray(Xt), coeffs)
+        ft, gt = np.asarray(ft), np.asarray(gt) * np.asarray(gmask)
+        auxt = _np_tree(auxt)
+        finite = np.isfinite(ft) & np.all(np.isfinite(gt), axis=1)
+        armijo = finite & (ft <= f + WOLFE_C1 * t * slope)
+        dslope = np.sum(gt * D, axis=1)
+        short = dslope < WOLFE_C2 * slope  # still descending steeply: step longer
+        ok = ~done & armijo & ~short & (dslope <= -WOLFE_C2 * slope)
+        acc_X, acc_f, acc_g, acc_aux = take(ok, Xt, ft, gt, auxt, (acc_X, acc_f, acc_g, acc_aux))
+        better = ~done & armijo & (~fb | (ft < fb_f))
+        fb_X, fb_f, fb_g, fb_aux = take(better, Xt, ft, gt, auxt, (fb_X, fb_f, fb_g, fb_aux))
+        fb |= better
+        done |= ok
+        hi = np.where(~done & ~(armijo & short), t, hi)  # too far, or past the line's minimum
+        lo = np.where(~done & armijo & short, t, lo)
+        t = np.where(done, t, np.where(np.isfinite(hi), 0.5 * (lo + hi), 2.0 * t))
+    failed = ~done & fb
+    acc_X, acc_f, acc_g, acc_aux = take(
+        failed, fb_X, fb_f, fb_g, fb_aux, (acc_X, acc_f, acc_g, acc_aux)
+    )
+    s, y = acc_X - X, acc_g - g
+    sy = np.sum(s * y, axis=1)
+    curved = sy > 1e-12 * np.linalg.norm(s, axis=1) * np.linalg.norm(y, axis=1)
+    return acc_X, acc_f, acc_aux, acc_g, curved, done | fb
 
 
 def _savez(path: Path, arrays):
