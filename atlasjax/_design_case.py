@@ -132,6 +132,7 @@ def spec_from_config(config: Config, *, samples=None, seed=None) -> DesignSpec:
         wheel_types=tuple(dict.fromkeys(ch.wheel_types)),
         wheel_counts=tuple(dict.fromkeys(ch.wheel_counts)),
         rank_by=ch.rank_by,
+        layout=ch.layout,
         samples=n,
         seed=sd,
         verify_samples=sz.verify_samples,

@@ -27,6 +27,8 @@ from ._design.statistics import minimum_samples as minimum_samples
 from ._design.statistics import quantile_bound as quantile_bound
 from ._design.statistics import share as share
 from ._design.statistics import upper_rank as upper_rank
+from ._design.layout import optimise_layout as optimise_layout
+from ._design.study import LAYOUTS as LAYOUTS
 from ._design.study import DesignSpec as DesignSpec
 from ._design.study import candidate_params as candidate_params
 from ._design.study import design_params as design_params

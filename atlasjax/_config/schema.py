@@ -716,6 +716,11 @@ class SpecChoicesTable(Table):
     rank_by: Choice("preload", "torque") = key(
         "the candidates meeting every requirement are ranked by their design preload or "
         "their motor torque", value="preload")
+    layout: Choice("isotropic", "optimized") = key(
+        '"isotropic": each candidate is the closed-form isotropic ring; "optimized": also '
+        "the layout the converged optimiser finds for the parts' motor torque (every "
+        "wheel's azimuth, latitude and tilt), both sized, the better by `rank_by` kept",
+        value="isotropic")
 
 
 class SpecSizingTable(Table):

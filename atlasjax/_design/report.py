@@ -69,11 +69,16 @@ def report_markdown(summary: dict) -> str:
     L += [
         "## The chosen design",
         "",
-        f"**{chosen['label']}**, equally spaced at latitude {_g(chosen['latitude_deg'])}° "
-        f"(the isotropic layout: condition number of J {_g(chosen['condition_number'], 6)}), "
-        f"ranked first by {sp['rank_by']} among the candidates that meet every requirement. "
-        "The layout is closed-form (the optimum of the optimiser's isotropy term for equally "
-        "spaced wheels; docs/design.md), not an optimiser run.",
+        f"**{chosen['label']}**, " + _layout_sentence(chosen, sp["rank_by"]) + " It ranked "
+        f"first by {sp['rank_by']} among the candidates that meet every requirement.",
+        "",
+        "| wheel | azimuth [deg] | latitude [deg] | tilt [deg] |",
+        "|---|---|---|---|",
+        *(
+            f"| {i} | {_g(w['azimuth_deg'], 5)} | {_g(w['latitude_deg'], 5)} | "
+            f"{_g(w['tilt_deg'], 4)} |"
+            for i, w in enumerate(chosen["wheels"])
+        ),
         "",
         f"- **Preload**: {_g(chosen['preload_n'], 6)} N along "
         f"({', '.join(_g(x if abs(x) > 1e-12 else 0.0, 3) for x in chosen['preload_direction'])})"
@@ -168,7 +173,7 @@ def report_markdown(summary: dict) -> str:
     L += [
         "## Every candidate",
         "",
-        "| candidate | latitude | preload [N] | motor torque [N m] | wheel speed [rad/s] | "
+        "| candidate | layout | preload [N] | motor torque [N m] | wheel speed [rad/s] | "
         "nominal preload [N] | P(slip), check | meets the spec |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -182,7 +187,7 @@ def report_markdown(summary: dict) -> str:
             "vibration": "vibration peak",
         }
         L.append(
-            f"| {c['label']} | {_g(c['latitude_deg'])}° | {_g(c.get('preload_n'), 6)} | "
+            f"| {c['label']} | {_layout_cell(c)} | {_g(c.get('preload_n'), 6)} | "
             f"{_g(c.get('motor_torque_n_m'), 6)} | {_g(c.get('wheel_speed_rad_s'), 5)} | "
             f"{_g(c['nominal'].get('preload_n'), 6)} | {pslip} | "
             f"{'yes' if c['feasible'] else 'no: ' + why.get(c['reason'], str(c['reason']))} |"
@@ -194,3 +199,42 @@ def report_markdown(summary: dict) -> str:
         "",
     ]
     return "\n".join(L)
+
+
+def _layout_cell(c) -> str:
+    if c.get("layout") == "optimized":
+        return "optimised"
+    return f"ring at {_g(c['latitude_deg'])}°"
+
+
+def _layout_sentence(c, rank_by) -> str:
+    """How the chosen candidate's layout came about, from its numbers."""
+    key = "motor_torque_n_m" if rank_by == "torque" else "preload_n"
+    unit = "N m" if rank_by == "torque" else "N"
+    opt = c.get("optimizer")
+    if c.get("layout") == "optimized":
+        r = c["ring"]
+        best = "the ring" if opt["best_start"] == 0 else "another start"
+        return (
+            f"at the layout the optimiser found ({opt['reason']} after {opt['steps']} steps, "
+            f"{opt['num_starts']} starts, best from {best}): "
+            f"its parts' motor-torque tail {_g(opt['loss_ring_n_m'], 4)} → "
+            f"{_g(opt['loss_optimum_n_m'], 4)} N m. Sized, it needs {rank_by} "
+            f"{_g(c[key], 6)} {unit} against the isotropic ring's {_g(r[key], 6)} {unit}, so "
+            f"it was kept (condition number of J {_g(c['condition_number'], 6)})."
+        )
+    text = (
+        f"equally spaced at latitude {_g(c['latitude_deg'])}° (the isotropic ring: condition "
+        f"number of J {_g(c['condition_number'], 6)}; the optimum of the optimiser's isotropy "
+        "term for equally spaced wheels, docs/design.md)."
+    )
+    if opt is not None:
+        o = c["optimized"]
+        text += (
+            f" The optimiser's layout ({opt['reason']} after {opt['steps']} steps) lowered "
+            f"its parts' motor-torque tail {_g(opt['loss_ring_n_m'], 4)} → "
+            f"{_g(opt['loss_optimum_n_m'], 4)} N m, but sized it needs {rank_by} "
+            f"{_g(o.get(key), 6)} {unit} against the ring's {_g(c[key], 6)} {unit}, so the "
+            "ring was kept."
+        )
+    return text

@@ -40,7 +40,11 @@ from .envelope import (
     isotropic_layout,
     preload_direction,
 )
+from .layout import layout_table, optimise_layout
 from .statistics import minimum_samples, quantile_bound, share, upper_rank
+
+#: How a candidate's layout is chosen (`DesignSpec.layout`).
+LAYOUTS = ("isotropic", "optimized")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,6 +69,9 @@ class DesignSpec:
       normal-force drop per wheel at the envelope's speeds (`normal_force_ripple`).
     - `wheel_types` (keys of `WHEEL_TYPES`), `wheel_counts` (≥ 3), `rank_by`
       ("preload" or "torque").
+    - `layout`: "isotropic" (each candidate is the closed-form ring) or "optimized" (also
+      the converged optimiser's layout, `layout.optimise_layout`; both are sized and the
+      better by `rank_by` is kept).
     - `samples`, `seed`: the sizing sample; `verify_samples`, `verify_seed`: the
       independent check; `chunk_size`: parts per vmapped chunk.
     """
@@ -83,6 +90,7 @@ class DesignSpec:
     wheel_types: tuple[str, ...] = ("standard", "mecanum")
     wheel_counts: tuple[int, ...] = (3, 4)
     rank_by: str = "preload"
+    layout: str = "isotropic"
     samples: int = 20000
     seed: int = 0
     verify_samples: int = 10000
@@ -98,6 +106,8 @@ class DesignSpec:
         for w in self.wheel_types:
             if w not in WHEEL_TYPES:
                 raise ValueError(f"unknown wheel type {w!r}; choose from {list(WHEEL_TYPES)}.")
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"`layout` must be one of {LAYOUTS}, got {self.layout!r}.")
         if any(n < 3 for n in self.wheel_counts):
             raise ValueError(f"`wheel_counts` must all be >= 3, got {list(self.wheel_counts)}.")
         tv = self.vibration_probability_max
@@ -191,9 +201,11 @@ def size_candidate(nominal: PlatformParams, spreads, spec: DesignSpec, label: st
         "label": label,
         "wheel_type": "mecanum" if float(nominal.layout.roller_angles[0]) < 1.5 else "standard",
         "num_wheels": nominal.num_wheels,
+        "layout": "isotropic ring",
         "latitude_deg": math.degrees(
             isotropic_latitude(math.degrees(float(nominal.layout.roller_angles[0])))
         ),
+        "wheels": layout_table(nominal),
         "condition_number": float(np.linalg.cond(np.asarray(jacobian(nominal.layout)))),
         "preload_direction": np.asarray(u).tolist(),
         "normal_force_per_newton_preload": np.asarray(preload_response(nominal)[1]).tolist(),
@@ -277,14 +289,6 @@ def run_design(
     "params": {label: nominal PlatformParams}}.
     """
     cands, params = [], {}
-    for wt in spec.wheel_types:
-        for n in spec.wheel_counts:
-            label = f"{n} {wt} wheels"
-            if progress:
-                progress(f"sizing {label}")
-            p = candidate_params(base, wt, n, spec)
-            params[label] = p
-            cands.append(size_candidate(p, spreads_for(p), spec, label))
     key_name = "motor_torque_n_m" if spec.rank_by == "torque" else "preload_n"
 
     def rank(c):
@@ -295,6 +299,33 @@ def run_design(
             c.get(other) or math.inf,
             c["num_wheels"],
         )
+
+    for wt in spec.wheel_types:
+        for n in spec.wheel_counts:
+            label = f"{n} {wt} wheels"
+            if progress:
+                progress(f"sizing {label}")
+            p = candidate_params(base, wt, n, spec)
+            c = size_candidate(p, spreads_for(p), spec, label)
+            if spec.layout == "optimized":
+                if progress:
+                    progress(f"optimising the layout of {label}")
+                q, info = optimise_layout(p, spreads_for(p), spec)
+                c_opt = size_candidate(q, spreads_for(q), spec, label)
+                c_opt.update(layout="optimized", latitude_deg=None, optimizer=info)
+                ring = {k: c.get(k) for k in ("preload_n", "motor_torque_n_m", "feasible")}
+                c_opt["ring"] = ring
+                c_opt["optimizer"]["kept"] = rank(c_opt) < rank(c)
+                if c_opt["optimizer"]["kept"]:
+                    c, p = c_opt, q
+                else:
+                    c["optimizer"] = c_opt["optimizer"]
+                    c["optimized"] = {
+                        k: c_opt.get(k)
+                        for k in ("preload_n", "motor_torque_n_m", "feasible", "wheels")
+                    }
+            params[label] = p
+            cands.append(c)
 
     cands.sort(key=rank)
     if spec.vibration_peak_max is not None:
