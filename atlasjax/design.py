@@ -11,6 +11,7 @@ from ._design.envelope import isotropic_latitude as isotropic_latitude
 from ._design.envelope import isotropic_layout as isotropic_layout
 from ._design.envelope import motion_envelope as motion_envelope
 from ._design.envelope import preload_direction as preload_direction
+from ._design.layout import optimise_layout as optimise_layout
 from ._design.sizing import PartLoads as PartLoads
 from ._design.sizing import chunked as chunked
 from ._design.sizing import critical_preload as critical_preload
@@ -27,7 +28,6 @@ from ._design.statistics import minimum_samples as minimum_samples
 from ._design.statistics import quantile_bound as quantile_bound
 from ._design.statistics import share as share
 from ._design.statistics import upper_rank as upper_rank
-from ._design.layout import optimise_layout as optimise_layout
 from ._design.study import LAYOUTS as LAYOUTS
 from ._design.study import DesignSpec as DesignSpec
 from ._design.study import candidate_params as candidate_params

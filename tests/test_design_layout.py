@@ -123,3 +123,22 @@ def test_sheet_reports_the_layout_comparison_and_builds_it(optimised):
     R, _ = contact_frame(jnp.asarray(az), jnp.asarray(lat), jnp.asarray(tilt))
     np.testing.assert_allclose(got, np.asarray(R), atol=1e-9)
     assert jax.numpy.isfinite(cfg.params.sphere_mass)
+
+
+def test_docs_quote_the_kept_design_layouts_study(load_script):
+    """docs/design.md's block is the rendering of the kept optimize/design_layouts.json,
+    and the kept study is what the docs say it is: the built-in specification with the
+    optimiser's layouts, ranked by torque, every candidate sized both ways, the kept
+    layout the better by torque."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    m = load_script("optimize/design_layouts.py")
+    kept = json.loads((root / "optimize" / "design_layouts.json").read_text())
+    text = (root / "docs" / "design.md").read_text()
+    assert m.quoted(text, kept) == text, "run python optimize/design_layouts.py --keep"
+    assert kept["rank_by"] == "torque" and len(kept["rows"]) == 4
+    for r in kept["rows"]:
+        better = r["optimized_torque_n_m"] < r["ring_torque_n_m"]
+        assert r["kept"] == ("optimized" if better else "isotropic ring"), r["candidate"]

@@ -129,7 +129,7 @@ def test_critical_preload_is_where_plain_evaluation_starts_to_hold(wheel, n):
     forces at F_ext = P û, `traction_forces`, `kinetic_slip_margin` over every case), with
     resistances that grow with the preload."""
     p = _platform(wheel, n)
-    env = D.motion_envelope(2.0, 8.0, np.eye(3)[:2])  # two directions (x, y): two speeds
+    env = D.motion_envelope(2.0, 8.0, D.cube_directions(6))  # the cube faces: 42 cases
     model = _model(p)
     u = D.preload_direction(p.layout)
     key = jax.random.PRNGKey(3)
@@ -301,7 +301,9 @@ def test_design_toml_is_a_config_every_command_builds(sheet):
     P = float(jnp.linalg.norm(cfg.params.preload))
     assert P == pytest.approx(chosen["preload_n"], rel=1e-12)
     mcc = aj.montecarlo.config_from_dict(cfg)
-    env = D.motion_envelope(2.0, 8.0, np.eye(3)[:2])  # two directions (x, y): two speeds
+    # the sheet's own envelope (SMALL_SPEC: 2 rad/s, 8 rad/s², the 6 cube directions, no
+    # centre-of-mass range, which `direct_slip` needs)
+    env = D.motion_envelope(2.0, 8.0, D.cube_directions(6))
     u = cfg.params.preload / P
     n = 4000
     slips = np.asarray(
@@ -507,7 +509,7 @@ def test_a_normal_force_drop_proportional_to_the_preload_response_shifts_p_star_
     lower, so the nominal part's P* grows by exactly δ, and every part's by about δ
     (resistances keep the static N)."""
     p = _platform("standard", 3, rolling_arm=0.0, spin_lever=0.0)
-    env = D.motion_envelope(2.0, 8.0, np.eye(3)[:2])  # two directions (x, y): two speeds
+    env = D.motion_envelope(2.0, 8.0, D.cube_directions(6))  # the cube faces: 42 cases
     u = D.preload_direction(p.layout)
     model = _model(p)
     key, idx = jax.random.PRNGKey(5), jnp.arange(32)
@@ -548,7 +550,9 @@ def test_the_vibration_requirement_over_the_parts_is_their_order_statistic():
     from atlasjax._montecarlo.model import UncertaintyModel, make_spread
 
     cfg = aj.config.resolve(tomllib.loads(SMALL_SPEC))
-    env = D.motion_envelope(2.0, 8.0, np.eye(3)[:2])  # two directions (x, y): two speeds
+    # two speeds (x, y) only: each speed is a worst-phase table per part, and the
+    # identities checked here hold speed by speed
+    env = D.motion_envelope(2.0, 8.0, np.eye(3)[:2])
     nominal = D.candidate_params(cfg.params, "standard", 3, D.DesignSpec(envelope=env))
     spreads = (make_spread(nominal, "roundness", relative_pct=10.0),)
     kw = dict(envelope=env, vibration_samples=80, chunk_size=40, vibration_probability_max=0.05)

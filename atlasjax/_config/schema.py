@@ -540,8 +540,8 @@ class OptimizerTable(Table):
     """`[optimize.optimizer]`: `aj.optimize.OptimizeConfig`."""
 
     method: Choice("adam", "lbfgs", "adam+lbfgs") = key(
-        '"adam", "lbfgs" (optax.lbfgs, strong Wolfe line search) or "adam+lbfgs" (`adam_steps` Adam '
-        "steps, then L-BFGS)", value="adam")
+        '"adam", "lbfgs" (optax.lbfgs, strong Wolfe line search) or "adam+lbfgs" '
+        "(`adam_steps` Adam steps, then L-BFGS)", value="adam")
     steps: Int("ge1") = key(
         "maximum number of steps, the cap (`--steps` overrides; the flagship sets 300)",
         value=2500)

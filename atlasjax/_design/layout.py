@@ -54,7 +54,7 @@ TAIL_TEMPERATURE = 0.02
 PRELOAD_TEMPERATURE_N = 0.5
 TORQUE_TEMPERATURE_N_M = 0.01
 #: the optimiser: L-BFGS from the ring and one Halton start, `optimize`'s stopping rule
-#: (about 100 s a candidate on 2 cores for the built-in envelope's 210 cases)
+#: (20-100 s a candidate on 2 cores for the built-in envelope's 210 cases)
 LAYOUT_CONFIG = OptimizeConfig(method="lbfgs", steps=300, num_starts=2, gtol=1e-6, ftol=1e-7)
 
 
