@@ -15,6 +15,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from test_design_spec import SMALL_SPEC
 
 import atlasjax as aj
 from atlasjax._design import layout as L
@@ -22,34 +23,18 @@ from atlasjax._design import sizing
 
 D = aj.design
 
-SPEC = """
-preset = "atlas"
-[platform]
-gravity_m_per_s2 = [0.0, 0.0, -9.81]
-friction = 0.6
-rolling_arm_m = 5.0e-4
-[spec.payload]
-mass_kg = 20.0
-com_offset_max_m = 0.0
-[spec.motion]
-speed_rad_s = 2.0
-acceleration_rad_s2 = 8.0
-directions = 6
-[spec.choices]
-wheel_types = ["mecanum"]
-wheel_counts = [3]
-rank_by = "torque"
-layout = "optimized"
-[spec.sizing]
-samples = 2000
-verify_samples = 2000
-chunk_size = 1000
-[montecarlo.parameters.friction]
-distribution = "truncated_normal"
-relative_pct = 10.0
-[montecarlo.parameters.placement_tilt_deg]
-absolute = 0.5
-"""
+# the small specification of the design tests, three Mecanum wheels, ranked by torque,
+# with the optimiser's layouts
+SPEC = (
+    SMALL_SPEC.replace('wheel_types = ["standard"]', 'wheel_types = ["mecanum"]')
+    .replace(
+        "wheel_counts = [3, 4]", 'wheel_counts = [3]\nrank_by = "torque"\nlayout = "optimized"'
+    )
+    .replace(
+        "samples = 4000\nverify_samples = 4000\nchunk_size = 2000",
+        "samples = 2000\nverify_samples = 2000\nchunk_size = 1000",
+    )
+)
 
 
 def test_smoothed_critical_preload_bounds_the_exact_one_from_above():

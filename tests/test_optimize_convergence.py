@@ -61,6 +61,19 @@ def elevation(problem, x):
     return problem.space.describe(x)["elevation[0,1,2]"]
 
 
+def custom_elevation_problem(name, fn):
+    """The tied Atlas elevation in [10°, 80°] with one custom, unnormalised term."""
+    space = DesignSpace(
+        atlas(),
+        free={"elevation": "tied"},
+        bounds={"elevation": (math.radians(10.0), math.radians(80.0))},
+    )
+    obj = Objective(
+        {name: 1.0}, DutyCycle.default(3, directions=6), custom_terms={name: fn}, normalise=False
+    )
+    return Problem(space, obj, NO_CONSTRAINTS)
+
+
 # ---------------------------------------------------------------------------- stopping rule
 def test_projected_gradient_vanishes_only_against_an_active_bound():
     sp = DesignSpace(atlas(), free={"elevation": "tied", "tilt": "tied"})
@@ -190,24 +203,13 @@ def test_lbfgs_stops_with_no_descent_on_a_jump_instead_of_spinning():
     gradient cannot see): no step length decreases it, nor does −g after the memory is
     reset, so the start stops as "stopped: no descent" after two such steps, not at the
     cap, and is not reported as converged."""
-    space = DesignSpace(
-        atlas(),
-        free={"elevation": "tied"},
-        bounds={"elevation": (math.radians(10.0), math.radians(80.0))},
-    )
     jump = math.radians(50.0)
 
     def ramp(params):  # falls towards higher θ, but jumps up by 1 at 50°: minimum at 50⁻
         th = -jnp.arcsin(params.layout.contact_dirs[0, 2])
         return -th + jnp.where(th > jump, 1.0, 0.0)
 
-    obj = Objective(
-        {"ramp": 1.0},
-        DutyCycle.default(3, directions=6),
-        custom_terms={"ramp": ramp},
-        normalise=False,
-    )
-    prob = Problem(space, obj, NO_CONSTRAINTS)
+    prob = custom_elevation_problem("ramp", ramp)
     res = optimize(prob, OptimizeConfig(method="lbfgs", steps=200, gtol=1e-10, ftol=0.0))
     assert res.reason == STOP_NO_DESCENT and res.reasons == (STOP_NO_DESCENT,)
     assert not res.converged.any() and res.num_steps < 60
@@ -227,18 +229,8 @@ def well(params):
 
 
 def test_multistart_finds_both_minima_of_a_double_well():
-    space = DesignSpace(
-        atlas(),
-        free={"elevation": "tied"},
-        bounds={"elevation": (math.radians(10.0), math.radians(80.0))},
-    )
-    obj = Objective(
-        {"well": 1.0},
-        DutyCycle.default(3, directions=6),
-        custom_terms={"well": well},
-        normalise=False,
-    )
-    prob = Problem(space, obj, NO_CONSTRAINTS)
+    prob = custom_elevation_problem("well", well)
+    space = prob.space
     cfg = OptimizeConfig(method="lbfgs", steps=100, num_starts=6, seed=1, gtol=1e-8, ftol=0.0)
     res = optimize(prob, cfg)
     # the starts: the configured design first (40°), then Halton points inside the box
