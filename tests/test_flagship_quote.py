@@ -51,3 +51,27 @@ def test_the_rendering_follows_the_numbers(fa, kept):
     # the flagship the README promises: converged by its own rule, no duty motion worse
     assert st["reason"].startswith("converged"), st
     assert r["held_out"]["duty_no_worse"], r["held_out"]["sentence"]
+
+
+def test_the_per_wheel_comparison_is_quoted_and_follows_its_numbers(load_script):
+    """optimize/README.md's per-wheel block is the rendering of the kept
+    optimize/per_wheel_flagship.json; its tied row is the kept flagship's optimum (the same
+    study), and the verdict sentence changes with the numbers."""
+    pw = load_script("optimize/per_wheel_flagship.py")
+    kept = json.loads(pw.KEPT.read_text())
+    text = pw.DOCS.read_text()
+    assert pw.quoted(text, kept) == text, "run python optimize/per_wheel_flagship.py --keep"
+    tied, direct, refined = kept["rows"]
+    assert tied["variables"] == 4 and direct["variables"] == refined["variables"] == 14
+    flagship = json.loads((pw.ROOT / "optimize" / "flagship_result.json").read_text())
+    assert tied["loss"] == pytest.approx(flagship["result"]["objective"]["after"], rel=1e-6)
+    # the verdict is computed: a refinement 5 % lower in the worst-phase peak and no worse
+    # held out would read as a better design
+    other = copy.deepcopy(kept)
+    other["rows"][2]["true_peak_m"] = 0.95 * tied["true_peak_m"]
+    other["rows"][2]["held_out_worst_change_pct"] = -3.0
+    assert "buys a better design" in pw.render(other)
+    verdict_better = refined["true_peak_m"] < 0.99 * tied["true_peak_m"] and (
+        refined["held_out_worst_change_pct"] <= 0
+    )
+    assert ("Untying the wheels buys a better design" in text) == verdict_better

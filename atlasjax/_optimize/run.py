@@ -654,7 +654,7 @@ def optimize(
     history = {k: np.asarray(v) for k, v in hist.items()}
     tail = "interrupted" if reason == "interrupted" else "max_steps"
     reasons = tuple(STOP_REASONS.get(int(c), tail) for c in stop_code)
-    if reason == "converged":
+    if reason == "converged" or stop_code[ib] != 0:  # why the best start stopped
         reason = reasons[ib]
     return OptimizeResult(
         x=np.asarray(best_x[ib]),
