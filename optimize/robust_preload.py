@@ -2,7 +2,7 @@
 need, where tolerances decide.
 
 For every candidate of the built-in specification (`atlasjax design`, docs/design.md:
-three and four standard and Mecanum wheels, the isotropic layout, the envelope 2 rad/s and
+three and four standard and Mecanum wheels, on the isotropic ring, the envelope 2 rad/s and
 8 rad/s² about every direction, the workshop tolerances of presets/design.toml):
 
 - the **nominal preload**: the smallest preload that holds the drawing's part (no
@@ -42,6 +42,9 @@ def run(samples: int = 20000, check_samples: int = 10000, check_seed: int = 7, o
     t0 = time.perf_counter()
     raw = aj.design.default_design_dict()
     raw["title"] = "robust preload study"
+    # the study compares preloads on the closed-form rings (the optimiser's layouts are
+    # optimize/design_layouts.py's subject)
+    raw["spec"]["choices"]["layout"] = "isotropic"
     raw["spec"]["sizing"].update(
         samples=samples, verify_samples=check_samples, verify_seed=check_seed
     )
