@@ -90,3 +90,19 @@ def test_options_are_checked():
     Objective({"vibration": 1.0}, _duty(), options={"vibration": {"metric": "worst_phase"}})
     with pytest.raises(ValueError, match="unknown option"):
         Objective({"vibration": 1.0}, _duty(), options={"vibration": {"phases": 3}})
+
+
+def test_docs_quote_the_kept_worst_phase_jump(load_script):
+    """docs/model.md F22's jump measurement is the rendering of the kept
+    docs/worst_phase_jump.json, and what it kept is a jump: one motion's peak moves over
+    the step by more than a thousand times what its gradient predicts."""
+    import json
+
+    m = load_script("docs/scripts/worst_phase_jump.py")
+    kept = json.loads(m.KEPT.read_text())
+    text = m.DOC.read_text()
+    assert m.quoted(text, kept) == text, "run PYTHONPATH=. python docs/scripts/worst_phase_jump.py"
+    assert any(
+        abs(r["peak_at_m"] - r["peak_below_m"]) > 1e3 * abs(r["predicted_change_m"])
+        for r in kept["motions"]
+    )
