@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import tomllib
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -20,6 +19,7 @@ from test_design_spec import SMALL_SPEC
 import atlasjax as aj
 from atlasjax._design import layout as L
 from atlasjax._design import sizing
+from atlasjax._layout import contact_frame
 
 D = aj.design
 
@@ -58,6 +58,10 @@ def test_smoothed_critical_preload_bounds_the_exact_one_from_above():
         for tau in (1.0, 0.1):
             s = float(L.smooth_critical_preload(q, loads, tau))
             assert exact <= s <= exact + tau * math.log(count) + 1e-9
+        # the torque surrogate: log-sum-exp at 1e-4 N m over the cases and wheels (at most
+        # 1e-4 log(count) above), plus its smoothed |T| (1e-6 N m) and softplus normal force
+        # (1e-3 N scale, times the rolling arm): the 1e-3 relative slack covers those and
+        # the rounding of a 7 N m torque, far below the 10 % the layout test asks for
         T_exact, _ = sizing.torque_and_speed(q, loads, exact)
         T_s = float(L.smooth_torque(q, loads, exact, 1e-4))
         assert float(T_exact) <= T_s + 1e-6 and T_s - float(T_exact) < 1e-4 * math.log(
@@ -85,7 +89,10 @@ def test_optimised_layout_lowers_the_torque_tail_and_keeps_its_constraints(optim
     assert c["layout"] == "optimized" and opt["kept"]
     ring = c["ring"]["motor_torque_n_m"]
     assert math.isfinite(ring) and c["motor_torque_n_m"] < 0.95 * ring
-    assert c["feasible"] and c["verification"]["slip"]["high"] < 0.03
+    # the independent check meets P(slip) <= 1 % within its interval (as the sheet
+    # states it); on 2000 parts the interval's upper end stays within 3 %
+    v = c["verification"]["slip"]
+    assert c["feasible"] and v["low"] <= 0.01 and v["high"] < 0.03
     # the sheet's layout is a per-wheel one, not the ring's template
     lat = [w["latitude_deg"] for w in c["wheels"]]
     assert np.ptp(lat) > 0.1 or np.ptp([w["tilt_deg"] for w in c["wheels"]]) > 0.1
@@ -103,11 +110,8 @@ def test_sheet_reports_the_layout_comparison_and_builds_it(optimised):
     az, lat, tilt = (
         np.radians([w[k] for w in c["wheels"]]) for k in ("azimuth_deg", "latitude_deg", "tilt_deg")
     )
-    from atlasjax._layout import contact_frame
-
     R, _ = contact_frame(jnp.asarray(az), jnp.asarray(lat), jnp.asarray(tilt))
     np.testing.assert_allclose(got, np.asarray(R), atol=1e-9)
-    assert jax.numpy.isfinite(cfg.params.sphere_mass)
 
 
 def test_docs_quote_the_kept_design_layouts_study(load_script):

@@ -35,7 +35,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._contact import smooth_sign
 from .._layout import layout_angles
 from .._montecarlo.model import UncertaintyModel
 from .._optimize.constraints import Constraints
@@ -62,10 +61,7 @@ def smooth_critical_preload(params: PlatformParams, loads: sizing.PartLoads, tem
     """A smooth upper surrogate of P* (`sizing.critical_preload` without its feasibility
     test): the log-sum-exp at `temperature` [N] of 0 and the lower ends of the slip
     inequalities; within temperature · log(count) of max(0, max lower end)."""
-    s = params.friction * jnp.sin(params.layout.roller_angles)
-    a, b = s * (loads.Ng - loads.ripple), s * loads.nc
-    coef = jnp.concatenate([b - loads.d, b + loads.d]).ravel()
-    rhs = jnp.concatenate([loads.c + loads.e - a, -loads.c + loads.e - a]).ravel()
+    coef, rhs = (x.ravel() for x in sizing.slip_inequalities(params, loads))
     pos = coef > 1e-9
     lo = jnp.where(pos, rhs / jnp.where(pos, coef, 1.0), -1e9)
     x = jnp.concatenate([lo, jnp.zeros(1, dtype=lo.dtype)])
@@ -74,12 +70,9 @@ def smooth_critical_preload(params: PlatformParams, loads: sizing.PartLoads, tem
 
 def smooth_torque(params: PlatformParams, loads: sizing.PartLoads, preload, temperature):
     """A smooth surrogate of T* (`sizing.torque_and_speed`) at `preload` [N]."""
-    lay = params.layout
-    lam = loads.c + preload * loads.d
     N = jax.nn.softplus((loads.Ng + preload * loads.nc) / 1e-3) * 1e-3
-    roll = N * params.rolling_arm * smooth_sign(loads.w, params.sign_sharpness)
-    T = lay.wheel_radii * lam + params.wheel_inertias * loads.w_dot + roll
-    mag = jnp.sqrt(T * T + 1e-12) + lay.wheel_radii * loads.e
+    T = sizing.wheel_torques_at(params, loads, preload, N)
+    mag = jnp.sqrt(T * T + 1e-12) + params.layout.wheel_radii * loads.e
     return temperature * jax.nn.logsumexp(mag.ravel() / temperature)
 
 

@@ -105,12 +105,21 @@ def part_loads(params: PlatformParams, env: Envelope, direction, ripple=None) ->
     return PartLoads(c, d, e, Ng, nc, w, w_dot, ripple)
 
 
-def critical_preload(params: PlatformParams, loads: PartLoads) -> Array:
-    """P* [N]: the smallest preload ≥ 0 holding every contact in every case (+∞ if none)."""
+def slip_inequalities(params: PlatformParams, loads: PartLoads) -> tuple[Array, Array]:
+    """(coef, rhs) (2 cases, wheels): contact i holds in a case at preload P exactly when
+    coef · P ≥ rhs for both signs of its traction (module docstring)."""
     s = params.friction * jnp.sin(params.layout.roller_angles)
     a, b = s * (loads.Ng - loads.ripple), s * loads.nc
     coef = jnp.concatenate([b - loads.d, b + loads.d])
     rhs = jnp.concatenate([loads.c + loads.e - a, -loads.c + loads.e - a])
+    return coef, rhs
+
+
+def critical_preload(params: PlatformParams, loads: PartLoads) -> Array:
+    """P* [N]: the smallest preload ≥ 0 holding every contact in every case (+∞ if none)."""
+    coef, rhs = slip_inequalities(params, loads)
+    s = params.friction * jnp.sin(params.layout.roller_angles)
+    b = s * loads.nc
     tiny = 1e-12 * (jnp.max(jnp.abs(b)) + jnp.max(jnp.abs(loads.d)))
     pos, neg = coef > tiny, coef < -tiny
     lo = jnp.max(jnp.where(pos, rhs / jnp.where(pos, coef, 1.0), -jnp.inf))
@@ -120,14 +129,20 @@ def critical_preload(params: PlatformParams, loads: PartLoads) -> Array:
     return jnp.where((P <= hi) & ~never, P, jnp.inf)
 
 
+def wheel_torques_at(params: PlatformParams, loads: PartLoads, preload, N) -> Array:
+    """(cases, wheels) [N m]: Tᵢ = rᵢ λᵢ + I_w,ᵢ ω̇ᵢ + Nᵢ l_r,ᵢ sgn ωᵢ (eq. 3.39) at `preload`,
+    with the normal forces `N` given (the resistances' N ≥ 0), without the centre-of-mass
+    term."""
+    lam = loads.c + preload * loads.d
+    roll = N * params.rolling_arm * smooth_sign(loads.w, params.sign_sharpness)
+    return params.layout.wheel_radii * lam + params.wheel_inertias * loads.w_dot + roll
+
+
 def torque_and_speed(params: PlatformParams, loads: PartLoads, preload) -> tuple[Array, Array]:
     """(T* [N m], ω* [rad/s]): the largest wheel torque and speed the part needs over the
     envelope at `preload` (module docstring; eq. 3.39)."""
     lay = params.layout
-    lam = loads.c + preload * loads.d
-    N = jnp.maximum(loads.Ng + preload * loads.nc, 0.0)
-    roll = N * params.rolling_arm * smooth_sign(loads.w, params.sign_sharpness)
-    T = lay.wheel_radii * lam + params.wheel_inertias * loads.w_dot + roll
+    T = wheel_torques_at(params, loads, preload, jnp.maximum(loads.Ng + preload * loads.nc, 0.0))
     T_max = jnp.max(jnp.abs(T) + lay.wheel_radii * loads.e)
     return T_max, jnp.max(jnp.abs(loads.w))
 

@@ -306,11 +306,12 @@ def run_design(
             if progress:
                 progress(f"sizing {label}")
             p = candidate_params(base, wt, n, spec)
-            c = size_candidate(p, spreads_for(p), spec, label)
+            sp = spreads_for(p)
+            c = size_candidate(p, sp, spec, label)
             if spec.layout == "optimized":
                 if progress:
                     progress(f"optimising the layout of {label}")
-                q, info = optimise_layout(p, spreads_for(p), spec)
+                q, info = optimise_layout(p, sp, spec)
                 c_opt = size_candidate(q, spreads_for(q), spec, label)
                 c_opt.update(layout="optimized", latitude_deg=None, optimizer=info)
                 ring = {k: c.get(k) for k in ("preload_n", "motor_torque_n_m", "feasible")}
