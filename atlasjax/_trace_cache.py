@@ -38,6 +38,7 @@ import hashlib
 import importlib.metadata
 import os
 import sys
+import threading
 from pathlib import Path
 
 import jax
@@ -178,6 +179,7 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
         self._name = name
         self._closure = closure
         self._calls = {}
+        self._lock = threading.Lock()
         self.last = None
 
     def __call__(self, *args):
@@ -189,7 +191,11 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
         avals = tuple((tuple(x.shape), x.dtype.str) for x in leaves)
         call = self._calls.get((treedef, avals))
         if call is None:
-            call = self._calls[(treedef, avals)] = self._program(d, treedef, leaves, avals)
+            with self._lock:  # callers on several threads trace (or load) it once
+                call = self._calls.get((treedef, avals))
+                if call is None:
+                    call = self._program(d, treedef, leaves, avals)
+                    self._calls[(treedef, avals)] = call
         return call(*leaves)
 
     def _program(self, d: Path, treedef, leaves, avals):

@@ -185,7 +185,9 @@ def test_lbfgs_line_search_reuses_its_evaluation_and_meets_strong_wolfe(monkeypa
     monkeypatch.setattr(run_mod, "_call", counting)
     res = optimize(prob, OptimizeConfig(method="lbfgs", steps=100, gtol=1e-8, ftol=0.0))
     assert res.reason == STOP_GRADIENT and res.num_steps >= 3
-    loop_calls = len(calls) - 3  # the calibration and the two final evaluations
+    # the calibration and the final evaluation at the best point (the last iterate's is
+    # the last line search's, reused)
+    loop_calls = len(calls) - 2
     assert res.num_steps <= loop_calls <= 2 * res.num_steps
     # the recorded losses are evaluations the line search made and accepted, in order
     f = res.history["value"][:, 0]
@@ -255,6 +257,47 @@ def test_multistart_finds_both_minima_of_a_double_well():
     assert len(r["optima"]) == 2 and "## Starts" in report_markdown(r, [])
     # one start: said so
     assert multistart_sentence(res.optima[:1], 1).startswith("One start")
+
+
+def test_per_start_evaluation_matches_the_batch_and_evaluates_only_running_starts(monkeypatch):
+    """`evaluate = "per_start"` (the CPU default with several starts) runs the same
+    optimisation as the vmapped batch: the same optima, stop reasons and steps, to
+    rounding; but it evaluates only the starts still running, and in a line search only
+    those whose search is open, so it makes fewer start-evaluations than the batch, which
+    evaluates every start at every trial."""
+    import atlasjax._optimize.run as run_mod
+
+    prob = custom_elevation_problem("well", well)
+    rows = []
+    real = run_mod._call
+
+    def counting(problem, X, coeffs):
+        rows.append(np.shape(X)[0])
+        return real(problem, X, coeffs)
+
+    monkeypatch.setattr(run_mod, "_call", counting)
+    out = {}
+    for mode in ("batched", "per_start"):
+        rows.clear()
+        cfg = OptimizeConfig(
+            method="lbfgs", steps=100, num_starts=6, seed=1, gtol=1e-8, ftol=0.0, evaluate=mode
+        )
+        assert cfg.per_start() == (mode == "per_start")
+        out[mode] = (optimize(prob, cfg), list(rows))
+    (rb, nb), (rp, npr) = out["batched"], out["per_start"]
+    assert set(nb) == {6} and set(npr) == {1}  # one batch of all, or one start a call
+    assert rp.reasons == rb.reasons and rp.num_steps == rb.num_steps
+    np.testing.assert_array_equal(rp.stop_steps, rb.stop_steps)
+    np.testing.assert_allclose(rp.values_starts, rb.values_starts, atol=1e-12)
+    np.testing.assert_allclose(rp.x_starts, rb.x_starts, atol=1e-7)
+    # the starts stop at different steps, so the batch pays for the stopped ones
+    assert len(set(rb.stop_steps.tolist())) > 1
+    assert sum(npr) < 0.8 * sum(nb)
+    # "auto" picks per start on this CPU backend with several starts, the batch for one
+    assert OptimizeConfig(num_starts=2).per_start() == (jax.default_backend() == "cpu")
+    assert not OptimizeConfig(num_starts=1).per_start()
+    with pytest.raises(ValueError, match="evaluate"):
+        OptimizeConfig(evaluate="threads")
 
 
 # ---------------------------------------------------------------------------- design.toml

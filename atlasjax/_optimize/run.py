@@ -60,6 +60,7 @@ STOP_NO_DESCENT = "stopped: no descent"
 #: a kink or the loss's rounding floor; not converged by the rule)
 STOP_REASONS = {1: STOP_GRADIENT, 2: STOP_LOSS, 3: STOP_NO_DESCENT}
 SCHEDULES = ("cosine", "exponential", "constant")
+EVALUATE_MODES = ("auto", "batched", "per_start")
 CHECKPOINT_NPZ = "checkpoint.npz"
 CHECKPOINT_JSON = "checkpoint.json"
 HISTORY_KEYS = ("step", "value", "grad_norm", "pg_norm", "terms", "penalty", "lr")
@@ -90,6 +91,15 @@ class OptimizeConfig:
     - `cluster_distance` (scaled variables) and `cluster_loss` (relative): two starts'
       results are one optimum when both are within these (`cluster_optima`).
     - `checkpoint_every`: steps between checkpoints (0 = only at the end).
+    - `evaluate`: how the starts' losses are evaluated. "batched": every evaluation runs
+      all starts in one vmapped call. "per_start": one compiled call per start, and only
+      the starts that need it (the running ones; in a line search, those whose search is
+      still open). "auto" (default): "per_start" on a CPU backend with more than one
+      start, else "batched". On CPU a vmapped batch costs about the sum of its members
+      (4 flagship starts: 0.080 s against 4 × 0.025 s, 2 cores), so a line search that
+      needs more trials for one start than for the others, and the starts that have
+      already stopped, should not cost a whole batch each; on an accelerator the batch is
+      nearly free. The results agree to rounding (the two compile differently).
     """
 
     method: str = "adam"
@@ -107,10 +117,13 @@ class OptimizeConfig:
     cluster_distance: float = 0.02
     cluster_loss: float = 1e-4
     checkpoint_every: int = 25
+    evaluate: str = "auto"
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"`method` must be one of {METHODS}, got {self.method!r}.")
+        if self.evaluate not in EVALUATE_MODES:
+            raise ValueError(f"`evaluate` must be one of {EVALUATE_MODES}, got {self.evaluate!r}.")
         if self.schedule not in SCHEDULES:
             raise ValueError(f"`schedule` must be one of {SCHEDULES}, got {self.schedule!r}.")
         for name in ("steps", "num_starts", "window"):
@@ -130,6 +143,12 @@ class OptimizeConfig:
     def phases(self) -> tuple[str, ...]:
         """The optimisers of the run, in order ("adam", "lbfgs" or both)."""
         return ("adam", "lbfgs") if self.method == "adam+lbfgs" else (self.method,)
+
+    def per_start(self) -> bool:
+        """Whether evaluations run start by start (`evaluate`; "auto" reads the backend)."""
+        if self.evaluate == "auto":
+            return int(self.num_starts) > 1 and jax.default_backend() == "cpu"
+        return self.evaluate == "per_start"
 
     def phase_at(self, step: int) -> int:
         """Index into `phases` of the optimiser that makes step `step`."""
@@ -429,7 +448,6 @@ def optimize(
         X0 = jnp.asarray(x0, dtype=float).reshape(S, space.size)
     phases = config.phases
     sched = config.schedule_fn() if "adam" in phases else None
-    gmask = jnp.asarray(mask_np.astype(float))
     fp = problem.fingerprint(config, weights) + ("" if mask is None else _hash_tree(mask_np))
     total_steps = int(config.steps)
     stop_at = total_steps if max_steps is None else min(total_steps, int(max_steps))
@@ -448,9 +466,9 @@ def optimize(
 
     # ---- calibration: raw terms at every start (one call of the compiled function)
     t0 = time.perf_counter()
-    (_, aux0), _ = _call(problem, X0, problem.unit_coefficients())
+    per_start = config.per_start()
+    _, aux0, _ = _evaluate(problem, X0, problem.unit_coefficients(), per_start)
     first_call = time.perf_counter() - t0
-    aux0 = _np_tree(aux0)
     before = _aux_at(aux0, 0, names)
     _check_finite_start(problem, X0, aux0)
     if scales is None:
@@ -541,24 +559,28 @@ def optimize(
 
         bar = tqdm(total=total_steps, initial=step, desc="optimize", leave=True, dynamic_ncols=True)
     ahead = None  # the line search's evaluation at X: (coeffs, f, aux, g)
+    last = None  # the latest evaluation at X (per start, stopped starts are not re-evaluated)
     stuck = np.zeros(S, np.int64)  # consecutive L-BFGS steps without decrease, per start
     try:
         while step < stop_at and active.any():
             coeffs_k = problem.step_coefficients(coeffs, step)
             if ahead is not None and np.array_equal(np.asarray(ahead[0]), np.asarray(coeffs_k)):
-                f, aux, g = ahead[1:]
+                f_np, aux, g_np = ahead[1:]
+            elif last is not None and np.array_equal(np.asarray(last[0]), np.asarray(coeffs_k)):
+                # a stopped start has not moved: its last evaluation stands (per start)
+                f_np, aux, g_np = _evaluate(problem, X, coeffs_k, per_start, active, last[1:])
             else:
-                (f, aux), g = _call(problem, X, coeffs_k)
+                f_np, aux, g_np = _evaluate(problem, X, coeffs_k, per_start)
             ahead = None
-            g = g * gmask
-            f_np, g_np = np.asarray(f), np.asarray(g)
+            g_np = g_np * mask_np
+            last = (coeffs_k, f_np, aux, g_np)
+            g = jnp.asarray(g_np)
             if not (np.all(np.isfinite(f_np[active])) and np.all(np.isfinite(g_np[active]))):
                 raise NonFiniteObjectiveError(
                     _nonfinite_message(
                         problem, X, f_np, g_np, _np_tree(aux), active, step, out, ckpt_step
                     )
                 )
-            aux = _np_tree(aux)
             gn = np.linalg.norm(g_np, axis=1)
             pgn = np.linalg.norm(space.projected_gradient(np.asarray(X), g_np), axis=1)
             ph = config.phase_at(step)
@@ -580,7 +602,7 @@ def optimize(
             if phases[ph] == "lbfgs":
                 D, sub = updates[ph](X, state[ph], g, jnp.asarray(now_active))
                 X_new, f_a, aux_a, g_a, curved, moved = _wolfe_search(
-                    problem, X, D, f_np, aux, g_np, coeffs_k, now_active, gmask
+                    problem, X, D, f_np, aux, g_np, coeffs_k, now_active, mask_np, per_start
                 )
                 stuck = np.where(now_active & ~moved, stuck + 1, 0)
                 no_descent = stuck >= 2  # also along −g after the reset below
@@ -595,7 +617,7 @@ def optimize(
                         fresh[ph],
                     )
                 X_new = jnp.asarray(X_new)
-                ahead = (coeffs_k, jnp.asarray(f_a), aux_a, jnp.asarray(g_a))
+                ahead = (coeffs_k, f_a, aux_a, g_a)
             else:
                 X_new, sub = updates[ph](X, state[ph], g, jnp.asarray(now_active))
             jax.block_until_ready(X_new)
@@ -638,19 +660,20 @@ def optimize(
 
     # ---- final evaluation at the last iterates: the best over all evaluated points
     coeffs = problem.step_coefficients(coeffs, max(step - 1, 0))
-    (f, aux), g = _call(problem, X, coeffs)
-    f_np = np.asarray(f)
-    aux = _np_tree(aux)
+    if ahead is not None and np.array_equal(np.asarray(ahead[0]), np.asarray(coeffs)):
+        f_np = ahead[1]  # the last line search's evaluation at X
+    else:
+        f_np = _evaluate(problem, X, coeffs, per_start)[0]
     if np.all(np.isfinite(f_np)):
         better = f_np < best_f
         best_f = np.where(better, f_np, best_f)
         best_x = np.where(better[:, None], np.asarray(X), best_x)
     save(step, reason)
     ib = int(np.argmin(best_f))
-    (_, aux_b), g_b = _call(problem, jnp.asarray(best_x), coeffs)
-    g_best = np.asarray(g_b) * mask_np
+    _, aux_b, g_b = _evaluate(problem, best_x, coeffs, per_start)
+    g_best = g_b * mask_np
     pg_final = np.linalg.norm(space.projected_gradient(best_x, g_best), axis=1)
-    after = _aux_at(_np_tree(aux_b), ib, names)
+    after = _aux_at(aux_b, ib, names)
     history = {k: np.asarray(v) for k, v in hist.items()}
     tail = "interrupted" if reason == "interrupted" else "max_steps"
     reasons = tuple(STOP_REASONS.get(int(c), tail) for c in stop_code)
@@ -723,6 +746,60 @@ def _call(problem, X, coeffs):
     return problem.value_and_grad(X, coeffs)
 
 
+#: Threads of the per-start evaluations: a batch-of-one program runs mostly on one core, and
+#: two calls in flight at once on 2 cores take 0.043 s for the 4 flagship starts, against
+#: 0.061 s one after the other (and 0.080 s for the vmapped batch).
+_POOL_WORKERS = max(1, min(4, os.cpu_count() or 1))
+_POOL = []
+
+
+def _pool():
+    if not _POOL:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL.append(ThreadPoolExecutor(_POOL_WORKERS, thread_name_prefix="atlasjax-eval"))
+    return _POOL[0]
+
+
+def _evaluate(problem, X, coeffs, per_start: bool, rows=None, fill=None):
+    """The loss, aux and gradient at the starts `X` (starts, size), as NumPy.
+
+    Batched (`per_start` False): one vmapped call over all starts. Per start: one call of
+    the batch-of-one program per start in `rows` (all by default; the calls are
+    run on a small thread pool, two or more in flight), and the other starts'
+    entries copied from `fill` = `(f, aux, g)`, their evaluation at the same point
+    (`OptimizeConfig.evaluate`)."""
+    if not per_start:
+        (f, aux), g = _call(problem, jnp.asarray(X), coeffs)
+        return np.asarray(f), _np_tree(aux), np.asarray(g)
+    X = np.asarray(X)
+    S = X.shape[0]
+    idx = np.flatnonzero(np.ones(S, bool) if rows is None else np.asarray(rows, bool))
+    if fill is None and len(idx) < S:
+        raise ValueError("internal: a partial evaluation needs the other starts' values.")
+
+    def one(i):
+        (f, a), g = _call(problem, jnp.asarray(X[i : i + 1]), coeffs)
+        return np.asarray(f), _np_tree(a), np.asarray(g)
+
+    if len(idx) > 1 and _POOL_WORKERS > 1:
+        outs = [one(idx[0])] + list(_pool().map(one, idx[1:]))  # the first call compiles
+    else:
+        outs = [one(i) for i in idx]
+    if fill is None:
+        f = np.concatenate([o[0] for o in outs])
+        aux = jax.tree_util.tree_map(lambda *a: np.concatenate(a), *[o[1] for o in outs])
+        return f, aux, np.concatenate([o[2] for o in outs])
+    f, g = np.array(fill[0], dtype=float), np.array(fill[2], dtype=float)
+    aux = jax.tree_util.tree_map(np.array, fill[1])
+    leaves = jax.tree_util.tree_leaves(aux)
+    for i, (fi, ai, gi) in zip(idx, outs):
+        f[i], g[i] = fi[0], gi[0]
+        for A, a in zip(leaves, jax.tree_util.tree_leaves(ai)):
+            A[i] = a[0]
+    return f, aux, g
+
+
 def _update_fn(problem, config: OptimizeConfig, phase: str):
     """Jitted, vmapped optax update of one optimiser of the run (`phase`: "adam" or
     "lbfgs"); stopped starts (`active` False) stay put. The box bounds need nothing here:
@@ -776,10 +853,11 @@ def _update_fn(problem, config: OptimizeConfig, phase: str):
 WOLFE_C1, WOLFE_C2, WOLFE_TRIES = 1e-4, 0.9, 12
 
 
-def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask):
-    """A strong Wolfe line search along D for every active start, batched: each trial
-    evaluates all starts with the loop's compiled value-and-gradient (accepted and stopped
-    starts are re-evaluated where they stand). From t = 1 the step doubles while the loss
+def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask, per_start=False):
+    """A strong Wolfe line search along D for every active start, on the loop's compiled
+    value-and-gradient: each trial evaluates the starts whose search is still open (per
+    start), or all starts in one batch, the accepted and stopped ones where they stand
+    (batched; `_evaluate`). From t = 1 the step doubles while the loss
     still descends steeply along D, and bisects its bracket once a step is too long or
     passes the line's minimum, until sufficient decrease f(x + tD) ≤ f + c₁ t gᵀD and
     |∇f(x + tD)ᵀD| ≤ c₂ |gᵀD| both hold (Nocedal & Wright §3.1). A direction that is not one
@@ -818,9 +896,9 @@ def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask):
         if done.all():
             break
         Xt = X + t[:, None] * D
-        (ft, auxt), gt = _call(problem, jnp.asarray(Xt), coeffs)
-        ft, gt = np.asarray(ft), np.asarray(gt) * np.asarray(gmask)
-        auxt = _np_tree(auxt)
+        ft, auxt, gt = _evaluate(problem, Xt, coeffs, per_start, ~done, (f, aux, g))
+        gt = gt * np.asarray(gmask)
+        ft = np.where(done, np.nan, ft)  # a closed search ignores its row
         finite = np.isfinite(ft) & np.all(np.isfinite(gt), axis=1)
         armijo = finite & (ft <= f + WOLFE_C1 * t * slope)
         dslope = np.sum(gt * D, axis=1)
