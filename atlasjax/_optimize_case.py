@@ -35,6 +35,7 @@ from ._optimize.design import DesignSpace
 from ._optimize.objectives import TERMS, DutyCycle, Objective, motion_scales
 from ._optimize.report import (
     held_out_check,
+    held_out_motions,
     report_markdown,
     result_dict,
     vibration_traces,
@@ -88,7 +89,7 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
         for key, val in s.bounds.given().items():
             bounds[strip_unit(key)] = None if val is False else _radians(key, val)
         space = DesignSpace(params, s.variables, s.ties, bounds)
-        options = _balanced(options, space, duty)
+        options = _balanced(options, space, duty, d)
         objective = Objective(
             {k: float(w) for k, w in obj.items()}, duty, options, normalise=normalise
         )
@@ -104,9 +105,11 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
     return problem, opt, study
 
 
-def _balanced(options: dict, space: DesignSpace, duty: DutyCycle) -> dict:
+def _balanced(options: dict, space: DesignSpace, duty: DutyCycle, d: dict) -> dict:
     """`vibration = {balance = "start"}` resolved to `motion_scales_m`: the start design's
-    worst-phase peak of each vibration motion (`motion_scales`)."""
+    worst-phase peak of each vibration motion (`motion_scales`), evaluated over the
+    held-out check's motions when it has one (`d`: `[optimize.duty_cycle]`), so that the
+    check's worst-phase starts reuse the compiled program."""
     vib = dict(options.get("vibration", {}))
     if "balance" not in vib:
         return options
@@ -123,7 +126,12 @@ def _balanced(options: dict, space: DesignSpace, duty: DutyCycle) -> dict:
                 '`metric = "worst_phase"`.'
             )
         start = space.to_params(space.initial_vector())
-        vib["motion_scales_m"] = motion_scales(start, duty, temperature=vib.get("temperature"))
+        check = int(d.get("check_phases", 0)) > 0
+        extra = d.get("check_omegas_rad_s", [])
+        oms = held_out_motions(duty.vibration_omegas, extra) if check else None
+        vib["motion_scales_m"] = motion_scales(
+            start, duty, temperature=vib.get("temperature"), omegas=oms
+        )
     return {**options, "vibration": vib}
 
 
@@ -210,6 +218,7 @@ def run_study(
             seed=int(d_check["check_seed"]),
             extra_omegas=d_check.get("check_omegas_rad_s", []),
             settle="auto" if d_check.get("check_settle", True) else 0.0,
+            temperature=problem.objective.options.get("vibration", {}).get("temperature"),
         )
         timing["held_out_check"] = time.perf_counter() - t0
     else:

@@ -15,17 +15,24 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import stats
+
+
+def _stats():
+    # here, not at the top: scipy.stats costs 0.6 s of every command's start (the package
+    # is imported by the CLI, and only `atlasjax design` computes these intervals)
+    from scipy import stats
+
+    return stats
 
 
 def upper_rank(n: int, q: float, confidence: float) -> int | None:
     """The smallest rank k (1-based) with P(Bin(n, q) ≤ k − 1) ≥ `confidence`: X₍ₖ₎ is an
     upper `confidence` bound on the q-quantile. None when even X₍ₙ₎ is not (too few draws:
     n < log(1 − confidence) / log(q))."""
-    k = int(stats.binom.ppf(confidence, n, q)) + 1
-    while k > 1 and stats.binom.cdf(k - 2, n, q) >= confidence:  # ppf's rounding, made exact
+    k = int(_stats().binom.ppf(confidence, n, q)) + 1
+    while k > 1 and _stats().binom.cdf(k - 2, n, q) >= confidence:  # ppf's rounding, made exact
         k -= 1
-    while k <= n and stats.binom.cdf(k - 1, n, q) < confidence:
+    while k <= n and _stats().binom.cdf(k - 1, n, q) < confidence:
         k += 1
     return k if k <= n else None
 
@@ -33,10 +40,10 @@ def upper_rank(n: int, q: float, confidence: float) -> int | None:
 def lower_rank(n: int, q: float, confidence: float) -> int | None:
     """The largest rank k with P(Bin(n, q) ≥ k) ≥ `confidence`: X₍ₖ₎ is a lower
     `confidence` bound on the q-quantile (None when even X₍₁₎ is not)."""
-    k = int(stats.binom.ppf(1.0 - confidence, n, q))
-    while k < n and stats.binom.sf(k, n, q) >= confidence:  # P(B ≥ k + 1)
+    k = int(_stats().binom.ppf(1.0 - confidence, n, q))
+    while k < n and _stats().binom.sf(k, n, q) >= confidence:  # P(B ≥ k + 1)
         k += 1
-    while k >= 1 and stats.binom.sf(k - 1, n, q) < confidence:
+    while k >= 1 and _stats().binom.sf(k - 1, n, q) < confidence:
         k -= 1
     return k if k >= 1 else None
 
@@ -69,8 +76,8 @@ def clopper_pearson(count: int, n: int, confidence: float = 0.95) -> tuple[float
     """The exact (Clopper–Pearson) two-sided `confidence` interval of a binomial
     probability from `count` successes in `n` trials."""
     a = 1.0 - confidence
-    lo = 0.0 if count == 0 else float(stats.beta.ppf(a / 2, count, n - count + 1))
-    hi = 1.0 if count == n else float(stats.beta.ppf(1 - a / 2, count + 1, n - count))
+    lo = 0.0 if count == 0 else float(_stats().beta.ppf(a / 2, count, n - count + 1))
+    hi = 1.0 if count == n else float(_stats().beta.ppf(1 - a / 2, count + 1, n - count))
     return lo, hi
 
 

@@ -390,12 +390,17 @@ def _p_mean(s, P):
 NO_WORSE_PENALTY = 1000.0
 
 
-def worst_phase_peaks(params: PlatformParams, duty: DutyCycle, *, temperature=None):
-    """`aj.worst_phase_vibration` of every vibration motion of the duty cycle at constant
-    wheel speeds (vmapped): a `WorstPhase` with a leading motion axis."""
+def _temperature_kw(temperature) -> dict:
     kw = {} if temperature is None else {"temperature": float(temperature)}
     if kw and not (math.isfinite(kw["temperature"]) and kw["temperature"] > 0):
         raise ValueError(f"vibration option `temperature` must be > 0, got {temperature!r}.")
+    return kw
+
+
+def worst_phase_peaks(params: PlatformParams, duty: DutyCycle, *, temperature=None):
+    """`aj.worst_phase_vibration` of every vibration motion of the duty cycle at constant
+    wheel speeds (vmapped): a `WorstPhase` with a leading motion axis."""
+    kw = _temperature_kw(temperature)
 
     def one(Om):
         w = inverse_kinematics(params.layout, Om)
@@ -404,17 +409,39 @@ def worst_phase_peaks(params: PlatformParams, duty: DutyCycle, *, temperature=No
     return jax.vmap(one)(duty.vibration_omegas)
 
 
-def motion_scales(params: PlatformParams, duty: DutyCycle, *, temperature=None) -> list:
+def motion_scales(
+    params: PlatformParams, duty: DutyCycle, *, temperature=None, omegas=None
+) -> list:
     """The smooth worst-phase peak [m] of each vibration motion at `params` (the start
-    design): the `motion_scales_m` that `balance = "start"` resolves to."""
-    return [float(v) for v in np.asarray(_smooth_motion_peaks(params, duty, temperature))]
+    design): the `motion_scales_m` that `balance = "start"` resolves to. `omegas`: the
+    motions to evaluate, the duty's vibration motions first (default: those alone); a
+    study passes its held-out check's motions, so that the check's worst-phase starts
+    reuse this compiled program (`worst_phase_table`)."""
+    om = np.asarray(duty.vibration_omegas if omegas is None else omegas, dtype=float)
+    m = int(np.shape(duty.vibration_omegas)[0])
+    if om.ndim != 2 or om.shape[0] < m or not np.allclose(om[:m], duty.vibration_omegas):
+        raise ValueError("`omegas` must start with the duty cycle's vibration motions.")
+    wp, _ = worst_phase_table(params, jnp.asarray(om), temperature)
+    return [float(v) for v in np.asarray(wp.smooth_peak_m)[:m]]
 
 
 @functools.partial(jax.jit, static_argnums=2)
-def _smooth_motion_peaks(params, duty, temperature):
-    # one compile (about 2.5 s cold on 2 cores) instead of the op-by-op dispatch of the
-    # worst-phase search, whose first call costs about ten times that
-    return worst_phase_peaks(params, duty, temperature=temperature).smooth_peak_m
+def worst_phase_table(params, omegas, temperature=None):
+    """`aj.worst_phase_vibration` at the constant wheel speeds of each motion (rows of
+    `omegas` (motions, 3)), vmapped: `(WorstPhase, wheel speeds (motions, wheels))`.
+
+    One compiled program per shape and `temperature` (which moves the smooth peak only,
+    not the true peak nor its phases): a study's start-design motion scales and its
+    held-out check's worst-phase starts share it, one compile of the worst-phase search
+    (about 3 s cold on 2 cores) instead of two; and one compile instead of the op-by-op
+    dispatch of the search, whose first call costs about ten times that."""
+    kw = _temperature_kw(temperature)
+
+    def one(Om):
+        w = inverse_kinematics(params.layout, Om)
+        return worst_phase_vibration(params, w, **kw), w
+
+    return jax.vmap(one)(omegas)
 
 
 def vibration_term(

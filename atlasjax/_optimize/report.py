@@ -13,7 +13,6 @@ import numpy as np
 from .._kinematics import inverse_kinematics
 from .._simulate import constant_speed_drive, simulate
 from .._status import Status
-from .._steady_state import worst_phase_vibration
 from .._trace_cache import cached_jit
 from .._vibration import settle_time
 from . import design, objectives
@@ -250,12 +249,16 @@ def _fmt_omega(om) -> str:
     return "(" + ", ".join(f"{v:g}" for v in np.round(np.asarray(om, float), 4)) + ")"
 
 
-def _worst_start(params, Om, back):
-    """Initial wheel angles that reach the steady state's worst angles `back` seconds later,
-    and that worst peak (`worst_phase_vibration`)."""
-    w = inverse_kinematics(params.layout, Om)
-    wp = worst_phase_vibration(params, w)
-    return wp.phases - w * back, wp.peak_m
+def held_out_motions(duty_omegas, extra_omegas=()) -> np.ndarray:
+    """The motions of the held-out check (motions, 3): the duty's vibration motions, then
+    the `extra_omegas` that are not among them."""
+    om_duty = np.asarray(duty_omegas, float).reshape(-1, 3)
+    extra = [
+        np.asarray(o, float)
+        for o in np.asarray(extra_omegas, float).reshape(-1, 3)
+        if not any(np.allclose(o, d) for d in om_duty)
+    ]
+    return np.concatenate([om_duty, np.asarray(extra).reshape(-1, 3)])
 
 
 def held_out_check(
@@ -268,6 +271,7 @@ def held_out_check(
     extra_omegas=(),
     settle="auto",
     worst_phase_runs: bool = True,
+    temperature=None,
 ):
     """The optimum against the start on runs the optimiser did not see: the duty's vibration
     motions and `extra_omegas` (other motions, e.g. the three axes), each from `phases`
@@ -290,18 +294,16 @@ def held_out_check(
     peak. Random phases alone favour a design whose wheels turn at commensurate speeds (the
     symmetric start): its relative roller phases never drift, so a few random draws may all
     miss its worst case, while an irregular design sweeps its phase torus within one run.
+    `temperature` (the objective's vibration option) changes nothing of the check: it lets
+    the worst-phase search reuse the program that computed the start's motion scales
+    (`objectives.worst_phase_table`).
 
     **Returns:** a dict (result.json `held_out`): per motion the peaks before and after and
     the change, whether the optimum is no worse than the start on every duty motion
     (`duty_no_worse`), and `sentence`, computed from those numbers."""
     duty = problem.objective.duty
     om_duty = np.asarray(duty.vibration_omegas, float).reshape(-1, 3)
-    extra = [
-        np.asarray(o, float)
-        for o in np.asarray(extra_omegas, float).reshape(-1, 3)
-        if not any(np.allclose(o, d) for d in om_duty)
-    ]
-    oms = np.concatenate([om_duty, np.asarray(extra).reshape(-1, 3)])
+    oms = held_out_motions(om_duty, extra_omegas)
     n = duty.num_wheels
     ph = np.random.default_rng(seed).random((phases, n))
     space = problem.space
@@ -333,15 +335,16 @@ def held_out_check(
     # the worst run starts so that, `lead` seconds into the compared window, its wheels stand
     # at the angles where the steady state peaks (`worst_phase_vibration`)
     lead = min(0.05, 0.5 * t1)
-    worst_fn = jax.jit(jax.vmap(_worst_start, in_axes=(None, 0, None)))
     peaks, startup, worst_peak, status = {}, {}, {}, 0
     for label, p in (("before", p0), ("after", res.params)):
         pitch = 2.0 * np.pi / np.asarray(p.shape.num_rollers, dtype=float)
         theta = np.broadcast_to(ph * pitch, (len(oms), phases, n))
         if worst_phase_runs:
-            th_w, pk_w = worst_fn(p, jnp.asarray(oms), settle + lead)
-            theta = np.concatenate([theta, np.asarray(th_w)[:, None, :]], 1)
-            worst_peak[label] = np.asarray(pk_w)
+            # initial angles that reach the steady state's worst angles settle + lead later
+            wp, w = objectives.worst_phase_table(p, jnp.asarray(oms), temperature)
+            th_w = np.asarray(wp.phases) - np.asarray(w) * (settle + lead)
+            theta = np.concatenate([theta, th_w[:, None, :]], 1)
+            worst_peak[label] = np.asarray(wp.peak_m)
         pk, pk0, st = fn(p, jnp.asarray(oms), jnp.asarray(theta))
         peaks[label] = np.max(np.asarray(pk), 1)
         startup[label] = np.max(np.asarray(pk0), 1)
