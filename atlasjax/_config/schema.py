@@ -568,6 +568,11 @@ class OptimizerTable(Table):
     cluster_loss: Number("nonneg") = key(
         "relative loss difference (to max(|f|, 1)) within which two optima are one", value=1e-4)
     checkpoint_every: Int("nonneg") = key("steps between checkpoints (0: at the end)", value=25)
+    evaluate: Choice("auto", "batched", "per_start") = key(
+        '"batched": every evaluation runs all starts in one vmapped call; "per_start": one '
+        "call per start, only the starts still running (in a line search, those whose search "
+        'is open); "auto": per start on a CPU backend with several starts, else batched',
+        value="auto")
 
 
 class OptimizeStudy(Table):
