@@ -421,14 +421,16 @@ def motion_scales(
     m = int(np.shape(duty.vibration_omegas)[0])
     if om.ndim != 2 or om.shape[0] < m or not np.allclose(om[:m], duty.vibration_omegas):
         raise ValueError("`omegas` must start with the duty cycle's vibration motions.")
-    wp, _ = worst_phase_table(params, jnp.asarray(om), temperature)
-    return [float(v) for v in np.asarray(wp.smooth_peak_m)[:m]]
+    smooth = worst_phase_table(params, jnp.asarray(om), temperature)["smooth_peak_m"]
+    return [float(v) for v in np.asarray(smooth)[:m]]
 
 
 @functools.partial(jax.jit, static_argnums=2)
 def worst_phase_table(params, omegas, temperature=None):
     """`aj.worst_phase_vibration` at the constant wheel speeds of each motion (rows of
-    `omegas` (motions, 3)), vmapped: `(WorstPhase, wheel speeds (motions, wheels))`.
+    `omegas` (motions, 3)), vmapped: a dict of its `smooth_peak_m`, `peak_m` and `phases`
+    and of the wheel `speeds` (motions, wheels); the other fields are left out, so the
+    program does not compute them (the elastic peak's search, the normal forces).
 
     One compiled program per shape and `temperature` (which moves the smooth peak only,
     not the true peak nor its phases): a study's start-design motion scales and its
@@ -439,7 +441,13 @@ def worst_phase_table(params, omegas, temperature=None):
 
     def one(Om):
         w = inverse_kinematics(params.layout, Om)
-        return worst_phase_vibration(params, w, **kw), w
+        wp = worst_phase_vibration(params, w, **kw)
+        return {
+            "smooth_peak_m": wp.smooth_peak_m,
+            "peak_m": wp.peak_m,
+            "phases": wp.phases,
+            "speeds": w,
+        }
 
     return jax.vmap(one)(omegas)
 

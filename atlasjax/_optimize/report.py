@@ -341,10 +341,10 @@ def held_out_check(
         theta = np.broadcast_to(ph * pitch, (len(oms), phases, n))
         if worst_phase_runs:
             # initial angles that reach the steady state's worst angles settle + lead later
-            wp, w = objectives.worst_phase_table(p, jnp.asarray(oms), temperature)
-            th_w = np.asarray(wp.phases) - np.asarray(w) * (settle + lead)
+            wp = objectives.worst_phase_table(p, jnp.asarray(oms), temperature)
+            th_w = np.asarray(wp["phases"]) - np.asarray(wp["speeds"]) * (settle + lead)
             theta = np.concatenate([theta, th_w[:, None, :]], 1)
-            worst_peak[label] = np.asarray(wp.peak_m)
+            worst_peak[label] = np.asarray(wp["peak_m"])
         pk, pk0, st = fn(p, jnp.asarray(oms), jnp.asarray(theta))
         peaks[label] = np.max(np.asarray(pk), 1)
         startup[label] = np.max(np.asarray(pk0), 1)
