@@ -44,7 +44,7 @@ def register(sub):
         description="Optimise wheel layout, wheel type and compliance by gradients through "
         "the kinematics and the simulator. Without arguments: the flagship study (the "
         "three-wheel Atlas layout of thesis ch. 4, standard wheels, coupled vibration model), "
-        "run until its stopping rule or the step cap: a minute or two on 2 cores "
+        "run until its stopping rule or the step cap: under a minute on 2 cores "
         "(optimize/README.md). Writes result.json, history.csv, report.md (with why it "
         "stopped), design.toml (the optimised platform) and PNG plots.",
     )
