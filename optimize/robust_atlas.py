@@ -11,20 +11,31 @@ P(slip margin < 0) ≤ 1 %). Both designs are then judged on an independent Mont
 report.md, summary.json, histograms.png and the samples (evaluation_samples.npz).
 
     python optimize/robust_atlas.py [--out DIR] [--samples S] [--eval-samples N] [--steps K]
-                                    [--resample-every n]
+                                    [--resample-every n] [--keep]
 
-Runs with no arguments in a few minutes on a 2-core machine.
+Runs with no arguments in a few minutes on a 2-core machine. With `--keep` the run's
+summary is kept as optimize/robust_atlas.json and docs/robust.md quotes its report between
+`<!-- robust:begin -->` and `<!-- robust:end -->` (`render`);
+tests/test_robust_quote.py checks that the quote equals the rendering of the kept run.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
+import os
+import platform
 import time
 from pathlib import Path
 
 import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+KEPT = ROOT / "optimize" / "robust_atlas.json"
+DOCS = ROOT / "docs" / "robust.md"
+BEGIN, END = "<!-- robust:begin -->", "<!-- robust:end -->"
 
 #: stage 1 runs the flagship's optimiser settings for 1500 steps at most (the stopping rule
 #: may end it sooner; the former default of 150 steps stopped short: the nominal loss still
@@ -73,6 +84,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--refine-steps", type=int, default=REFINE_STEPS, help="stage-2 steps (both designs)"
     )
+    ap.add_argument("--keep", action="store_true", help="keep the run and quote it")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     nominal, robust, config = build(args.samples, args.steps, resample_every=args.resample_every)
@@ -83,9 +95,12 @@ def main(argv=None) -> int:
     # start instead, the robust optimiser settles in another local minimum whose robust
     # loss is higher than the nominal optimum's on the optimiser's own parts
     # (docs/robust.md): the comparison would then measure the basin, not robustness.
-    # the stopping rule off in stage 2: both designs get exactly the same steps
+    # the stopping rule off in stage 2: both designs get exactly the same steps of the same
+    # Adam refinement, from the one stage-1 optimum (one start)
     refine = dataclasses.replace(
         config,
+        method="adam",
+        num_starts=1,
         steps=int(args.refine_steps),
         learning_rate=REFINE_LR,
         checkpoint_every=0,
@@ -148,8 +163,11 @@ def main(argv=None) -> int:
         "design_variables": variables,
         "optimiser": {
             "nominal_stage_1": {
+                "method": config.method,
+                "starts": config.num_starts,
                 "steps": r_nom0.num_steps,
                 "reason": r_nom0.reason,
+                "loss": r_nom0.value,
                 "wall_s": r_nom0.wall_time_s,
             },
             "nominal": {
@@ -168,7 +186,44 @@ def main(argv=None) -> int:
     out = Path(args.out)
     aj.robust.write_outputs(out, summary, samples)
     print((out / "report.md").read_text())
+    if args.keep:
+        summary["meta"] = {
+            "command": "python optimize/robust_atlas.py --keep",
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "arguments": {k: v for k, v in vars(args).items() if k != "keep"},
+        }
+        KEPT.write_text(json.dumps(summary, indent=1, default=float) + "\n")
+        DOCS.write_text(quoted(DOCS.read_text(), json.loads(KEPT.read_text())))
+        print(f"kept {KEPT.relative_to(ROOT)}; quoted in {DOCS.relative_to(ROOT)}")
     return 0
+
+
+def render(summary: dict) -> str:
+    """The kept run as docs/robust.md quotes it: its provenance, then the study's own
+    report (`aj.robust.report_markdown`, every sentence computed from the summary) with
+    its headings one level down."""
+    from atlasjax._robust.study import report_markdown
+
+    m = summary["meta"]
+    o = summary["optimiser"]
+    s1 = o["nominal_stage_1"]
+    head = (
+        f"Kept run (`{m['command']}`, {m['cpus']} CPUs, {m['date']}, {summary['wall_s']:.0f} s "
+        f"wall). Stage 1: {s1['method']}, {s1['starts']} starts, {s1['reason']} after "
+        f"{s1['steps']} steps; stage 2: {o['nominal']['steps']} Adam steps for each design "
+        f"(nominal: {o['nominal']['reason']}; robust: {o['robust']['reason']})."
+    )
+    body = report_markdown(summary).split("\n")
+    body = [("#" + ln if ln.startswith("#") else ln) for ln in body[1:]]  # drop the title
+    body = [ln for ln in body if not ln.startswith("Histograms:")]
+    return head + "\n" + "\n".join(body).rstrip() + "\n"
+
+
+def quoted(text: str, summary: dict) -> str:
+    a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+    return text[:a] + "\n" + render(summary) + text[b:]
 
 
 def _fmt(name, v):
