@@ -11,4 +11,5 @@ from ._robust.study import compare_designs as compare_designs
 from ._robust.study import objective_scores as objective_scores
 from ._robust.study import paired_quantile_difference as paired_quantile_difference
 from ._robust.study import paired_score_difference as paired_score_difference
+from ._robust.study import report_markdown as report_markdown
 from ._robust.study import write_outputs as write_outputs

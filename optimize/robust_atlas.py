@@ -204,7 +204,7 @@ def render(summary: dict) -> str:
     """The kept run as docs/robust.md quotes it: its provenance, then the study's own
     report (`aj.robust.report_markdown`, every sentence computed from the summary) with
     its headings one level down."""
-    from atlasjax._robust.study import report_markdown
+    import atlasjax as aj
 
     m = summary["meta"]
     o = summary["optimiser"]
@@ -215,7 +215,7 @@ def render(summary: dict) -> str:
         f"{s1['steps']} steps; stage 2: {o['nominal']['steps']} Adam steps for each design "
         f"(nominal: {o['nominal']['reason']}; robust: {o['robust']['reason']})."
     )
-    body = report_markdown(summary).split("\n")
+    body = aj.robust.report_markdown(summary).split("\n")
     body = [("#" + ln if ln.startswith("#") else ln) for ln in body[1:]]  # drop the title
     body = [ln for ln in body if not ln.startswith("Histograms:")]
     return head + "\n" + "\n".join(body).rstrip() + "\n"

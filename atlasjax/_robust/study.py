@@ -161,6 +161,9 @@ def verdict_sentences(cmp: dict, term: str, *, nominal="nominal", robust="robust
 
 
 def report_markdown(summary: dict) -> str:
+    """The report.md of a robust-against-nominal comparison (`write_outputs` writes it):
+    the verdict, the quantiles on the independent sample and the design variables, every
+    sentence computed from `summary`."""
     cmp = summary["comparison"]
     names = list(next(iter(cmp.values()))["terms"])
     lines = [
