@@ -72,7 +72,10 @@ def main(argv=None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="optimize_out/robust_atlas")
-    ap.add_argument("--samples", type=int, default=32, help="parts per optimisation step")
+    # 128, not 32: CVaR_0.95 over 32 fixed parts rests on fewer than two of them, and the
+    # robust optimiser fitted those: with 32 the robust design came out significantly worse
+    # than the nominal one on the independent parts (docs/robust.md)
+    ap.add_argument("--samples", type=int, default=128, help="parts per optimisation step")
     ap.add_argument(
         "--resample-every", type=int, default=0, help="new parts every n steps (0: never)"
     )

@@ -51,3 +51,13 @@ def test_the_verdict_follows_the_numbers(ra, kept):
     assert ra.render(other) != ra.render(kept) or (
         kept["scores"]["difference"]["low"] <= 0 <= kept["scores"]["difference"]["high"]
     )
+
+
+def test_the_kept_run_supports_what_the_page_says(kept):
+    """docs/robust.md and README.md say that at the default 128 parts per step the robust
+    design beats the nominal one on the independent parts: the kept run is at 128 parts and
+    its paired interval of the robust-objective difference lies below 0."""
+    assert kept["optimisation_samples"] == 128
+    d = kept["scores"]["difference"]
+    assert d["low"] <= d["difference"] <= d["high"] < 0.0
+    assert kept["scores"]["robust"]["tail"] < kept["scores"]["nominal"]["tail"]
