@@ -34,11 +34,13 @@ and leaves the last good checkpoint untouched.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import jax
@@ -750,15 +752,12 @@ def _call(problem, X, coeffs):
 #: two calls in flight at once on 2 cores take 0.043 s for the 4 flagship starts, against
 #: 0.061 s one after the other (and 0.080 s for the vmapped batch).
 _POOL_WORKERS = max(1, min(4, os.cpu_count() or 1))
-_POOL = []
 
 
-def _pool():
-    if not _POOL:
-        from concurrent.futures import ThreadPoolExecutor
-
-        _POOL.append(ThreadPoolExecutor(_POOL_WORKERS, thread_name_prefix="atlasjax-eval"))
-    return _POOL[0]
+@functools.cache
+def _pool() -> ThreadPoolExecutor:
+    """The process's evaluation pool, made on first use."""
+    return ThreadPoolExecutor(_POOL_WORKERS, thread_name_prefix="atlasjax-eval")
 
 
 def _evaluate(problem, X, coeffs, per_start: bool, rows=None, fill=None):
