@@ -48,9 +48,8 @@ def test_the_verdict_follows_the_numbers(ra, kept):
     assert "significant)." in ra.render(other) and "not significant" not in ra.render(other)
     d["low"], d["high"] = -1.0, 1.0
     assert "not significant on this sample" in ra.render(other)
-    assert ra.render(other) != ra.render(kept) or (
-        kept["scores"]["difference"]["low"] <= 0 <= kept["scores"]["difference"]["high"]
-    )
+    # the kept run's interval lies below 0 (the last test), so its rendering says otherwise
+    assert ra.render(other) != ra.render(kept)
 
 
 def test_the_kept_run_supports_what_the_page_says(kept):
