@@ -423,16 +423,32 @@ def natural_frequencies_eq_4_9(K, k, Kp, M_s, m, closure_sign="printed"):
     return to_hz(lam_lo), to_hz(lam_hi)
 
 
+@jax.jit
+def _model_matrices(params: PlatformParams):
+    """(M, D, S) of `build_linear_model`, as one compiled program: op by op, the model's
+    few dozen operations each compile on first use (about 3 s cold, against a fraction of
+    a second for the one program)."""
+    m = build_linear_model(params)
+    return m.M, m.D, m.S
+
+
+def state_matrix(params: PlatformParams) -> np.ndarray:
+    """The state matrix [[0, I], [−M⁻¹S, −M⁻¹D]] of the linear vibration model, as NumPy
+    ((0, 0) without vibration states). `params` must be concrete."""
+    M, D, S = (np.asarray(x, dtype=float) for x in _model_matrices(params))
+    n = M.shape[0]
+    if n == 0:
+        return np.zeros((0, 0))
+    return np.block(
+        [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, S), -np.linalg.solve(M, D)]]
+    )
+
+
 def slowest_decay_rate(params: PlatformParams) -> float:
     """The decay rate [1/s] of the slowest mode of the linear vibration model: the smallest
     −Re λ over the eigenvalues λ of its state matrix."""
-    m = build_linear_model(params)
-    M, D, S = (np.asarray(x, dtype=float) for x in (m.M, m.D, m.S))
-    n = M.shape[0]
-    if n == 0:
-        return math.inf
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, S), -np.linalg.solve(M, D)]])
-    return float(-np.max(np.linalg.eigvals(A).real))
+    A = state_matrix(params)
+    return float(-np.max(np.linalg.eigvals(A).real)) if A.size else math.inf
 
 
 #: the settle time: the slowest mode has decayed to this fraction (rounded up to 0.05 s)

@@ -30,7 +30,7 @@ from .._kinematics import inverse_kinematics, jacobian
 from .._montecarlo.model import UncertaintyModel
 from .._params import PlatformParams, make_params
 from .._steady_state import QUASI_STATIC_NORM, worst_phase_vibration
-from .._vibration import build_linear_model
+from .._vibration import state_matrix
 from .._wheel_shape import WheelShape
 from . import sizing
 from .envelope import (
@@ -375,25 +375,12 @@ RIPPLE_MAX_NODES = 16384
 RIPPLE_REFINE = 4
 
 
-def _state_matrix(params: PlatformParams) -> np.ndarray:
-    """The linear vibration model's state matrix, built as `slowest_decay_rate` builds
-    it ((0, 0) without vibration states)."""
-    m = build_linear_model(params)
-    M, D, S = (np.asarray(x, dtype=float) for x in (m.M, m.D, m.S))
-    n = M.shape[0]
-    if n == 0:
-        return np.zeros((0, 0))
-    return np.block(
-        [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, S), -np.linalg.solve(M, D)]]
-    )
-
-
 def fastest_rate(params: PlatformParams) -> float:
     """The fastest rate [1/s] of the linear vibration model: the largest |λ| over the
     eigenvalues λ of its state matrix (with damped contacts the overdamped contact mode,
     about C/m; without, the stiffest oscillation); 0 without vibration states. `params`
     must be concrete."""
-    A = _state_matrix(params)
+    A = state_matrix(params)
     return float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
 
 
@@ -415,7 +402,7 @@ def ripple_samples_per_pitch(params: PlatformParams, wheel_speeds) -> int:
     the tables treat as quasi-static even at the cap (`QUASI_STATIC_NORM`, as
     `periodic_response` decides) does not count. `params` must be concrete (the rule runs
     once, outside any trace)."""
-    A = _state_matrix(params)
+    A = state_matrix(params)
     w = np.abs(np.atleast_2d(np.asarray(wheel_speeds, dtype=float)))
     if not A.size or w.size == 0:
         return RIPPLE_MIN_NODES
