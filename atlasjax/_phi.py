@@ -83,4 +83,34 @@ def phi_step(A, h):
     return tuple(jnp.where(bad, nan, M) for M in (F, G1, G2))
 
 
-__all__ = ["phi_step"]
+def phi_substeps(A, h, count: int):
+    """(Φ, Γ₁, Γ₂) at the steps k h / `count`, k = 1..count, each stacked (count, N, N): one
+    `phi_step` at τ = h / count, then the exact identities of the three integrals for two
+    steps a and b in a row,
+
+        Φ(a+b) = Φ(a) Φ(b),  Γ₁(a+b) = Γ₁(a) + Φ(a) Γ₁(b),  Γ₂(a+b) = Γ₂(a) + Φ(a) Γ₂(b) + b Γ₁(a)
+
+    (Γ₂'s from splitting ∫₀^{a+b} e^{A(a+b−σ)} σ dσ at σ = b), with a = b for an even k:
+    the doublings of `phi_step`, so that for `count` a power of two the last entry has the
+    arithmetic of `phi_step(A, h)` itself whenever that takes two or more doublings. One
+    scaling-and-squaring for a node step and all its sub-steps (`periodic_response`'s
+    `refine`). `count` is a Python int >= 1."""
+    count = int(count)
+    if count < 1:
+        raise ValueError(f"`count` must be >= 1, got {count}.")
+    h = jnp.asarray(h, dtype=jnp.asarray(A).dtype)
+    tau = h / count
+    out = [phi_step(A, tau)]
+    for k in range(2, count + 1):
+        if k % 2 == 0:
+            F, G1, G2 = out[k // 2 - 1]
+            b = (k // 2) * tau
+            out.append((F @ F, G1 + F @ G1, G2 + F @ G2 + b * G1))
+        else:
+            Fa, G1a, G2a = out[k - 2]
+            Fb, G1b, G2b = out[0]
+            out.append((Fa @ Fb, G1a + Fa @ G1b, G2a + Fa @ G2b + tau * G1a))
+    return tuple(jnp.stack([o[i] for o in out]) for i in range(3))
+
+
+__all__ = ["phi_step", "phi_substeps"]

@@ -45,6 +45,7 @@ treated as fixed, so its gradient is the envelope theorem's).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import equinox as eqx
@@ -54,7 +55,7 @@ import jax.numpy as jnp
 from ._custom_types import Array
 from ._dynamics import minimum_normal_forces, static_normal_forces
 from ._params import PlatformParams
-from ._phi import phi_step
+from ._phi import phi_step, phi_substeps
 from ._vibration import (
     build_linear_model,
     equilibrium_state,
@@ -93,7 +94,11 @@ class PeriodicResponse(eqx.Module):
       (the pitch lasts far longer than every mode's decay), has the quasi-static response
       gᵢ eᵢ(θᵢ) instead (its ė terms are of the order of its speed and are dropped);
     - `A`, `b_e`, `b_v`, `C`, `direct_e`, `direct_v`: the state-space model the tables solve
-      (Ẋ = A X + b_e e + b_v ė per wheel, y = C X + d_e e + d_v ė).
+      (Ẋ = A X + b_e e + b_v ė per wheel, y = C X + d_e e + d_v ė);
+    - `sub_maps`, `sub_profile`: with `periodic_response(..., refine=r)`, the hold's maps
+      from a node to its r sub-points ((n, r, 2m, 2m), (n, r, 2m), (n, r, 2m)) and the
+      profile's e, ė at the sub-points ((M·r, 2n)), which `refined(r)` then reuses; None
+      otherwise.
     """
 
     wheel_speeds: Array
@@ -118,6 +123,8 @@ class PeriodicResponse(eqx.Module):
     direct_v: Array
     consts: ProfileConstants
     form: str = eqx.field(static=True)
+    sub_maps: tuple | None = None
+    sub_profile: Array | None = None
 
     @property
     def num_nodes(self) -> int:
@@ -166,11 +173,13 @@ class PeriodicResponse(eqx.Module):
         speeds = jnp.broadcast_to(self.wheel_speeds, theta.shape)
         return ys + self._direct(theta, speeds)
 
-    def _direct(self, theta, speeds):
+    def _direct(self, theta, speeds, ev=None):
         """The direct output terms d_e e + d_v ė of moving wheels and the whole static
-        response g e of wheels at rest, at angles (..., n): (..., n, ny)."""
+        response g e of wheels at rest, at angles (..., n): (..., n, ny). `ev`: the
+        profile's e, ė there (..., 2n), when already evaluated."""
         n = theta.shape[-1]
-        ev = profile_value_rate(self.form, self.consts, theta, speeds)
+        if ev is None:
+            ev = profile_value_rate(self.form, self.consts, theta, speeds)
         e, ed = ev[..., :n, None], ev[..., n:, None]
         moving = e * self.direct_e.T + ed * self.direct_v.T
         return jnp.where(self._moving(), moving, e * self.rest_gain)
@@ -193,19 +202,21 @@ class PeriodicResponse(eqx.Module):
         e_sub = e0[:, :, None] + (e1 - e0)[:, :, None] * frac
         e_sub = jnp.concatenate([e_sub.reshape(n, M * r), self.excitation[:, M:]], 1)
         N = self.A.shape[0]
-        if N:
+        own = self.sub_maps is not None and self.sub_maps[0].shape[1] == r
+        if N and own:  # from the node step's own scaling and squaring (`periodic_response`)
+            P, w0, w1 = self.sub_maps
+        elif N:
             h = jnp.where(self.step > 0, self.step, 1.0)
 
             def sub_maps(hi, bi, bvi):
                 def one(f):
                     P, G1, G2 = phi_step(self.A, f * hi)
-                    w0 = G1 @ bi - G2 @ bi / hi - G1 @ bvi / hi
-                    w1 = G2 @ bi / hi + G1 @ bvi / hi
-                    return P, w0, w1
+                    return (P, *_hold_maps(G1, G2, bi, bvi, hi))
 
                 return jax.vmap(one)(frac)
 
             P, w0, w1 = jax.vmap(sub_maps)(h, self.b_e, self.b_v)  # (n, r, N, N), (n, r, N)
+        if N:
             X = self.states[:, :M]
             Xs = (
                 jnp.einsum("nkab,nmb->nmka", P, X)
@@ -223,13 +234,17 @@ class PeriodicResponse(eqx.Module):
         theta = self.phase0[None] + direction * self.pitch * pos[:, None]  # (M·r, n)
         speeds = jnp.broadcast_to(self.wheel_speeds, theta.shape)
         moving = self._moving()[:, :, None]
-        direct = jnp.moveaxis(self._direct(theta, speeds), 0, 1)  # (n, M·r, ny)
+        sp = self.sub_profile
+        ev = sp if sp is not None and sp.shape[0] == M * r else None
+        direct = jnp.moveaxis(self._direct(theta, speeds, ev), 0, 1)  # (n, M·r, ny)
         node = jnp.where(moving, CX[:, :-1], 0.0) + direct
-        return eqx.tree_at(
+        out = eqx.tree_at(
             lambda q: (q.step, q.excitation, q.states, q.state_outputs, q.node_outputs),
             self,
             (self.step / r, e_sub, Xs, CX, node),
         )
+        # the sub-step tables describe this response's nodes, not the refined one's
+        return dataclasses.replace(out, sub_maps=None, sub_profile=None)
 
     def node_angles(self) -> Array:
         """The wheel angles of the nodes, (n, M) [rad]."""
@@ -316,6 +331,7 @@ def periodic_response(
     wheel_angles0=None,
     samples_per_pitch: int = 256,
     platform_acceleration=None,
+    refine: int = 1,
 ) -> PeriodicResponse:
     """Each wheel's exact periodic response over one roller pitch (module docstring).
 
@@ -330,6 +346,11 @@ def periodic_response(
     - `samples_per_pitch`: M, nodes per roller pitch (even, >= 8; a Python int: it fixes
       the shapes). The first-order hold is second order in P/M (docs/model.md).
     - `platform_acceleration` (3,) [m/s²]: a constant platform acceleration (default 0).
+    - `refine` (a Python int): the sub-points per node interval that `refined` will ask
+      for. With r > 1 the node step comes from one scaling and squaring at h/r
+      (`phi_substeps`) that also gives the sub-steps' maps, and the profile is evaluated
+      once on the M·r sub-points; both are kept for `refined(r)`. The tables are the same
+      to rounding.
 
     **Returns:** `PeriodicResponse`.
 
@@ -362,9 +383,19 @@ def periodic_response(
     w_safe = jnp.where(moving, w, 1.0)
     direction = jnp.where(w < 0, -1.0, 1.0)
     h = pitch / (M * jnp.abs(w_safe))
-    j = jnp.arange(M + 1, dtype=float)
-    theta = th0[:, None] + direction[:, None] * (pitch / M)[:, None] * j[None, :]  # (n, M+1)
-    ev = profile_value_rate(form, consts, theta.T, jnp.broadcast_to(w, (M + 1, n)))
+    r = int(refine)
+    if r < 1:
+        raise ValueError(f"`refine` must be an integer >= 1, got {refine!r}.")
+    if r == 1:
+        j = jnp.arange(M + 1, dtype=float)
+        theta = th0[:, None] + direction[:, None] * (pitch / M)[:, None] * j[None, :]
+        ev = profile_value_rate(form, consts, theta.T, jnp.broadcast_to(w, (M + 1, n)))
+        sub_profile = None
+    else:  # the profile once on the sub-points (`refined`'s angles); the nodes every r-th
+        pos = jnp.arange(M * r + 1, dtype=float) / (M * r)
+        theta = th0[:, None] + (direction * pitch)[:, None] * pos[None, :]  # (n, M·r+1)
+        ev_f = profile_value_rate(form, consts, theta.T, jnp.broadcast_to(w, (M * r + 1, n)))
+        ev, sub_profile = ev_f[::r], ev_f[: M * r]
     e = ev[:, :n].T
     ed = ev[:, n:].T
     e = e.at[:, M].set(e[:, 0])  # one pitch later: the same point of the profile
@@ -376,15 +407,26 @@ def periodic_response(
         A = ss.A
 
         def table(hi, bi, bvi, ei):
-            Phi, G1, G2 = phi_step(A, hi)
-            w0 = G1 @ bi - G2 @ bi / hi - G1 @ bvi / hi
-            w1 = G2 @ bi / hi + G1 @ bvi / hi
+            if r == 1:
+                Phi, G1, G2 = phi_step(A, hi)
+                subs = None
+            else:  # Φ, Γ at k h / r, k = 1..r: the node step is the last
+                Fk, G1k, G2k = phi_substeps(A, hi, r)
+                Phi, G1, G2 = Fk[-1], G1k[-1], G2k[-1]
+                # sub-point k of an interval (k = 0..r-1): from its node by the step k h / r
+                eye = jnp.eye(A.shape[0], dtype=A.dtype)[None]
+                zero = jnp.zeros_like(eye)
+                G1s = jnp.concatenate([zero, G1k[:-1]])
+                G2s = jnp.concatenate([zero, G2k[:-1]])
+                w0s, w1s = jax.vmap(lambda a, b: _hold_maps(a, b, bi, bvi, hi))(G1s, G2s)
+                subs = (jnp.concatenate([eye, Fk[:-1]]), w0s, w1s)
+            w0, w1 = _hold_maps(G1, G2, bi, bvi, hi)
             u = ei[:-1, None] * w0 + ei[1:, None] * w1  # (M, N): X_{j+1} = Φ X_j + u_j
             X = _periodic_pass(Phi, u)  # nodes 0..M
             scale_X = jnp.max(jnp.abs(X)) + jnp.finfo(A.dtype).tiny
-            return X, jnp.max(jnp.abs(X[-1] - X[0])) / scale_X
+            return X, jnp.max(jnp.abs(X[-1] - X[0])) / scale_X, subs
 
-        X, resid = jax.vmap(table)(h, ss.B_e.T, ss.B_v.T, e)
+        X, resid, sub_maps = jax.vmap(table)(h, ss.B_e.T, ss.B_v.T, e)
         rest_state = -jnp.linalg.solve(A, ss.B_e).T  # (n, N): per unit e of a wheel at rest
         X = jnp.where(moving[:, None, None], X, e[:, :, None] * rest_state[:, None, :])
         X_const = -jnp.linalg.solve(A, ss.B_a @ acc)
@@ -398,6 +440,7 @@ def periodic_response(
         X_const = jnp.zeros(0)
         rest_state = jnp.zeros((n, 0))
         b_e = b_v = jnp.zeros((n, 0))
+        sub_maps = None
     De, Dv = omap.D_e, omap.D_v
     rest_gain = De.T + (rest_state @ omap.C.T if nz else 0.0)  # (n, ny)
     direct = e[:, :M, None] * De.T[:, None, :] + ed[:, :M, None] * Dv.T[:, None, :]
@@ -425,7 +468,18 @@ def periodic_response(
         direct_v=Dv,
         consts=consts,
         form=form,
+        sub_maps=sub_maps,
+        sub_profile=sub_profile,
     )
+
+
+def _hold_maps(G1, G2, b, bv, h):
+    """The first-order hold's input maps (w₀, w₁) of one step h from Γ₁, Γ₂ of a (sub-)step
+    and the input columns b (of e) and bv (of ė): X⁺ = Φ X + w₀ eⱼ + w₁ eⱼ₊₁, with e
+    linear over the node interval h."""
+    w0 = G1 @ b - G2 @ b / h - G1 @ bv / h
+    w1 = G2 @ b / h + G1 @ bv / h
+    return w0, w1
 
 
 # --------------------------------------------------------------------- any horizon
@@ -529,6 +583,7 @@ def superposition_run(
         wheel_angles0=th0 if nodes_at == "start" else None,
         samples_per_pitch=samples_per_pitch,
         platform_acceleration=platform_acceleration,
+        refine=refine,
     ).refined(refine)
     w = pr.wheel_speeds
     model = build_linear_model(params)
@@ -773,7 +828,11 @@ def worst_phase_vibration(
     w = jnp.asarray(wheel_speeds, dtype=float)
     _check(params, w, samples_per_pitch)
     pr = periodic_response(
-        params, w, samples_per_pitch=samples_per_pitch, platform_acceleration=platform_acceleration
+        params,
+        w,
+        samples_per_pitch=samples_per_pitch,
+        platform_acceleration=platform_acceleration,
+        refine=int(refine),
     )
     fine = pr.refined(int(refine))
     curves, theta = fine.node_outputs, fine.node_angles()

@@ -11,7 +11,7 @@ import pytest
 from scipy.linalg import expm
 
 import atlasjax as aj
-from atlasjax._phi import MAX_DOUBLINGS, THETA, phi_step
+from atlasjax._phi import MAX_DOUBLINGS, THETA, phi_step, phi_substeps
 from atlasjax._vibration import build_linear_model, discretise, state_space
 
 
@@ -144,3 +144,27 @@ def test_a_step_beyond_the_exponential_range_is_a_nonfinite_member_not_an_error(
     assert int(ok.status) == int(aj.Status.OK)
     assert np.isfinite(float(ok.peak_displacement_m))
     assert int(bad.status) == int(aj.Status.NONFINITE)
+
+
+@pytest.mark.parametrize("count", [1, 3, 4, 8])
+@pytest.mark.parametrize("scale", [1e-3, 300.0, 3e4])
+def test_sub_steps_by_composition_match_the_block_exponential(count, scale):
+    """`phi_substeps`: (Φ, Γ₁, Γ₂) at k h / count, k = 1..count, by composing one φ-step of
+    h / count, against SciPy's block exponential at each step (1e-12, as the φ-step's own
+    test); for a power-of-two count the last is the φ-step of h itself to rounding (its
+    doublings are the φ-step's: up to the rounding of a differently fused program), the
+    other counts compose odd steps."""
+    rng = np.random.default_rng(int(scale) + count)
+    G = rng.normal(size=(12, 12))
+    A = (G - G.T - 0.1 * np.eye(12) - 0.05 * G @ G.T) * scale
+    h = 1e-3
+    F, G1, G2 = jax.jit(phi_substeps, static_argnums=2)(A, h, count)
+    assert F.shape == (count, 12, 12)
+    for k in range(1, count + 1):
+        for M, ref in zip((F[k - 1], G1[k - 1], G2[k - 1]), block_reference(A, k * h / count)):
+            assert rel(M, ref) < 1e-12, (k, count)
+    if count in (1, 4, 8):  # the same doublings; XLA may fuse them differently: 6e-14 seen
+        for M, ref in zip((F[-1], G1[-1], G2[-1]), phi_step(A, h)):
+            assert rel(M, ref) < 1e-13
+    with pytest.raises(ValueError, match="count"):
+        phi_substeps(A, h, 0)

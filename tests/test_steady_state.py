@@ -479,3 +479,32 @@ def test_damped_contact_normal_force_maximum_is_a_spike_the_default_grid_undersa
     # a smooth maximum sampled on a grid: second order in dt (measured 1.8e-3), far from
     # the damped case's tens of per cent
     assert _rel(flat[0].max_dynamic_normal_force_n, flat[1].max_dynamic_normal_force_n) < 5e-3
+
+
+@pytest.mark.parametrize("refine", [3, 4])
+def test_sub_steps_from_the_node_steps_scaling_equal_the_separate_sub_steps(refine):
+    """`periodic_response(..., refine=r)` takes its node step and the r sub-steps from one
+    scaling and squaring (`phi_substeps`) and the profile from one evaluation on the
+    sub-points; `refined(r)` of it equals `refined(r)` of the plain response, which takes a
+    φ-step per sub-step and evaluates the profile again, to rounding (a wheel at rest and
+    one turning backwards included). The kept tables do not leak into the refined one."""
+    p = _atlas()
+    w = jnp.array([0.0, 1.2, -0.9])
+    # rounding of Φ (1e-15) is amplified by the periodic start's solve of (I − Φᴹ) X₀ = Z_M
+    # (Φᴹ near I for the slow modes over one pitch): measured 2e-12 (r = 4) to 8e-12 (r = 3)
+    tol = 1e-10
+    plain = aj.periodic_response(p, w, samples_per_pitch=M)
+    own = aj.periodic_response(p, w, samples_per_pitch=M, refine=refine)
+    assert plain.sub_maps is None and own.sub_maps[0].shape[:2] == (3, refine)
+    for field in ("excitation", "states", "node_outputs"):
+        assert _rel(getattr(own, field), getattr(plain, field)) < tol, field
+    a, b = own.refined(refine), plain.refined(refine)
+    assert a.sub_maps is None and a.sub_profile is None
+    for field in ("excitation", "states", "state_outputs", "node_outputs"):
+        assert getattr(a, field).shape == getattr(b, field).shape
+        assert _rel(getattr(a, field), getattr(b, field)) < tol, field
+    # another refinement than the kept one computes its own sub-steps
+    c, d = own.refined(2), plain.refined(2)
+    assert _rel(c.node_outputs, d.node_outputs) < tol
+    with pytest.raises(ValueError, match="refine"):
+        aj.periodic_response(p, w, samples_per_pitch=M, refine=0)
