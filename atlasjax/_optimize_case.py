@@ -32,10 +32,9 @@ from ._io.output import dump_json, ensure_dir
 from ._montecarlo_case import spreads_from_study
 from ._optimize.constraints import Constraints
 from ._optimize.design import DesignSpace
-from ._optimize.objectives import TERMS, DutyCycle, Objective, motion_scales
+from ._optimize.objectives import TERMS, DutyCycle, Objective
 from ._optimize.report import (
     held_out_check,
-    held_out_motions,
     report_markdown,
     result_dict,
     vibration_traces,
@@ -89,7 +88,7 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
         for key, val in s.bounds.given().items():
             bounds[strip_unit(key)] = None if val is False else _radians(key, val)
         space = DesignSpace(params, s.variables, s.ties, bounds)
-        options = _balanced(options, space, duty, d)
+        options = _balanced(options)
         objective = Objective(
             {k: float(w) for k, w in obj.items()}, duty, options, normalise=normalise
         )
@@ -105,11 +104,10 @@ def build_study(cfg: dict | Config, *, steps: int | None = None):
     return problem, opt, study
 
 
-def _balanced(options: dict, space: DesignSpace, duty: DutyCycle, d: dict) -> dict:
-    """`vibration = {balance = "start"}` resolved to `motion_scales_m`: the start design's
-    worst-phase peak of each vibration motion (`motion_scales`), evaluated over the
-    held-out check's motions when it has one (`d`: `[optimize.duty_cycle]`), so that the
-    check's worst-phase starts reuse the compiled program."""
+def _balanced(options: dict) -> dict:
+    """`vibration = {balance = "start"}` resolved to `motion_scales_m = "start"`: the start
+    design's smooth worst-phase peak of each vibration motion, which the `Problem` reads
+    from the optimiser's first evaluation (one compiled program, the loss's, gives them)."""
     vib = dict(options.get("vibration", {}))
     if "balance" not in vib:
         return options
@@ -125,13 +123,7 @@ def _balanced(options: dict, space: DesignSpace, duty: DutyCycle, d: dict) -> di
                 '[optimize.objective.options] vibration `balance = "start"` needs '
                 '`metric = "worst_phase"`.'
             )
-        start = space.to_params(space.initial_vector())
-        check = int(d.get("check_phases", 0)) > 0
-        extra = d.get("check_omegas_rad_s", [])
-        oms = held_out_motions(duty.vibration_omegas, extra) if check else None
-        vib["motion_scales_m"] = motion_scales(
-            start, duty, temperature=vib.get("temperature"), omegas=oms
-        )
+        vib["motion_scales_m"] = "start"
     return {**options, "vibration": vib}
 
 

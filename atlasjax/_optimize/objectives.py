@@ -409,20 +409,13 @@ def worst_phase_peaks(params: PlatformParams, duty: DutyCycle, *, temperature=No
     return jax.vmap(one)(duty.vibration_omegas)
 
 
-def motion_scales(
-    params: PlatformParams, duty: DutyCycle, *, temperature=None, omegas=None
-) -> list:
-    """The smooth worst-phase peak [m] of each vibration motion at `params` (the start
-    design): the `motion_scales_m` that `balance = "start"` resolves to. `omegas`: the
-    motions to evaluate, the duty's vibration motions first (default: those alone); a
-    study passes its held-out check's motions, so that the check's worst-phase starts
-    reuse this compiled program (`worst_phase_table`)."""
-    om = np.asarray(duty.vibration_omegas if omegas is None else omegas, dtype=float)
-    m = int(np.shape(duty.vibration_omegas)[0])
-    if om.ndim != 2 or om.shape[0] < m or not np.allclose(om[:m], duty.vibration_omegas):
-        raise ValueError("`omegas` must start with the duty cycle's vibration motions.")
-    smooth = worst_phase_table(params, jnp.asarray(om), temperature)["smooth_peak_m"]
-    return [float(v) for v in np.asarray(smooth)[:m]]
+def start_motion_scales(objective, params) -> np.ndarray:
+    """The smooth worst-phase peak [m] of each of `objective`'s vibration motions at
+    `params` (the start design), by `worst_phase_table`: the motion scales of
+    `balance = "start"` where no loss evaluation gives them (`Problem.motion_scales`)."""
+    temperature = objective.options.get("vibration", {}).get("temperature")
+    om = jnp.asarray(objective.duty.vibration_omegas)
+    return np.asarray(worst_phase_table(params, om, temperature)["smooth_peak_m"])
 
 
 @functools.partial(jax.jit, static_argnums=2)
@@ -433,10 +426,10 @@ def worst_phase_table(params, omegas, temperature=None):
     program does not compute them (the elastic peak's search, the normal forces).
 
     One compiled program per shape and `temperature` (which moves the smooth peak only,
-    not the true peak nor its phases): a study's start-design motion scales and its
-    held-out check's worst-phase starts share it, one compile of the worst-phase search
-    (about 3 s cold on 2 cores) instead of two; and one compile instead of the op-by-op
-    dispatch of the search, whose first call costs about ten times that."""
+    not the true peak nor its phases), instead of the op-by-op dispatch of the search,
+    whose first call costs about ten times its compile. The held-out check runs it only for
+    motions or designs that the optimiser's own evaluations do not cover (the loss's
+    diagnostics carry the same fields, `vibration_term`)."""
     kw = _temperature_kw(temperature)
 
     def one(Om):
@@ -450,6 +443,31 @@ def worst_phase_table(params, omegas, temperature=None):
         }
 
     return jax.vmap(one)(omegas)
+
+
+def _wheel_speeds_of(params, omegas):
+    return jax.vmap(lambda Om: inverse_kinematics(params.layout, Om))(omegas)
+
+
+def _motion_scale_array(motion_scales_m, duty: DutyCycle):
+    """The motion scales as an array (motions,): given numbers are checked here (one positive
+    scale per vibration motion); an array computed at run time (`Objective.evaluate`'s
+    `motion_scales`) is checked for its shape only, its values where it is set
+    (`Problem.set_motion_scales`)."""
+    m = duty.vibration_omegas.shape[0]
+    if isinstance(motion_scales_m, jax.Array):
+        if motion_scales_m.shape != (m,):
+            raise ValueError(
+                f"vibration motion scales must have shape ({m},), got {motion_scales_m.shape}."
+            )
+        return motion_scales_m
+    sc = np.asarray(motion_scales_m, dtype=float).reshape(-1)
+    if sc.shape[0] != m or not np.all(sc > 0):
+        raise ValueError(
+            f"vibration option `motion_scales_m` must hold one positive scale per "
+            f"vibration motion ({m}), got {list(np.asarray(motion_scales_m).reshape(-1))!r}."
+        )
+    return jnp.asarray(sc)
 
 
 def vibration_term(
@@ -476,8 +494,10 @@ def vibration_term(
       fraction of the excitation scale; default that of `aj.worst_phase_vibration`) sets
       how smooth that form is: a larger one smooths over the switches of the worst
       direction and phase, which a quasi-Newton line search needs (optimize/README.md).
-      `motion_scales_m` (one per motion; the config's `balance = "start"` sets them to the
-      start design's peaks, `motion_scales`) divides each motion's peak by its scale
+      `motion_scales_m` (one per motion: numbers, or an array at run time; the config's
+      `balance = "start"` makes them the start design's smooth peaks, which `Problem`
+      resolves from its first evaluation, `Objective` option `"start"`) divides each
+      motion's peak by its scale
       before the p-mean and multiplies the result by the largest scale: the optimiser then
       minimises the worst *relative* change, so a motion with a small peak cannot be
       traded away for a large one (the term is the start's worst peak at the start).
@@ -498,24 +518,24 @@ def vibration_term(
         wp = worst_phase_peaks(params, duty, temperature=temperature)
         value = _p_mean(wp.smooth_peak_m, P)
         if motion_scales_m is not None:
-            sc = np.asarray(motion_scales_m, dtype=float).reshape(-1)
-            if sc.shape[0] != duty.vibration_omegas.shape[0] or not np.all(sc > 0):
-                raise ValueError(
-                    f"vibration option `motion_scales_m` must hold one positive scale per "
-                    f"vibration motion ({duty.vibration_omegas.shape[0]}), got "
-                    f"{list(motion_scales_m)!r}."
-                )
-            r = wp.smooth_peak_m / jnp.asarray(sc)
+            sc = _motion_scale_array(motion_scales_m, duty)
+            r = wp.smooth_peak_m / sc
             value = _p_mean(r, P)
             if no_worse:
                 value = value + NO_WORSE_PENALTY * jnp.sum(jnp.maximum(r - 1.0, 0.0) ** 2)
-            value = float(sc.max()) * value
+            value = jnp.max(sc) * value
         elif no_worse:
             raise ValueError("vibration option `no_worse` needs `motion_scales_m`.")
         return value, {
             "vibration_true_peak": jnp.max(wp.peak_m),
             "vibration_elastic_peak": jnp.max(wp.peak_elastic_m),
             "vibration_status": jnp.zeros((), jnp.int32),
+            # per motion (not scalars: the optimiser's reports leave them out): what the
+            # start's motion scales and the held-out check's worst-phase runs read
+            "worst_phase_smooth_peak_m": wp.smooth_peak_m,
+            "worst_phase_peak_m": wp.peak_m,
+            "worst_phase_phases": wp.phases,
+            "worst_phase_speeds": _wheel_speeds_of(params, duty.vibration_omegas),
         }
     if metric != "runs":
         raise ValueError(f"vibration `metric` must be 'runs' or 'worst_phase', got {metric!r}.")
@@ -648,6 +668,12 @@ class Objective:
                     f"unknown option(s) {bad} for objective term {name!r}; allowed: "
                     f"{list(TERM_OPTIONS[name]) or 'none'}."
                 )
+        vib = options.get("vibration", {})
+        if isinstance(vib.get("motion_scales_m"), str) and vib["motion_scales_m"] != "start":
+            raise ValueError(
+                f'vibration option `motion_scales_m` must be numbers or "start", got '
+                f"{vib['motion_scales_m']!r}."
+            )
         self.weights = {k: float(v) for k, v in weights.items()}
         self.names = tuple(weights)
         self.duty = duty
@@ -658,19 +684,51 @@ class Objective:
     def sense(self, name) -> float:
         return SENSE.get(name, 1.0)
 
-    def evaluate(self, params: PlatformParams):
-        """All terms and diagnostics at `params`: `(values {name: scalar}, diagnostics)`."""
+    @property
+    def num_motion_scales(self) -> int:
+        """How many motion scales `evaluate` takes at run time: the vibration motions when
+        the vibration option `motion_scales_m` is `"start"` (the start design's peaks,
+        `balance = "start"`), else 0."""
+        vib = self.options.get("vibration", {})
+        if vib.get("motion_scales_m") == "start" and "vibration" in self.names:
+            return int(self.duty.vibration_omegas.shape[0])
+        return 0
+
+    def with_motion_scales(self, scales) -> Objective:
+        """The same objective with the motion scales fixed to the numbers `scales` (what a
+        robust problem, which evaluates the objective on every sampled part, compiles)."""
+        opts = {k: dict(v) for k, v in self.options.items()}
+        opts["vibration"]["motion_scales_m"] = [float(v) for v in np.asarray(scales)]
+        return Objective(self.weights, self.duty, opts, self.custom, self.normalise)
+
+    def evaluate(self, params: PlatformParams, motion_scales=None):
+        """All terms and diagnostics at `params`: `(values {name: scalar}, diagnostics)`.
+        `motion_scales` (motions,): the vibration motion scales, given at run time when the
+        objective takes them (`num_motion_scales`); otherwise it must be None.
+
+        Besides scalars, the worst-phase vibration metric's diagnostics hold its per-motion
+        peaks, phases and wheel speeds (`worst_phase_*`)."""
         if params.num_wheels != self.duty.num_wheels:
             raise ValueError(
                 f"the duty cycle was built for {self.duty.num_wheels} wheels, the platform has "
                 f"{params.num_wheels}."
             )
+        if motion_scales is not None and not self.num_motion_scales:
+            raise ValueError("`motion_scales` given to an objective that does not take them.")
         vals, diag = {}, {}
         for name in self.names:
             if name in self.custom:
                 vals[name] = jnp.asarray(self.custom[name](params), dtype=float).reshape(())
                 continue
-            v, d = TERM_FUNCTIONS[name](params, self.duty, **self.options.get(name, {}))
+            opts = self.options.get(name, {})
+            if name == "vibration" and self.num_motion_scales:
+                if motion_scales is None:
+                    raise ValueError(
+                        'the vibration motion scales are the start design\'s ("start"): pass '
+                        "`motion_scales` (a `Problem` resolves them from its first evaluation)."
+                    )
+                opts = {**opts, "motion_scales_m": jnp.asarray(motion_scales, dtype=float)}
+            v, d = TERM_FUNCTIONS[name](params, self.duty, **opts)
             vals[name] = v
             diag.update(d)
         return vals, diag

@@ -294,9 +294,10 @@ def held_out_check(
     peak. Random phases alone favour a design whose wheels turn at commensurate speeds (the
     symmetric start): its relative roller phases never drift, so a few random draws may all
     miss its worst case, while an irregular design sweeps its phase torus within one run.
-    `temperature` (the objective's vibration option) changes nothing of the check: it lets
-    the worst-phase search reuse the program that computed the start's motion scales
-    (`objectives.worst_phase_table`).
+    The worst phases are those of the optimiser's own evaluations (`OptimizeResult.
+    worst_phase`) where they cover the check's motions and designs; otherwise one program
+    (`objectives.worst_phase_table`) searches them. `temperature` (the objective's
+    vibration option) changes nothing of the check (it moves the smooth peak only).
 
     **Returns:** a dict (result.json `held_out`): per motion the peaks before and after and
     the change, whether the optimum is no worse than the start on every duty motion
@@ -341,7 +342,10 @@ def held_out_check(
         theta = np.broadcast_to(ph * pitch, (len(oms), phases, n))
         if worst_phase_runs:
             # initial angles that reach the steady state's worst angles settle + lead later
-            wp = objectives.worst_phase_table(p, jnp.asarray(oms), temperature)
+            kept = getattr(res, "worst_phase", None) or {}
+            wp = kept.get(label) if len(oms) == len(om_duty) else None
+            if wp is None:
+                wp = objectives.worst_phase_table(p, jnp.asarray(oms), temperature)
             th_w = np.asarray(wp["phases"]) - np.asarray(wp["speeds"]) * (settle + lead)
             theta = np.concatenate([theta, th_w[:, None, :]], 1)
             worst_peak[label] = np.asarray(wp["peak_m"])

@@ -183,10 +183,13 @@ class OptimizeConfig:
 class Problem:
     """A design space, an objective and constraints: the loss the optimiser minimises.
 
-    `loss(x, coeffs)` = Σₖ coeffsₖ valueₖ + coeffs[−1] · penalty, with the term
+    `loss(x, coeffs)` = Σₖ coeffsₖ valueₖ + coeffs[K] · penalty (K terms), with the term
     coefficients wₖ senseₖ / scaleₖ passed as an *array argument*, so one compiled function
     serves calibration, per-term gradients, finite differences and the optimisation.
-    Feasibility is checked up front (`check_feasible`).
+    When the objective takes its vibration motion scales at run time (`balance = "start"`,
+    `Objective.num_motion_scales`), they follow: coeffs[K+1:], resolved from the first
+    evaluation of the start design (`motion_scales`), so that no separate program computes
+    them. Feasibility is checked up front (`check_feasible`).
     """
 
     def __init__(self, space: DesignSpace, objective: Objective, constraints: Constraints | None):
@@ -196,8 +199,10 @@ class Problem:
         check_feasible(space, self.constraints)
         # structural errors of the terms (wrong wheel count, n = 3 slip, ...) at trace time
         # (a pass is remembered with the persistent cache on: `check_once`)
+        self.num_motion_scales = objective.num_motion_scales
+        ones = jnp.ones(self.num_motion_scales) if self.num_motion_scales else None
         check_once(
-            lambda x: objective.evaluate(space.to_params(x)),
+            lambda x: objective.evaluate(space.to_params(x), ones),
             space.initial_vector(),
             name="objective-structure",
             closure=(space, objective),
@@ -210,14 +215,72 @@ class Problem:
         else:
             self._vg = jax.jit(vg)
         self._scales = None
+        self._motion_scales = None
+
+    def _runtime_scales(self, coeffs):
+        """The motion scales in `coeffs` (after the terms' and the penalty's), or None."""
+        k = len(self.term_names) + 1
+        return coeffs[k : k + self.num_motion_scales] if self.num_motion_scales else None
 
     def loss(self, x, coeffs):
         params = self.space.to_params(x)
-        vals, diag = self.objective.evaluate(params)
+        vals, diag = self.objective.evaluate(params, self._runtime_scales(coeffs))
         pen, worst = penalty(params, self.constraints)
         terms = jnp.stack([vals[k] for k in self.term_names])
-        total = jnp.sum(coeffs[:-1] * terms) + coeffs[-1] * pen
+        K = len(self.term_names)
+        total = jnp.sum(coeffs[:K] * terms) + coeffs[K] * pen
         return total, {"terms": terms, "penalty": pen, "diagnostics": diag, "violations": worst}
+
+    # ---- the motion scales of `balance = "start"`
+    @property
+    def needs_motion_scales(self) -> bool:
+        """True while the objective's run-time motion scales are not yet resolved."""
+        return bool(self.num_motion_scales) and self._motion_scales is None
+
+    def provisional_coefficients(self):
+        """Unit coefficients with unit motion scales: an evaluation with them gives the
+        start design's per-motion peaks (what `set_motion_scales` takes) before the scales
+        are known."""
+        return jnp.concatenate(
+            [self._base_unit(None, True), jnp.ones(self.num_motion_scales)]
+        )
+
+    def motion_scales_in(self, aux, row: int) -> np.ndarray:
+        """The smooth worst-phase peak of each vibration motion at row `row` of a batched
+        evaluation's aux: the motion scales when that row is the start design."""
+        return np.asarray(aux["diagnostics"]["worst_phase_smooth_peak_m"])[row]
+
+    def set_motion_scales(self, scales) -> None:
+        """Fix the run-time motion scales (motions,) [m].
+
+        **Raises:** `ValueError` unless they are one positive, finite scale per motion (a
+        start design that does not vibrate on a motion cannot balance it)."""
+        sc = np.asarray(scales, dtype=float).reshape(-1)
+        if sc.shape != (self.num_motion_scales,) or not np.all(np.isfinite(sc) & (sc > 0)):
+            raise ValueError(
+                f"vibration option `motion_scales_m` must hold one positive scale per "
+                f"vibration motion ({self.num_motion_scales}), got {sc.tolist()!r}: with "
+                '`balance = "start"`, the start design must vibrate on every motion.'
+            )
+        self._motion_scales = sc
+
+    def motion_scales(self) -> np.ndarray | None:
+        """The run-time motion scales: the start design's smooth worst-phase peak of each
+        vibration motion, from one evaluation of the compiled loss at the start design the
+        first time they are needed (`optimize` reads them from its calibration call
+        instead); None when the objective takes none."""
+        if not self.num_motion_scales:
+            return None
+        if self._motion_scales is None:
+            x0 = jnp.asarray(self.space.initial_vector())[None]
+            (_, aux), _ = self.value_and_grad(x0, self.provisional_coefficients())
+            self.set_motion_scales(self.motion_scales_in(_np_tree(aux), 0))
+        return self._motion_scales
+
+    def _with_motion_scales(self, c):
+        if not self.num_motion_scales:
+            return jnp.asarray(c)
+        return jnp.concatenate([jnp.asarray(c, dtype=float), jnp.asarray(self.motion_scales())])
 
     def value_and_grad(self, X, coeffs):
         """Batched (starts, size) loss, aux and gradient (jitted, compiled once per batch)."""
@@ -228,8 +291,7 @@ class Problem:
         robust problem carries its sample epoch in them)."""
         return coeffs
 
-    def unit_coefficients(self, term=None, penalty_on=True):
-        """Coefficients selecting one raw term (value, not sense-signed), or all with 1."""
+    def _base_unit(self, term, penalty_on):
         c = np.zeros(len(self.term_names) + 1)
         if term is None:
             c[:-1] = 1.0
@@ -238,12 +300,17 @@ class Problem:
         c[-1] = 1.0 if (penalty_on and term is None) else 0.0
         return jnp.asarray(c)
 
+    def unit_coefficients(self, term=None, penalty_on=True):
+        """Coefficients selecting one raw term (value, not sense-signed), or all with 1
+        (then the motion scales, `motion_scales`)."""
+        return self._with_motion_scales(self._base_unit(term, penalty_on))
+
     def coefficients(self, scales, weights=None):
         """wₖ senseₖ / scaleₖ per term, then 1 for the penalty; `weights` overrides the
         objective's weights (a sweep over weights reuses the compiled loss)."""
         w = self.weights(weights)
         c = [w[k] * self.objective.sense(k) / scales[i] for i, k in enumerate(self.term_names)]
-        return jnp.asarray(c + [1.0])
+        return self._with_motion_scales(jnp.asarray(c + [1.0]))
 
     def weights(self, override=None) -> dict:
         w = dict(self.objective.weights)
@@ -321,7 +388,9 @@ class OptimizeResult:
     starts, best first: {value, x, starts, count}; `cluster_optima`), `scales`,
     `term_names`, `variable_names`, `wall_time_s`, `first_call_s` (compile + first eval);
     `grad` (∂f/∂u at `x`, the frozen variables zeroed) and `active_bounds` (the bounds `x`
-    sits on with their multipliers, `DesignSpace.active_bounds`).
+    sits on with their multipliers, `DesignSpace.active_bounds`); `worst_phase` (with the
+    worst-phase vibration metric: its per-motion peaks, phases and wheel speeds at the start
+    design, "before", and at `x`, "after"; else None).
     """
 
     x: np.ndarray
@@ -355,6 +424,7 @@ class OptimizeResult:
     first_call_s: float
     grad: np.ndarray | None = None
     active_bounds: list | None = None
+    worst_phase: dict | None = None
 
 
 def _hash_tree(tree) -> str:
@@ -374,9 +444,19 @@ def _np_tree(tree):
 
 def _aux_at(aux, i, names):
     terms = {k: float(aux["terms"][i, j]) for j, k in enumerate(names)}
-    diag = {k: float(v[i]) for k, v in aux["diagnostics"].items()}
+    # the scalar diagnostics (per-motion arrays: `_worst_phase_at`)
+    diag = {k: float(v[i]) for k, v in aux["diagnostics"].items() if np.ndim(v) == 1}
     viol = {k: float(v[i]) for k, v in aux["violations"].items()}
     return terms, diag, float(aux["penalty"][i]), viol
+
+
+def _worst_phase_at(aux, i):
+    """The worst-phase metric's per-motion fields at row i of a batched aux ({name: array}
+    without the `worst_phase_` prefix), or None without that metric."""
+    d = aux["diagnostics"]
+    pre = "worst_phase_"
+    wp = {k[len(pre) :]: np.asarray(v[i]) for k, v in d.items() if k.startswith(pre)}
+    return wp or None
 
 
 def _atomic_write(path: Path, write):
@@ -469,6 +549,14 @@ def optimize(
     # ---- calibration: raw terms at every start (one call of the compiled function)
     t0 = time.perf_counter()
     per_start = config.per_start()
+    if problem.needs_motion_scales:
+        # the start design's per-motion peaks from the starts' first evaluation (the call
+        # that compiles), the scales' own evaluation only when no start is the start design
+        _, aux_p, _ = _evaluate(problem, X0, problem.provisional_coefficients(), per_start)
+        if np.array_equal(np.asarray(X0[0]), np.asarray(space.initial_vector())):
+            problem.set_motion_scales(problem.motion_scales_in(aux_p, 0))
+        else:
+            problem.motion_scales()
     _, aux0, _ = _evaluate(problem, X0, problem.unit_coefficients(), per_start)
     first_call = time.perf_counter() - t0
     before = _aux_at(aux0, 0, names)
@@ -713,7 +801,19 @@ def optimize(
         first_call_s=first_call,
         grad=g_best[ib],
         active_bounds=space.active_bounds(best_x[ib], g_best[ib]),
+        worst_phase=_worst_phases(aux0, aux_b, ib, X0, space),
     )
+
+
+def _worst_phases(aux0, aux_b, ib, X0, space):
+    """{"before": at the start design, "after": at the optimum} of the worst-phase metric's
+    per-motion fields (`_worst_phase_at`), where the run evaluated them: "before" only when
+    the first start is the start design; None without that metric."""
+    after = _worst_phase_at(aux_b, ib)
+    if after is None:
+        return None
+    start = np.array_equal(np.asarray(X0[0]), np.asarray(space.initial_vector()))
+    return {"before": _worst_phase_at(aux0, 0) if start else None, "after": after}
 
 
 def cluster_optima(space: DesignSpace, X, F, distance: float, loss_tol: float) -> list[dict]:

@@ -37,6 +37,7 @@ import numpy as np
 
 from .._montecarlo.model import UncertaintyModel, apply_deviations
 from .._optimize.constraints import penalty
+from .._optimize.objectives import start_motion_scales
 from .._optimize.run import Problem, _hash_tree
 from . import risk
 
@@ -183,7 +184,13 @@ class RobustProblem(Problem):
         self._chunk = C
         self._num_chunks = -(-S // C)
         self._key = jax.random.key(int(spec.seed))
-        super().__init__(problem.space, problem.objective, problem.constraints)
+        objective = problem.objective
+        if problem.num_motion_scales:  # fixed numbers: every sampled part reads them
+            if problem.needs_motion_scales:  # the nominal loss is not compiled here
+                start = problem.space.to_params(problem.space.initial_vector())
+                problem.set_motion_scales(start_motion_scales(objective, start))
+            objective = objective.with_motion_scales(problem.motion_scales())
+        super().__init__(problem.space, objective, problem.constraints)
         self._vg = jax.jit(jax.vmap(self._value_and_grad, in_axes=(0, None)))
 
     # ---- coefficients: the nominal ones, then the sample epoch
