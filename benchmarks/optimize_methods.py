@@ -4,7 +4,10 @@ default `[optimize.optimizer]` of `atlasjax optimize`).
 Every case is the flagship (`atlasjax optimize` with no arguments) with its
 `[optimize.optimizer]` keys replaced by the case's, run as a fresh subprocess with the
 compilation cache off (every case compiles what it runs: a fair cold comparison), one after
-the other, without plots. Each row reads its figures from the run's own result.json: the
+the other, without plots. The two cases of the time target (the default and the former
+default) run `--repeat` times each (default 3), alternating, and their rows hold the median
+process and loop times with every run's beside (the same repetitions and statistic on both
+sides). Each row reads its figures from the run's own result.json: the
 loss (the smooth, normalised objective the optimiser minimises), why and after how many
 steps it stopped, the projected-gradient norm and the wall time of the optimiser loop
 (compiling included) and of the whole process. The machine's 1-minute load average is
@@ -24,6 +27,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -61,6 +65,10 @@ CASES = [
 #: best comparable case's (benchmarks/targets.py)
 TIME_RATIO = TARGETS["optimizer_time_ratio"]
 LOSS_GAP = TARGETS["optimizer_loss_gap"]
+#: runs of each of the time target's two cases (the default and the former default),
+#: alternating, compared by their medians: one cold run of either varies by ±15 % on a
+#: shared 2-core machine, more than the margins in question
+REPEAT = 3
 
 
 def _toml(keys: dict, tables: dict | None = None) -> str:
@@ -78,7 +86,7 @@ def _toml(keys: dict, tables: dict | None = None) -> str:
     return aj.config.dumps_toml(cfg)
 
 
-def measure(label: str, keys: dict, work: Path, tables: dict | None = None) -> dict:
+def measure(label: str, keys: dict, tables: dict | None, work: Path) -> dict:
     cfg = work / f"case{len(list(work.glob('case*.toml')))}.toml"
     cfg.write_text(_toml(keys, tables))
     out = cfg.with_suffix("")
@@ -123,11 +131,18 @@ def render(run: dict) -> str:
     """The Markdown optimize/README.md quotes: how the run was made, one row per case and
     the case with the lowest loss, each read from `run`."""
     m, rows = run["meta"], run["cases"]
+    k = int(m.get("repeat", 1))
+    rep = (
+        f"; the default and the former default {k} times each, alternating, their loop and "
+        "process times the medians"
+        if k > 1
+        else ""
+    )
     head = (
         f"Measured (`python -m benchmarks.optimize_methods --write`, {m['cpus']} CPUs, "
         f"Python {m['python']}, {m['date']}; each case a fresh process, compilation cache "
-        "off, one after the other; the load average is the 1-minute one before → after the "
-        "case):"
+        f"off, one after the other{rep}; the load average is the 1-minute one before → after "
+        "the case):"
     )
     lines = [
         head,
@@ -184,10 +199,14 @@ def render(run: dict) -> str:
     if former is not None:
         ratio = d["process_s"] / former["process_s"]
         verdict = "meets" if TIME_RATIO.met(ratio) else "misses"
+        runs = ""
+        if len(d.get("process_runs_s", [])) > 1:
+            each = lambda r: ", ".join(f"{v:.1f}" for v in r["process_runs_s"])  # noqa: E731
+            runs = f" (medians; the runs: {each(d)} s and {each(former)} s)"
         lines.append(
             f"Time to a converged design, cold (the whole process): {d['process_s']:.1f} s, "
-            f"{ratio:.2f}× the former default's {former['process_s']:.1f} s; it {verdict} the "
-            f"target of {TIME_RATIO.text()}."
+            f"{ratio:.2f}× the former default's {former['process_s']:.1f} s{runs}; it "
+            f"{verdict} the target of {TIME_RATIO.text()}."
         )
     return "\n".join(lines)
 
@@ -198,22 +217,54 @@ def quote(run: dict) -> None:
     QUOTED_IN.write_text(text[:a] + "\n" + render(run) + "\n" + text[b:])
 
 
+def _median_of(runs: list[dict]) -> dict:
+    """One row from repeated runs of a case: the first run's figures (the runs are
+    deterministic: the same loss and steps, checked), with the median process and loop
+    times and every run's process time beside."""
+    first = dict(runs[0])
+    for r in runs[1:]:
+        if (r["loss"], r["steps"], r["reason"]) != (first["loss"], first["steps"], first["reason"]):
+            raise RuntimeError(f"{first['label']}: repeated runs differ: {r} vs {first}")
+    first["process_runs_s"] = [r["process_s"] for r in runs]
+    first["process_s"] = float(statistics.median(first["process_runs_s"]))
+    first["optimize_s"] = float(statistics.median(r["optimize_s"] for r in runs))
+    first["first_call_s"] = float(statistics.median(r["first_call_s"] for r in runs))
+    first["loadavg"] = [runs[0]["loadavg"][0], runs[-1]["loadavg"][1]]
+    return first
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="keep the run and quote it")
     ap.add_argument("--only", type=int, nargs="*", default=None, help="case indices")
+    ap.add_argument(
+        "--repeat",
+        type=int,
+        default=REPEAT,
+        help="runs of each of the time target's two cases, alternating (median)",
+    )
     args = ap.parse_args(argv)
-    cases = [c for i, c in enumerate(CASES) if args.only is None or i in args.only]
+    if args.repeat < 1:
+        ap.error("--repeat must be >= 1")
+    idx = [i for i in range(len(CASES)) if args.only is None or i in args.only]
     with tempfile.TemporaryDirectory() as tmp:
-        rows = []
-        for label, keys, tables in cases:
-            rows.append(measure(label, keys, Path(tmp), tables))
-            print(json.dumps(rows[-1]), flush=True)
+        runs: dict[int, list] = {i: [] for i in idx}
+        pair = [i for i in idx if i in (0, 1)]  # the time target's cases: alternating
+        for _ in range(args.repeat if pair else 0):
+            for i in pair:
+                runs[i].append(measure(*CASES[i], Path(tmp)))
+                print(json.dumps(runs[i][-1]), flush=True)
+        for i in idx:
+            if i not in pair:
+                runs[i].append(measure(*CASES[i], Path(tmp)))
+                print(json.dumps(runs[i][-1]), flush=True)
+        rows = [_median_of(runs[i]) for i in idx]
     run = {
         "meta": {
             "cpus": os.cpu_count(),
             "python": platform.python_version(),
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "repeat": args.repeat,
         },
         "cases": rows,
     }

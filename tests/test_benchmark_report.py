@@ -192,3 +192,27 @@ def test_the_optimiser_methods_table_quotes_exactly_the_kept_run():
     slow = copy.deepcopy(kept)
     slow["cases"][0]["process_s"] = 10 * slow["cases"][1]["process_s"]
     assert "10.00× the former default's" in om.render(slow) and "misses" in om.render(slow)
+
+
+def test_the_optimiser_methods_time_pair_is_compared_by_medians_of_repeated_runs():
+    """`--repeat`: the time target's two cases run several times, alternating; a row holds
+    the median process time and every run's, its figures are the (deterministic) runs'
+    own, runs that differ in loss or steps are refused, and the sentence names the runs."""
+    from benchmarks import optimize_methods as om
+
+    kept = json.loads(om.KEPT.read_text())
+    base = kept["cases"][0]
+    runs = [{**base, "process_s": t, "optimize_s": t / 2} for t in (30.0, 50.0, 31.0)]
+    row = om._median_of(runs)
+    assert row["process_s"] == 31.0 and row["process_runs_s"] == [30.0, 50.0, 31.0]
+    assert row["optimize_s"] == 15.5 and row["loss"] == base["loss"]
+    with pytest.raises(RuntimeError, match="differ"):
+        om._median_of([runs[0], {**runs[1], "steps": base["steps"] + 1}])
+    former = om._median_of(
+        [{**kept["cases"][1], "process_s": t} for t in (20.0, 21.0, 25.0)]
+    )
+    run = {**kept, "meta": {**kept["meta"], "repeat": 3}, "cases": [row, former]}
+    text = om.render(run)
+    assert "3 times each, alternating" in text
+    assert "31.0 s, 1.48× the former default's 21.0 s (medians; the runs: 30.0, 50.0, " in text
+    assert "meets the target" in text
