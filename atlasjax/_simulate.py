@@ -440,7 +440,7 @@ def _simulate(
     e0, de0, _ = profile_derivatives(params.shape.form, prof, th0)
     X_init = (
         (equilibrium_state(model, e0) if X0 is None else jnp.asarray(X0)) if nz else (jnp.zeros(0))
-    )
+    )  # X0 = None: `rest_state`'s
     # rolling rate (eqs. 2.8-2.9 with the effective rolling radius and a moving centre):
     # R aᵢ·Ω = r_eff,ᵢ ωᵢ − dᵢ·Ṙ_c with dᵢ = v̂ᵢ − cot αᵢ (R̂ᵢ × v̂ᵢ), so Ω = J ω + ΔΩ
     # (evaluated with the history only: nothing of it is traced into a batch or objective)
@@ -787,6 +787,19 @@ def _superposition_result(params, drive, n_macro, substeps, dt, smooth_p, X0):
 
 
 @functools.wraps(_simulate)
+def rest_state(params: PlatformParams, wheel_angles0) -> Array:
+    """The reduced vibration state that `simulate` starts from without `X0`: rest in static
+    equilibrium under the excitation at the wheel angles `wheel_angles0` (wheels,) [rad]
+    (empty for a rigid model). Passing it as `X0` starts the same run; a run continued in
+    segments passes each segment's `final_state` on."""
+    model = build_linear_model(params)
+    if not model.num_dof:
+        return jnp.zeros(0)
+    prof = profile_constants(params.shape, params.layout.sphere_radius)
+    e0, _, _ = profile_derivatives(params.shape.form, prof, jnp.asarray(wheel_angles0))
+    return equilibrium_state(model, e0)
+
+
 def simulate(params, drive, t1, **options):
     # One compiled program per (shapes, static options), cached: an eager call compiles the
     # whole run once instead of dispatching its glue operation by operation (a first 0.3-s

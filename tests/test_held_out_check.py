@@ -189,3 +189,20 @@ def _minimal_result(ho):
         "violations": {},
         "penalty": {"before": 0.0, "after": 0.0},
     }
+
+
+def test_segments_of_one_length_equal_the_settle_and_window_as_two_runs(problem, monkeypatch):
+    """The settle and the window run in segments of their gcd in steps (one compiled
+    program); with too many segments they run as one segment each (two programs). The two
+    plans give the same peaks and start-up peaks (to rounding of the continued angles)."""
+    import atlasjax._optimize.report as report
+
+    res = _result(problem, 0.4)
+    kw = dict(phases=1, t1=T1, seed=SEED, settle=0.03, worst_phase_runs=False)
+    one = held_out_check(problem, res, **kw)  # 30 + 60 steps: 3 segments of 30
+    monkeypatch.setattr(report, "MAX_SEGMENTS", 1)
+    two = held_out_check(problem, res, **kw)
+    for a, b in zip(one["motions"], two["motions"]):
+        for k in ("before_m", "after_m", "startup_before_m", "startup_after_m"):
+            assert a[k] == pytest.approx(b[k], rel=1e-12), k
+    assert one["sentence"] == two["sentence"]

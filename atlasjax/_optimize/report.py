@@ -11,7 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._kinematics import inverse_kinematics
-from .._simulate import constant_speed_drive, simulate
+from .._simulate import constant_speed_drive, rest_state, simulate
 from .._status import Status
 from .._trace_cache import cached_jit
 from .._vibration import settle_time
@@ -261,6 +261,10 @@ def held_out_motions(duty_omegas, extra_omegas=()) -> np.ndarray:
     return np.concatenate([om_duty, np.asarray(extra).reshape(-1, 3)])
 
 
+#: most simulation segments of one held-out run (settle and window)
+MAX_SEGMENTS = 64
+
+
 def held_out_check(
     problem,
     res,
@@ -319,20 +323,52 @@ def held_out_check(
     # the settle as whole steps of the duty's dt
     settle = duty.dt * round(settle / duty.dt)
 
-    def run(params, Om, theta0):
-        w = inverse_kinematics(params.layout, Om)
-        kw = dict(dt=duty.dt, substeps=duty.substeps, save_history=False, smooth_p=duty.smooth_p)
-        if settle == 0.0:
-            r = simulate(params, constant_speed_drive(w, wheel_angles0=theta0), t1, **kw)
-            return r.peak_displacement_m, jnp.zeros(()), r.status
-        r0 = simulate(params, constant_speed_drive(w, wheel_angles0=theta0), settle, **kw)
-        drive = constant_speed_drive(w, wheel_angles0=r0.final_wheel_angles)
-        r = simulate(params, drive, t1, X0=r0.final_state, **kw)
-        return r.peak_displacement_m, r0.peak_displacement_m, jnp.maximum(r.status, r0.status)
+    # the settle and the compared window in segments of one length, the gcd of the two in
+    # steps, each continuing the last one's state and angles: one compiled simulation
+    # program (the settle and the window as two programs: their trace and compile twice);
+    # a window whose length has a small gcd with the settle's runs in two lengths
+    n_s, n_m = round(settle / duty.dt), round(t1 / duty.dt)
+    seg = math.gcd(n_s, n_m) if n_s else n_m
+    if (n_s + n_m) // seg > MAX_SEGMENTS:
+        plan = ([n_s] if n_s else [], [n_m])
+    else:
+        plan = ([seg] * (n_s // seg), [seg] * (n_m // seg))
+    kw = dict(dt=duty.dt, substeps=duty.substeps, save_history=False, smooth_p=duty.smooth_p)
+    programs: dict[int, cached_jit] = {}
 
-    runs = jax.vmap(jax.vmap(run, in_axes=(None, None, 0)), in_axes=(None, 0, 0))
-    closure = (t1, settle, duty.dt, duty.substeps, duty.smooth_p)
-    fn = cached_jit(runs, name="held-out-check", closure=closure)
+    def segment(steps):
+        if steps not in programs:
+
+            def run(params, Om, theta0, X0):
+                w = inverse_kinematics(params.layout, Om)
+                drive = constant_speed_drive(w, wheel_angles0=theta0)
+                r = simulate(params, drive, steps * duty.dt, X0=X0, **kw)
+                return r.peak_displacement_m, r.final_state, r.final_wheel_angles, r.status
+
+            runs = jax.vmap(jax.vmap(run, in_axes=(None, None, 0, 0)), in_axes=(None, 0, 0, 0))
+            closure = (steps, duty.dt, duty.substeps, duty.smooth_p)
+            programs[steps] = cached_jit(runs, name="held-out-check", closure=closure)
+        return programs[steps]
+
+    rest = cached_jit(
+        jax.vmap(jax.vmap(rest_state, in_axes=(None, 0)), in_axes=(None, 0)),
+        name="held-out-rest",
+        closure=(),
+    )
+
+    def fn(params, om, theta):
+        """Peak of the compared window, of the settle, and the worst status of each run."""
+        X, ang = rest(params, theta), theta
+        peaks = []
+        st = np.zeros(theta.shape[:2], np.int64)
+        for part in plan:
+            pk = np.zeros(theta.shape[:2])
+            for steps in part:
+                p_k, X, ang, s_k = segment(steps)(params, om, ang, X)
+                pk, st = np.maximum(pk, np.asarray(p_k)), np.maximum(st, np.asarray(s_k))
+            peaks.append(pk)
+        return peaks[1], peaks[0], st
+
     # the worst run starts so that, `lead` seconds into the compared window, its wheels stand
     # at the angles where the steady state peaks (`worst_phase_vibration`)
     lead = min(0.05, 0.5 * t1)
