@@ -5,7 +5,7 @@ Every case is the flagship (`atlasjax optimize` with no arguments) with its
 `[optimize.optimizer]` keys replaced by the case's, run as a fresh subprocess with the
 compilation cache off (every case compiles what it runs: a fair cold comparison), one after
 the other, without plots. The two cases of the time target (the default and the former
-default) run `--repeat` times each (default 3), alternating, and their rows hold the median
+default) run `--repeat` times each (default 5), alternating, and their rows hold the median
 process and loop times with every run's beside (the same repetitions and statistic on both
 sides). Each row reads its figures from the run's own result.json: the
 loss (the smooth, normalised objective the optimiser minimises), why and after how many
@@ -68,7 +68,7 @@ LOSS_GAP = TARGETS["optimizer_loss_gap"]
 #: runs of each of the time target's two cases (the default and the former default),
 #: alternating, compared by their medians: one cold run of either varies by ±15 % on a
 #: shared 2-core machine, more than the margins in question
-REPEAT = 3
+REPEAT = 5
 
 
 def _toml(keys: dict, tables: dict | None = None) -> str:
