@@ -786,7 +786,6 @@ def _superposition_result(params, drive, n_macro, substeps, dt, smooth_p, X0):
     )
 
 
-@functools.wraps(_simulate)
 def rest_state(params: PlatformParams, wheel_angles0) -> Array:
     """The reduced vibration state that `simulate` starts from without `X0`: rest in static
     equilibrium under the excitation at the wheel angles `wheel_angles0` (wheels,) [rad]
@@ -800,6 +799,7 @@ def rest_state(params: PlatformParams, wheel_angles0) -> Array:
     return equilibrium_state(model, e0)
 
 
+@functools.wraps(_simulate)
 def simulate(params, drive, t1, **options):
     # One compiled program per (shapes, static options), cached: an eager call compiles the
     # whole run once instead of dispatching its glue operation by operation (a first 0.3-s
