@@ -225,8 +225,12 @@ class DutyCycle(eqx.Module):
 
 
 # ------------------------------------------------------------------------------ terms
+def _wheel_speeds_of(params, omegas):
+    return jax.vmap(lambda Om: inverse_kinematics(params.layout, Om))(omegas)
+
+
 def _wheel_speeds(params, duty):
-    return jax.vmap(lambda Om: inverse_kinematics(params.layout, Om))(duty.omegas)
+    return _wheel_speeds_of(params, duty.omegas)
 
 
 def xi_term(params: PlatformParams, duty: DutyCycle, *, mode="worst", temperature=0.02):
@@ -443,10 +447,6 @@ def worst_phase_table(params, omegas, temperature=None):
         }
 
     return jax.vmap(one)(omegas)
-
-
-def _wheel_speeds_of(params, omegas):
-    return jax.vmap(lambda Om: inverse_kinematics(params.layout, Om))(omegas)
 
 
 def _motion_scale_array(motion_scales_m, duty: DutyCycle):

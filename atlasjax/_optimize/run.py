@@ -549,11 +549,14 @@ def optimize(
     # ---- calibration: raw terms at every start (one call of the compiled function)
     t0 = time.perf_counter()
     per_start = config.per_start()
+    # the first start is the start design (unless `x0` says otherwise): its evaluations
+    # give the motion scales and the worst phases "before"
+    first_is_start = np.array_equal(np.asarray(X0[0]), np.asarray(space.initial_vector()))
     if problem.needs_motion_scales:
         # the start design's per-motion peaks from the starts' first evaluation (the call
         # that compiles), the scales' own evaluation only when no start is the start design
         _, aux_p, _ = _evaluate(problem, X0, problem.provisional_coefficients(), per_start)
-        if np.array_equal(np.asarray(X0[0]), np.asarray(space.initial_vector())):
+        if first_is_start:
             problem.set_motion_scales(problem.motion_scales_in(aux_p, 0))
         else:
             problem.motion_scales()
@@ -801,19 +804,18 @@ def optimize(
         first_call_s=first_call,
         grad=g_best[ib],
         active_bounds=space.active_bounds(best_x[ib], g_best[ib]),
-        worst_phase=_worst_phases(aux0, aux_b, ib, X0, space),
+        worst_phase=_worst_phases(aux0, aux_b, ib, first_is_start),
     )
 
 
-def _worst_phases(aux0, aux_b, ib, X0, space):
+def _worst_phases(aux0, aux_b, ib, first_is_start: bool):
     """{"before": at the start design, "after": at the optimum} of the worst-phase metric's
     per-motion fields (`_worst_phase_at`), where the run evaluated them: "before" only when
     the first start is the start design; None without that metric."""
     after = _worst_phase_at(aux_b, ib)
     if after is None:
         return None
-    start = np.array_equal(np.asarray(X0[0]), np.asarray(space.initial_vector()))
-    return {"before": _worst_phase_at(aux0, 0) if start else None, "after": after}
+    return {"before": _worst_phase_at(aux0, 0) if first_is_start else None, "after": after}
 
 
 def cluster_optima(space: DesignSpace, X, F, distance: float, loss_tol: float) -> list[dict]:
