@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import time
 
 import numpy as np
@@ -35,8 +36,10 @@ from ._optimize.design import DesignSpace
 from ._optimize.objectives import TERMS, DutyCycle, Objective
 from ._optimize.report import (
     held_out_check,
+    prepare_held_out,
     report_markdown,
     result_dict,
+    run_tasks,
     vibration_traces,
     write_plots,
 )
@@ -182,6 +185,27 @@ def run_study(
     robust = build_robust(config, problem)
     cfg = {**config.echo(), "optimize": study}
     out = ensure_dir(out)
+    d_check = study["duty_cycle"]
+    # the check compares vibration: a study without a vibration term has nothing to check
+    check = None
+    if int(d_check.get("check_phases", 0)) > 0 and problem.objective.weights.get("vibration"):
+        vib = problem.objective.options.get("vibration", {})
+        check = dict(
+            phases=int(d_check["check_phases"]),
+            t1=float(d_check["check_t_end_s"]),
+            seed=int(d_check["check_seed"]),
+            extra_omegas=d_check.get("check_omegas_rad_s", []),
+            settle="auto" if d_check.get("check_settle", True) else 0.0,
+            temperature=vib.get("temperature"),
+        )
+        # its programs are traced here and compiled on a second thread while the optimiser
+        # traces its loss (`prepare_held_out`); the check waits for them
+        from_run = robust is None and vib.get("metric") == "worst_phase"
+        tasks = prepare_held_out(problem, **check, worst_phases_from_run=from_run)
+        prep = threading.Thread(
+            target=run_tasks, args=(tasks,), name="atlasjax-held-out-compile", daemon=True
+        )
+        prep.start()
     try:
         res = optimize(
             problem if robust is None else robust,
@@ -198,20 +222,10 @@ def run_study(
     write_history_csv(res, out / "history.csv")
     timing = {"optimize": res.wall_time_s, "first_call": res.first_call_s}
     files = []
-    d_check = study["duty_cycle"]
-    # the check compares vibration: a study without a vibration term has nothing to check
-    if int(d_check.get("check_phases", 0)) > 0 and problem.objective.weights.get("vibration"):
+    if check is not None:
         t0 = time.perf_counter()
-        checks = held_out_check(
-            problem,
-            res,
-            phases=int(d_check["check_phases"]),
-            t1=float(d_check["check_t_end_s"]),
-            seed=int(d_check["check_seed"]),
-            extra_omegas=d_check.get("check_omegas_rad_s", []),
-            settle="auto" if d_check.get("check_settle", True) else 0.0,
-            temperature=problem.objective.options.get("vibration", {}).get("temperature"),
-        )
+        prep.join()
+        checks = held_out_check(problem, res, **check)
         timing["held_out_check"] = time.perf_counter() - t0
     else:
         checks = None

@@ -198,6 +198,13 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
                     self._calls[(treedef, avals)] = call
         return call(*leaves)
 
+    def lower(self, *args):
+        """`jax.jit(fn).lower(*args)` (arrays or `jax.ShapeDtypeStruct`s) where calls are plain
+        `jax.jit` (no cache directory): its `.compile()` is then the program a later call
+        with those shapes runs, without compiling again. None where the program is kept (a
+        call loads or exports it)."""
+        return self._jit.lower(*args) if cache_dir() is None else None
+
     def _program(self, d: Path, treedef, leaves, avals):
         def plain(*flat):
             return self._jit(*jax.tree_util.tree_unflatten(treedef, flat))

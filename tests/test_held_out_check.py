@@ -191,18 +191,57 @@ def _minimal_result(ho):
     }
 
 
-def test_segments_of_one_length_equal_the_settle_and_window_as_two_runs(problem, monkeypatch):
-    """The settle and the window run in segments of their gcd in steps (one compiled
-    program); with too many segments they run as one segment each (two programs). The two
-    plans give the same peaks and start-up peaks (to rounding of the continued angles)."""
+def test_the_segment_length_depends_on_the_window_only():
+    """The window runs in the smallest count >= 10 (or >= its macro steps) of equal segments
+    that divides its macro steps (else in one), the settle in whole segments, rounded up:
+    the segment length, hence the one compiled program, does not depend on the designs'
+    settle time."""
+    from atlasjax._optimize.report import held_out_segments
+
+    H = 0.01  # the macro step dt·substeps
+    assert held_out_segments(H, 2.0, 0.6) == (20, 3, 10)  # the flagship's
+    assert held_out_segments(H, 2.0, 0.65) == (20, 4, 10)  # rounded up: 0.8 s
+    assert held_out_segments(H, 2.0, 0.0) == (20, 0, 10)
+    assert held_out_segments(H, T1, 0.03) == (1, 3, 6)  # 6 steps: 6 segments of 1
+    assert held_out_segments(H, 1.21, 0.05) == (11, 1, 11)  # 121 steps: 11 of 11
+    assert held_out_segments(H, 9.97, 0.1) == (997, 1, 1)  # a prime: one segment
+    with pytest.raises(ValueError, match="t1"):
+        held_out_segments(H, 0.0, 0.0)
+
+
+def test_a_settle_between_segments_is_rounded_up(problem):
+    res = _result(problem, 0.4)
+    kw = dict(phases=1, t1=T1, seed=SEED, worst_phase_runs=False)
+    ho = held_out_check(problem, res, settle=0.031, **kw)  # 3.1 macro steps: 4 of 1
+    assert ho["settle_s"] == pytest.approx(0.04, abs=1e-15)
+    assert "after a 0.04-s settle" in ho["sentence"]
+    exact = held_out_check(problem, res, settle=0.04, **kw)
+    assert ho["motions"] == exact["motions"]
+
+
+def test_a_prepared_check_compiles_nothing_and_gives_the_same_numbers(problem, caplog):
+    """`prepare_held_out` traces the check's programs for the start design and its tasks
+    compile them (on a thread, as `atlasjax optimize` runs them while its loss traces):
+    the check that follows, with the optimum, compiles nothing and gives the numbers of a
+    check without preparation."""
+    import logging
+    import threading
+
     import atlasjax._optimize.report as report
 
     res = _result(problem, 0.4)
-    kw = dict(phases=1, t1=T1, seed=SEED, settle=0.03, worst_phase_runs=False)
-    one = held_out_check(problem, res, **kw)  # 30 + 60 steps: 3 segments of 30
-    monkeypatch.setattr(report, "MAX_SEGMENTS", 1)
-    two = held_out_check(problem, res, **kw)
-    for a, b in zip(one["motions"], two["motions"]):
-        for k in ("before_m", "after_m", "startup_before_m", "startup_after_m"):
-            assert a[k] == pytest.approx(b[k], rel=1e-12), k
-    assert one["sentence"] == two["sentence"]
+    kw = dict(phases=1, t1=T1, seed=SEED, extra_omegas=[[0.0, 1.0, 0.0]])
+    ref = held_out_check(problem, res, **kw)
+    report._segment_program.cache_clear()  # new programs: nothing compiled for them yet
+    report._rest_program.cache_clear()
+    tasks = report.prepare_held_out(problem, **kw, worst_phases_from_run=False)
+    assert len(tasks) == 4  # settle matrices, worst-phase table, rest state, segment
+    th = threading.Thread(target=report.run_tasks, args=(tasks,))
+    th.start()
+    th.join()
+    caplog.set_level(logging.WARNING)
+    with jax.log_compiles(True):
+        ho = held_out_check(problem, res, **kw)
+    compiled = [r.getMessage() for r in caplog.records if "XLA compilation" in r.getMessage()]
+    assert compiled == []
+    assert ho == ref

@@ -3,6 +3,7 @@ vibration traces, the PNG plots and report.md."""
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from .._kinematics import inverse_kinematics
 from .._simulate import constant_speed_drive, rest_state, simulate
 from .._status import Status
 from .._trace_cache import cached_jit
-from .._vibration import settle_time
+from .._vibration import _model_matrices, settle_time
 from . import design, objectives
 from .design import ANGLE_KINDS
 from .objectives import SENSE
@@ -261,8 +262,141 @@ def held_out_motions(duty_omegas, extra_omegas=()) -> np.ndarray:
     return np.concatenate([om_duty, np.asarray(extra).reshape(-1, 3)])
 
 
-#: most simulation segments of one held-out run (settle and window)
+#: the held-out window runs in this many segments of equal length, or in the fewest above it
+#: that divide its steps (at most `MAX_SEGMENTS`, else in one segment); the settle is
+#: rounded up to whole segments
+WINDOW_SEGMENTS = 10
+#: most segments of the window
 MAX_SEGMENTS = 64
+
+
+def held_out_segments(step: float, t1: float, settle: float) -> tuple[int, int, int]:
+    """The held-out check's plan: `(segment steps, settle segments, window segments)`, in
+    macro steps `step` = dt·substeps (what `simulate` steps its runs by).
+
+    The window of `t1` seconds (`simulate`'s count of macro steps, t1 rounded up) is cut
+    into the smallest number d >= min(`WINDOW_SEGMENTS`, its steps) of equal segments that
+    divides its steps (d <= `MAX_SEGMENTS`; otherwise one segment); the settle is rounded
+    up to whole segments. The segment length thus depends on the window only, not on the
+    designs' settle time: the one simulation program can be compiled before the optimum is
+    known (`prepare_held_out`)."""
+    if not t1 > 0:
+        raise ValueError(f"the held-out window `t1` must be > 0 s, got {t1!r}.")
+    n_m = max(1, math.ceil(t1 / step - 1e-9))
+    lo = min(WINDOW_SEGMENTS, n_m)
+    d = next((k for k in range(lo, MAX_SEGMENTS + 1) if n_m % k == 0), 1)
+    seg = n_m // d
+    n_s = math.ceil(settle / step - 1e-9) if settle > 0 else 0
+    return seg, -(-n_s // seg), d
+
+
+@functools.cache
+def _segment_program(steps: int, dt: float, substeps: int, smooth_p: float) -> cached_jit:
+    """The held-out runs of one segment of `steps` macro steps (dt·substeps), vmapped over motions and phases:
+    `(params, Om (k, 3), theta0 (k, r, n), X0 (k, r, N)) → (peak, final state, final wheel
+    angles, status)`, each run continuing from `X0` at the angles `theta0`. One program per
+    segment length and duty step, kept for the process (the check and its preparation
+    share it)."""
+    kw = dict(dt=dt, substeps=substeps, save_history=False, smooth_p=smooth_p)
+
+    def run(params, Om, theta0, X0):
+        w = inverse_kinematics(params.layout, Om)
+        drive = constant_speed_drive(w, wheel_angles0=theta0)
+        r = simulate(params, drive, steps * dt * substeps, X0=X0, **kw)
+        return r.peak_displacement_m, r.final_state, r.final_wheel_angles, r.status
+
+    runs = jax.vmap(jax.vmap(run, in_axes=(None, None, 0, 0)), in_axes=(None, 0, 0, 0))
+    return cached_jit(runs, name="held-out-check", closure=(steps, dt, substeps, smooth_p))
+
+
+@functools.cache
+def _rest_program() -> cached_jit:
+    """`rest_state` vmapped over motions and phases: each run's start (static equilibrium)."""
+    return cached_jit(
+        jax.vmap(jax.vmap(rest_state, in_axes=(None, 0)), in_axes=(None, 0)),
+        name="held-out-rest",
+        closure=(),
+    )
+
+
+def _held_out_inputs(problem, phases: int, seed: int, extra_omegas):
+    """The check's motions (k, 3), the duty's (m, 3), its random phases (phases, wheels)
+    (fractions of a roller pitch, `seed`) and the start design."""
+    duty = problem.objective.duty
+    om_duty = np.asarray(duty.vibration_omegas, float).reshape(-1, 3)
+    oms = held_out_motions(om_duty, extra_omegas)
+    ph = np.random.default_rng(seed).random((phases, duty.num_wheels))
+    space = problem.space
+    return oms, om_duty, ph, space.to_params(space.initial_vector())
+
+
+def _random_angles(params, ph, k: int) -> np.ndarray:
+    pitch = 2.0 * np.pi / np.asarray(params.shape.num_rollers, dtype=float)
+    return np.broadcast_to(ph * pitch, (k,) + ph.shape)
+
+
+def prepare_held_out(
+    problem,
+    *,
+    phases: int,
+    t1: float,
+    seed: int,
+    extra_omegas=(),
+    settle="auto",
+    worst_phase_runs: bool = True,
+    temperature=None,
+    worst_phases_from_run: bool = True,
+) -> list:
+    """What `held_out_check` (same arguments) will compile, made ready before the optimum is
+    known: its segment program, its rest state, the settle time's model matrices and, where
+    the run's own evaluations will not give the worst phases (`worst_phases_from_run` False,
+    or held-out motions beyond the duty's), the worst-phase table, all for the start design
+    (the optimum has its shapes, so the check then compiles nothing).
+
+    The tracing and lowering happen here, on the caller's thread; the returned tasks (no
+    arguments) do XLA's compile, which runs outside the GIL, so a second thread can do it
+    while the caller's thread traces the optimiser's loss (JAX's tracing is Python, one
+    core). With the persistent cache on, a task calls the kept program instead (it is
+    loaded, or traced and exported, on first call). A failure here returns what was made
+    ready so far: the check raises it where it belongs."""
+    tasks = []
+    try:
+        duty = problem.objective.duty
+        oms, om_duty, ph, p0 = _held_out_inputs(problem, phases, seed, extra_omegas)
+        om = jnp.asarray(oms)
+        if isinstance(settle, str):
+            tasks.append(_model_matrices.lower(p0).compile)
+        theta = _random_angles(p0, ph, len(oms))
+        if worst_phase_runs:
+            theta = np.concatenate([theta, theta[:, :1]], 1)
+            if not worst_phases_from_run or len(oms) != len(om_duty):
+                tasks.append(objectives.worst_phase_table.lower(p0, om, temperature).compile)
+        seg, _, _ = held_out_segments(duty.dt * duty.substeps, t1, 0.0)
+        theta = jnp.asarray(theta)
+        rest = _rest_program()
+        segment = _segment_program(seg, duty.dt, duty.substeps, duty.smooth_p)
+        X = jax.eval_shape(rest._fn, p0, theta)
+        for prog, args in ((rest, (p0, theta)), (segment, (p0, om, theta, X))):
+            lowered = prog.lower(*args)
+            if lowered is not None:
+                tasks.append(lowered.compile)
+            else:  # kept programs: a call loads or exports it (concrete arguments)
+                concrete = [jnp.zeros(a.shape, a.dtype) if isinstance(a, jax.ShapeDtypeStruct)
+                            else a for a in args]
+                tasks.append(functools.partial(prog, *concrete))
+    except Exception:  # the check raises it where it belongs, on the main thread
+        pass
+    return tasks
+
+
+def run_tasks(tasks) -> None:
+    """Run `prepare_held_out`'s tasks one after the other (a thread's target); a failing task
+    is skipped: the check itself raises its error."""
+    for task in tasks:
+        try:
+            jax.block_until_ready(task())
+        except Exception:
+            pass
 
 
 def held_out_check(
@@ -290,7 +424,11 @@ def held_out_check(
     seconds, continued from the settled state. The settle's own peak, the start-up
     transient of a sudden speed step from rest, is reported beside (`startup_*`) but not
     compared: the objective measures the steady vibration, and a motor does not step its
-    speed in zero time. `settle = 0` compares the runs from rest.
+    speed in zero time. `settle = 0` compares the runs from rest. The runs go in segments of
+    one length (`held_out_segments`: a tenth of the window where its steps allow), each
+    continuing the last one's state and angles, and the settle is rounded up to whole
+    segments (a longer settle, never a shorter one): one compiled simulation program,
+    which `prepare_held_out` can compile before the optimum exists.
 
     With `worst_phase_runs`, each design also runs once per motion from its own worst
     phases: the initial angles θ* − ω (settle + lead) reach, `lead` = 0.05 s into the
@@ -307,12 +445,7 @@ def held_out_check(
     the change, whether the optimum is no worse than the start on every duty motion
     (`duty_no_worse`), and `sentence`, computed from those numbers."""
     duty = problem.objective.duty
-    om_duty = np.asarray(duty.vibration_omegas, float).reshape(-1, 3)
-    oms = held_out_motions(om_duty, extra_omegas)
-    n = duty.num_wheels
-    ph = np.random.default_rng(seed).random((phases, n))
-    space = problem.space
-    p0 = space.to_params(space.initial_vector())
+    oms, om_duty, ph, p0 = _held_out_inputs(problem, phases, seed, extra_omegas)
     if isinstance(settle, str):
         if settle != "auto":
             raise ValueError(f"`settle` must be 'auto' or a time in seconds, got {settle!r}.")
@@ -320,51 +453,21 @@ def held_out_check(
     settle = float(settle)
     if not (math.isfinite(settle) and settle >= 0):
         raise ValueError(f"`settle` must be >= 0 s, got {settle!r}.")
-    # the settle as whole steps of the duty's dt
-    settle = duty.dt * round(settle / duty.dt)
-
-    # the settle and the compared window in segments of one length, the gcd of the two in
-    # steps, each continuing the last one's state and angles: one compiled simulation
-    # program (the settle and the window as two programs: their trace and compile twice);
-    # a window whose length has a small gcd with the settle's runs in two lengths
-    n_s, n_m = round(settle / duty.dt), round(t1 / duty.dt)
-    seg = math.gcd(n_s, n_m) if n_s else n_m
-    if (n_s + n_m) // seg > MAX_SEGMENTS:
-        plan = ([n_s] if n_s else [], [n_m])
-    else:
-        plan = ([seg] * (n_s // seg), [seg] * (n_m // seg))
-    kw = dict(dt=duty.dt, substeps=duty.substeps, save_history=False, smooth_p=duty.smooth_p)
-    programs: dict[int, cached_jit] = {}
-
-    def segment(steps):
-        if steps not in programs:
-
-            def run(params, Om, theta0, X0):
-                w = inverse_kinematics(params.layout, Om)
-                drive = constant_speed_drive(w, wheel_angles0=theta0)
-                r = simulate(params, drive, steps * duty.dt, X0=X0, **kw)
-                return r.peak_displacement_m, r.final_state, r.final_wheel_angles, r.status
-
-            runs = jax.vmap(jax.vmap(run, in_axes=(None, None, 0, 0)), in_axes=(None, 0, 0, 0))
-            closure = (steps, duty.dt, duty.substeps, duty.smooth_p)
-            programs[steps] = cached_jit(runs, name="held-out-check", closure=closure)
-        return programs[steps]
-
-    rest = cached_jit(
-        jax.vmap(jax.vmap(rest_state, in_axes=(None, 0)), in_axes=(None, 0)),
-        name="held-out-rest",
-        closure=(),
-    )
+    step = duty.dt * duty.substeps
+    seg, n_settle, n_window = held_out_segments(step, t1, settle)
+    settle = step * (seg * n_settle)
+    segment = _segment_program(seg, duty.dt, duty.substeps, duty.smooth_p)
+    rest = _rest_program()
 
     def fn(params, om, theta):
         """Peak of the compared window, of the settle, and the worst status of each run."""
         X, ang = rest(params, theta), theta
         peaks = []
         st = np.zeros(theta.shape[:2], np.int64)
-        for part in plan:
+        for count in (n_settle, n_window):
             pk = np.zeros(theta.shape[:2])
-            for steps in part:
-                p_k, X, ang, s_k = segment(steps)(params, om, ang, X)
+            for _ in range(count):
+                p_k, X, ang, s_k = segment(params, om, ang, X)
                 pk, st = np.maximum(pk, np.asarray(p_k)), np.maximum(st, np.asarray(s_k))
             peaks.append(pk)
         return peaks[1], peaks[0], st
@@ -374,8 +477,7 @@ def held_out_check(
     lead = min(0.05, 0.5 * t1)
     peaks, startup, worst_peak, status = {}, {}, {}, 0
     for label, p in (("before", p0), ("after", res.params)):
-        pitch = 2.0 * np.pi / np.asarray(p.shape.num_rollers, dtype=float)
-        theta = np.broadcast_to(ph * pitch, (len(oms), phases, n))
+        theta = _random_angles(p, ph, len(oms))
         if worst_phase_runs:
             # initial angles that reach the steady state's worst angles settle + lead later
             kept = getattr(res, "worst_phase", None) or {}
