@@ -28,7 +28,9 @@ gradient (`Problem`), the constraint violations of its feasibility check and the
 before/after vibration traces of an optimisation report.
 
 `check_once` is the same idea for a structural check (`jax.eval_shape`): a pass is recorded
-under the same kind of key and not traced again; a failure is never recorded.
+under the same kind of key and not traced again; a failure is never recorded. `kept_array`
+keeps a small host array the same way (the optimiser's scrambled Halton points, whose
+`scipy.stats` import costs more than a warm run's loss).
 """
 
 from __future__ import annotations
@@ -157,6 +159,34 @@ def check_once(fn, *args, name: str, closure) -> None:
         marker.touch()
 
 
+def kept_array(name: str, parts, compute) -> np.ndarray:
+    """`compute()` (a NumPy array), kept beside the traced programs when the persistent cache
+    is on: a later process with the same `name` and `parts` (numbers and strings: everything
+    the result depends on, library versions included) loads it instead of computing it.
+    Without a cache directory it is computed every time. For host values whose computation
+    costs more than reading a file (e.g. an import of a large module)."""
+    d = cache_dir()
+    if d is None:
+        return np.asarray(compute())
+    h = hashlib.sha256(code_version().encode())
+    try:
+        _feed(h, (name, parts))
+    except _Uncacheable:
+        return np.asarray(compute())
+    path = d / f"{name}-{h.hexdigest()[:32]}.npy"
+    if path.is_file():
+        try:
+            return np.load(path, allow_pickle=False)
+        except Exception:  # a truncated or foreign file: compute again and replace it
+            pass
+    value = np.asarray(compute())
+    d.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp.npy")
+    np.save(tmp, value, allow_pickle=False)
+    os.replace(tmp, path)
+    return value
+
+
 def _strong(x):
     """`x` without JAX's weak type (a Python scalar's), as the kept program expects."""
     return jax.lax.convert_element_type(x, x.dtype) if x.weak_type else x
@@ -199,21 +229,48 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
         return call(*leaves)
 
     def lower(self, *args):
-        """`jax.jit(fn).lower(*args)` (arrays or `jax.ShapeDtypeStruct`s) where calls are plain
-        `jax.jit` (no cache directory): its `.compile()` is then the program a later call
-        with those shapes runs, without compiling again. None where the program is kept (a
-        call loads or exports it)."""
-        return self._jit.lower(*args) if cache_dir() is None else None
+        """What a first call with these arguments would compile, traced and lowered now:
+        an object whose `.compile()` (no arguments) compiles it, so that a later call runs
+        without compiling. The tracing (or, for a kept program, the loading or export) and
+        the lowering happen here, on the caller's thread; `.compile()` is XLA's work, outside
+        the GIL, which another thread can do. None when that call is already made ready."""
+        d = cache_dir()
+        if d is None:
+            return self._jit.lower(*args)
+        leaves, treedef = jax.tree_util.tree_flatten(args)
+        leaves = [_strong(jax.numpy.asarray(x)) for x in leaves]
+        avals = tuple((tuple(x.shape), x.dtype.str) for x in leaves)
+        with self._lock:
+            if (treedef, avals) in self._calls:
+                return None
+            how = self._prepare(d, treedef, leaves, avals)
+            if how is None:
+                self._calls[(treedef, avals)] = self._plain(treedef)
+                return self._jit.lower(*args)
+        return _Pending(self, (treedef, avals), jax.jit(how.call).lower(*how.specs))
 
-    def _program(self, d: Path, treedef, leaves, avals):
+    def _plain(self, treedef):
         def plain(*flat):
             return self._jit(*jax.tree_util.tree_unflatten(treedef, flat))
 
+        return plain
+
+    def _program(self, d: Path, treedef, leaves, avals):
+        how = self._prepare(d, treedef, leaves, avals)
+        if how is None:
+            return self._plain(treedef)
+        # compiled ahead of time: one executable whether the arguments are committed to a
+        # device or not (a jitted `exp.call` lowers each case apart, with different HLO)
+        return jax.jit(how.call).lower(*how.specs).compile()
+
+    def _prepare(self, d: Path, treedef, leaves, avals):
+        """The kept program of this call (loaded, or traced and exported), with the argument
+        specs to lower it at; None where it cannot be kept (a plain `jax.jit` call)."""
         key = program_key(self._name, self._closure, treedef, avals)
         specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
         if key is None:
             self.last = "plain"
-            return plain
+            return None
         path = d / f"{self._name}-{key}.jaxexport"
         exp = None
         if path.is_file():
@@ -232,12 +289,31 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
                 blob = exp.serialize()
             except Exception:  # e.g. a host callback or an output tree export cannot write
                 self.last = "plain"
-                return plain
+                return None
             d.mkdir(parents=True, exist_ok=True)
             tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
             tmp.write_bytes(bytes(blob))
             os.replace(tmp, path)
             self.last = "exported"
-        # compiled ahead of time: one executable whether the arguments are committed to a
-        # device or not (a jitted `exp.call` lowers each case apart, with different HLO)
-        return jax.jit(exp.call).lower(*specs).compile()
+        return _Kept(exp.call, specs)
+
+
+class _Kept:
+    __slots__ = ("call", "specs")
+
+    def __init__(self, call, specs):
+        self.call, self.specs = call, specs
+
+
+class _Pending:
+    """A kept program lowered by `cached_jit.lower`: `.compile()` makes it the program of
+    its call signature."""
+
+    def __init__(self, owner: cached_jit, sig, lowered):
+        self._owner, self._sig, self._lowered = owner, sig, lowered
+
+    def compile(self):
+        compiled = self._lowered.compile()
+        with self._owner._lock:
+            self._owner._calls.setdefault(self._sig, compiled)
+        return compiled

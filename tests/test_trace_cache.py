@@ -202,3 +202,55 @@ def test_a_program_that_cannot_be_written_runs_as_plain_jit(cache, monkeypatch):
     np.testing.assert_allclose(g(*ARGS)["a"], jax.jit(f)(*ARGS)["a"], rtol=1e-15)
     assert g.last == "plain"
     assert not cache.exists() or not list(cache.glob("*.jaxexport"))
+
+
+def test_lower_then_compile_makes_the_call_ready_in_both_modes(cache, monkeypatch):
+    """`cached_jit.lower` traces (or loads) on the caller's thread and its `.compile()` makes
+    the program of that call signature: the later call neither traces nor builds a program,
+    with the cache on (kept programs) and off (plain `jax.jit`), and gives jit's numbers."""
+    c = np.array([1.0, -2.0, 0.5])
+    ref = jax.jit(_counted(c)[0])(*ARGS)
+    for mode in ("kept", "loaded", "off"):
+        if mode == "off":
+            jax.config.update("jax_compilation_cache_dir", None)
+        f, calls = _counted(c)
+        g = tc.cached_jit(f, name="t", closure=c)
+        lowered = g.lower(*ARGS)
+        assert lowered is not None and calls["n"] == (0 if mode == "loaded" else 1)
+        lowered.compile()
+        if mode != "off":
+            assert g.lower(*ARGS) is None  # already made ready
+
+        def refuse(*a, **k):
+            raise AssertionError("the call built its program again")
+
+        monkeypatch.setattr(tc.cached_jit, "_program", refuse)
+        out = g(*ARGS)
+        monkeypatch.undo()
+        assert calls["n"] == (0 if mode == "loaded" else 1)  # not traced by the call
+        for a, b in zip(jax.tree_util.tree_leaves(out), jax.tree_util.tree_leaves(ref)):
+            np.testing.assert_allclose(a, b, rtol=1e-15, atol=0)
+
+
+def test_a_kept_array_is_loaded_and_equals_the_computed_one(cache, monkeypatch):
+    """The optimiser's scrambled Halton points: scipy's, computed once with the cache on and
+    then read back (the second call does not compute); other parts are another array; with
+    the cache off they are computed every time."""
+    from scipy.stats import qmc
+
+    from atlasjax._optimize.design import scrambled_halton
+
+    ref = qmc.Halton(d=4, scramble=True, seed=3).random(5)
+    np.testing.assert_array_equal(scrambled_halton(4, 5, 3), ref)
+    assert len(list(cache.glob("halton-*.npy"))) == 1
+
+    def refuse(*a, **k):
+        raise AssertionError("computed again")
+
+    monkeypatch.setattr(qmc, "Halton", refuse)
+    np.testing.assert_array_equal(scrambled_halton(4, 5, 3), ref)  # read, not computed
+    with pytest.raises(AssertionError, match="computed again"):
+        scrambled_halton(4, 5, 4)  # another seed: another array
+    jax.config.update("jax_compilation_cache_dir", None)
+    with pytest.raises(AssertionError, match="computed again"):
+        scrambled_halton(4, 5, 3)  # cache off: computed every time

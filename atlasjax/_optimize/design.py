@@ -40,6 +40,7 @@ Consistency rules when geometry changes (documented assumptions):
 
 from __future__ import annotations
 
+import importlib.metadata
 import math
 from collections.abc import Mapping, Sequence
 
@@ -50,6 +51,7 @@ import numpy as np
 
 from .._layout import contact_frame, layout_angles
 from .._params import PlatformParams
+from .._trace_cache import kept_array
 
 #: Design-variable kinds in the order they appear in the design vector.
 KINDS = (
@@ -578,14 +580,12 @@ class DesignSpace:
         each end, so that no start sits where the sigmoid is flat), within half a turn of
         the start for an unbounded angle and within a decade of it for an unbounded
         log-space quantity. Deterministic in `seed`."""
-        from scipy.stats import qmc
-
         if num_starts < 1:
             raise ValueError(f"`num_starts` must be >= 1, got {num_starts}.")
         x0 = np.asarray(self._x0)
         if num_starts == 1:
             return x0[None].copy()
-        h = qmc.Halton(d=self.size, scramble=True, seed=int(seed)).random(num_starts - 1)
+        h = scrambled_halton(self.size, num_starts - 1, int(seed))
         k = self._scaled_kinds()
         s0 = self.scaled(x0)
         s = np.where(
@@ -598,6 +598,21 @@ class DesignSpace:
     def depends(self, kinds: Sequence[str]) -> bool:
         """True when any of `kinds` is free on some wheel."""
         return any(k in self.free_kinds for k in kinds)
+
+
+def scrambled_halton(dim: int, count: int, seed: int) -> np.ndarray:
+    """`count` points (count, dim) of `scipy.stats.qmc.Halton(d=dim, scramble=True,
+    seed=seed)`, kept beside the traced programs when the persistent cache is on
+    (`kept_array`): importing `scipy.stats` takes longer than a warm run's loss, and the
+    points depend only on the three numbers and scipy's version."""
+
+    def compute():
+        from scipy.stats import qmc
+
+        return qmc.Halton(d=dim, scramble=True, seed=seed).random(count)
+
+    parts = (int(dim), int(count), int(seed), importlib.metadata.version("scipy"))
+    return kept_array("halton", parts, compute)
 
 
 _layout_angles = jax.jit(layout_angles)  # one compiled call instead of eager ops

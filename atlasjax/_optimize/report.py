@@ -356,9 +356,9 @@ def prepare_held_out(
     The tracing and lowering happen here, on the caller's thread; the returned tasks (no
     arguments) do XLA's compile, which runs outside the GIL, so a second thread can do it
     while the caller's thread traces the optimiser's loss (JAX's tracing is Python, one
-    core). With the persistent cache on, a task calls the kept program instead (it is
-    loaded, or traced and exported, on first call). A failure here returns what was made
-    ready so far: the check raises it where it belongs."""
+    core). With the persistent cache on, the kept programs are loaded (or traced and
+    exported) here, and the tasks compile them (`cached_jit.lower`). A failure here returns
+    what was made ready so far: the check raises it where it belongs."""
     tasks = []
     try:
         duty = problem.objective.duty
@@ -375,15 +375,12 @@ def prepare_held_out(
         theta = jnp.asarray(theta)
         rest = _rest_program()
         segment = _segment_program(seg, duty.dt, duty.substeps, duty.smooth_p)
-        X = jax.eval_shape(rest._fn, p0, theta)
+        Xs = jax.eval_shape(rest._fn, p0, theta)
+        X = jnp.zeros(Xs.shape, Xs.dtype)
         for prog, args in ((rest, (p0, theta)), (segment, (p0, om, theta, X))):
             lowered = prog.lower(*args)
             if lowered is not None:
                 tasks.append(lowered.compile)
-            else:  # kept programs: a call loads or exports it (concrete arguments)
-                concrete = [jnp.zeros(a.shape, a.dtype) if isinstance(a, jax.ShapeDtypeStruct)
-                            else a for a in args]
-                tasks.append(functools.partial(prog, *concrete))
     except Exception:  # the check raises it where it belongs, on the main thread
         pass
     return tasks
