@@ -292,11 +292,11 @@ def held_out_segments(step: float, t1: float, settle: float) -> tuple[int, int, 
 
 @functools.cache
 def _segment_program(steps: int, dt: float, substeps: int, smooth_p: float) -> cached_jit:
-    """The held-out runs of one segment of `steps` macro steps (dt·substeps), vmapped over motions and phases:
-    `(params, Om (k, 3), theta0 (k, r, n), X0 (k, r, N)) → (peak, final state, final wheel
-    angles, status)`, each run continuing from `X0` at the angles `theta0`. One program per
-    segment length and duty step, kept for the process (the check and its preparation
-    share it)."""
+    """The held-out runs of one segment of `steps` macro steps (dt·substeps), vmapped over
+    motions and phases: `(params, Om (k, 3), theta0 (k, r, n), X0 (k, r, N)) → (peak, final
+    state, final wheel angles, status)`, each run continuing from `X0` at the angles
+    `theta0`. One program per segment length and duty step, kept for the process (the
+    check and its preparation share it)."""
     kw = dict(dt=dt, substeps=substeps, save_history=False, smooth_p=smooth_p)
 
     def run(params, Om, theta0, X0):
