@@ -187,7 +187,7 @@ def run_study(
     out = ensure_dir(out)
     d_check = study["duty_cycle"]
     # the check compares vibration: a study without a vibration term has nothing to check
-    check = None
+    check = prep = None
     if int(d_check.get("check_phases", 0)) > 0 and problem.objective.weights.get("vibration"):
         vib = problem.objective.options.get("vibration", {})
         check = dict(
@@ -219,12 +219,14 @@ def run_study(
         if resume and not isinstance(e, ConfigError):  # a checkpoint of another study
             raise ConfigError(str(e)) from e
         raise
+    finally:  # the check's compile ends before the check, and before an error leaves
+        if prep is not None:
+            prep.join()
     write_history_csv(res, out / "history.csv")
     timing = {"optimize": res.wall_time_s, "first_call": res.first_call_s}
     files = []
     if check is not None:
         t0 = time.perf_counter()
-        prep.join()
         checks = held_out_check(problem, res, **check)
         timing["held_out_check"] = time.perf_counter() - t0
     else:
