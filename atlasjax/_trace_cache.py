@@ -38,6 +38,7 @@ from __future__ import annotations
 import enum
 import hashlib
 import importlib.metadata
+import io
 import os
 import sys
 import threading
@@ -180,11 +181,19 @@ def kept_array(name: str, parts, compute) -> np.ndarray:
         except Exception:  # a truncated or foreign file: compute again and replace it
             pass
     value = np.asarray(compute())
-    d.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp.npy")
-    np.save(tmp, value, allow_pickle=False)
-    os.replace(tmp, path)
+    buf = io.BytesIO()
+    np.save(buf, value, allow_pickle=False)
+    _write_atomic(path, buf.getvalue())
     return value
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    """Write `data` to `path` through a temporary file: a reader in another process never
+    sees a partial file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
 
 
 def _strong(x):
@@ -247,7 +256,8 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
             if how is None:
                 self._calls[(treedef, avals)] = self._plain(treedef)
                 return self._jit.lower(*args)
-        return _Pending(self, (treedef, avals), jax.jit(how.call).lower(*how.specs))
+        call, specs = how
+        return _Pending(self, (treedef, avals), jax.jit(call).lower(*specs))
 
     def _plain(self, treedef):
         def plain(*flat):
@@ -261,11 +271,12 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
             return self._plain(treedef)
         # compiled ahead of time: one executable whether the arguments are committed to a
         # device or not (a jitted `exp.call` lowers each case apart, with different HLO)
-        return jax.jit(how.call).lower(*how.specs).compile()
+        call, specs = how
+        return jax.jit(call).lower(*specs).compile()
 
     def _prepare(self, d: Path, treedef, leaves, avals):
-        """The kept program of this call (loaded, or traced and exported), with the argument
-        specs to lower it at; None where it cannot be kept (a plain `jax.jit` call)."""
+        """`(call, argument specs)` of the kept program of this call (loaded, or traced and
+        exported); None where it cannot be kept (a plain `jax.jit` call)."""
         key = program_key(self._name, self._closure, treedef, avals)
         specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
         if key is None:
@@ -290,19 +301,9 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
             except Exception:  # e.g. a host callback or an output tree export cannot write
                 self.last = "plain"
                 return None
-            d.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-            tmp.write_bytes(bytes(blob))
-            os.replace(tmp, path)
+            _write_atomic(path, bytes(blob))
             self.last = "exported"
-        return _Kept(exp.call, specs)
-
-
-class _Kept:
-    __slots__ = ("call", "specs")
-
-    def __init__(self, call, specs):
-        self.call, self.specs = call, specs
+        return exp.call, specs
 
 
 class _Pending:

@@ -451,20 +451,23 @@ def slowest_decay_rate(params: PlatformParams) -> float:
     return float(-np.max(np.linalg.eigvals(A).real)) if A.size else math.inf
 
 
-#: the settle time: the slowest mode has decayed to this fraction (rounded up to 0.05 s)
+#: the settle time: the slowest mode has decayed to this fraction (rounded up to
+#: `SETTLE_GRID`)
 SETTLE_DECAY = 1.0e-3
+#: the settle time is a whole number of these [s]
+SETTLE_GRID = 0.05
 
 
 def settle_time(*platforms: PlatformParams) -> float:
     """The settle time [s]: the slowest mode of any platform (`slowest_decay_rate`) decays to
-    `SETTLE_DECAY` of its start, rounded up to 0.05 s."""
+    `SETTLE_DECAY` of its start, rounded up to `SETTLE_GRID` (0.05 s)."""
     rate = min(slowest_decay_rate(p) for p in platforms)
     if not (rate > 0):
         raise ValueError(
             f"a platform's vibration model does not decay (slowest rate {rate:.3g} 1/s): "
             "give `settle` explicitly."
         )
-    return 0.05 * math.ceil(math.log(1.0 / SETTLE_DECAY) / rate / 0.05 - 1e-9)
+    return SETTLE_GRID * math.ceil(math.log(1.0 / SETTLE_DECAY) / rate / SETTLE_GRID - 1e-9)
 
 
 def excitation_scale(params: PlatformParams):

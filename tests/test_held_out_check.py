@@ -3,6 +3,8 @@ horizons that the objective never saw, with a sentence computed from its numbers
 
 from __future__ import annotations
 
+import logging
+import threading
 import types
 
 import jax
@@ -11,10 +13,11 @@ import numpy as np
 import pytest
 
 import atlasjax as aj
+import atlasjax._optimize.report as report
 from atlasjax._optimize.constraints import Constraints
 from atlasjax._optimize.design import DesignSpace
 from atlasjax._optimize.objectives import DutyCycle, Objective
-from atlasjax._optimize.report import held_out_check, report_markdown
+from atlasjax._optimize.report import held_out_check, held_out_segments, report_markdown
 from atlasjax._optimize.run import Problem
 
 T1, PHASES, SEED = 0.06, 2, 5
@@ -192,19 +195,21 @@ def _minimal_result(ho):
 
 
 def test_the_segment_length_depends_on_the_window_only():
-    """The window runs in the smallest count >= 10 (or >= its macro steps) of equal segments
-    that divides its macro steps (else in one), the settle in whole segments, rounded up:
-    the segment length, hence the one compiled program, does not depend on the designs'
+    """The segment is the longest dividing the window's macro steps and the automatic
+    settle's 0.05-s grid (so an automatic settle runs as it is); where that makes more than
+    64 segments, the window runs in the smallest count >= 10 (or >= its steps) of equal
+    segments that divides it (else in one). A settle off the segments is rounded up: the
+    segment length, hence the one compiled program, does not depend on the designs'
     settle time."""
-    from atlasjax._optimize.report import held_out_segments
-
     H = 0.01  # the macro step dt·substeps
-    assert held_out_segments(H, 2.0, 0.6) == (20, 3, 10)  # the flagship's
-    assert held_out_segments(H, 2.0, 0.65) == (20, 4, 10)  # rounded up: 0.8 s
-    assert held_out_segments(H, 2.0, 0.0) == (20, 0, 10)
+    assert held_out_segments(H, 2.0, 0.6) == (5, 12, 40)  # the flagship's
+    assert held_out_segments(H, 2.0, 0.45) == (5, 9, 40)  # on the grid: as it is
+    assert held_out_segments(H, 2.0, 0.63) == (5, 13, 40)  # rounded up: 0.65 s
+    assert held_out_segments(H, 2.0, 0.0) == (5, 0, 40)
     assert held_out_segments(H, T1, 0.03) == (1, 3, 6)  # 6 steps: 6 segments of 1
     assert held_out_segments(H, 1.21, 0.05) == (11, 1, 11)  # 121 steps: 11 of 11
     assert held_out_segments(H, 9.97, 0.1) == (997, 1, 1)  # a prime: one segment
+    assert held_out_segments(0.03, 2.1, 0.1) == (7, 1, 10)  # 0.05 s: not whole steps
     with pytest.raises(ValueError, match="t1"):
         held_out_segments(H, 0.0, 0.0)
 
@@ -224,11 +229,6 @@ def test_a_prepared_check_compiles_nothing_and_gives_the_same_numbers(problem, c
     compile them (on a thread, as `atlasjax optimize` runs them while its loss traces):
     the check that follows, with the optimum, compiles nothing and gives the numbers of a
     check without preparation."""
-    import logging
-    import threading
-
-    import atlasjax._optimize.report as report
-
     res = _result(problem, 0.4)
     kw = dict(phases=1, t1=T1, seed=SEED, extra_omegas=[[0.0, 1.0, 0.0]])
     ref = held_out_check(problem, res, **kw)

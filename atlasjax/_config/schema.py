@@ -517,8 +517,7 @@ class DutyCycleTable(Table):
         "simulated time per held-out run, after the settle", value=2.0)
     check_settle: Bool = key(
         "the held-out runs first settle from rest, until the slowest mode of both designs has "
-        "decayed to 1e-3 (as `atlasjax validate --design`; rounded up to whole segments of a "
-        "tenth of the window), and compare the peaks after it; "
+        "decayed to 1e-3 (as `atlasjax validate --design`), and compare the peaks after it; "
         "false: from rest, the start-up transient of a sudden speed step included", value=True)
     check_seed: Int() = key("seed of the held-out phases", value=1)
     check_omegas_rad_s: list[Vec3] = key(

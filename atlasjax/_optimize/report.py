@@ -15,7 +15,7 @@ from .._kinematics import inverse_kinematics
 from .._simulate import constant_speed_drive, rest_state, simulate
 from .._status import Status
 from .._trace_cache import cached_jit
-from .._vibration import _model_matrices, settle_time
+from .._vibration import SETTLE_GRID, _model_matrices, settle_time
 from . import design, objectives
 from .design import ANGLE_KINDS
 from .objectives import SENSE
@@ -262,9 +262,9 @@ def held_out_motions(duty_omegas, extra_omegas=()) -> np.ndarray:
     return np.concatenate([om_duty, np.asarray(extra).reshape(-1, 3)])
 
 
-#: the held-out window runs in this many segments of equal length, or in the fewest above it
-#: that divide its steps (at most `MAX_SEGMENTS`, else in one segment); the settle is
-#: rounded up to whole segments
+#: where the automatic settle's grid gives no segment length (below), the held-out window
+#: runs in this many segments of equal length, or in the fewest above it that divide its
+#: steps (at most `MAX_SEGMENTS`, else in one segment)
 WINDOW_SEGMENTS = 10
 #: most segments of the window
 MAX_SEGMENTS = 64
@@ -274,20 +274,25 @@ def held_out_segments(step: float, t1: float, settle: float) -> tuple[int, int, 
     """The held-out check's plan: `(segment steps, settle segments, window segments)`, in
     macro steps `step` = dt·substeps (what `simulate` steps its runs by).
 
-    The window of `t1` seconds (`simulate`'s count of macro steps, t1 rounded up) is cut
-    into the smallest number d >= min(`WINDOW_SEGMENTS`, its steps) of equal segments that
-    divides its steps (d <= `MAX_SEGMENTS`; otherwise one segment); the settle is rounded
-    up to whole segments. The segment length thus depends on the window only, not on the
-    designs' settle time: the one simulation program can be compiled before the optimum is
-    known (`prepare_held_out`)."""
+    The segment is the longest that divides both the window of `t1` seconds (`simulate`'s
+    count of macro steps, t1 rounded up) and the grid of the automatic settle time
+    (`settle_time`, whole `SETTLE_GRID`s), so that an automatic settle runs as it is; where
+    that cuts the window into more than `MAX_SEGMENTS`, or the grid is no whole number of
+    steps, the window is cut into the smallest number d >= min(`WINDOW_SEGMENTS`, its steps)
+    of equal segments that divides its steps (d <= `MAX_SEGMENTS`; otherwise one segment).
+    The settle is rounded up to whole segments. The segment length thus depends on the
+    window only, not on the designs' settle time: the one simulation program can be
+    compiled before the optimum is known (`prepare_held_out`)."""
     if not t1 > 0:
         raise ValueError(f"the held-out window `t1` must be > 0 s, got {t1!r}.")
     n_m = max(1, math.ceil(t1 / step - 1e-9))
-    lo = min(WINDOW_SEGMENTS, n_m)
-    d = next((k for k in range(lo, MAX_SEGMENTS + 1) if n_m % k == 0), 1)
-    seg = n_m // d
+    grid = SETTLE_GRID / step
+    seg = math.gcd(n_m, round(grid)) if abs(grid - round(grid)) < 1e-9 and grid >= 1 else 0
+    if not seg or n_m // seg > MAX_SEGMENTS:
+        lo = min(WINDOW_SEGMENTS, n_m)
+        seg = n_m // next((k for k in range(lo, MAX_SEGMENTS + 1) if n_m % k == 0), 1)
     n_s = math.ceil(settle / step - 1e-9) if settle > 0 else 0
-    return seg, -(-n_s // seg), d
+    return seg, -(-n_s // seg), n_m // seg
 
 
 @functools.cache
@@ -391,7 +396,7 @@ def run_tasks(tasks) -> None:
     is skipped: the check itself raises its error."""
     for task in tasks:
         try:
-            jax.block_until_ready(task())
+            task()
         except Exception:
             pass
 
@@ -422,10 +427,11 @@ def held_out_check(
     transient of a sudden speed step from rest, is reported beside (`startup_*`) but not
     compared: the objective measures the steady vibration, and a motor does not step its
     speed in zero time. `settle = 0` compares the runs from rest. The runs go in segments of
-    one length (`held_out_segments`: a tenth of the window where its steps allow), each
-    continuing the last one's state and angles, and the settle is rounded up to whole
-    segments (a longer settle, never a shorter one): one compiled simulation program,
-    which `prepare_held_out` can compile before the optimum exists.
+    one length (`held_out_segments`: the longest dividing the window and the automatic
+    settle's grid), each continuing the last one's state and angles, and a settle off that
+    grid is rounded up to whole segments (a longer settle, never a shorter one): one
+    compiled simulation program, which `prepare_held_out` can compile before the optimum
+    exists.
 
     With `worst_phase_runs`, each design also runs once per motion from its own worst
     phases: the initial angles θ* − ω (settle + lead) reach, `lead` = 0.05 s into the
