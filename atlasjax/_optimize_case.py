@@ -36,6 +36,7 @@ from ._optimize.design import DesignSpace
 from ._optimize.objectives import TERMS, DutyCycle, Objective
 from ._optimize.report import (
     held_out_check,
+    import_plotting,
     prepare_held_out,
     report_markdown,
     result_dict,
@@ -187,7 +188,7 @@ def run_study(
     out = ensure_dir(out)
     d_check = study["duty_cycle"]
     # the check compares vibration: a study without a vibration term has nothing to check
-    check = prep = None
+    check, from_run = None, False
     if int(d_check.get("check_phases", 0)) > 0 and problem.objective.weights.get("vibration"):
         vib = problem.objective.options.get("vibration", {})
         check = dict(
@@ -198,14 +199,20 @@ def run_study(
             settle="auto" if d_check.get("check_settle", True) else 0.0,
             temperature=vib.get("temperature"),
         )
-        # its programs are traced here and compiled on a second thread while the optimiser
-        # traces its loss (`prepare_held_out`); the check waits for them
         from_run = robust is None and vib.get("metric") == "worst_phase"
-        tasks = prepare_held_out(problem, **check, worst_phases_from_run=from_run)
-        prep = threading.Thread(
-            target=run_tasks, args=(tasks,), name="atlasjax-held-out-compile", daemon=True
-        )
-        prep.start()
+    started = []  # work begun beside the loss's compile, joined before the outputs
+
+    def while_compiling():
+        """While the optimiser's loss compiles (after its trace: both are Python, on one
+        core): the held-out check's programs are traced here and compiled on another thread
+        (`prepare_held_out`), and matplotlib is imported on a third (about 1 s, which the
+        plots would otherwise wait for at the end)."""
+        if check is not None:
+            tasks = prepare_held_out(problem, **check, worst_phases_from_run=from_run)
+            started.append(_begin(run_tasks, tasks, name="atlasjax-held-out-compile"))
+        if plots:
+            started.append(_begin(run_tasks, [import_plotting], name="atlasjax-plot-import"))
+
     try:
         res = optimize(
             problem if robust is None else robust,
@@ -214,14 +221,15 @@ def run_study(
             resume=resume,
             max_steps=stop_after,
             progress=progress,
+            while_compiling=while_compiling,
         )
     except ValueError as e:
         if resume and not isinstance(e, ConfigError):  # a checkpoint of another study
             raise ConfigError(str(e)) from e
         raise
     finally:  # the check's compile ends before the check, and before an error leaves
-        if prep is not None:
-            prep.join()
+        for th in started:
+            th.join()
     write_history_csv(res, out / "history.csv")
     timing = {"optimize": res.wall_time_s, "first_call": res.first_call_s}
     files = []
@@ -252,6 +260,12 @@ def run_study(
     (out / "report.md").write_text(report_markdown(result, files))
     (out / "design.toml").write_text(design_toml(config, res.params, result["study"]))
     return result, files
+
+
+def _begin(target, *args, name: str) -> threading.Thread:
+    th = threading.Thread(target=target, args=args, name=name, daemon=True)
+    th.start()
+    return th
 
 
 def design_toml(config: Config, params, study: str) -> str:

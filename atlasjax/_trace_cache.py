@@ -206,15 +206,17 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
 
     **Arguments:** `fn` (positional arguments: pytrees of arrays; outputs: tuples, lists,
     dicts and arrays), `name` (a label, part of the key and of the file name), `closure`
-    (everything `fn` reads besides its arguments and atlasjax's code).
+    (everything `fn` reads besides its arguments and atlasjax's code), `compiler_options`
+    (XLA options of its compile, as `jax.jit`'s; e.g. `QUICK_COMPILE`).
 
     `last` says what the latest new argument signature did: `"plain"` (`jax.jit`),
     `"exported"` (traced, then written) or `"loaded"` (read, not traced).
     """
 
-    def __init__(self, fn, *, name: str, closure):
+    def __init__(self, fn, *, name: str, closure, compiler_options=None):
         self._fn = fn
-        self._jit = jax.jit(fn)
+        self._options = compiler_options
+        self._jit = jax.jit(fn, compiler_options=compiler_options)
         self._name = name
         self._closure = closure
         self._calls = {}
@@ -257,7 +259,8 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
                 self._calls[(treedef, avals)] = self._plain(treedef)
                 return self._jit.lower(*args)
         call, specs = how
-        return _Pending(self, (treedef, avals), jax.jit(call).lower(*specs))
+        lowered = jax.jit(call, compiler_options=self._options).lower(*specs)
+        return _Pending(self, (treedef, avals), lowered)
 
     def _plain(self, treedef):
         def plain(*flat):
@@ -272,7 +275,7 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
         # compiled ahead of time: one executable whether the arguments are committed to a
         # device or not (a jitted `exp.call` lowers each case apart, with different HLO)
         call, specs = how
-        return jax.jit(call).lower(*specs).compile()
+        return jax.jit(call, compiler_options=self._options).lower(*specs).compile()
 
     def _prepare(self, d: Path, treedef, leaves, avals):
         """`(call, argument specs)` of the kept program of this call (loaded, or traced and

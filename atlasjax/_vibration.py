@@ -30,6 +30,7 @@ static normal forces.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import equinox as eqx
@@ -37,6 +38,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._compile_options import QUICK_COMPILE
 from ._custom_types import Array, Float
 from ._kinematics import constraint_rows, least_squares_solve, rolling_directions
 from ._params import PlatformParams
@@ -423,11 +425,12 @@ def natural_frequencies_eq_4_9(K, k, Kp, M_s, m, closure_sign="printed"):
     return to_hz(lam_lo), to_hz(lam_hi)
 
 
-@jax.jit
+@functools.partial(jax.jit, compiler_options=QUICK_COMPILE)
 def _model_matrices(params: PlatformParams):
     """(M, D, S) of `build_linear_model`, as one compiled program: op by op, the model's
     few dozen operations each compile on first use (about 3 s cold, against a fraction of
-    a second for the one program)."""
+    a second for the one program); compiled quickly (`QUICK_COMPILE`: it runs once per
+    design)."""
     m = build_linear_model(params)
     return m.M, m.D, m.S
 

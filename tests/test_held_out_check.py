@@ -245,3 +245,34 @@ def test_a_prepared_check_compiles_nothing_and_gives_the_same_numbers(problem, c
     compiled = [r.getMessage() for r in caplog.records if "XLA compilation" in r.getMessage()]
     assert compiled == []
     assert ho == ref
+
+
+def test_the_quickly_compiled_programs_give_the_numbers_of_fully_optimised_ones(
+    problem, monkeypatch
+):
+    """The check's programs and a design's model matrices are compiled with XLA's
+    optimisation passes and fusion emitters off (`QUICK_COMPILE`: they run a few dozen
+    times, their compile is the cost). Compiled with XLA's defaults they give the same
+    motions, peaks and matrices to rounding."""
+    from atlasjax._vibration import _model_matrices
+
+    res = _result(problem, 0.4)
+    kw = dict(phases=1, t1=T1, seed=SEED, extra_omegas=[[0.0, 1.0, 0.0]])
+    quick = held_out_check(problem, res, **kw)
+    report._segment_program.cache_clear()
+    report._rest_program.cache_clear()
+    monkeypatch.setattr(report, "QUICK_COMPILE", None)  # XLA's default options
+    try:
+        full = held_out_check(problem, res, **kw)
+    finally:  # the next test's programs are the product's again
+        report._segment_program.cache_clear()
+        report._rest_program.cache_clear()
+    assert quick["sentence"] == full["sentence"]
+    assert len(quick["motions"]) == len(full["motions"]) == 3  # 2 duty motions, 1 more
+    for q, f in zip(quick["motions"], full["motions"]):
+        assert q["omega_rad_s"] == f["omega_rad_s"]
+        for k in ("before_m", "after_m", "startup_before_m", "worst_phase_after_m"):
+            assert q[k] > 0 and q[k] == pytest.approx(f[k], rel=1e-12, abs=0.0)
+    p0 = problem.space.to_params(problem.space.initial_vector())
+    for a, b in zip(_model_matrices(p0), jax.jit(_model_matrices.__wrapped__)(p0)):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=0.0)

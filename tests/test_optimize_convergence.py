@@ -9,7 +9,9 @@ bound), and a double well in the elevation with its minima at 30° and 60° exac
 
 import functools
 import json
+import logging
 import math
+import threading
 
 import jax
 import jax.numpy as jnp
@@ -217,6 +219,81 @@ def test_lbfgs_stops_with_no_descent_on_a_jump_instead_of_spinning():
     assert not res.converged.any() and res.num_steps < 60
     el = math.degrees(elevation(prob, res.x))
     assert 49.0 < el < 50.0  # it got as close to the jump as the line search resolves
+
+
+def _line(fn, monkeypatch):
+    """`_wolfe_search` on the 1-D function `fn(x) -> (f, g)` (numpy), its trial steps
+    recorded: the search's evaluations go to `fn` instead of a compiled loss."""
+    from atlasjax._optimize import run
+
+    trials = []
+
+    def evaluate(problem, X, coeffs, per_start, rows=None, fill=None):
+        X = np.asarray(X, dtype=float)
+        rows = np.ones(len(X), bool) if rows is None else np.asarray(rows, bool)
+        trials.append(float(X[0, 0]))
+        f, g = (np.array(v, dtype=float) for v in zip(*(fn(x[0]) for x in X)))
+        return f, {"terms": np.zeros((len(X), 1))}, g.reshape(-1, 1)
+
+    monkeypatch.setattr(run, "_evaluate", evaluate)
+
+    def search(x0):
+        f0, g0 = fn(x0)
+        X, g = np.array([[x0]]), np.array([[g0]])
+        out = run._wolfe_search(
+            None, X, -g, np.array([f0]), {"terms": np.zeros((1, 1))}, g, None,
+            np.array([True]), np.array([True]),
+        )
+        return out, trials
+
+    return search
+
+
+def test_a_line_search_ends_at_the_shortest_step_instead_of_bisecting_on(monkeypatch):
+    """Along a direction where the loss jumps up at once (a kink the gradient cannot see),
+    no step decreases it: the search halves its step from t = 1 down to `WOLFE_MIN_STEP`
+    (2⁻⁵, six trials) and ends there, not at `WOLFE_TRIES` (12), and the start stays put."""
+    from atlasjax._optimize.run import WOLFE_MIN_STEP, WOLFE_TRIES
+
+    jump = lambda x: (-x + (1.0 if x > 1e-12 else 0.0), -1.0)  # noqa: E731
+    (X, f, _, _, curved, moved), trials = _line(jump, monkeypatch)(0.0)
+    assert trials == [2.0**-k for k in range(6)] and trials[-1] == WOLFE_MIN_STEP
+    assert len(trials) < WOLFE_TRIES
+    assert not moved[0] and X[0, 0] == 0.0 and f[0] == 0.0
+
+
+def test_a_decrease_first_found_at_the_shortest_step_is_still_taken(monkeypatch):
+    """The shortest step is itself tried: where the loss decreases only for t ≤ 0.04, the
+    search finds sufficient decrease at t = 2⁻⁵ and moves (to the best such point it finds
+    before it ends)."""
+    jump = lambda x: (-x + (1.0 if x > 0.04 else 0.0), -1.0)  # noqa: E731
+    (X, f, _, _, curved, moved), trials = _line(jump, monkeypatch)(0.0)
+    assert trials[:6] == [2.0**-k for k in range(6)]
+    assert moved[0] and 2.0**-5 <= X[0, 0] <= 0.04 and f[0] == -X[0, 0]
+
+
+def test_the_loss_compiles_beside_the_callers_preparation_and_only_once(caplog):
+    """`optimize` traces its loss, compiles it on a second thread and meanwhile runs
+    `while_compiling` on the calling thread; the first evaluation then compiles no loss of
+    its own, and the run equals one without the hook."""
+    prob = custom_elevation_problem("well_once", well)
+    cfg = OptimizeConfig(method="lbfgs", steps=30, num_starts=2, gtol=1e-8, ftol=0.0)
+    seen = []
+
+    def hook():
+        seen.append(threading.current_thread() is threading.main_thread())
+
+    caplog.set_level(logging.WARNING)
+    with jax.log_compiles(True):  # this thread's setting: the background compile is silent
+        res = optimize(prob, cfg, while_compiling=hook)
+    msgs = [r.getMessage() for r in caplog.records if "jit(loss)" in r.getMessage()]
+    assert seen == [True]
+    assert sum(m.startswith("Compiling jit(loss)") for m in msgs) == 1  # lowered once
+    # no compile of the loss on this thread: the first call found the program ready
+    assert not any("XLA compilation" in m for m in msgs), msgs
+    ref = optimize(custom_elevation_problem("well_again", well), cfg)
+    np.testing.assert_array_equal(res.x_starts, ref.x_starts)
+    assert res.value == ref.value and res.num_steps == ref.num_steps
 
 
 # ---------------------------------------------------------------------------- multi-start

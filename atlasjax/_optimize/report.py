@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._compile_options import QUICK_COMPILE
 from .._kinematics import inverse_kinematics
 from .._simulate import constant_speed_drive, rest_state, simulate
 from .._status import Status
@@ -311,7 +312,12 @@ def _segment_program(steps: int, dt: float, substeps: int, smooth_p: float) -> c
         return r.peak_displacement_m, r.final_state, r.final_wheel_angles, r.status
 
     runs = jax.vmap(jax.vmap(run, in_axes=(None, None, 0, 0)), in_axes=(None, 0, 0, 0))
-    return cached_jit(runs, name="held-out-check", closure=(steps, dt, substeps, smooth_p))
+    return cached_jit(
+        runs,
+        name="held-out-check",
+        closure=(steps, dt, substeps, smooth_p),
+        compiler_options=QUICK_COMPILE,  # a few dozen calls: its compile is the cost
+    )
 
 
 @functools.cache
@@ -321,6 +327,7 @@ def _rest_program() -> cached_jit:
         jax.vmap(jax.vmap(rest_state, in_axes=(None, 0)), in_axes=(None, 0)),
         name="held-out-rest",
         closure=(),
+        compiler_options=QUICK_COMPILE,  # one call per design
     )
 
 
@@ -581,11 +588,20 @@ def held_out_check(
     }
 
 
-def write_plots(out: Path, problem, res, traces, Om) -> list[str]:
+def import_plotting():
+    """matplotlib's pyplot (Agg backend) and 3-D axes, what `write_plots` draws with: about
+    1 s to import, which `run_study` does on a thread while the optimiser runs."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401 (registers the 3-D projection)
+
+    return plt
+
+
+def write_plots(out: Path, problem, res, traces, Om) -> list[str]:
+    plt = import_plotting()
 
     files = []
     h = res.history

@@ -39,6 +39,7 @@ import hashlib
 import json
 import math
 import os
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -286,6 +287,15 @@ class Problem:
         """Batched (starts, size) loss, aux and gradient (jitted, compiled once per batch)."""
         return self._vg(jnp.atleast_2d(X), jnp.asarray(coeffs))
 
+    def prepare_value_and_grad(self, rows: int, coeffs):
+        """What the first `value_and_grad` of `rows` design vectors with coefficients shaped
+        as `coeffs` would compile, traced and lowered now, on the caller's thread: a task
+        (no arguments) that compiles it, XLA's work outside the GIL which another thread can
+        do, after which that call runs without compiling; None when it is ready already."""
+        X = jnp.zeros((int(rows), self.space.size))
+        low = self._vg.lower(X, jnp.zeros(jnp.shape(coeffs)))
+        return None if low is None else low.compile
+
     def step_coefficients(self, coeffs, step: int):
         """The coefficients used at optimiser step `step` (the same at every step here; a
         robust problem carries its sample epoch in them)."""
@@ -477,6 +487,7 @@ def optimize(
     weights=None,
     mask=None,
     scales=None,
+    while_compiling=None,
 ) -> OptimizeResult:
     """Minimise `problem`'s loss from its start design (plus random starts).
 
@@ -497,6 +508,10 @@ def optimize(
     - `scales`: optional (terms,) term scales replacing the calibration at the first start
       (a run continued from another run's result, `x0`, keeps that run's weighting by
       passing its `OptimizeResult.scales`).
+    - `while_compiling`: optional callable (no arguments) run on the calling thread while
+      the loss's first compile runs on a second one (XLA's work, outside the GIL; the
+      loss is traced first): the caller's own preparation, e.g. the tracing of programs
+      it will need after the run (`run_study`'s held-out check).
 
     **Returns:** `OptimizeResult`.
 
@@ -523,10 +538,7 @@ def optimize(
         mask_np = np.asarray(mask, dtype=bool).reshape(space.size)
     if not mask_np.any():
         raise ValueError("nothing to optimise: `mask` freezes every design variable.")
-    if x0 is None:  # frozen (masked) entries keep their start values in every start
-        starts = space.halton_starts(S, config.seed)
-        X0 = jnp.asarray(np.where(mask_np, starts, np.asarray(space.initial_vector())))
-    else:
+    if x0 is not None:
         X0 = jnp.asarray(x0, dtype=float).reshape(S, space.size)
     phases = config.phases
     sched = config.schedule_fn() if "adam" in phases else None
@@ -546,9 +558,26 @@ def optimize(
                 f"(fingerprint {ck['meta']['fingerprint']} != {fp}); start a fresh run."
             )
 
-    # ---- calibration: raw terms at every start (one call of the compiled function)
+    # ---- the loss's compile on a second thread while this one makes the rest ready: the
+    # caller's `while_compiling` and the starts (the scrambled Halton points import scipy)
     t0 = time.perf_counter()
     per_start = config.per_start()
+    first = (
+        problem.provisional_coefficients()
+        if problem.needs_motion_scales
+        else problem.unit_coefficients()
+    )
+    compiling = _compile_in_background(problem, 1 if per_start else S, first)
+    try:
+        if while_compiling is not None:
+            while_compiling()
+        if x0 is None:  # frozen (masked) entries keep their start values in every start
+            starts = space.halton_starts(S, config.seed)
+            X0 = jnp.asarray(np.where(mask_np, starts, np.asarray(space.initial_vector())))
+    finally:  # a failed compile is the first call's to raise, where it belongs
+        compiling.join()
+
+    # ---- calibration: raw terms at every start (one call of the compiled function)
     # the first start is the start design (unless `x0` says otherwise): its evaluations
     # give the motion scales and the worst phases "before"
     first_is_start = np.array_equal(np.asarray(X0[0]), np.asarray(space.initial_vector()))
@@ -840,6 +869,29 @@ def cluster_optima(space: DesignSpace, X, F, distance: float, loss_tol: float) -
     return optima
 
 
+def _compile_in_background(problem, rows: int, coeffs) -> threading.Thread:
+    """The loss's first compile (`Problem.prepare_value_and_grad`: traced and lowered here)
+    started on a second thread; a failure is left to the first call, which compiles again
+    and raises it."""
+
+    def compile_quietly(task):
+        try:
+            if task is not None:
+                task()
+        except Exception:
+            pass
+
+    try:
+        task = problem.prepare_value_and_grad(rows, coeffs)
+    except Exception:  # a tracing error: the first call raises it
+        task = None
+    th = threading.Thread(
+        target=compile_quietly, args=(task,), name="atlasjax-loss-compile", daemon=True
+    )
+    th.start()
+    return th
+
+
 def _optax_promotion():
     """optax mixes int32 step counts with floats (bias correction, schedules), which the
     strict dtype-promotion mode (our tests) rejects; trace optax under standard promotion."""
@@ -952,6 +1004,11 @@ def _update_fn(problem, config: OptimizeConfig, phase: str):
 #: Strong Wolfe constants of the L-BFGS line search (sufficient decrease, curvature; the
 #: usual quasi-Newton values, Nocedal & Wright §3.1) and its most trial steps per step.
 WOLFE_C1, WOLFE_C2, WOLFE_TRIES = 1e-4, 0.9, 12
+#: The shortest trial step, as a fraction of the quasi-Newton step (t = 1): a search whose
+#: next trial would be shorter ends there. In the flagship run every accepted step was at
+#: least 2⁻⁵; the searches that bisected below it (one start, at a kink of the worst-phase
+#: peak in the design) spent up to 12 evaluations each for at most 3·10⁻⁸ of decrease.
+WOLFE_MIN_STEP = 2.0**-5
 
 
 def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask, per_start=False):
@@ -962,8 +1019,9 @@ def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask, per_start=Fal
     still descends steeply along D, and bisects its bracket once a step is too long or
     passes the line's minimum, until sufficient decrease f(x + tD) ≤ f + c₁ t gᵀD and
     |∇f(x + tD)ᵀD| ≤ c₂ |gᵀD| both hold (Nocedal & Wright §3.1). A direction that is not one
-    of descent falls back to −g. A start whose search fails keeps the best
-    sufficient-decrease point found, or stays where it is.
+    of descent falls back to −g. A search ends without a Wolfe point after `WOLFE_TRIES`
+    trials, or where its next trial would be shorter than `WOLFE_MIN_STEP`; the start then
+    keeps the best sufficient-decrease point found, or stays where it is.
 
     **Returns:** `(X_new, f_new, aux_new, g_new, curved, moved)`, with the loss, aux and
     gradient at X_new (the next step's evaluation), `curved` (starts): the accepted step
@@ -993,26 +1051,30 @@ def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask, per_start=Fal
         )
         return Xa, fa, ga, auxa
 
+    ended = np.zeros(len(X), bool)  # a search ended without a Wolfe point (too short a step)
     for _ in range(WOLFE_TRIES):
-        if done.all():
+        closed = done | ended
+        if closed.all():
             break
         Xt = X + t[:, None] * D
-        ft, auxt, gt = _evaluate(problem, Xt, coeffs, per_start, ~done, (f, aux, g))
+        ft, auxt, gt = _evaluate(problem, Xt, coeffs, per_start, ~closed, (f, aux, g))
         gt = gt * np.asarray(gmask)
-        ft = np.where(done, np.nan, ft)  # a closed search ignores its row
+        ft = np.where(closed, np.nan, ft)  # a closed search ignores its row
         finite = np.isfinite(ft) & np.all(np.isfinite(gt), axis=1)
         armijo = finite & (ft <= f + WOLFE_C1 * t * slope)
         dslope = np.sum(gt * D, axis=1)
         short = dslope < WOLFE_C2 * slope  # still descending steeply: step longer
-        ok = ~done & armijo & ~short & (dslope <= -WOLFE_C2 * slope)
+        ok = ~closed & armijo & ~short & (dslope <= -WOLFE_C2 * slope)
         acc_X, acc_f, acc_g, acc_aux = take(ok, Xt, ft, gt, auxt, (acc_X, acc_f, acc_g, acc_aux))
-        better = ~done & armijo & (~fb | (ft < fb_f))
+        better = ~closed & armijo & (~fb | (ft < fb_f))
         fb_X, fb_f, fb_g, fb_aux = take(better, Xt, ft, gt, auxt, (fb_X, fb_f, fb_g, fb_aux))
         fb |= better
         done |= ok
-        hi = np.where(~done & ~(armijo & short), t, hi)  # too far, or past the line's minimum
-        lo = np.where(~done & armijo & short, t, lo)
-        t = np.where(done, t, np.where(np.isfinite(hi), 0.5 * (lo + hi), 2.0 * t))
+        closed = done | ended
+        hi = np.where(~closed & ~(armijo & short), t, hi)  # too far, or past the line's minimum
+        lo = np.where(~closed & armijo & short, t, lo)
+        t = np.where(closed, t, np.where(np.isfinite(hi), 0.5 * (lo + hi), 2.0 * t))
+        ended |= ~closed & (t < WOLFE_MIN_STEP)
     failed = ~done & fb
     acc_X, acc_f, acc_g, acc_aux = take(
         failed, fb_X, fb_f, fb_g, fb_aux, (acc_X, acc_f, acc_g, acc_aux)
