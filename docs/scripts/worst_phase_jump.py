@@ -1,13 +1,19 @@
 """Keep the measurement of a jump in the worst-phase peak and quote it in docs/model.md
 (F22).
 
-At the design where one start of the kept flagship run stopped with "stopped: no
-descent" (optimize/flagship_result.json), the script evaluates every duty motion's wheel
-speeds and each motion's smooth worst-phase peak (`worst_phase_vibration`) at the design
-and one tilt step `STEP` below it, with the gradient's predicted change over that step, and
-which wheels `periodic_response` treats as moving at each point.
+At a design where one start of a flagship run stopped with "stopped: no descent", the
+script evaluates every duty motion's wheel speeds and each motion's smooth worst-phase peak
+(`worst_phase_vibration`) at the design and one tilt step `STEP` below it, with the
+gradient's predicted change over that step, and which wheels `periodic_response` treats as
+moving at each point. The design is the kept one (its `design_vector`, with the run it came
+from): where start 0 stopped in the flagship run of 2026-12-24 11:36 UTC. Later runs stop
+that start elsewhere (the current one, whose line search has a shortest step, at a design
+where a tilt step shows no jump: the jump it stopped at lies along its search direction),
+so `--from-flagship`, which takes the stopped start of the current kept flagship run
+instead, measures another point.
 
-    PYTHONPATH=. python docs/scripts/worst_phase_jump.py            # run, keep, quote
+    PYTHONPATH=. python docs/scripts/worst_phase_jump.py            # run at the kept design
+    PYTHONPATH=. python docs/scripts/worst_phase_jump.py --from-flagship  # at the current run's
     PYTHONPATH=. python docs/scripts/worst_phase_jump.py --requote  # quote the kept run
 
 tests/test_worst_phase_objective.py checks that the block is the rendering of the kept run.
@@ -31,7 +37,7 @@ STEP = 1e-7
 M = 128
 
 
-def run() -> dict:
+def run(from_flagship: bool = False) -> dict:
     import jax
     import jax.numpy as jnp
     import numpy as np
@@ -39,12 +45,19 @@ def run() -> dict:
     import atlasjax as aj
     from atlasjax._steady_state import QUASI_STATIC_NORM, periodic_response
 
-    flagship = json.loads((ROOT / "optimize" / "flagship_result.json").read_text())["result"]
-    stuck = [i for i, r in enumerate(flagship["starts"]["reasons"]) if r == "stopped: no descent"]
-    if not stuck:
-        raise SystemExit("the kept flagship run has no start that stopped with no descent")
-    start = stuck[0]
-    x0 = next(np.array(o["design_vector"]) for o in flagship["optima"] if start in o["starts"])
+    if from_flagship:
+        kept = json.loads((ROOT / "optimize" / "flagship_result.json").read_text())
+        flagship = kept["result"]
+        stuck = [
+            i for i, r in enumerate(flagship["starts"]["reasons"]) if r == "stopped: no descent"
+        ]
+        if not stuck:
+            raise SystemExit("the kept flagship run has no start that stopped with no descent")
+        start, run_date = stuck[0], kept["meta"]["date"]
+        x0 = next(np.array(o["design_vector"]) for o in flagship["optima"] if start in o["starts"])
+    else:
+        kept = json.loads(KEPT.read_text())
+        start, run_date, x0 = kept["start"], kept["run"], np.array(kept["design_vector"])
     problem, _, _ = aj.optimize.build_study(copy.deepcopy(dict(aj.optimize.FLAGSHIP)))
     space = problem.space
     k = space.names.index(next(n for n in space.names if n.startswith("tilt")))
@@ -85,6 +98,8 @@ def run() -> dict:
         )
     return {
         "start": start,
+        "run": run_date,
+        "design_vector": np.asarray(x0).tolist(),
         "variable": space.names[k],
         "step": STEP,
         "quasi_static_norm": QUASI_STATIC_NORM,
@@ -105,8 +120,9 @@ def render(kept: dict) -> str:
     rest = [i for i, m in enumerate(r["moving_at"]) if not m]
     text = (
         f"Measured (`PYTHONPATH=. python docs/scripts/worst_phase_jump.py`, kept in "
-        f"docs/worst_phase_jump.json): at the design where start {kept['start']} of the kept "
-        f"flagship run stopped, a step of {kept['step']:g} in `{kept['variable']}` moves the "
+        f"docs/worst_phase_jump.json): at the design where start {kept['start']} of the "
+        f"flagship run of {kept['run']} stopped, a step of {kept['step']:g} in "
+        f"`{kept['variable']}` moves the "
         f"smooth worst-phase peak of the motion Ω = ({om}) rad/s from "
         f"{1e3 * r['peak_below_m']:.5f} to {1e3 * r['peak_at_m']:.5f} mm, where its gradient "
         f"predicts {1e3 * r['predicted_change_m']:.2g} mm. That motion drives wheel {slow} at "
@@ -131,9 +147,14 @@ def quoted(text: str, kept: dict) -> str:
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--requote", action="store_true", help="quote the kept run, do not run")
+    ap.add_argument(
+        "--from-flagship",
+        action="store_true",
+        help="measure at the stopped start of the current kept flagship run",
+    )
     a = ap.parse_args()
     if not a.requote:
-        KEPT.write_text(json.dumps(run(), indent=2) + "\n")
+        KEPT.write_text(json.dumps(run(a.from_flagship), indent=2) + "\n")
     kept = json.loads(KEPT.read_text())
     DOC.write_text(quoted(DOC.read_text(), kept))
     print(render(kept))
