@@ -237,12 +237,12 @@ def _line(fn, monkeypatch):
 
     monkeypatch.setattr(run, "_evaluate", evaluate)
 
-    def search(x0):
+    def search(x0, min_step=run.WOLFE_MIN_STEP):
         f0, g0 = fn(x0)
         X, g = np.array([[x0]]), np.array([[g0]])
         out = run._wolfe_search(
             None, X, -g, np.array([f0]), {"terms": np.zeros((1, 1))}, g, None,
-            np.array([True]), np.array([True]),
+            np.array([True]), np.array([True]), min_step=min_step,
         )
         return out, trials
 
@@ -251,8 +251,9 @@ def _line(fn, monkeypatch):
 
 def test_a_line_search_ends_at_the_shortest_step_instead_of_bisecting_on(monkeypatch):
     """Along a direction where the loss jumps up at once (a kink the gradient cannot see),
-    no step decreases it: the search halves its step from t = 1 down to `WOLFE_MIN_STEP`
-    (2⁻⁵, six trials) and ends there, not at `WOLFE_TRIES` (12), and the start stays put."""
+    no step decreases it: a search along a direction from L-BFGS's memory halves its step
+    from t = 1 down to `WOLFE_MIN_STEP` (2⁻⁵, six trials) and ends there, not at
+    `WOLFE_TRIES` (12), and the start stays put."""
     from atlasjax._optimize.run import WOLFE_MIN_STEP, WOLFE_TRIES
 
     jump = lambda x: (-x + (1.0 if x > 1e-12 else 0.0), -1.0)  # noqa: E731
@@ -260,6 +261,18 @@ def test_a_line_search_ends_at_the_shortest_step_instead_of_bisecting_on(monkeyp
     assert trials == [2.0**-k for k in range(6)] and trials[-1] == WOLFE_MIN_STEP
     assert len(trials) < WOLFE_TRIES
     assert not moved[0] and X[0, 0] == 0.0 and f[0] == 0.0
+
+
+def test_along_minus_g_the_search_bisects_below_the_shortest_step(monkeypatch):
+    """Along −g (no L-BFGS memory: the first step, or after a reset) t = 1 is no natural
+    step, so no shortest step applies: where the loss decreases only for t ≤ 10⁻³ the
+    search keeps bisecting and finds it, within `WOLFE_TRIES`."""
+    from atlasjax._optimize.run import WOLFE_MIN_STEP, WOLFE_TRIES
+
+    bump = lambda x: (-x + (1.0 if x > 1e-3 else 0.0), -1.0)  # noqa: E731
+    (X, f, _, _, _, moved), trials = _line(bump, monkeypatch)(0.0, min_step=0.0)
+    assert len(trials) <= WOLFE_TRIES and min(trials) < WOLFE_MIN_STEP
+    assert moved[0] and 0.0 < X[0, 0] <= 1e-3 and f[0] == -X[0, 0]
 
 
 def test_a_decrease_first_found_at_the_shortest_step_is_still_taken(monkeypatch):

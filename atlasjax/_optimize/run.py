@@ -722,9 +722,13 @@ def optimize(
             conv_f = active & ~conv_pg & (rel < config.ftol)
             now_active = active & ~(conv_pg | conv_f)
             if phases[ph] == "lbfgs":
+                # a direction from memory (L-BFGS has stored a pair since its last reset)
+                # has t = 1 as its natural step: its search has a shortest step; −g has not
+                from_memory = np.asarray(state[ph][0].count) > 0
                 D, sub = updates[ph](X, state[ph], g, jnp.asarray(now_active))
                 X_new, f_a, aux_a, g_a, curved, moved = _wolfe_search(
-                    problem, X, D, f_np, aux, g_np, coeffs_k, now_active, mask_np, per_start
+                    problem, X, D, f_np, aux, g_np, coeffs_k, now_active, mask_np, per_start,
+                    min_step=np.where(from_memory, WOLFE_MIN_STEP, 0.0),
                 )
                 stuck = np.where(now_active & ~moved, stuck + 1, 0)
                 no_descent = stuck >= 2  # also along −g after the reset below
@@ -1004,14 +1008,20 @@ def _update_fn(problem, config: OptimizeConfig, phase: str):
 #: Strong Wolfe constants of the L-BFGS line search (sufficient decrease, curvature; the
 #: usual quasi-Newton values, Nocedal & Wright §3.1) and its most trial steps per step.
 WOLFE_C1, WOLFE_C2, WOLFE_TRIES = 1e-4, 0.9, 12
-#: The shortest trial step, as a fraction of the quasi-Newton step (t = 1): a search whose
-#: next trial would be shorter ends there. In the flagship run every accepted step was at
-#: least 2⁻⁵; the searches that bisected below it (one start, at a kink of the worst-phase
-#: peak in the design) spent up to 12 evaluations each for at most 3·10⁻⁸ of decrease.
+#: The shortest trial step along a quasi-Newton direction from L-BFGS's memory, as a
+#: fraction of that direction (t = 1, its natural step): a search whose next trial would be
+#: shorter ends there. In the flagship run every accepted step was at least 2⁻⁵; the
+#: searches that bisected below it (one start, at a jump of the worst-phase peak in the
+#: design) spent up to 12 evaluations each for at most 3·10⁻⁸ of decrease. Along −g (the
+#: first step, after a reset, or where the direction is not one of descent) the step has no
+#: natural length and the search bisects as far as `WOLFE_TRIES` allows: the per-wheel
+#: flagship's first steps need t below 2⁻⁵.
 WOLFE_MIN_STEP = 2.0**-5
 
 
-def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask, per_start=False):
+def _wolfe_search(
+    problem, X, D, f, aux, g, coeffs, active, gmask, per_start=False, min_step=0.0
+):
     """A strong Wolfe line search along D for every active start, on the loop's compiled
     value-and-gradient: each trial evaluates the starts whose search is still open (per
     start), or all starts in one batch, the accepted and stopped ones where they stand
@@ -1020,8 +1030,9 @@ def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask, per_start=Fal
     passes the line's minimum, until sufficient decrease f(x + tD) ≤ f + c₁ t gᵀD and
     |∇f(x + tD)ᵀD| ≤ c₂ |gᵀD| both hold (Nocedal & Wright §3.1). A direction that is not one
     of descent falls back to −g. A search ends without a Wolfe point after `WOLFE_TRIES`
-    trials, or where its next trial would be shorter than `WOLFE_MIN_STEP`; the start then
-    keeps the best sufficient-decrease point found, or stays where it is.
+    trials, or where its next trial would be shorter than `min_step` (per start; none along
+    the −g fallback); the start then keeps the best sufficient-decrease point found, or
+    stays where it is.
 
     **Returns:** `(X_new, f_new, aux_new, g_new, curved, moved)`, with the loss, aux and
     gradient at X_new (the next step's evaluation), `curved` (starts): the accepted step
@@ -1031,6 +1042,7 @@ def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask, per_start=Fal
     slope = np.sum(g * D, axis=1)
     steep = active & ~(slope < 0.0)
     D = np.where(steep[:, None], -g, D)
+    min_step = np.where(steep, 0.0, np.broadcast_to(np.asarray(min_step, float), steep.shape))
     slope = np.where(steep, -np.sum(g * g, axis=1), slope)
     moving = active & (slope < 0.0)
     acc_X, acc_f, acc_g = X.copy(), f.copy(), g.copy()
@@ -1074,7 +1086,7 @@ def _wolfe_search(problem, X, D, f, aux, g, coeffs, active, gmask, per_start=Fal
         hi = np.where(~closed & ~(armijo & short), t, hi)  # too far, or past the line's minimum
         lo = np.where(~closed & armijo & short, t, lo)
         t = np.where(closed, t, np.where(np.isfinite(hi), 0.5 * (lo + hi), 2.0 * t))
-        ended |= ~closed & (t < WOLFE_MIN_STEP)
+        ended |= ~closed & (t < min_step)
     failed = ~done & fb
     acc_X, acc_f, acc_g, acc_aux = take(
         failed, fb_X, fb_f, fb_g, fb_aux, (acc_X, acc_f, acc_g, acc_aux)
