@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import threading
 import time
 
 import numpy as np
@@ -40,12 +39,12 @@ from ._optimize.report import (
     prepare_held_out,
     report_markdown,
     result_dict,
-    run_tasks,
     vibration_traces,
     write_plots,
 )
 from ._optimize.run import OptimizeConfig, Problem, optimize, write_history_csv
 from ._robust.problem import ChanceConstraint, RobustProblem, RobustSpec
+from ._trace_cache import start_quietly
 
 
 def _radians(kind_key: str, pair):
@@ -209,9 +208,9 @@ def run_study(
         plots would otherwise wait for at the end)."""
         if check is not None:
             tasks = prepare_held_out(problem, **check, worst_phases_from_run=from_run)
-            started.append(_begin(run_tasks, tasks, name="atlasjax-held-out-compile"))
+            started.append(start_quietly(tasks, name="atlasjax-held-out-compile"))
         if plots:
-            started.append(_begin(run_tasks, [import_plotting], name="atlasjax-plot-import"))
+            started.append(start_quietly([import_plotting], name="atlasjax-plot-import"))
 
     try:
         res = optimize(
@@ -260,12 +259,6 @@ def run_study(
     (out / "report.md").write_text(report_markdown(result, files))
     (out / "design.toml").write_text(design_toml(config, res.params, result["study"]))
     return result, files
-
-
-def _begin(target, *args, name: str) -> threading.Thread:
-    th = threading.Thread(target=target, args=args, name=name, daemon=True)
-    th.start()
-    return th
 
 
 def design_toml(config: Config, params, study: str) -> str:

@@ -309,6 +309,26 @@ class cached_jit:  # noqa: N801 (used like jax.jit)
         return exp.call, specs
 
 
+def run_quietly(tasks) -> None:
+    """Run tasks (no arguments: e.g. `cached_jit.lower(...).compile`) one after the other; a
+    failing task is skipped, for its caller to meet again where it belongs (the call
+    that would have used it compiles, and raises, itself)."""
+    for task in tasks:
+        try:
+            task()
+        except Exception:
+            pass
+
+
+def start_quietly(tasks, *, name: str) -> threading.Thread:
+    """`run_quietly(tasks)` on a new daemon thread `name`, started: XLA's compile runs
+    outside the GIL, so the caller's thread can trace meanwhile. Join it before its results
+    are needed, and before an error leaves the caller."""
+    th = threading.Thread(target=run_quietly, args=(list(tasks),), name=name, daemon=True)
+    th.start()
+    return th
+
+
 class _Pending:
     """A kept program lowered by `cached_jit.lower`: `.compile()` makes it the program of
     its call signature."""

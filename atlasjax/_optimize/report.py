@@ -16,6 +16,7 @@ from .._kinematics import inverse_kinematics
 from .._simulate import constant_speed_drive, rest_state, simulate
 from .._status import Status
 from .._trace_cache import cached_jit
+from .._trace_cache import run_quietly as run_tasks  # noqa: F401 (runs prepare_held_out's tasks)
 from .._vibration import SETTLE_GRID, _model_matrices, settle_time
 from . import design, objectives
 from .design import ANGLE_KINDS
@@ -396,16 +397,6 @@ def prepare_held_out(
     except Exception:  # the check raises it where it belongs, on the main thread
         pass
     return tasks
-
-
-def run_tasks(tasks) -> None:
-    """Run `prepare_held_out`'s tasks one after the other (a thread's target); a failing task
-    is skipped: the check itself raises its error."""
-    for task in tasks:
-        try:
-            task()
-        except Exception:
-            pass
 
 
 def held_out_check(

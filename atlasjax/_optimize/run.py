@@ -49,7 +49,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from .._trace_cache import cached_jit, check_once
+from .._trace_cache import cached_jit, check_once, start_quietly
 from .constraints import Constraints, check_feasible, penalty
 from .design import DesignSpace
 from .objectives import Objective
@@ -877,23 +877,11 @@ def _compile_in_background(problem, rows: int, coeffs) -> threading.Thread:
     """The loss's first compile (`Problem.prepare_value_and_grad`: traced and lowered here)
     started on a second thread; a failure is left to the first call, which compiles again
     and raises it."""
-
-    def compile_quietly(task):
-        try:
-            if task is not None:
-                task()
-        except Exception:
-            pass
-
     try:
         task = problem.prepare_value_and_grad(rows, coeffs)
     except Exception:  # a tracing error: the first call raises it
         task = None
-    th = threading.Thread(
-        target=compile_quietly, args=(task,), name="atlasjax-loss-compile", daemon=True
-    )
-    th.start()
-    return th
+    return start_quietly([task] if task is not None else [], name="atlasjax-loss-compile")
 
 
 def _optax_promotion():
